@@ -23,7 +23,7 @@ if __name__ == "__main__":     # the local cluster spawns processes that import 
         for attempt, workers in enumerate((1, 2, 1, 2)):
             up = []
             start = time.perf_counter()
-            run_many(runs, Path(folder) / f"out{attempt}", workers=workers, started=lambda: up.append(time.perf_counter()))
+            run_many(runs, Path(folder) / f"out{attempt}", workers=workers, started=lambda up=up: up.append(time.perf_counter()))
             end = time.perf_counter()
             walls.setdefault(workers, []).append((end - up[0], end - start))
         best = {w: (min(r for r, _ in t), min(s for _, s in t)) for w, t in walls.items()}

@@ -167,6 +167,7 @@ def _closed_form(A, w, t_min, t_max, tol, improve=False):
     free = np.ones(n, dtype=bool)
     remaining = w                   # the wrench left to the free cables
     held = []
+    last_held = None                # the violation that made us hold the last held cable
     while True:
         t_m = 0.5 * (t_min[free] + t_max[free])
         deviation, _ = _least_norm(A[:, free], remaining - A[:, free] @ t_m)
@@ -174,7 +175,7 @@ def _closed_form(A, w, t_min, t_max, tol, improve=False):
         if held and np.abs(A[:, free] @ t[free] - remaining).max() > tol_w:
             # the free columns lost rank when the last cable was held (A itself has rank m), so the
             # violation that made us hold it cannot be repaired
-            i, bound, excess, text = violation
+            i, bound, excess, text = last_held
             return TensionResult(
                 None, False, f"{name}: with {', '.join(held)}, the free cables "
                 f"{_cable_list(np.flatnonzero(free))} cannot produce the rest of the wrench (their "
@@ -191,6 +192,7 @@ def _closed_form(A, w, t_min, t_max, tol, improve=False):
                 f"solution set; method 'lp' decides whether any lies within the bounds)", i, bound, excess)
         t[i] = t_max[i] if bound == "t_max" else t_min[i]
         free[i] = False
+        last_held = violation
         remaining = remaining - A[:, i] * t[i]
         held.append(f"t[{i}] held at {bound}[{i}] = {t[i]:.6g}")
 

@@ -2,7 +2,7 @@
 
 One table per group says each parameter's name, unit, description and where its value sits in a
 robot description; the components declare their groups from it (start values from the bundled
-robot) and :mod:`orchestrator.paperB_cases` writes parameter sets (``.ssv``) from it for the other
+robot) and :mod:`orchestrator.studies.paper_b` writes parameter sets (``.ssv``) from it for the other
 robots. Names follow the paper: proximal anchors ``A_i`` (the winches, or the fixed anchors of the
 conventional scheme), distal anchors ``b_i`` (end-effector frame), pulley offsets ``v_ci`` from the
 carriage point (eq. 4). Cables 1-2 run over the lower carriage, 3-4 over the upper one (Section 2.1).

@@ -1,22 +1,51 @@
 """``cdpr-cosim build``: every FMU, and every SSP packed with the FMUs and parameter sets it uses."""
 import ast
+import tomllib
 import zipfile
 from pathlib import Path
 
-from lxml import etree
-
 from fmpy import read_model_description
+from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
 from orchestrator.master import simulate
-from orchestrator.ssp import NS
+from orchestrator.ssp import NS, SSPError
 from ssp import SOURCES as SSP_SOURCES
+
+BUILD_DIR = Path("build")   # where a shipped system named on the command line is built
 
 
 def ssp_names():
     """Names of the systems whose sources (``ssp/<name>.ssd``) ship with the library."""
     return sorted(p.stem for p in SSP_SOURCES.glob("*.ssd"))
+
+
+def resolve_ssp(name_or_path: str) -> Path:
+    """A path to an SSP, building the shipped systems into ``build/`` when a bare name is given."""
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    if name_or_path in ssp_names():
+        built = BUILD_DIR / "ssp" / f"{name_or_path}.ssp"
+        if not built.exists():
+            build_all(BUILD_DIR)
+        return built
+    raise SSPError(f"{name_or_path}: no such file, and not a shipped system ({', '.join(ssp_names())})")
+
+
+def shipped_resources():
+    """``{system: [parameter set file, ...]}``: the alternative parameter sets each shipped archive
+    carries (``ssp/resources.toml``), checked against the shipped systems and files."""
+    manifest = SSP_SOURCES / "resources.toml"
+    resources = tomllib.loads(manifest.read_text(encoding="utf-8"))
+    for system, files in resources.items():
+        if system not in ssp_names():
+            raise SSPError(f"{manifest}: {system} is not a shipped system ({', '.join(ssp_names())})")
+        missing = [f for f in files if not (SSP_SOURCES / "parameters" / f).is_file()]
+        if missing:
+            raise SSPError(f"{manifest}: {system}: no such parameter set in ssp/parameters: {', '.join(missing)}")
+    return resources
 
 
 def build_all(out_dir="build"):
@@ -33,8 +62,11 @@ def build_all(out_dir="build"):
     fmus = build_fmus(out_dir / "fmus")
     (out_dir / "ssp").mkdir(parents=True, exist_ok=True)
 
+    resources = shipped_resources()
+
     def pack_all():
-        return {name: pack_ssp(SSP_SOURCES / f"{name}.ssd", fmus, out_dir / "ssp" / f"{name}.ssp")
+        return {name: pack_ssp(SSP_SOURCES / f"{name}.ssd", fmus, out_dir / "ssp" / f"{name}.ssp",
+                               [SSP_SOURCES / "parameters" / f for f in resources.get(name, [])])
                 for name in ssp_names()}
 
     ssps = pack_all()
@@ -68,19 +100,19 @@ def _document(fmus, ssps):
         add_documentation(path, files)
 
 
-def pack_ssp(ssd_path, fmus, destination):
-    """Zip an SSD as ``SystemStructure.ssd`` with the FMUs it references and its paper's parameter sets.
-
-    An archive carries every ``ssp/parameters/<paper>_*.ssv`` of its paper (the SSD's name up to the
-    first underscore), so that the alternative sets (e.g. Table 4's uncertain plant) travel with it.
-    """
+def pack_ssp(ssd_path, fmus, destination, parameter_sets=()):
+    """Zip an SSD as ``SystemStructure.ssd`` with the FMUs it references, the parameter sets its
+    bindings name (``resources/<file>``, from the SSD's ``parameters/`` folder) and ``parameter_sets``
+    (paths), each as ``resources/<file name>``."""
+    ssd_path = Path(ssd_path)
     root = etree.parse(str(ssd_path)).getroot()
-    paper = ssd_path.stem.split("_")[0]
+    bound = {Path(b.get("source")).name for b in root.iterfind(".//ssd:ParameterBinding[@source]", NS)}
+    sets = {p.name: Path(p) for p in parameter_sets} | {n: ssd_path.parent / "parameters" / n for n in bound}
     with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.write(ssd_path, "SystemStructure.ssd")
         for component in root.iterfind(".//ssd:Component", NS):
             model = Path(component.get("source")).stem
             archive.write(fmus[model], component.get("source"))
-        for ssv in sorted((SSP_SOURCES / "parameters").glob(f"{paper}_*.ssv")):
-            archive.write(ssv, f"resources/{ssv.name}")
+        for name, path in sorted(sets.items()):
+            archive.write(path, f"resources/{name}")
     return destination

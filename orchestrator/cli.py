@@ -1,29 +1,23 @@
-"""The ``cdpr-cosim`` command line."""
+"""The ``cdpr-cosim`` command line: a leaf that parses arguments and calls the engine, the analyses
+and the studies; nothing imports it."""
 import argparse
-import contextlib
 import os
-import signal
 import sys
-import threading
 from pathlib import Path
 
 from cdpr.robot import RobotError
-from orchestrator.build import build_all, ssp_names
+from orchestrator.analyses.tune_pid import COMMAND as TUNE_PID
+from orchestrator.analyses.workspace import COMMAND as WORKSPACE
+from orchestrator.build import BUILD_DIR, build_all, ssp_names
 from orchestrator.docs import update_catalogue
 from orchestrator.export import COMMAND as EXPORT
-from orchestrator.master import SCHEMES, SimulationError, check_ssp, remove_unpacked_fmus, simulate, unpacked_fmu
-from orchestrator.report import COMMAND as REPRODUCE
-from orchestrator.results import ResultWriter
+from orchestrator.master import SCHEMES, SimulationError, check_ssp, remove_unpacked_fmus, unpacked_fmu
+from orchestrator.results import AXES
+from orchestrator.run import run_and_write
 from orchestrator.ssp import SSPError
+from orchestrator.studies.paper_a import COMMAND as DEMO
+from orchestrator.studies.report import COMMAND as REPRODUCE
 from orchestrator.sweep import COMMAND as SWEEP
-from orchestrator.tune_pid import COMMAND as TUNE_PID
-from orchestrator.workspace_cli import COMMAND as WORKSPACE
-
-BUILD_DIR = Path("build")
-PAPER_A = {  # paper A's least-squares average errors (cm), Figures 9-10: (NCGPC, CTC)
-    ("x", "0-0.3"): (0.04, 0.2), ("x", "0.5-0.8"): (0.2, 0.8),
-    ("y", "0-0.3"): (0.2, 0.8), ("y", "0.5-0.8"): (0.1, 0.4),
-}
 
 
 def _build_arguments(parser):
@@ -40,6 +34,8 @@ def _run_arguments(parser):
     parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                         help="override one parameter (applied last)")
     parser.add_argument("--out", type=Path, help="results folder (default: results/<system>-<scheme>)")
+    parser.add_argument("--window", action="append", default=[], metavar="START:STOP",
+                        help="also give the error statistics over this time window (s)")
     parser.add_argument("--no-plots", action="store_true", help="write results.csv and metrics.json only")
 
 
@@ -68,14 +64,10 @@ def _catalogue(args):
     return 0
 
 
-def _demo_arguments(parser):
-    parser.add_argument("--out", type=Path, default=Path("results/demo"))
-
-
 def main(argv=None):
     """Parse ``argv`` and run one command; returns the exit code: 1 with one message on bad input,
     128 + the signal's number for a run stopped by SIGINT or SIGTERM (what was computed is kept)."""
-    parser = argparse.ArgumentParser(prog="cdpr-cosim", description=__doc__)
+    parser = argparse.ArgumentParser(prog="cdpr-cosim", description="Build, run, validate and study FMI co-simulations of planar cable-driven parallel robots.")
     subparsers = parser.add_subparsers(dest="command", required=True)
     for name, (summary, add_arguments, _) in COMMANDS.items():
         add_arguments(subparsers.add_parser(name, help=summary))
@@ -93,19 +85,6 @@ def _build(args):
         for name, path in paths.items():
             print(f"{kind[:-1]:4} {name:24} {path}")
     return 0
-
-
-def resolve_ssp(name_or_path):
-    """A path to an SSP, building the shipped systems into ``build/`` when a bare name is given."""
-    path = Path(name_or_path)
-    if path.exists():
-        return path
-    if name_or_path in ssp_names():
-        built = BUILD_DIR / "ssp" / f"{name_or_path}.ssp"
-        if not built.exists():
-            build_all(BUILD_DIR)
-        return built
-    raise SSPError(f"{name_or_path}: no such file, and not a shipped system ({', '.join(ssp_names())})")
 
 
 def _parse_overrides(items):
@@ -129,72 +108,39 @@ def _parse_ssv(items):
     return parsed
 
 
-def run_and_write(ssp, out, plots=True, **options):
-    """Run one SSP, writing ``results.csv`` into ``out`` as it goes, then its metrics and plots.
-
-    SIGINT or SIGTERM stops the run at its next block of rows (see :func:`_stop_on_signals`). On a
-    failure or a stop what was computed is written, with status ``failed`` or ``interrupted`` (and
-    ``info["signal"]``), then the :class:`SimulationError` re-raised.
-    """
-    writer = ResultWriter(out)
-    with _stop_on_signals() as received, contextlib.closing(writer):
-        def on_rows(rows):
-            writer.write(rows)
-            if received:
-                return f"interrupted by {signal.Signals(received[0]).name} after t = {rows['time'][-1]:.6g} s"
-            return None
-
+def _parse_windows(items):
+    windows = []
+    for item in items:
+        start, sep, stop = item.partition(":")
         try:
-            result, info = simulate(resolve_ssp(ssp), warn=lambda m: print(f"warning: {m}", file=sys.stderr),
-                                    on_rows=on_rows, **options)
-        except SimulationError as exc:
-            if exc.result is not None:
-                exc.info.setdefault("status", "failed")
-                if received:
-                    exc.info["signal"] = int(received[0])
-                writer.finish(exc.result, exc.info, plots=plots)
-                print(f"{len(exc.result)} completed communication points kept in {out}", file=sys.stderr)
-            raise
-        return result, info, writer.finish(result, info, plots=plots)
-
-
-@contextlib.contextmanager
-def _stop_on_signals():
-    """For the time of a run, make SIGINT and SIGTERM ask it to stop at its next block of rows
-    instead of killing it, so that every completed step is kept; a second signal acts as usual.
-
-    Yields the list of signals received. The master's loop calls into the FMUs' Python code, so
-    the handler only takes note: an exception raised there would fail an FMU, not stop the run.
-    Handlers can only be set in the main thread; elsewhere (a worker) nothing changes.
-    """
-    received = []
-    previous = {}
-
-    def ask_to_stop(signum, frame):
-        received.append(signum)
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-
-    if threading.current_thread() is threading.main_thread():
-        previous = {number: signal.signal(number, ask_to_stop) for number in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield received
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
+            window = (float(start), float(stop))
+        except ValueError:
+            window = None
+        if not sep or window is None or not window[0] < window[1]:
+            raise SSPError(f"--window {item!r}: expected START:STOP in s with START < STOP")
+        windows.append(window)
+    return windows
 
 
 def _run(args):
     name = Path(args.ssp).stem
     out = args.out or Path("results") / f"{name}-{args.scheme}"
-    _, _, summary = run_and_write(args.ssp, out, plots=not args.no_plots, stop_time=args.stop_time,
-                                  step=args.step, scheme=args.scheme, ssv=_parse_ssv(args.ssv),
-                                  overrides=_parse_overrides(args.set))
+    _, _, summary = run_and_write(args.ssp, out, plots=not args.no_plots, windows=_parse_windows(args.window),
+                                  stop_time=args.stop_time, step=args.step, scheme=args.scheme,
+                                  ssv=_parse_ssv(args.ssv), overrides=_parse_overrides(args.set))
     print(f"{summary['system']}: {summary['steps_completed']} steps of {summary['step']} s "
           f"({summary['scheme']}) in {summary['wall_time']:.3f} s, "
           f"{summary['real_time_factor']:.1f}x real time -> {out}")
     for axis, entry in summary["tracking_error"].items():
-        print(f"  {axis} error: RMS {entry['rms']:.3e} m, max {entry['max_abs']:.3e} m")
+        unit = AXES[axis]
+        print(f"  {axis} error: RMS {entry['rms']:.3e} {unit}, max {entry['max_abs']:.3e} {unit}")
+        for window, stats in entry["intervals"].items():
+            if stats is not None:
+                print(f"    {window} s: RMS {stats['rms']:.3e} {unit}, max {stats['max_abs']:.3e} {unit}")
+    if "pose_error" in summary:
+        pose = summary["pose_error"]
+        print(f"  pose error, mean norm {pose['mean_norm']:.3e} m-rad (position {pose['position_mean_norm']:.3e} m, "
+              f"orientation {pose['orientation_mean_abs']:.3e} rad)")
     if summary.get("first_saturation_time") is not None:
         print(f"  torque saturation from t = {summary['first_saturation_time']:.3f} s")
     return 0
@@ -222,56 +168,13 @@ def _validate(args):
     return 1 if failures else 0
 
 
-def _demo(args):
-    build_all(BUILD_DIR)
-    runs = {}
-    for controller in ("ncgpc", "ctc"):
-        system = f"paperA_{controller}_circle"
-        result, _, summary = run_and_write(BUILD_DIR / "ssp" / f"{system}.ssp", args.out / system)
-        runs[controller] = (result, summary)
-    print("Paper A, circle reference, nominal plant, 1 ms, ordered scheme")
-    print(f"{'axis':4} {'window s':9} {'NCGPC RMS cm':>13} {'CTC RMS cm':>11} {'paper NCGPC':>12} {'paper CTC':>10}")
-    for (axis, window), (paper_ncgpc, paper_ctc) in PAPER_A.items():
-        ours = [runs[c][1]["tracking_error"][axis]["intervals"][window]["rms"] * 100 for c in ("ncgpc", "ctc")]
-        print(f"{axis:4} {window:9} {ours[0]:13.5f} {ours[1]:11.5f} {paper_ncgpc:12.2f} {paper_ctc:10.2f}")
-    for controller in ("ncgpc", "ctc"):
-        t = runs[controller][1].get("first_saturation_time")
-        print(f"{controller.upper():5} torque saturation from t = {t if t is None else round(t, 3)} s")
-    _comparison_plot(args.out / "comparison.png", {c.upper(): r for c, (r, _) in runs.items()})
-    print(f"plots and results in {args.out}")
-    return 0
-
-
-def _comparison_plot(path, results):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    for label, result in results.items():
-        axes[0].plot(result["plant.x"], result["plant.y"], lw=1, label=label)
-        for ax, axis in zip(axes[1:], ("x", "y")):
-            ax.plot(result["time"], (result[f"trajectory.{axis}_ref"] - result[f"plant.{axis}"]) * 100,
-                    lw=1, label=label)
-    first = next(iter(results.values()))
-    axes[0].plot(first["trajectory.x_ref"], first["trajectory.y_ref"], "k--", lw=0.8, label="reference")
-    axes[0].set(xlabel="x (m)", ylabel="y (m)", title="Path", aspect="equal")
-    for ax, axis in zip(axes[1:], ("x", "y")):
-        ax.set(xlabel="time (s)", ylabel=f"{axis} error (cm)", title=f"{axis} tracking error")
-    for ax in axes:
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 # name -> (help, add_arguments(parser), run(args) -> exit code); a command in a module of its own
 # adds one line here.
 COMMANDS = {
     "build": ("build every FMU and SSP", _build_arguments, _build),
     "run": ("co-simulate an SSP", _run_arguments, _run),
     "validate": ("validate FMUs and SSPs (exit 0 only if all are valid)", _validate_arguments, _validate),
-    "demo": ("build, run NCGPC and CTC on paper A's circle, compare", _demo_arguments, _demo),
+    "demo": DEMO,
     "catalogue": ("print (or --update README.md with) the catalogue of FMUs and systems",
                   _catalogue_arguments, _catalogue),
     "tune-pid": TUNE_PID,

@@ -113,17 +113,8 @@ def catalogue_markdown(fmus, ssds):
     lines = ["| FMU | description | inputs | outputs | parameters |", "|---|---|---|---|---|"]
     for name in sorted(fmus):
         md = read_model_description(str(fmus[name]))
-
-        def names(causality):
-            groups = {}                # arrays shown once: tau[1..4]
-            for v in md.modelVariables:
-                if v.causality == causality:
-                    base = v.name.partition("[")[0]
-                    groups.setdefault(base, []).append(v)
-            return ", ".join(
-                f"`{base}`" if len(vs) == 1 and "[" not in vs[0].name else f"`{base}[1..{len(vs)}]`"
-                for base, vs in groups.items()) or "—"
-        lines.append(f"| `{name}` | {md.description} | {names('input')} | {names('output')} | {names('parameter')} |")
+        inputs, outputs, parameters = (_variable_names(md, c) for c in ("input", "output", "parameter"))
+        lines.append(f"| `{name}` | {md.description} | {inputs} | {outputs} | {parameters} |")
     lines += ["", "| system | components (FMU) | default experiment |", "|---|---|---|"]
     for name in sorted(ssds):
         root = etree.parse(str(ssds[name])).getroot()
@@ -133,6 +124,16 @@ def catalogue_markdown(fmus, ssds):
         span = f"{experiment.get('startTime')}–{experiment.get('stopTime')} s" if experiment is not None else "—"
         lines.append(f"| `{name}` | {parts} | {span} |")
     return "\n".join(lines) + "\n"
+
+
+def _variable_names(md, causality):
+    """The names of ``md``'s variables of one causality, an array once as ``tau[1..4]``."""
+    groups = {}
+    for v in md.modelVariables:
+        if v.causality == causality:
+            groups.setdefault(v.name.partition("[")[0], []).append(v)
+    return ", ".join(f"`{base}`" if len(vs) == 1 and "[" not in vs[0].name else f"`{base}[1..{len(vs)}]`"
+                     for base, vs in groups.items()) or "—"
 
 
 def update_catalogue(readme, catalogue):

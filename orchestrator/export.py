@@ -32,6 +32,7 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
+from orchestrator.build import resolve_ssp
 from orchestrator.master import bound_parameters, check_ssp
 from orchestrator.ssp import SSPError, read_ssd, unpacked
 
@@ -165,8 +166,6 @@ def _arguments(parser):
 
 
 def _run(args):
-    from orchestrator.cli import resolve_ssp    # here, not at the top: cli imports this module
-
     path = export_fmu(resolve_ssp(args.ssp), args.out)
     print(f"fmu {path}")
     return 0

@@ -10,8 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-PAPER_A_INTERVALS = ((0.0, 0.3), (0.5, 0.8))   # s, the windows of paper A's Figures 9-10
-AXES = ("x", "y", "delta")
+AXES = {"x": "m", "y": "m", "delta": "rad"}   # the pose axes a run may track, and their units
 CSV_BLOCK_ROWS = 10_000    # rows formatted and written at a time when a whole result is written
 
 
@@ -46,8 +45,9 @@ class ResultWriter:
     ``metrics.json`` and the plots.
     """
 
-    def __init__(self, out_dir):
+    def __init__(self, out_dir, windows=()):
         self.out_dir = Path(out_dir)
+        self.windows = tuple(windows)
         self.rows = 0
         self._file = None
 
@@ -68,7 +68,7 @@ class ResultWriter:
             self.write(result[self.rows:])
         finally:
             self.close()
-        summary = metrics(result, info)
+        summary = metrics(result, info, self.windows)
         # written aside and renamed: a process killed meanwhile leaves no half-written JSON
         partial = self.out_dir / "metrics.json.partial"
         partial.write_text(json.dumps(summary, indent=2, default=_json_default) + "\n")
@@ -116,7 +116,7 @@ def tracking_errors(result):
     return errors
 
 
-def metrics(result, info, intervals=PAPER_A_INTERVALS):
+def metrics(result: np.ndarray, info: dict, windows=()) -> dict:
     """Summary of a run as plain data (what ``metrics.json`` holds).
 
     Parameters
@@ -125,14 +125,16 @@ def metrics(result, info, intervals=PAPER_A_INTERVALS):
         As returned by :func:`orchestrator.simulate`.
     info : dict
         The run's info (scheme, step, wall time, error).
-    intervals : sequence of (float, float)
-        Time windows (s) for which the error statistics are also given.
+    windows : sequence of (float, float)
+        Time windows (s) over which the error statistics are also given (``tracking_error/<axis>/
+        intervals/<a>-<b>``); none by default.
 
     Returns
     -------
     dict
-        Tracking error RMS and maximum per axis (m) over the run and each window, paper B's eq. (24)
-        average error (m-rad, when x, y and delta are tracked), first time of torque saturation (s,
+        Tracking error RMS and maximum per axis (m, rad) over the run and each window; when x, y and
+        delta are all tracked, the pose error's mean norm (m-rad: position and angle in one norm), with
+        the mean position error norm (m) and mean absolute orientation error (rad) apart; first time of torque saturation (s,
         None if never), slack cables (first time, fraction of samples, which), tension and torque
         ranges, the run's settings.
     """
@@ -157,11 +159,14 @@ def metrics(result, info, intervals=PAPER_A_INTERVALS):
     for axis, error in errors.items():
         entry = _window(error, np.ones(len(error), bool)) or {}
         entry["intervals"] = {f"{a:g}-{b:g}": _window(error, (time >= a - 1e-12) & (time <= b + 1e-12))
-                              for a, b in intervals}
+                              for a, b in windows}
         summary["tracking_error"][axis] = entry
     if len(errors) == len(AXES):
-        # paper B's eq. (24): sum over the samples of ||Q* - Q||_2 over N, position and angle mixed
-        summary["eq24_average_error"] = float(np.mean(np.sqrt(sum(e ** 2 for e in errors.values()))))
+        summary["pose_error"] = {
+            "mean_norm": float(np.mean(np.sqrt(sum(e ** 2 for e in errors.values())))),
+            "position_mean_norm": float(np.mean(np.hypot(errors["x"], errors["y"]))),
+            "orientation_mean_abs": float(np.mean(np.abs(errors["delta"]))),
+        }
     slack = [n for n in result.dtype.names if n.partition(".")[2].startswith("slack[")]
     if slack and len(time):
         flags = np.column_stack([result[n] > 0.5 for n in slack])
@@ -183,12 +188,13 @@ def metrics(result, info, intervals=PAPER_A_INTERVALS):
     return summary
 
 
-def write_outputs(out_dir, result, info, plots=True):
-    """Write ``results.csv``, ``metrics.json`` and (if ``plots``) the PNG plots into ``out_dir``.
+def write_outputs(out_dir, result, info, plots=True, windows=()):
+    """Write ``results.csv``, ``metrics.json`` (with the error statistics over ``windows``, s) and
+    (if ``plots``) the PNG plots into ``out_dir``.
 
     Returns the metrics dictionary.
     """
-    return ResultWriter(out_dir).finish(result, info, plots)
+    return ResultWriter(out_dir, windows).finish(result, info, plots)
 
 
 def _json_default(value):

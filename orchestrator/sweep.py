@@ -9,6 +9,7 @@ A sweep file (TOML) names the systems, the run settings and the swept parameters
     stop_time = 1.0                     # s; also step (s) and scheme, else the SSP's
     samples = 200                       # random samples; without it, the grid of all values
     seed = 1                            # of the random samples
+    windows = [[0.0, 0.3]]              # s: metrics.json's error statistics also over these
 
     [[parameters]]
     name = "horizon"                    # the column of the summary
@@ -43,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.build import resolve_ssp
 from orchestrator.master import SCHEMES, SimulationError, bound_parameters, check_system, load_units, simulate
 from orchestrator.results import write_outputs
 from orchestrator.ssp import SSPError, read_ssd, unpacked
@@ -130,7 +132,7 @@ def load_sweep(path):
     head = data.get("sweep")
     if not isinstance(head, dict):
         fail("[sweep]", "is missing")
-    unknown = set(head) - {"name", "systems", "stop_time", "step", "scheme", "samples", "seed"}
+    unknown = set(head) - {"name", "systems", "stop_time", "step", "scheme", "samples", "seed", "windows"}
     if unknown:
         fail("[sweep]", f"has unknown fields {sorted(unknown)}")
     systems = head.get("systems")
@@ -147,6 +149,9 @@ def load_sweep(path):
         if head["scheme"] not in SCHEMES:
             fail("sweep.scheme", f"= {head['scheme']!r} must be one of {', '.join(SCHEMES)}")
         options["scheme"] = head["scheme"]
+    windows = head.get("windows", [])
+    if not isinstance(windows, list) or not all(_is_window(w) for w in windows):
+        fail("sweep.windows", f"= {windows!r} must be a list of [start, stop] times (s), start < stop")
     samples = head.get("samples")
     if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 1):
         fail("sweep.samples", f"= {samples!r} must be a whole number >= 1")
@@ -161,7 +166,13 @@ def load_sweep(path):
     if len(set(names)) != len(names):
         fail("[[parameters]]", f"repeat names {names}")
     return {"file": str(path), "name": head.get("name", path.stem), "systems": systems, "options": options,
-            "samples": samples, "seed": seed, "parameters": parameters}
+            "windows": [tuple(map(float, w)) for w in windows], "samples": samples, "seed": seed,
+            "parameters": parameters}
+
+
+def _is_window(window):
+    return (isinstance(window, list) and len(window) == 2
+            and all(_finite(t) for t in window) and window[0] < window[1])
 
 
 def _parameter(entry, index, random, fail):
@@ -298,7 +309,7 @@ def run_sweep(sweep, out, resolve, workers=None, scheduler=None):
         plan_file.write_text(json.dumps(recorded, indent=1) + "\n")
 
     run_many([{"id": r["id"], "ssp": r["ssp"], "options": {**sweep["options"], "overrides": r["overrides"]},
-               "files": {"parameters.json": {"sample": r["sample"], "overrides": r["overrides"]}}} for r in runs],
+               "windows": sweep.get("windows", ()), "files": {"parameters.json": {"sample": r["sample"], "overrides": r["overrides"]}}} for r in runs],
              out / "runs", workers, scheduler, sweep["name"], started)
     rows = [summary_row(r, json.loads((out / "runs" / r["id"] / "metrics.json").read_text())) for r in runs]
     _write_summary(out, sweep, rows)
@@ -312,8 +323,9 @@ def run_many(runs, out, workers=None, scheduler=None, description="runs", starte
     ----------
     runs : list of dict
         ``id`` (the folder under ``out``), ``ssp`` (path), ``options`` for
-        :func:`orchestrator.master.simulate`, and optionally ``files``: ``{name: JSON data}`` written
-        beside the outputs.
+        :func:`orchestrator.master.simulate`, and optionally ``windows`` (time windows of the error
+        statistics, s, see :func:`orchestrator.results.metrics`) and ``files``: ``{name: JSON data}``
+        written beside the outputs.
     out : path-like
     workers, scheduler
         As :func:`engine`.
@@ -342,7 +354,7 @@ def run_many(runs, out, workers=None, scheduler=None, description="runs", starte
         tasks = [(*archives[str(r["ssp"])], r["options"], r["id"]) for r in pending]
         for task, (result, info) in as_finished(client, simulate_run, tasks, description):
             run = by_id[task[-1]]
-            write_outputs(out / run["id"], result, info, plots=False)
+            write_outputs(out / run["id"], result, info, plots=False, windows=run.get("windows", ()))
             for name, data in run.get("files", {}).items():
                 (out / run["id"] / name).write_text(json.dumps(data, indent=1) + "\n")
     return len(pending)
@@ -464,8 +476,6 @@ def add_arguments(parser):
 
 
 def command(args):
-    from orchestrator.cli import resolve_ssp
-
     sweep = load_sweep(args.sweep)
     out = args.out or Path("results") / "sweeps" / sweep["name"]
     try:

@@ -1,14 +1,15 @@
-import math
 import os
-import subprocess
 import sys
+import tempfile
 
 import pytest
+from helpers.hostile import unpack
 
-from cdpr.control import ncgpc_gains
 from cdpr.point_mass import point_mass_model
 from cdpr.robot import load_robot
+from orchestrator import master, simulate
 from orchestrator.build import build_all
+from orchestrator.results import metrics
 
 
 @pytest.fixture(scope="session")
@@ -32,18 +33,44 @@ def paper_a_model():
     return point_mass_model(load_robot("paperA"))
 
 
-def ncgpc_as_ctc_gains(horizon):
-    k = ncgpc_gains(horizon, 2)
-    return (k[0], k[0]), (k[1], k[1])
+@pytest.fixture
+def private_tmp(tmp_path, monkeypatch):
+    """A temporary directory of this test's own (``tempfile`` puts new folders there), so that what
+    the readers leave behind is seen, not mixed with other processes' files."""
+    folder = tmp_path / "tmp"
+    folder.mkdir()
+    master._extraction_root()      # the process's folder of unpacked FMUs lives on elsewhere
+    monkeypatch.setattr(tempfile, "tempdir", str(folder))
+    return folder
 
 
-CIRCLE = (0.2165, 8 * math.pi, 0.0, 0.0)
+@pytest.fixture
+def ssp_folder(ncgpc_ssp, tmp_path):
+    """The built NCGPC system unpacked into a folder a test may edit."""
+    return unpack(ncgpc_ssp, tmp_path / "system")
 
 
-def cli(*args, cwd=None):
-    """Run the installed command line as a user would; returns the CompletedProcess."""
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
+@pytest.fixture
+def no_fmu_stepped(monkeypatch):
+    """Fail the test if an FMU is instantiated, let alone stepped."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("an FMU was instantiated although the input was refused")
+    monkeypatch.setattr(master, "FMU2Slave", refuse)
+
+
+@pytest.fixture(scope="session")
+def paper_b_run(built):
+    """``run(system, ssv=(), **options)`` -> ``(result, info, metrics)`` of a built paper B SSP, cached."""
+    cache = {}
+
+    def run(system, ssv=(), **options):
+        key = (system, tuple(ssv), repr(sorted(options.items())))
+        if key not in cache:
+            result, info = simulate(built["ssps"][system], ssv=list(ssv), **options)
+            cache[key] = result, info, metrics(result, info)
+        return cache[key]
+
+    return run
 
 
 _EXIT_STATUS = []

@@ -6,9 +6,8 @@ import zipfile
 
 import numpy as np
 import pytest
+from helpers.commands import cli
 
-from conftest import cli
-from hostile_inputs import no_fmu_stepped  # noqa: F401
 from orchestrator import SimulationError, SSPError, simulate
 from orchestrator.results import read_csv
 

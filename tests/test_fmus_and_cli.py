@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+from helpers.commands import cli
 
-from conftest import cli
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
 
@@ -76,8 +76,9 @@ def test_validate_command_fails_on_a_broken_file(built, tmp_path):
 
 def test_run_command_writes_results_metrics_and_plots(ncgpc_ssp, tmp_path):
     out = tmp_path / "run"
-    run = cli("run", ncgpc_ssp, "--stop-time", "0.8", "--scheme", "jacobi", "--out", out)
+    run = cli("run", ncgpc_ssp, "--stop-time", "0.8", "--scheme", "jacobi", "--window", "0.5:0.8", "--out", out)
     assert run.returncode == 0, run.stderr
+    assert set(json.loads((out / "metrics.json").read_text())["tracking_error"]["x"]["intervals"]) == {"0.5-0.8"}
     result = read_csv(out / "results.csv")
     summary = json.loads((out / "metrics.json").read_text())
     assert len(result) == 801 and result["time"][-1] == pytest.approx(0.8)
@@ -93,6 +94,16 @@ def test_run_command_writes_results_metrics_and_plots(ncgpc_ssp, tmp_path):
     assert summary["first_saturation_time"] == pytest.approx(0.669, abs=0.002)
     for plot in ("path.png", "errors.png", "torques.png", "tensions.png"):
         assert (out / plot).stat().st_size > 10_000, plot
+    line = next(n for n in run.stdout.splitlines() if n.strip().startswith("0.5-0.8 s"))
+    assert f"max {summary['tracking_error']['x']['intervals']['0.5-0.8']['max_abs']:.3e} m" in line
+
+
+@pytest.mark.parametrize("window", ["0.8:0.5", "0.5", "a:b"])
+def test_run_refuses_a_window_that_is_not_start_before_stop(ncgpc_ssp, tmp_path, window):
+    run = cli("run", ncgpc_ssp, "--window", window, "--out", tmp_path / "w")
+    assert run.returncode == 1 and run.stderr.strip() == (
+        f"error: --window {window!r}: expected START:STOP in s with START < STOP")
+    assert not (tmp_path / "w").exists()
 
 
 def test_csv_is_byte_identical_across_runs(ncgpc_ssp, tmp_path):

@@ -9,9 +9,9 @@ import sys
 import zipfile
 
 import pytest
+from helpers.commands import cli
+from helpers.hostile import files_below, forge_sizes, pack, zip_with
 
-from conftest import cli
-from hostile_inputs import files_below, forge_sizes, pack, private_tmp, ssp_folder, zip_with  # noqa: F401
 from orchestrator import SSPError, master, ssp
 from orchestrator.master import check_ssp
 from orchestrator.ssp import MAX_ENTRIES, MAX_UNPACKED_BYTES, extract, unpacked

@@ -15,12 +15,12 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from helpers.hostile import files_below, unpack
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
 from cdpr.robot import RobotError, bundled_robots, load_robot, robot_path
-from hostile_inputs import files_below, unpack
 from orchestrator import SSPError, master
 from orchestrator.master import check_ssp
 from orchestrator.ssp import extract, read_ssd, read_ssv, unpacked

@@ -7,10 +7,10 @@ import zipfile
 
 import pytest
 from fmpy import read_model_description
+from helpers.commands import cli
+from helpers.hostile import LoopbackServer, edit, unpack, zip_with
 from lxml import etree
 
-from conftest import cli
-from hostile_inputs import LoopbackServer, edit, no_fmu_stepped, ssp_folder, unpack, zip_with  # noqa: F401
 from orchestrator import SSPError
 from orchestrator.master import check_ssp
 from orchestrator.ssp import parse_xml, read_ssd, read_ssv

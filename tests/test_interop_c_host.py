@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-
 from interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu
+
 from orchestrator import simulate
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "host.c"

@@ -5,14 +5,22 @@ import functools
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+from helpers.commands import cli
+from interop import (  # noqa: F401
+    START_UP,
+    STOP_TIME,
+    assert_agree,
+    clean_environment,
+    computed_in_initialization_mode,
+    deviations,
+    per_system,
+    run_fmu,
+    runtime_environment,
+)
 
-from conftest import cli
-from interop import (START_UP, STOP_TIME, assert_agree, clean_environment, computed_in_initialization_mode,  # noqa: F401
-                     deviations, per_system, run_fmu, runtime_environment)
 from orchestrator import simulate
 from orchestrator.build import ssp_names
 from orchestrator.export import export_fmu

@@ -4,8 +4,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu, runtime_environment
+
 from orchestrator import simulate
 
 

@@ -9,9 +9,9 @@ import sys
 
 import numpy as np
 import pytest
+from interop import STOP_TIME, assert_agree, computed_in_initialization_mode, per_system  # noqa: F401 (fixture)
 from lxml import etree
 
-from interop import STOP_TIME, assert_agree, computed_in_initialization_mode, per_system  # noqa: F401 (fixture)
 from orchestrator import simulate
 from orchestrator.build import ssp_names
 from orchestrator.ssp import NS

@@ -9,8 +9,14 @@ from scipy.optimize import linprog, lsq_linear, minimize
 
 from cdpr.control import computed_torque_force, error_dynamics_poles, ncgpc_gains
 from cdpr.integrators import rk4_step
-from cdpr.point_mass import (DomainError, acceleration, cable_tensions, derivative,
-                             mass_matrix_and_drift, structure_matrix)
+from cdpr.point_mass import (
+    DomainError,
+    acceleration,
+    cable_tensions,
+    derivative,
+    mass_matrix_and_drift,
+    structure_matrix,
+)
 from cdpr.robot import RobotError, load_robot, robot_path
 from cdpr.tension_distribution import tension_distribution
 from cdpr.trajectory import circle_reference
@@ -127,7 +133,7 @@ def test_tension_distribution_is_the_bounded_minimum_norm_solution(seed):
         assert np.all(np.array(forces) >= 0.01) and np.all(np.array(forces) <= 10.0)
         if feasible:
             qp = minimize(lambda f: f @ f, np.full(4, 5.0), jac=lambda f: 2 * f, method="SLSQP",
-                          bounds=list(zip(lo, hi)), constraints=[{"type": "eq", "fun": lambda f: s @ f - w}],
+                          bounds=list(zip(lo, hi)), constraints=[{"type": "eq", "fun": lambda f, s=s, w=w: s @ f - w}],
                           options={"ftol": 1e-15, "maxiter": 500})
             assert s @ forces == pytest.approx(w, abs=1e-10)
             assert forces == pytest.approx(qp.x, abs=1e-6)

@@ -1,10 +1,10 @@
 """Paper A's closed loop run through the built FMUs and SSPs, as a user runs it."""
 import numpy as np
 import pytest
+from helpers.commands import CIRCLE, ncgpc_as_ctc_gains
 
-from conftest import CIRCLE, ncgpc_as_ctc_gains
 from orchestrator import simulate
-from orchestrator.reference import point_mass_loop
+from orchestrator.analyses.reference_loops import point_mass_loop
 from orchestrator.results import metrics
 
 SATURATION_TIME = 0.669   # s, where the circle's speed first asks for more than 10 N m

@@ -6,8 +6,15 @@ import math
 import pytest
 
 from cdpr.carriage import carriage_model, elastic_derivative, pretensioned_joint_angles
-from cdpr.carriage_split import (cable_state, carriage_coefficients, carriage_step, force_rates,
-                                 plant_derivative, plant_step, split_plant)
+from cdpr.carriage_split import (
+    cable_state,
+    carriage_coefficients,
+    carriage_step,
+    force_rates,
+    plant_derivative,
+    plant_step,
+    split_plant,
+)
 from cdpr.integrators import rk4_step
 from cdpr.pid_offset import filter_rates, integrate, pid_torques, preloaded_integrals
 from cdpr.pid_tuning import motor_for_gains, open_loop_margins, pid_gains, printed_eq23_kd

@@ -6,23 +6,22 @@ import math
 
 import numpy as np
 import pytest
+from helpers.commands import cli
 
 from cdpr.carriage import carriage_model
 from cdpr.robot import load_robot
 from cdpr.statics import StaticsError, static_equilibrium
 from cdpr.trajectory_generation import plan_trajectory
-from conftest import cli
-from conftest_paperB import paper_b_run, write_ssv  # noqa: F401 (fixture)
 from orchestrator import simulate
+from orchestrator.analyses.reference_loops import carriage_loop
+from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.master import SimulationError
-from orchestrator.paperB_cases import CASES, VIBRATION_MOVE, VIBRATION_TENSION_MAX, radians, start_parameters
-from orchestrator.reference import carriage_loop
-from orchestrator.vibration import spectral_peaks
+from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, VIBRATION_TENSION_MAX, radians, start_parameters
+from orchestrator.studies.paper_b import write_parameter_set as write_ssv
+from orchestrator.studies.published import PAPER_B_CASES_EA
 
-# eq. (24) average errors (m-rad): the paper's, and ours with the waypoints and durations of
-# orchestrator/paperB_cases.py (recorded in docs/paperB_results.md)
-PAPER_EA = {"case1": 1.45e-4, "case2": 4.02e-4, "case3": 2.17e-4, "case4": 3.87e-4, "case5": 1.98e-4,
-            "case6": 4.81e-4}
+# eq. (24) average errors (m-rad), ours with the waypoints and durations of
+# orchestrator/studies/paper_b.py (recorded in docs/paperB_results.md)
 OURS_EA = {"case1": 2.887e-3, "case2": 6.419e-3, "case3": 6.574e-3, "case4": 5.864e-3, "case5": 6.149e-3,
            "case6": 6.589e-3}
 SPLIT_TOLERANCE = {"plant.x": 1e-6, "plant.y": 1e-6, "plant.delta": 1e-5, "carriages.x_lc": 1e-6,
@@ -77,8 +76,8 @@ def test_carriage_split_matches_the_monolithic_loop_and_stays_stable(paper_b_run
 @pytest.mark.parametrize("case", ["case1", "case2", "case3", "case4", "case5", "case6"])
 def test_cases_average_error_beside_the_papers_and_tensions_inside_the_range(paper_b_run, case):
     result, _, summary = paper_b_run(f"paperB_{case}")
-    assert summary["eq24_average_error"] == pytest.approx(OURS_EA[case], rel=0.01)
-    assert summary["eq24_average_error"] > 10 * PAPER_EA[case]        # we do not reproduce the paper's
+    assert summary["pose_error"]["mean_norm"] == pytest.approx(OURS_EA[case], rel=0.01)
+    assert summary["pose_error"]["mean_norm"] > 10 * PAPER_B_CASES_EA[case][1]        # we do not reproduce the paper's
     assert 10.0 <= summary["tension"]["min"] and summary["tension"]["max"] <= 100.0
     assert summary["slack"]["first_time"] is None
     final = {axis: result[f"trajectory.{axis}_ref"][-1] for axis in ("x", "y", "delta")}
@@ -103,7 +102,7 @@ def test_cases_iv_to_vi_run_near_the_limits_of_the_computed_wfw(robot, case):
 
 def test_conventional_scheme_runs_case_ii_and_refuses_case_i(paper_b_run, tmp_path):
     _, _, summary = paper_b_run("paperB_conventional_case2")
-    assert summary["eq24_average_error"] == pytest.approx(1.455e-2, rel=0.01)
+    assert summary["pose_error"]["mean_norm"] == pytest.approx(1.455e-2, rel=0.01)
     assert 10.0 <= summary["tension"]["min"] and summary["tension"]["max"] <= 100.0
     # Case I on fixed anchors: with T_1 = 50 N the end pose needs T_3 = 105 N
     conventional = write_ssv(tmp_path / "conventional.ssv", {"trajectory.scheme": "conventional"})
@@ -162,7 +161,7 @@ def test_without_the_offset_the_cables_go_slack_and_runs_report_it(paper_b_run, 
                     "--no-plots", "--out", out)
     assert completed.returncode == 0, completed.stderr
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["slack"]["first_time"] == pytest.approx(0.003) and metrics["eq24_average_error"] > 0.0
+    assert metrics["slack"]["first_time"] == pytest.approx(0.003) and metrics["pose_error"]["mean_norm"] > 0.0
 
 
 def test_carriage_driven_past_its_guide_limit_stops_the_run_naming_it(built):
@@ -200,7 +199,7 @@ def test_derivative_filter_and_torque_clamp_act_in_the_controller_fmu(paper_b_ru
     filtered, _, filtered_summary = paper_b_run("paperB_case1", stop_time=2.0, overrides={"controller.T_f": 0.005})
     lag = np.max(np.abs(filtered["controller.tau[1]"] - plain["controller.tau[1]"]))
     assert 1e-5 < lag < 1e-3            # the derivative term is small: K_d times the rate error
-    assert filtered_summary["eq24_average_error"] == pytest.approx(plain_summary["eq24_average_error"], rel=0.1)
+    assert filtered_summary["pose_error"]["mean_norm"] == pytest.approx(plain_summary["pose_error"]["mean_norm"], rel=0.1)
     # the upper cables' static tension rises past 2.1 N m / 0.04 m = 52.5 N along Case I: clamped there,
     # the torque saturates from then on, the flag says when, and the end-effector sags below its path
     clamped, _, summary = paper_b_run("paperB_case1", stop_time=2.0, overrides={"controller.tau_max": 2.1})

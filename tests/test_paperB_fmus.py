@@ -1,11 +1,11 @@
 """Paper B's FMUs as built: their model descriptions, their saved and restored state, and the SSP
-sources, which must be what orchestrator.paperB_cases writes."""
+sources, which must be what orchestrator.studies.paper_b writes."""
 import pytest
 from fmpy import read_model_description
-
-from orchestrator.paperB_cases import rendered, sources
-from ssp import SOURCES
 from test_fmu_state import test_state_restores_exactly_and_survives_serialization as restores_exactly
+
+from orchestrator.studies.paper_b import rendered, sources
+from ssp import SOURCES
 
 PAPER_B_FMUS = ("CarriageCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset")
 
@@ -14,7 +14,7 @@ def test_ssp_sources_are_what_paperB_cases_writes():
     files, infeasible = sources()
     for relative, (root, comment) in files.items():
         assert (SOURCES / relative).read_bytes() == rendered(root, comment), \
-            f"{relative} is stale: run `python -m orchestrator.paperB_cases`"
+            f"{relative} is stale: run `python -m orchestrator.studies.paper_b`"
     shipped = {p.relative_to(SOURCES).as_posix() for p in SOURCES.glob("**/paperB_*.ss?")}
     assert shipped == set(files)
     assert set(infeasible) == {"case1", "case3", "case4", "case5", "case6"}     # on the conventional scheme

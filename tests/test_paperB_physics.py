@@ -12,9 +12,20 @@ import pytest
 from scipy.optimize import brentq
 
 from cdpr.carriage import (
-    DomainError, cable_geometry, cable_lengths, carriage_model, elastic_derivative, elastic_tensions,
-    joint_angles, length_hessians, length_jacobian, pretensioned_joint_angles, rigid_derivative,
-    rigid_tensions, structure_matrices)
+    DomainError,
+    cable_geometry,
+    cable_lengths,
+    carriage_model,
+    elastic_derivative,
+    elastic_tensions,
+    joint_angles,
+    length_hessians,
+    length_jacobian,
+    pretensioned_joint_angles,
+    rigid_derivative,
+    rigid_tensions,
+    structure_matrices,
+)
 from cdpr.integrators import rk4_step
 from cdpr.pid_tuning import open_loop_margins, pid_gains
 from cdpr.robot import RobotError, load_robot, robot_path

@@ -6,10 +6,10 @@ import re
 
 import numpy as np
 import pytest
+from helpers.commands import cli
 
-from conftest import cli
-from orchestrator.report import lookup
 from orchestrator.results import read_csv
+from orchestrator.studies.report import lookup
 
 
 @pytest.fixture(scope="module")

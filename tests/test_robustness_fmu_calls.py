@@ -6,7 +6,7 @@ What pythonfmu 0.7 can report: a Python exception in any call becomes fmi2Fatal,
 returning False becomes fmi2Discard; fmi2Error is never returned. So a refused doStep is a discard
 and any other refused call is fatal, each with the reason our base logged first.
 
-The calls run in a process of their own (tests/fmu_call_host.py): a crash there fails the test, not
+The calls run in a process of their own (tests/helpers/fmu_call_host.py): a crash there fails the test, not
 the session. fmus/base.py refuses doStep before initialization, non-finite Real values and fixed
 parameters set after initialization, each with its reason logged.
 """
@@ -21,7 +21,7 @@ import pytest
 
 from fmus.build import COMPONENTS
 
-HOST = Path(__file__).with_name("fmu_call_host.py")
+HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
 REFUSE_NON_FINITE_INPUTS = {"NCGPC", "CTC"}    # whose evaluate() checks its inputs
 
 

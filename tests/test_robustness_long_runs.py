@@ -12,7 +12,7 @@ import pytest
 
 from orchestrator.results import read_csv
 
-HOST = Path(__file__).with_name("long_run_host.py")
+HOST = Path(__file__).parent / "helpers" / "long_run_host.py"
 PAPER_A = ("paperA_ncgpc_circle", "paperA_ctc_circle")
 FLAT_KB = 2048          # growth of resident memory allowed from 10 s to 100 s simulated
 KB_PER_RUN = 4          # growth allowed per run over runs 100 to 1000 (4 MB in all)

@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 import pytest
+from helpers.commands import cli
 
-from conftest import cli
 from orchestrator import simulate
 from orchestrator.results import read_csv
 from orchestrator.sweep import SweepError, load_sweep, run_sweep, samples, statistics

@@ -8,16 +8,22 @@ import math
 
 import numpy as np
 import pytest
+from helpers.commands import cli
 from scipy.optimize import brentq
 
 from cdpr.carriage import carriage_model, length_jacobian, structure_matrices
 from cdpr.robot import RobotError, load_robot, robot_path
 from cdpr.statics import StaticsError, static_equilibrium
 from cdpr.workspace import (
-    default_tension_bounds, grid_axes, inside_frame, workspace_area, workspace_bounds, wrench_feasible,
-    wrench_feasible_grid)
-from conftest import cli
-from orchestrator.workspace_cli import FIGURE_3_ORIENTATIONS, compute_workspace
+    default_tension_bounds,
+    grid_axes,
+    inside_frame,
+    workspace_area,
+    workspace_bounds,
+    wrench_feasible,
+    wrench_feasible_grid,
+)
+from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace
 
 PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
 

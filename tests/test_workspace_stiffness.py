@@ -8,8 +8,13 @@ from scipy.optimize import fsolve
 from cdpr.carriage import cable_lengths, carriage_model, length_jacobian, structure_matrices
 from cdpr.robot import load_robot
 from cdpr.stiffness import (
-    cable_stiffness, carriage_stiffness_matrix, directional_stiffness, pott_equilibrium, reduced_stiffness,
-    x_stiffness_map)
+    cable_stiffness,
+    carriage_stiffness_matrix,
+    directional_stiffness,
+    pott_equilibrium,
+    reduced_stiffness,
+    x_stiffness_map,
+)
 from cdpr.tension_solvers import solve_tensions
 from cdpr.workspace import grid_axes, workspace_bounds
 
@@ -62,7 +67,7 @@ def test_free_carriages_give_the_schur_complement():
         pushed = []
         for sign in (1.0, -1.0):
             pose = np.asarray(q0[:3]) + sign * h * e
-            carriages = fsolve(lambda c: force((*pose, *c))[3:], q0[3:], xtol=1e-12)
+            carriages = fsolve(lambda c, pose=pose: force((*pose, *c))[3:], q0[3:], xtol=1e-12)
             pushed.append(force((*pose, *carriages))[:3])
         columns.append(-(pushed[0] - pushed[1]) / (2 * h))
     assert np.allclose(reduced, np.array(columns).T, rtol=1e-5, atol=1e-5 * np.abs(reduced).max())

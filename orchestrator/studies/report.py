@@ -1,5 +1,5 @@
 """``cdpr-cosim reproduce``: every scenario of both papers that exists, run, and a report that puts each
-number the papers give (``PAPERS.md``) beside ours, re-makes their figures, and says plainly what we
+number the papers give (``docs/papers.md``, :mod:`orchestrator.studies.published`) beside ours, re-makes their figures, and says plainly what we
 cannot reproduce and why. Written as ``report.md`` and ``report.html`` (same content, figures as PNG).
 
 Every number in the report's tables comes from a file in the report folder, which its ``source``
@@ -17,23 +17,40 @@ from pathlib import Path
 
 import numpy as np
 
-from cdpr.carriage import carriage_model
 from cdpr.control import ncgpc_gains
 from cdpr.pid_tuning import pid_gains
 from cdpr.robot import load_robot
 from cdpr.stiffness import x_stiffness_map
 from cdpr.workspace import grid_axes, workspace_bounds
+from orchestrator.analyses.vibration import spectral_peaks
+from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace, plot_workspaces
 from orchestrator.build import build_all
 from orchestrator.results import read_csv
+from orchestrator.studies.paper_b import VIBRATION_MOVE, VIBRATION_TENSION_MAX, start_parameters
+from orchestrator.studies.published import (
+    PAPER_A_CTC_GAP,
+    PAPER_A_ERROR_AT_4S_CM,
+    PAPER_A_ERROR_RANGE_CM,
+    PAPER_A_NCGPC_MAX_ERROR_CM,
+    PAPER_A_NCGPC_WORST_TIME_S,
+    PAPER_A_RMS_CM,
+    PAPER_A_TABLE4_CM,
+    PAPER_A_TABLE4_NCGPC_BETTER_PERCENT,
+    PAPER_A_TENSIONS,
+    PAPER_A_TORQUE_RANGE_NM,
+    PAPER_A_WINDOWS,
+    PAPER_B_CASES_EA,
+    PAPER_B_KD,
+    PAPER_B_KP,
+    PAPER_B_PROTOTYPE_MAX_ERROR_MM,
+    PAPER_B_TENSION_BOUNDS_N,
+    PAPER_B_VIBRATION_TREND,
+)
 from orchestrator.sweep import add_engine_arguments, load_sweep, run_many, run_sweep, statistics
-from orchestrator.workspace_cli import FIGURE_3_ORIENTATIONS, compute_workspace, plot_workspaces
 
 SWEEPS = Path(__file__).parent.parent / "sweeps"
 HORIZONS = (0.005, 0.01, 0.02, 0.05)     # s, NCGPC prediction horizons of the Figures 5-6 runs
 TABLE_4 = ("Lb-5", "Lb+10")
-PAPER_B_CASES = {"case1": ("I", 1.45e-4), "case2": ("II", 4.02e-4), "case3": ("III", 2.17e-4),
-                 "case4": ("IV", 3.87e-4), "case5": ("V", 1.98e-4), "case6": ("VI", 4.81e-4)}
-PAPER_B_PROTOTYPE = {50: 16.0, 85: 0.5}        # mm, maximum error of Figures 15-16
 VIBRATION_OFFSETS = (50.0, 100.0, 150.0, 200.0)   # N, T_o* of the Figure 8 runs
 PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
 WORKSPACE_RESOLUTION = 0.025   # m
@@ -140,7 +157,7 @@ def paper_a_runs(ssps):
     k0, k1, _ = ncgpc_gains(0.01, 2)
     runs.append({"id": "A/ctc_matched", "ssp": ctc, "options": {"overrides": {
         "controller.Kp[1]": k0, "controller.Kp[2]": k0, "controller.Kd[1]": k1, "controller.Kd[2]": k1}}})
-    return runs
+    return [{**run, "windows": PAPER_A_WINDOWS} for run in runs]
 
 
 def _errors(folder, run, start=0.0, stop=math.inf):
@@ -153,23 +170,23 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
     folder = report.folder
     report.heading("Paper A: NCGPC against CTC on the point mass (Inel et al. 2021)")
     report.paragraph("Runs: 1 ms, ordered scheme, 0-1 s of the accelerating circle (eq. 37); anchors at the "
-                     "corners of the 0.65 m square (PAPERS.md's reading); our CTC gains Kp = 1000 1/s^2, "
+                     "corners of the 0.65 m square (docs/papers.md, our reading of Table 3); our CTC gains Kp = 1000 1/s^2, "
                      "Kd = 60 1/s (the paper's are not given). Errors are reference minus measured; RMS is the "
                      "paper's 'least-squares average'.")
     nominal = "runs/A/ncgpc/metrics.json"
     when = _errors(folder, "A/ncgpc", 0.0, 0.3)
     worst = {a: float(when[0][np.argmax(np.abs(e))]) for a, e in when[1].items()}
     rows = [
-        ("NCGPC T = 0.01 s: max x error 0-0.3 s (cm)", "< 0.6", f"{nominal}: tracking_error/x/intervals/0-0.3/max_abs x 100",
+        ("NCGPC T = 0.01 s: max x error 0-0.3 s (cm)", PAPER_A_NCGPC_MAX_ERROR_CM["x"], f"{nominal}: tracking_error/x/intervals/0-0.3/max_abs x 100",
          "a computed-torque law on an exact model at 1 ms leaves only the hold error"),
-        ("NCGPC T = 0.01 s: max y error 0-0.3 s (cm)", "< 0.9", f"{nominal}: tracking_error/y/intervals/0-0.3/max_abs x 100", ""),
-        ("time of the largest x error in 0-0.3 s (s)", "0.015", (worst["x"], "computed from runs/A/ncgpc/results.csv"),
+        ("NCGPC T = 0.01 s: max y error 0-0.3 s (cm)", PAPER_A_NCGPC_MAX_ERROR_CM["y"], f"{nominal}: tracking_error/y/intervals/0-0.3/max_abs x 100", ""),
+        ("time of the largest x error in 0-0.3 s (s)", PAPER_A_NCGPC_WORST_TIME_S, (worst["x"], "computed from runs/A/ncgpc/results.csv"),
          "ours grows with the reference's speed"),
-        ("torque, smallest (N m)", "0.01 (limit)", f"{nominal}: torque/min", ""),
-        ("torque, largest (N m)", "10 (limit)", f"{nominal}: torque/max", ""),
+        ("torque, smallest (N m)", PAPER_A_TORQUE_RANGE_NM[0], f"{nominal}: torque/min", ""),
+        ("torque, largest (N m)", PAPER_A_TORQUE_RANGE_NM[1], f"{nominal}: torque/max", ""),
         ("torque saturation from (s)", "not given", f"{nominal}: first_saturation_time",
          "the circle's speed grows as 8 pi t; J/r^2 = 8 kg per cable dwarfs the 10 g mass"),
-        ("tension, smallest (N)", "positive, slightly negative in the transient", f"{nominal}: tension/min",
+        ("tension, smallest (N)", PAPER_A_TENSIONS, f"{nominal}: tension/min",
          "over 0-1 s, saturation included; before it the rigid cable is asked to push (to about -20 N) "
          "once the torques hold the slack side at 0.01 N m"),
         ("tension, largest (N)", "not given", f"{nominal}: tension/max", ""),
@@ -184,25 +201,23 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
     report.figure(_plot_paper_a_horizons(folder), "Figures 5-6 re-made: NCGPC tracking error for several horizons")
     report.figure(_plot_paper_a_loop(folder), "Figures 7-8 re-made: NCGPC (T = 0.01 s) path, torques and tensions")
 
-    from orchestrator.cli import PAPER_A      # the paper's RMS errors, Figures 9-10 (the CLI imports us)
-
     rows = []
-    for (axis, window), (paper_ncgpc, paper_ctc) in PAPER_A.items():
+    for (axis, window), (paper_ncgpc, paper_ctc) in PAPER_A_RMS_CM.items():
         for name, run, paper in (("NCGPC", "ncgpc", paper_ncgpc), ("CTC", "ctc", paper_ctc)):
             rows.append((f"{name}: RMS {axis} error {window} s (cm)", f"{paper:g}",
                          f"runs/A/{run}/metrics.json: tracking_error/{axis}/intervals/{window}/rms x 100",
                          "saturated from 0.67 s" if window == "0.5-0.8" else ""))
-    for name, run, paper in (("NCGPC", "ncgpc", "+0.2 ... +0.4"), ("CTC", "ctc", "-1.3 ... +0.8")):
+    for name, run in (("NCGPC", "ncgpc"), ("CTC", "ctc")):
         _, errors, _ = _errors(folder, f"A/{run}", 0.0, 0.8)
         low, high = min(e.min() for e in errors.values()) * 100, max(e.max() for e in errors.values()) * 100
-        rows.append((f"{name}: error range 0-0.8 s, x and y (cm), lowest", paper.split(" ... ")[0],
+        rows.append((f"{name}: error range 0-0.8 s, x and y (cm), lowest", PAPER_A_ERROR_RANGE_CM[name][0],
                      (low, f"computed from runs/A/{run}/results.csv"), "set by the torque limit from 0.67 s on"))
-        rows.append((f"{name}: error range 0-0.8 s, x and y (cm), highest", paper.split(" ... ")[1],
+        rows.append((f"{name}: error range 0-0.8 s, x and y (cm), highest", PAPER_A_ERROR_RANGE_CM[name][1],
                      (high, f"computed from runs/A/{run}/results.csv"), ""))
     _, ncgpc_errors, ncgpc = _errors(folder, "A/ncgpc")
     _, _, matched = _errors(folder, "A/ctc_matched")
     same = max(float(np.max(np.abs(ncgpc[f"plant.{a}"] - matched[f"plant.{a}"]))) for a in ("x", "y"))
-    rows.append(("largest difference NCGPC vs CTC with NCGPC's gains (m)", "(CTC worse by ~90 %)",
+    rows.append(("largest difference NCGPC vs CTC with NCGPC's gains (m)", PAPER_A_CTC_GAP,
                  (same, "computed from runs/A/ncgpc and runs/A/ctc_matched results.csv"),
                  "the same law: the paper's gap is its CTC gains"))
     report.heading("Phase 2: NCGPC against CTC (Figures 9-10)", 3)
@@ -212,7 +227,8 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
 
     rows = []
     for plant in TABLE_4:
-        for name, run, paper_dev, paper_y in (("NCGPC", "ncgpc", "0.03-0.05", "0.13"), ("CTC", "ctc", "0.03-1", "0.94")):
+        for name, run in (("NCGPC", "ncgpc"), ("CTC", "ctc")):
+            paper_dev, paper_y = PAPER_A_TABLE4_CM[name]
             time, _, uncertain = _errors(folder, f"A/{run}_{plant}", 0.0, 0.3)
             _, _, base = _errors(folder, f"A/{run}", 0.0, 0.3)
             window = base["time"] <= 0.3 + 1e-12
@@ -227,10 +243,11 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
         for axis in ("x", "y"):
             ours = [lookup(folder, f"runs/A/{c}_{plant}/metrics.json: tracking_error/{axis}/intervals/0-0.3/rms")
                     for c in ("ncgpc", "ctc")]
-            rows.append((f"Table 4 {plant}: NCGPC better than CTC, RMS {axis} 0-0.3 s (%)", "about 90",
+            rows.append((f"Table 4 {plant}: NCGPC better than CTC, RMS {axis} 0-0.3 s (%)",
+                         PAPER_A_TABLE4_NCGPC_BETTER_PERCENT,
                          (100 * (1 - ours[0] / ours[1]), f"computed from runs/A/ncgpc_{plant} and runs/A/ctc_{plant} metrics.json"),
                          "NCGPC's gains are higher"))
-    rows.append(("x error at t = 4 s (cm), NCGPC / CTC", "-0.23 / 1.16", (None, "not run"),
+    rows.append(("x error at t = 4 s (cm), NCGPC / CTC", PAPER_A_ERROR_AT_4S_CM, (None, "not run"),
                  "cannot be reproduced: the reference moves at 22 m/s at t = 4 s, far past the torque limit"))
     report.heading("Phase 3: the Table 4 uncertainties (Figures 11-14)", 3)
     report.numbers(rows)
@@ -330,13 +347,11 @@ def paper_b_runs(ssps):
     """Cases I-VI, the prototype's move with T* = 50 and 85 N, and Figure 8's fast move for several T_o*,
     for the paper B systems that exist."""
     runs = [{"id": f"B/{case}", "ssp": ssps[f"paperB_{case}"], "options": {}}
-            for case in PAPER_B_CASES if f"paperB_{case}" in ssps]
+            for case in PAPER_B_CASES_EA if f"paperB_{case}" in ssps]
     if "paperB_prototype_horizontal" in ssps:
         runs += [{"id": f"B/prototype_T{offset}", "ssp": ssps["paperB_prototype_horizontal"],
-                  "options": {"ssv": [f"resources/paperB_prototype_T{offset}.ssv"]}} for offset in PAPER_B_PROTOTYPE]
+                  "options": {"ssv": [f"resources/paperB_prototype_T{offset}.ssv"]}} for offset in PAPER_B_PROTOTYPE_MAX_ERROR_MM]
     if "paperB_vibration" in ssps:
-        from orchestrator.paperB_cases import VIBRATION_MOVE, VIBRATION_TENSION_MAX, start_parameters
-
         robot = load_robot("paperB")
         runs += [{"id": f"B/vibration_T{offset:g}", "ssp": ssps["paperB_vibration"], "options": {
             "overrides": start_parameters(robot, VIBRATION_MOVE, offset, VIBRATION_TENSION_MAX)}}
@@ -356,8 +371,8 @@ def paper_b_section(report, runs, workers, scheduler):
     kp, kd = pid_gains(winches["inertia"][0], winches["damping"][0], 40.0, math.radians(60.0), 0.55)
     report.heading("Tuning (Section 4.4, Table 1)", 3)
     report.numbers([
-        ("K_p from eq. 21, G(s) = 1/(J s^2 + b_m s) (N m/rad)", "0.6357", (kp, "cdpr.pid_tuning.pid_gains"), ""),
-        ("K_d from eq. 22 (N m s/rad)", "0.0121", (kd, "cdpr.pid_tuning.pid_gains"),
+        ("K_p from eq. 21, G(s) = 1/(J s^2 + b_m s) (N m/rad)", f"{PAPER_B_KP:g}", (kp, "cdpr.pid_tuning.pid_gains"), ""),
+        ("K_d from eq. 22 (N m s/rad)", f"{PAPER_B_KD:g}", (kd, "cdpr.pid_tuning.pid_gains"),
          "close, not exact: the paper's G may hold more than the motor"),
     ])
 
@@ -424,15 +439,16 @@ def paper_b_section(report, runs, workers, scheduler):
     run_many(runs, folder / "runs", workers, scheduler, "paper B")
     ran = {r["id"] for r in runs}
     rows = []
-    for case, (roman, paper) in PAPER_B_CASES.items():
+    low, high = PAPER_B_TENSION_BOUNDS_N
+    for case, (roman, paper) in PAPER_B_CASES_EA.items():
         if f"B/{case}" not in ran:
             continue
         source = f"runs/B/{case}/metrics.json"
-        rows.append((f"Case {roman}: e_a, eq. 24 (m-rad)", f"{paper:g}", f"{source}: eq24_average_error",
+        rows.append((f"Case {roman}: e_a, eq. 24 (m-rad)", f"{paper:g}", f"{source}: pose_error/mean_norm",
                      "not reproduced, see below"))
-        rows.append((f"Case {roman}: tensions, lowest (N)", ">= 10", f"{source}: tension/min", ""))
-        rows.append((f"Case {roman}: tensions, highest (N)", "<= 100", f"{source}: tension/max", ""))
-    for offset, paper in PAPER_B_PROTOTYPE.items():
+        rows.append((f"Case {roman}: tensions, lowest (N)", f">= {low:g}", f"{source}: tension/min", ""))
+        rows.append((f"Case {roman}: tensions, highest (N)", f"<= {high:g}", f"{source}: tension/max", ""))
+    for offset, paper in PAPER_B_PROTOTYPE_MAX_ERROR_MM.items():
         if f"B/prototype_T{offset}" in ran:
             rows.append((f"prototype, T* = {offset} N: max x error (mm)", f"about {paper:g}",
                          f"runs/B/prototype_T{offset}/metrics.json: tracking_error/x/max_abs x 1000",
@@ -441,23 +457,20 @@ def paper_b_section(report, runs, workers, scheduler):
     report.numbers(rows)
     vibration = [o for o in VIBRATION_OFFSETS if f"B/vibration_T{o:g}" in ran]
     if vibration:
-        from orchestrator.paperB_cases import VIBRATION_MOVE
-        from orchestrator.vibration import spectral_peaks
-
         rows = []
         for offset in vibration:
             result = read_csv(folder / "runs" / "B" / f"vibration_T{offset:g}" / "results.csv")
             (frequency, amplitude), = spectral_peaks(result["time"], result["plant.x"], VIBRATION_MOVE.durations[0],
                                                      band=(3.0, 20.0), count=1)
             where = f"computed from runs/B/vibration_T{offset:g}/results.csv"
-            rows.append((f"T_o* = {offset:g} N: sway frequency (Hz)", "rises with T*", (frequency, where), ""))
-            rows.append((f"T_o* = {offset:g} N: sway amplitude (mm)", "falls with T*", (amplitude * 1000, where), ""))
+            rows.append((f"T_o* = {offset:g} N: sway frequency (Hz)", PAPER_B_VIBRATION_TREND[0], (frequency, where), ""))
+            rows.append((f"T_o* = {offset:g} N: sway amplitude (mm)", PAPER_B_VIBRATION_TREND[1], (amplitude * 1000, where), ""))
         report.heading("Vibration against T_o* (Section 4.3, Figure 8)", 3)
         report.numbers(rows)
     report.figure(_plot_paper_b_cases(folder, sorted(ran)), "Cases I-VI, prototype and Figure 8 runs: tracking errors")
     report.paragraph("What we cannot reproduce, and why. (1) The cases' average errors e_a: ours are one to two "
                      "orders larger. The paper gives neither the durations nor the waypoints of Cases IV-VI "
-                     "(ours: orchestrator/paperB_cases.py), and our model keeps what a joint-space PID cannot "
+                     "(ours: orchestrator/studies/paper_b.py), and our model keeps what a joint-space PID cannot "
                      "see: elastic cables and passive carriages whose sway no motor controls. (2) The "
                      "prototype: the paper measured a 97 % lower error with T* = 85 N; on our model of it the "
                      "higher offset lowers the error a few per cent, and the prototype's friction, cables and "

@@ -1,4 +1,4 @@
-"""Paper B beside our runs: ``python -m orchestrator.paperB_report [--out docs]`` builds everything,
+"""Paper B beside our runs: ``python -m orchestrator.studies.paper_b_page [--out docs]`` builds everything,
 runs every paper B system and writes ``paperB_results.md`` with its figures into ``--out``.
 
 Each number in the page comes from a run of the built ``.ssp`` files through :func:`orchestrator.simulate`
@@ -17,15 +17,21 @@ from cdpr.robot import load_robot
 from cdpr.statics import StaticsError, static_equilibrium
 from cdpr.trajectory_generation import plan_trajectory
 from orchestrator import simulate
+from orchestrator.analyses.reference_loops import carriage_loop
+from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.build import build_all
-from orchestrator.paperB_cases import (CASES, VIBRATION_MOVE, VIBRATION_TENSION_MAX, radians, sources,
-                                       start_parameters, write_parameter_set)
-from orchestrator.reference import carriage_loop
 from orchestrator.results import metrics
-from orchestrator.vibration import spectral_peaks
+from orchestrator.studies.paper_b import (
+    CASES,
+    VIBRATION_MOVE,
+    VIBRATION_TENSION_MAX,
+    radians,
+    sources,
+    start_parameters,
+    write_parameter_set,
+)
+from orchestrator.studies.published import PAPER_B_CASES_EA, PAPER_B_PROTOTYPE_MAX_ERROR_MM
 
-PAPER_EA = {"case1": 1.45e-4, "case2": 4.02e-4, "case3": 2.17e-4, "case4": 3.87e-4, "case5": 1.98e-4,
-            "case6": 4.81e-4}
 OFFSETS = (50.0, 100.0, 150.0, 200.0)
 WFW_ORIENTATIONS = {"case4": 0.0, "case5": -5.0, "case6": 9.0}
 
@@ -49,11 +55,11 @@ def cases_table(ssps, cold):
                 continue
             result, info = simulate(ssps[system])
             summary = metrics(result, info)
-            cold_ea = metrics(*simulate(ssps[system], ssv=[cold]))["eq24_average_error"]
+            cold_ea = metrics(*simulate(ssps[system], ssv=[cold]))["pose_error"]["mean_norm"]
             waypoints = " -> ".join(f"({x:g}, {y:g}, {d:g})" for x, y, d in case.waypoints)
             lines.append(_row([f"{case.title.split(':')[0]} ({scheme})", waypoints,
                                " + ".join(f"{d:g}" for d in case.durations) + f", hold {case.hold:g}",
-                               f"{summary['eq24_average_error']:.3e}", f"{cold_ea:.3e}", f"{PAPER_EA[key]:.3g}",
+                               f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}", f"{PAPER_B_CASES_EA[key][1]:.3g}",
                                f"{_max_position_error(result) * 1e3:.2f}",
                                f"{summary['tracking_error']['delta']['max_abs'] * 1e3:.2f}",
                                f"[{summary['tension']['min']:.1f}, {summary['tension']['max']:.1f}]"]))
@@ -119,7 +125,7 @@ def sweep(ssps, robot, out):
 def prototype(ssps):
     rows = [_row(["T* (N)", "max position error ours (mm)", "paper (experiment, mm)", "tensions (N)"]),
             _row(["---"] * 4)]
-    for offset, paper in ((50, 16.0), (85, 0.5)):
+    for offset, paper in PAPER_B_PROTOTYPE_MAX_ERROR_MM.items():
         result, info = simulate(ssps["paperB_prototype_horizontal"], ssv=[f"resources/paperB_prototype_T{offset}.ssv"])
         summary = metrics(result, info)
         rows.append(_row([f"{offset}", f"{_max_position_error(result) * 1e3:.2f}", f"{paper:g}",
@@ -183,7 +189,7 @@ def main(argv=None):
                     "sweep": sweep(ssps, robot, args.out), "prototype": prototype(ssps), "wall": wall_times(ssps)}
     workspace_figure(robot, args.out)
     refused = "\n".join(f"- {CASES[k].title.split(':')[0]}: {reason}" for k, reason in sources()[1].items())
-    template = (Path(__file__).parent / "paperB_results.md.in").read_text()
+    template = (Path(__file__).parent / "paper_b_page.md.in").read_text()
     (args.out / "paperB_results.md").write_text(template.format(refused=refused, **sections))
     return 0
 

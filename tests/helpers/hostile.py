@@ -1,40 +1,10 @@
-"""What the hostile-input tests share: editable copies of a built SSP, hand-made zip archives, a
-private temporary directory, and a loopback server that counts who tried to reach it."""
+"""What the hostile-input tests share: unpacking and packing SSPs, hand-made zip archives, and a
+loopback server that counts who tried to reach it (the fixtures are in ``tests/conftest.py``)."""
 import socket
 import struct
-import tempfile
 import threading
 import zipfile
 from pathlib import Path
-
-import pytest
-
-from orchestrator import master
-
-
-@pytest.fixture
-def private_tmp(tmp_path, monkeypatch):
-    """A temporary directory of this test's own (``tempfile`` puts new folders there), so that what
-    the readers leave behind is seen, not mixed with other processes' files."""
-    folder = tmp_path / "tmp"
-    folder.mkdir()
-    master._extraction_root()      # the process's folder of unpacked FMUs lives on elsewhere
-    monkeypatch.setattr(tempfile, "tempdir", str(folder))
-    return folder
-
-
-@pytest.fixture
-def ssp_folder(ncgpc_ssp, tmp_path):
-    """The built NCGPC system unpacked into a folder a test may edit."""
-    return unpack(ncgpc_ssp, tmp_path / "system")
-
-
-@pytest.fixture
-def no_fmu_stepped(monkeypatch):
-    """Fail the test if an FMU is instantiated, let alone stepped."""
-    def refuse(*args, **kwargs):
-        raise AssertionError("an FMU was instantiated although the input was refused")
-    monkeypatch.setattr(master, "FMU2Slave", refuse)
 
 
 def unpack(archive, folder):

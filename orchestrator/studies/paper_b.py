@@ -2,14 +2,14 @@
 where the trajectory generator finds them feasible, on the conventional one; the prototype's
 horizontal move (Section 6.2); the fast horizontal move of the ``T_o*`` sweep (Figure 8).
 
-``python -m orchestrator.paperB_cases`` writes ``ssp/paperB_*.ssd`` and ``ssp/parameters/paperB_*.ssv``;
+``python -m orchestrator.studies.paper_b`` writes ``ssp/paperB_*.ssd`` and ``ssp/parameters/paperB_*.ssv``;
 the tests check that the shipped files are what it writes. Every system starts at rest in the
 static equilibrium of its first waypoint (plant, carriages and the PID's preloaded integral), which
 :func:`start_parameters` computes with the same statics as the trajectory generator.
 
 Waypoints of Cases IV-VI: the paper gives them only in its Figure 13. Ours lie 2-5 cm inside the
 limits of the workspace the trajectory generator finds feasible with ``T_1 = 50 N`` (its statics on a
-grid, :func:`orchestrator.paperB_report.workspace_figure`): at these orientations the rectangle x in
+grid, :func:`orchestrator.studies.paper_b_page.workspace_figure`): at these orientations the rectangle x in
 [-0.45, 0.45] m (the carriage travel; 1-2 cm less when rotated) by y in [0.065, 0.656] m. They keep 8 cm
 above its bottom edge: there the mechanism mode (the carriages' sway, which no motor controls) softens to
 0.3-0.7 Hz and the lower carriage drifts to its guide limit. Durations are not in the paper; ours give
@@ -220,7 +220,7 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
 
 def rendered(root, comment):
     """The bytes of a source file: XML declaration, a comment naming this module, the document."""
-    root.addprevious(etree.Comment(f" {comment} (written by orchestrator/paperB_cases.py) "))
+    root.addprevious(etree.Comment(f" {comment} (written by orchestrator/studies/paper_b.py) "))
     tree = etree.ElementTree(root)
     etree.indent(tree, space="  ")
     return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True)
