@@ -13,12 +13,14 @@ arrays costs an order of magnitude more in call overhead than the arithmetic.
 import math
 from collections import namedtuple
 
+from cdpr.errors import CDPRError
+
 PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping")
 PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
 coordinates (m), winch inertias J_i (kg m^2) and viscous damping C_i (N m s), one per cable."""
 
 
-class DomainError(ArithmeticError):
+class DomainError(CDPRError, ArithmeticError):
     """The state left the model's domain (the mass reached an anchor, or a value is not finite)."""
 
 

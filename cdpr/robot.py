@@ -9,10 +9,12 @@ import math
 import tomllib
 from pathlib import Path
 
+from cdpr.errors import CDPRError
+
 ROBOTS_DIR = Path(__file__).parent / "robots"
 
 
-class RobotError(ValueError):
+class RobotError(CDPRError, ValueError):
     """A robot description is incomplete or unphysical; the message names the file and field."""
 
 

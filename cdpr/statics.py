@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from cdpr.carriage import length_hessians, length_jacobian
+from cdpr.errors import CDPRError
 from cdpr.point_mass import DomainError
 
 Equilibrium = namedtuple("Equilibrium", "q tensions residual")
@@ -25,7 +26,7 @@ Equilibrium.__doc__ = """A static equilibrium: ``q`` (pose and carriage position
 (N and N m)."""
 
 
-class StaticsError(ValueError):
+class StaticsError(CDPRError, ValueError):
     """No feasible static equilibrium at a pose; the message names the pose and the reason."""
 
 

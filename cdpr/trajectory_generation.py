@@ -26,6 +26,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from cdpr.carriage import joint_angles, pretensioned_joint_angles
+from cdpr.errors import CDPRError
 from cdpr.statics import StaticsError, static_equilibrium
 
 Segment = namedtuple("Segment", "start duration pose delta_pose coefficients")
@@ -36,7 +37,7 @@ tensions (N), joint angles (rad)), the cubic's coefficients in ``sigma - sigma_j
 Plan = namedtuple("Plan", "segments starts end_time n_carriages n_cables intervals")
 
 
-class WaypointError(ValueError):
+class WaypointError(CDPRError, ValueError):
     """A waypoint or a path between two is outside the workspace; the message names it and why."""
 
 

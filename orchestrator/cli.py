@@ -5,7 +5,7 @@ import os
 import sys
 from pathlib import Path
 
-from cdpr.robot import RobotError
+from cdpr.errors import CDPRError
 from orchestrator.analyses.tune_pid import COMMAND as TUNE_PID
 from orchestrator.analyses.workspace import COMMAND as WORKSPACE
 from orchestrator.build import BUILD_DIR, build_all, ssp_names
@@ -183,7 +183,7 @@ COMMANDS = {
     "workspace": WORKSPACE,
     "reproduce": REPRODUCE,
 }
-ERRORS = (SSPError, SimulationError, RobotError)   # bad input: one message, exit code 1
+ERRORS = (SSPError, SimulationError, CDPRError)   # the layers' bases: bad input, one message, exit code 1
 
 
 def console_main():
