@@ -354,9 +354,10 @@ def test_infeasible_pose_raises_a_statics_error_naming_pose_and_reason(model_nam
 
 
 def test_routing_reading_decides_the_oriented_workspace(robot_b):
-    """With the parallel reading (PAPERS.md: each pulley to the corner on its own side) Case II's end
-    pose (0, 0.4, 6 deg) is not statically feasible: T_2 passes 100 N at about 2 deg. The crossed
-    routing of the bundled robot (each pulley to the opposite corner) holds it within 10-100 N."""
+    """With the parallel reading (each pulley to the corner on its own side; docs/papers.md, Paper B
+    choice: routing) Case II's end pose (0, 0.4, 6 deg) is not statically feasible: T_2 passes 100 N at
+    about 2 deg. The crossed routing of the bundled robot (each pulley to the opposite corner) holds it
+    within 10-100 N."""
     parallel_robot = copy.deepcopy(robot_b)
     parallel_robot["cables"]["distal_anchors"] = PARALLEL
     parallel = carriage_model(parallel_robot)
