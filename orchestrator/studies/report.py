@@ -170,7 +170,7 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
     folder = report.folder
     report.heading("Paper A: NCGPC against CTC on the point mass (Inel et al. 2021)")
     report.paragraph("Runs: 1 ms, ordered scheme, 0-1 s of the accelerating circle (eq. 37); anchors at the "
-                     "corners of the 0.65 m square (docs/papers.md, our reading of Table 3); our CTC gains Kp = 1000 1/s^2, "
+                     "corners of the 0.65 m square (docs/papers.md, Paper A choice: anchors); our CTC gains Kp = 1000 1/s^2, "
                      "Kd = 60 1/s (the paper's are not given). Errors are reference minus measured; RMS is the "
                      "paper's 'least-squares average'.")
     nominal = "runs/A/ncgpc/metrics.json"
