@@ -5,13 +5,14 @@ Both produce the virtual force ``F_V = M_eq(X) [K_P e + K_D e' + X_r''] + N(X, X
 ``K_P = 10/(3T^2)`` and ``K_D = 10/(4T)`` the two are the same controller.
 """
 import math
+from collections.abc import Sequence
 
-from cdpr.point_mass import mass_matrix_and_drift
+from cdpr.point_mass import PointMassModel, mass_matrix_and_drift
 
 RELATIVE_DEGREE = 2  # of the point mass with torque inputs: position, then acceleration
 
 
-def ncgpc_gains(horizon, rho):
+def ncgpc_gains(horizon: float, rho: int) -> list[float]:
     """NCGPC gains of eq. (28): ``K_j = rho! (2 rho + 1) / (T^(rho - j) j! (rho + j + 1))``.
 
     Parameters
@@ -34,14 +35,16 @@ def ncgpc_gains(horizon, rho):
             / (horizon ** (rho - j) * math.factorial(j) * (rho + j + 1)) for j in range(rho + 1)]
 
 
-def error_dynamics_poles(gains):
+def error_dynamics_poles(gains: Sequence[float]) -> list[complex]:
     """Roots of ``s^rho + K_(rho-1) s^(rho-1) + ... + K_0`` (1/s): the closed-loop error poles (eq. 33)."""
     import numpy  # analysis only, not in the control loop
 
     return [complex(p) for p in numpy.roots(list(reversed(gains)))]
 
 
-def computed_torque_force(state, reference, kp, kd, model):
+def computed_torque_force(state: Sequence[float], reference: Sequence[float], kp: Sequence[float],
+                          kd: Sequence[float], model: PointMassModel
+                          ) -> tuple[tuple[float, float], list[float], list[float]]:
     """Virtual force of the computed-torque law ``F_V = M_eq [Kp e + Kd e' + X_r''] + N``.
 
     Parameters

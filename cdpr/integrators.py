@@ -1,7 +1,10 @@
 """Fixed-step integration."""
+from collections.abc import Callable, Sequence
+from typing import Any
 
 
-def rk4_step(derivative, state, h, *args):
+def rk4_step(derivative: Callable[..., Sequence[float]], state: Sequence[float], h: float,
+             *args: Any) -> tuple[float, ...]:
     """One classical Runge-Kutta step (MATLAB's ode4), inputs held constant over the step.
 
     Parameters
@@ -23,7 +26,8 @@ def rk4_step(derivative, state, h, *args):
     return rk4_step_from(derivative(state, *args), derivative, state, h, *args)
 
 
-def rk4_step_from(k1, derivative, state, h, *args):
+def rk4_step_from(k1: Sequence[float], derivative: Callable[..., Sequence[float]], state: Sequence[float],
+                  h: float, *args: Any) -> tuple[float, ...]:
     """:func:`rk4_step` with its first stage ``k1 = derivative(state, *args)`` given, for a caller that
     evaluated it already (a plant reporting its cable forces at the step's start)."""
     half = 0.5 * h

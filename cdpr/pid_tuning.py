@@ -24,13 +24,14 @@ import math
 from scipy.optimize import brentq
 
 
-def motor_response(inertia, damping, omega):
+def motor_response(inertia: float, damping: float, omega: float) -> complex:
     """``G(j omega) = 1 / (J (j omega)^2 + b j omega)`` (rad/(N m)) of a winch motor."""
     s = 1j * omega
     return 1.0 / (inertia * s * s + damping * s)
 
 
-def pid_gains(inertia, damping, crossover, phase_margin, ki):
+def pid_gains(inertia: float, damping: float, crossover: float, phase_margin: float,
+              ki: float) -> tuple[float, float]:
     """``K_p`` and ``K_d`` that put the open loop ``R G`` through ``-e^{j phi_m}`` at ``omega_c`` (eq. 21).
 
     Parameters
@@ -53,7 +54,7 @@ def pid_gains(inertia, damping, crossover, phase_margin, ki):
     return target.real, (target.imag + ki / crossover) / crossover
 
 
-def open_loop_margins(kp, ki, kd, inertia, damping):
+def open_loop_margins(kp: float, ki: float, kd: float, inertia: float, damping: float) -> tuple[float, float]:
     """Gain crossover frequency (rad/s) and phase margin (rad) of the PID on the motor ``G``.
 
     The crossover is the frequency where ``|R(j w) G(j w)| = 1``: the open loop falls from infinite
@@ -67,14 +68,15 @@ def open_loop_margins(kp, ki, kd, inertia, damping):
     return crossover, math.pi + cmath.phase(loop(crossover))
 
 
-def printed_eq23_kd(inertia, damping, crossover, phase_margin, ki):
+def printed_eq23_kd(inertia: float, damping: float, crossover: float, phase_margin: float, ki: float) -> float:
     """``K_d`` of the printed eq. (23), ``(-K_i / omega_c + Im{-e^{j phi_m} / G(j omega_c)}) / omega_c``
     (N m s/rad): the sign of ``K_i`` is wrong there, so the loop misses the specification."""
     target = -cmath.exp(1j * phase_margin) / motor_response(inertia, damping, crossover)
     return (target.imag - ki / crossover) / crossover
 
 
-def motor_for_gains(kp, ki, kd, crossover, phase_margin):
+def motor_for_gains(kp: float, ki: float, kd: float, crossover: float,
+                    phase_margin: float) -> tuple[float, float]:
     """The motor ``(J, b)`` (kg m^2, N m s) for which eq. (21) gives ``kp`` and ``kd`` at ``omega_c`` and ``phi_m``.
 
     ``-e^{j phi}/G(j w) = (J w^2 cos phi + b w sin phi) + j (J w^2 sin phi - b w cos phi)``: linear in

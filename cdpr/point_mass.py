@@ -12,8 +12,10 @@ arrays costs an order of magnitude more in call overhead than the arithmetic.
 """
 import math
 from collections import namedtuple
+from collections.abc import Sequence
 
 from cdpr.errors import CDPRError
+from cdpr.robot import Robot
 
 PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping")
 PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
@@ -24,7 +26,7 @@ class DomainError(CDPRError, ArithmeticError):
     """The state left the model's domain (the mass reached an anchor, or a value is not finite)."""
 
 
-def point_mass_model(robot):
+def point_mass_model(robot: Robot) -> PointMassModel:
     """Build the :class:`PointMassModel` of a robot description from :func:`cdpr.robot.load_robot`."""
     return PointMassModel(
         robot["mass"], robot["drum_radius"],
@@ -32,7 +34,8 @@ def point_mass_model(robot):
         tuple(robot["inertia"]), tuple(robot["damping"]))
 
 
-def structure_matrix(x, y, anchors_x, anchors_y):
+def structure_matrix(x: float, y: float, anchors_x: Sequence[float], anchors_y: Sequence[float]
+                     ) -> tuple[list[float], list[float], list[float]]:
     """Columns of the structure matrix ``S`` and the cable lengths at position ``(x, y)``.
 
     Parameters
@@ -69,7 +72,8 @@ def structure_matrix(x, y, anchors_x, anchors_y):
     return ux, uy, lengths
 
 
-def mass_matrix_and_drift(x, y, vx, vy, model):
+def mass_matrix_and_drift(x: float, y: float, vx: float, vy: float, model: PointMassModel) -> tuple[
+        tuple[float, float, float], tuple[float, float], tuple[list[float], list[float], list[float]]]:
     """Equivalent mass matrix ``M_eq`` and drift vector ``N`` of eq. (2) at state ``(X, X')``.
 
     Parameters
@@ -107,14 +111,14 @@ def mass_matrix_and_drift(x, y, vx, vy, model):
     return (m11, m12, m22), (n1, n2), structure
 
 
-def solve2(matrix, b1, b2):
+def solve2(matrix: tuple[float, float, float], b1: float, b2: float) -> tuple[float, float]:
     """Solve the symmetric 2x2 system ``[[m11, m12], [m12, m22]] z = b``; returns ``(z1, z2)``."""
     m11, m12, m22 = matrix
     det = m11 * m22 - m12 * m12
     return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
 
 
-def virtual_force(ux, uy, tau):
+def virtual_force(ux: Sequence[float], uy: Sequence[float], tau: Sequence[float]) -> tuple[float, float]:
     """``F_V = S tau`` (N m) for structure matrix columns ``(ux, uy)`` and torques ``tau`` (N m)."""
     f1 = f2 = 0.0
     for uxi, uyi, t in zip(ux, uy, tau):
@@ -123,21 +127,24 @@ def virtual_force(ux, uy, tau):
     return f1, f2
 
 
-def acceleration(x, y, vx, vy, tau, model):
+def acceleration(x: float, y: float, vx: float, vy: float, tau: Sequence[float],
+                 model: PointMassModel) -> tuple[float, float]:
     """End-effector acceleration ``X'' = M_eq^-1 (S tau - N)`` (m/s²) for motor torques ``tau`` (N m)."""
     matrix, (n1, n2), (ux, uy, _) = mass_matrix_and_drift(x, y, vx, vy, model)
     f1, f2 = virtual_force(ux, uy, tau)
     return solve2(matrix, f1 - n1, f2 - n2)
 
 
-def derivative(state, tau, model):
+def derivative(state: Sequence[float], tau: Sequence[float],
+               model: PointMassModel) -> tuple[float, float, float, float]:
     """State derivative of ``(x, y, vx, vy)`` under constant torques ``tau``, for :func:`cdpr.integrators.rk4_step`."""
     x, y, vx, vy = state
     ax, ay = acceleration(x, y, vx, vy, tau, model)
     return (vx, vy, ax, ay)
 
 
-def cable_tensions(x, y, vx, vy, tau, model):
+def cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[float],
+                   model: PointMassModel) -> list[float]:
     """Cable tensions ``T = (tau - J alpha'' - C alpha') / r`` (N) of the rigid-cable model.
 
     A negative value means the model needed the cable to push: a real cable would go slack.

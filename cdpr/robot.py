@@ -6,24 +6,28 @@ same shape. :func:`load_robot` takes a bundled name (``"paperA"``) or a path. Tw
 end-effector on cables over passive carriages, or from fixed anchors for the conventional scheme).
 """
 import math
+import os
 import tomllib
 from pathlib import Path
+from typing import Any
 
 from cdpr.errors import CDPRError
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
+
+Robot = dict[str, Any]   # a checked robot description, as load_robot returns it
 
 
 class RobotError(CDPRError, ValueError):
     """A robot description is incomplete or unphysical; the message names the file and field."""
 
 
-def bundled_robots():
+def bundled_robots() -> list[str]:
     """Names of the robot descriptions shipped with the library."""
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.toml"))
 
 
-def robot_path(name_or_path):
+def robot_path(name_or_path: str | os.PathLike[str]) -> Path:
     """Resolve a bundled robot name or a file path to an existing file path."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
@@ -38,7 +42,7 @@ def robot_path(name_or_path):
     return bundled
 
 
-def load_robot(name_or_path):
+def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
     """Load and check a robot description.
 
     Parameters

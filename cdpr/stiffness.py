@@ -20,17 +20,27 @@ end-effector's translation is the force along ``d`` per unit displacement along 
 along a direction of Moradi, ref. 44 of paper B.
 """
 import math
+from collections.abc import Iterable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import root
 
-from cdpr.carriage import cable_lengths, carriage_model, length_hessians, length_jacobian, structure_matrices
+from cdpr.carriage import (
+    CarriageModel,
+    cable_lengths,
+    carriage_model,
+    length_hessians,
+    length_jacobian,
+    structure_matrices,
+)
 from cdpr.point_mass import DomainError
+from cdpr.robot import Robot
 from cdpr.tension_solvers import solve_tensions
 from cdpr.workspace import inside_frame
 
 
-def cable_stiffness(lengths, tensions, axial_stiffness):
+def cable_stiffness(lengths: Iterable[float], tensions: Iterable[float], axial_stiffness: float) -> list[float]:
     """Axial stiffness ``k_i = EA / l_i`` (N/m) of cables of lengths ``L_i`` (m) carrying ``T_i`` (N).
 
     ``l_i = L_i / (1 + T_i / EA)`` is the unstretched length, so ``k_i = (EA + T_i) / L_i``.
@@ -38,7 +48,8 @@ def cable_stiffness(lengths, tensions, axial_stiffness):
     return [(axial_stiffness + t) / length for length, t in zip(lengths, tensions)]
 
 
-def stiffness_matrix(jacobian, hessians, tensions, stiffness):
+def stiffness_matrix(jacobian: ArrayLike, hessians: ArrayLike, tensions: ArrayLike,
+                     stiffness: ArrayLike) -> NDArray[np.float64]:
     """Pott's stiffness matrix ``K = J_L^T diag(k) J_L + sum_i T_i H_i`` (N/m, N, N m/rad blocks).
 
     Parameters
@@ -62,7 +73,8 @@ def stiffness_matrix(jacobian, hessians, tensions, stiffness):
         np.asarray(tensions, dtype=float), np.asarray(hessians, dtype=float), axes=1)
 
 
-def carriage_stiffness_matrix(q, tensions, model):
+def carriage_stiffness_matrix(q: Sequence[float], tensions: Sequence[float],
+                              model: CarriageModel) -> NDArray[np.float64]:
     """Pott's stiffness matrix of a :class:`cdpr.carriage.CarriageModel` at ``q`` under ``tensions`` (N).
 
     Needs the elastic cable's ``axial_stiffness``; every coordinate of ``q`` (carriages too) is kept.
@@ -74,7 +86,7 @@ def carriage_stiffness_matrix(q, tensions, model):
     return stiffness_matrix(length_jacobian(q, model), length_hessians(q, model), tensions, stiffness)
 
 
-def reduced_stiffness(matrix, kept):
+def reduced_stiffness(matrix: ArrayLike, kept: Iterable[int]) -> NDArray[np.float64]:
     """Stiffness felt at the coordinates ``kept`` when the others move freely to stay in balance.
 
     The Schur complement ``K_kk - K_kf K_ff^-1 K_fk`` (``f`` the free coordinates: passive carriages).
@@ -88,7 +100,7 @@ def reduced_stiffness(matrix, kept):
                                                                           K[np.ix_(free, kept)])
 
 
-def directional_stiffness(matrix, direction):
+def directional_stiffness(matrix: ArrayLike, direction: ArrayLike) -> float:
     """``1 / (d^T K^-1 d)`` (N/m): force along the unit vector ``d`` per unit displacement along ``d``.
 
     ``direction`` has the size of ``matrix`` (a translation direction has zeros in its rotation
@@ -99,7 +111,8 @@ def directional_stiffness(matrix, direction):
     return float(1.0 / (d @ np.linalg.solve(np.asarray(matrix, dtype=float), d)))
 
 
-def pott_equilibrium(pose, model, tension_min, tension_max):
+def pott_equilibrium(pose: Sequence[float], model: CarriageModel, tension_min: float,
+                     tension_max: float) -> tuple[tuple[float, ...], list[float]] | None:
     """Carriage positions and tensions at ``pose`` from Pott's closed-form force distribution.
 
     For fixed anchors the tensions are Pott's closed form for the end-effector's structure matrix
@@ -160,7 +173,8 @@ def _closed_form(q, model, tension_min, tension_max):
     return found.tensions.tolist() if found.solved else None
 
 
-def x_stiffness_map(robot, xs, ys, tension_min, tension_max, orientation=0.0):
+def x_stiffness_map(robot: Robot, xs: Sequence[float], ys: Sequence[float], tension_min: float,
+                    tension_max: float, orientation: float = 0.0) -> list[list[float | None]]:
     """The end-effector's directional stiffness along +x (N/m) over a grid, as paper B's Figure 4.
 
     Parameters
@@ -186,7 +200,7 @@ def x_stiffness_map(robot, xs, ys, tension_min, tension_max, orientation=0.0):
     along_x = [1.0, 0.0, 0.0]
     rows = []
     for y in ys:
-        row = []
+        row: list[float | None] = []
         for x in xs:
             found = pott_equilibrium((x, y, orientation), model, tension_min, tension_max) if inside(x, y) else None
             if found is None:

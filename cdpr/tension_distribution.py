@@ -14,6 +14,7 @@ When no ``f`` within the bounds produces ``w`` (the force lies outside the zonot
 the best effort is the bounded least-squares solution ``min ||S f - w||`` (the nearest producible
 force), reported with ``saturated = True``. Written on plain floats for the 1 ms loop.
 """
+from collections.abc import Sequence
 from functools import lru_cache
 from itertools import combinations, product
 
@@ -70,7 +71,9 @@ def _kkt_solution(pattern, ux, uy, w1, w2, lo, hi, tol):
     return forces
 
 
-def tension_distribution(ux, uy, w1, w2, lo, hi, hint=None):
+def tension_distribution(ux: Sequence[float], uy: Sequence[float], w1: float, w2: float, lo: Sequence[float],
+                         hi: Sequence[float], hint: tuple[int, ...] | None = None
+                         ) -> tuple[list[float], bool, tuple[int, ...]]:
     """Bounded minimum-norm forces ``f`` with ``S f = w`` for a planar structure matrix ``S = [u_i]``.
 
     Parameters

@@ -33,6 +33,7 @@ numpy throughout, for analysis and robots of any size; paper A's 1 ms loop uses 
 from collections import namedtuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 
 from cdpr.tension_distribution import FREE, LOWER, UPPER
@@ -61,7 +62,8 @@ excess : float
 METHODS = ("closed_form", "improved_closed_form", "qp", "lp")
 
 
-def solve_tensions(structure_matrix, wrench, t_min, t_max, method="qp"):
+def solve_tensions(structure_matrix: ArrayLike, wrench: ArrayLike, t_min: ArrayLike, t_max: ArrayLike,
+                   method: str = "qp") -> TensionResult:
     """Cable tensions ``t`` with ``A t = w`` and ``t_min <= t <= t_max``, by one of :data:`METHODS`.
 
     Parameters

@@ -2,7 +2,8 @@
 import math
 
 
-def circle_reference(t, radius, angular_acceleration, centre_x, centre_y):
+def circle_reference(t: float, radius: float, angular_acceleration: float, centre_x: float,
+                     centre_y: float) -> tuple[float, float, float, float, float, float]:
     """Paper A's circle (eq. 37): ``x = c_x + R sin(a)``, ``y = c_y + R cos(a)``, ``a = a'' t^2 / 2``.
 
     Parameters

@@ -27,11 +27,13 @@ and floats); numpy and scipy inside, this is analysis, not the 1 ms loop.
 """
 import math
 from collections import namedtuple
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from cdpr.carriage import carriage_model, length_hessians, length_jacobian, structure_matrices
 from cdpr.point_mass import DomainError, point_mass_model, structure_matrix
+from cdpr.robot import Robot
 from cdpr.statics import _net_force
 from cdpr.tension_solvers import solve_tensions
 
@@ -52,7 +54,7 @@ residual : float
     ``feasible``, infinite when no configuration was even in the model's domain)."""
 
 
-def default_tension_bounds(robot):
+def default_tension_bounds(robot: Robot) -> tuple[float, float]:
     """The tension range ``(T_min, T_max)`` (N) of a robot: its cables' for paper B's robots; for a
     point mass, its torque range over the drum radius (the static tension a torque holds)."""
     if robot["model"] == "carriage":
@@ -60,7 +62,7 @@ def default_tension_bounds(robot):
     return robot["torque_min"] / robot["drum_radius"], robot["torque_max"] / robot["drum_radius"]
 
 
-def workspace_bounds(robot):
+def workspace_bounds(robot: Robot) -> tuple[float, float, float, float]:
     """The rectangle ``(x_min, x_max, y_min, y_max)`` (m) swept for the end-effector's reference point:
     the frame of a carriage robot (origin at the middle of its lower edge), the anchors' bounding box
     of a point mass."""
@@ -71,7 +73,7 @@ def workspace_bounds(robot):
     return min(xs), max(xs), min(ys), max(ys)
 
 
-def grid_axes(bounds, resolution):
+def grid_axes(bounds: Sequence[float], resolution: float) -> tuple[list[float], list[float]]:
     """Cell centres along x and y (lists, m) of a grid of ``resolution`` (m) over ``bounds``.
 
     Each point stands for a ``resolution`` x ``resolution`` cell, so that the area of a set of points is
@@ -91,7 +93,7 @@ def grid_axes(bounds, resolution):
     return axes[0], axes[1]
 
 
-def wrench_feasible(robot, pose, tension_min, tension_max):
+def wrench_feasible(robot: Robot, pose: Sequence[float], tension_min: float, tension_max: float) -> Feasibility:
     """Decide whether tensions within ``[tension_min, tension_max]`` hold ``robot`` at rest at ``pose``.
 
     Parameters
@@ -110,7 +112,8 @@ def wrench_feasible(robot, pose, tension_min, tension_max):
     return _feasibility_function(robot, tension_min, tension_max)(pose)
 
 
-def wrench_feasible_grid(robot, xs, ys, tension_min, tension_max, orientation=0.0):
+def wrench_feasible_grid(robot: Robot, xs: Sequence[float], ys: Sequence[float], tension_min: float,
+                         tension_max: float, orientation: float = 0.0) -> list[list[bool]]:
     """Wrench-feasibility of every point of a grid.
 
     Parameters
@@ -139,7 +142,7 @@ def wrench_feasible_grid(robot, xs, ys, tension_min, tension_max, orientation=0.
              for x in xs] for y in ys]
 
 
-def workspace_area(feasible, resolution):
+def workspace_area(feasible: Sequence[Sequence[bool]], resolution: float) -> float:
     """Area (m^2) of the feasible points of a grid of ``resolution`` (m): count times cell area."""
     return sum(map(sum, feasible)) * resolution * resolution
 
@@ -207,7 +210,7 @@ def _carriage_pairs(model):
     return pairs
 
 
-def inside_frame(robot, orientation):
+def inside_frame(robot: Robot, orientation: float) -> Callable[[float, float], bool]:
     """``(x, y) -> bool``: every corner of a rigid end-effector within the frame (always True for a point)."""
     if robot["model"] != "carriage":
         return lambda x, y: True

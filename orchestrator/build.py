@@ -1,7 +1,9 @@
 """``cdpr-cosim build``: every FMU, and every SSP packed with the FMUs and parameter sets it uses."""
 import ast
+import os
 import tomllib
 import zipfile
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -16,12 +18,12 @@ from ssp import SOURCES as SSP_SOURCES
 BUILD_DIR = Path("build")   # where a shipped system named on the command line is built
 
 
-def ssp_names():
+def ssp_names() -> list[str]:
     """Names of the systems whose sources (``ssp/<name>.ssd``) ship with the library."""
     return sorted(p.stem for p in SSP_SOURCES.glob("*.ssd"))
 
 
-def resolve_ssp(name_or_path: str) -> Path:
+def resolve_ssp(name_or_path: str | os.PathLike[str]) -> Path:
     """A path to an SSP, building the shipped systems into ``build/`` when a bare name is given."""
     path = Path(name_or_path)
     if path.exists():
@@ -34,7 +36,7 @@ def resolve_ssp(name_or_path: str) -> Path:
     raise SSPError(f"{name_or_path}: no such file, and not a shipped system ({', '.join(ssp_names())})")
 
 
-def shipped_resources():
+def shipped_resources() -> dict[str, list[str]]:
     """``{system: [parameter set file, ...]}``: the alternative parameter sets each shipped archive
     carries (``ssp/resources.toml``), checked against the shipped systems and files."""
     manifest = SSP_SOURCES / "resources.toml"
@@ -48,7 +50,7 @@ def shipped_resources():
     return resources
 
 
-def build_all(out_dir="build"):
+def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, Path]]:
     """Build all FMUs into ``out_dir/fmus`` and all SSPs into ``out_dir/ssp``, each FMU with its
     ``documentation/`` (equations, variable table, a reference plot from the first shipped system
     that uses it), and ``out_dir/catalogue.md`` for the README.
@@ -100,7 +102,8 @@ def _document(fmus, ssps):
         add_documentation(path, files)
 
 
-def pack_ssp(ssd_path, fmus, destination, parameter_sets=()):
+def pack_ssp(ssd_path: str | os.PathLike[str], fmus: Mapping[str, str | os.PathLike[str]], destination: Path,
+             parameter_sets: Iterable[Path] = ()) -> Path:
     """Zip an SSD as ``SystemStructure.ssd`` with the FMUs it references, the parameter sets its
     bindings name (``resources/<file>``, from the SSD's ``parameters/`` folder) and ``parameter_sets``
     (paths), each as ``resources/<file name>``."""

@@ -2,10 +2,14 @@
 README's catalogue of FMUs and systems, both read off the model descriptions and SSDs."""
 import html
 import io
+import os
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
 
+import numpy as np
 from fmpy import read_model_description
+from fmpy.model_description import ModelDescription
 from lxml import etree
 
 from orchestrator.ssp import NS
@@ -18,7 +22,8 @@ def _bounds(v):
     return "" if low is None and high is None else f"[{low if low is not None else ''}, {high if high is not None else ''}]"
 
 
-def fmu_index_html(md, equations, plot_name=None, system=None):
+def fmu_index_html(md: ModelDescription, equations: str, plot_name: str | None = None,
+                   system: str | None = None) -> str:
     """The ``documentation/index.html`` of one FMU.
 
     Parameters
@@ -60,7 +65,7 @@ Needs a host process with Python {'≥'} 3.11 and numpy (see the project README)
 """
 
 
-def reference_plot_png(result, units, component):
+def reference_plot_png(result: np.ndarray, units: Mapping[str, str], component: str) -> bytes:
     """PNG bytes of one component's outputs in a run, one panel per unit.
 
     ``units`` maps each column to its unit (``info["units"]`` of :func:`orchestrator.simulate`).
@@ -69,7 +74,7 @@ def reference_plot_png(result, units, component):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = {}
+    panels: dict[str, list[str]] = {}
     for n in result.dtype.names:
         if n.startswith(component + "."):
             panels.setdefault(units.get(n) or "1", []).append(n)
@@ -87,7 +92,7 @@ def reference_plot_png(result, units, component):
     return buffer.getvalue()
 
 
-def add_documentation(fmu_path, files):
+def add_documentation(fmu_path: str | os.PathLike[str], files: Mapping[str, bytes | str]) -> None:
     """Rewrite ``fmu_path`` with ``files`` (name -> bytes or str) under ``documentation/``."""
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as source:
@@ -100,7 +105,7 @@ def add_documentation(fmu_path, files):
             target.writestr(f"documentation/{name}", data)
 
 
-def catalogue_markdown(fmus, ssds):
+def catalogue_markdown(fmus: Mapping[str, str | os.PathLike[str]], ssds: Mapping[str, str | os.PathLike[str]]) -> str:
     """The README's catalogue: every FMU's ports and parameters, every system's components.
 
     Parameters
@@ -136,7 +141,7 @@ def _variable_names(md, causality):
                      for base, vs in groups.items()) or "—"
 
 
-def update_catalogue(readme, catalogue):
+def update_catalogue(readme: str, catalogue: str) -> str:
     """Return ``readme`` text with the section between the catalogue markers replaced."""
     head, start, rest = readme.partition(CATALOGUE_START)
     _, end, tail = rest.partition(CATALOGUE_END)

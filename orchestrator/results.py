@@ -6,7 +6,9 @@ controller, tensions ``plant.T[i]``, torque saturation a Boolean ``*.saturated``
 """
 import json
 import os
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -14,7 +16,7 @@ AXES = {"x": "m", "y": "m", "delta": "rad"}   # the pose axes a run may track, a
 CSV_BLOCK_ROWS = 10_000    # rows formatted and written at a time when a whole result is written
 
 
-def write_csv(path, result):
+def write_csv(path: str | os.PathLike[str], result: np.ndarray) -> None:
     """Write a structured result array as CSV: header ``time,component.variable,...``, 17 digits."""
     with open(path, "wb", buffering=0) as file:
         _write_rows(file, result, header=True)
@@ -45,13 +47,13 @@ class ResultWriter:
     ``metrics.json`` and the plots.
     """
 
-    def __init__(self, out_dir, windows=()):
+    def __init__(self, out_dir: str | os.PathLike[str], windows: Iterable[tuple[float, float]] = ()) -> None:
         self.out_dir = Path(out_dir)
         self.windows = tuple(windows)
         self.rows = 0
-        self._file = None
+        self._file: BinaryIO | None = None
 
-    def write(self, rows):
+    def write(self, rows: np.ndarray) -> None:
         """Append ``rows`` (the next rows of the result) to ``results.csv``."""
         header = self._file is None
         if header:
@@ -61,7 +63,7 @@ class ResultWriter:
         _write_rows(self._file, rows, header)
         self.rows += len(rows)
 
-    def finish(self, result, info, plots=True):
+    def finish(self, result: np.ndarray, info: dict[str, Any], plots: bool = True) -> dict[str, Any]:
         """Complete ``results.csv`` with the rows of ``result`` not yet written, close it, and write
         ``metrics.json`` and (if ``plots``) the PNG plots. Returns the metrics dictionary."""
         try:
@@ -77,20 +79,20 @@ class ResultWriter:
             plot_run(self.out_dir, result)
         return summary
 
-    def close(self):
+    def close(self) -> None:
         """Close ``results.csv`` (idempotent)."""
         if self._file is not None:
             self._file.close()
             self._file = None
 
 
-def read_csv(path):
+def read_csv(path: str | os.PathLike[str]) -> np.ndarray:
     """Read a ``results.csv`` back into a structured array (the inverse of :func:`write_csv`)."""
     # genfromtxt gives a 0-d array for a single row: a run that failed at its first step
     return np.atleast_1d(np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=np.float64))
 
 
-def column(result, suffix, component=None):
+def column(result: np.ndarray, suffix: str, component: str | None = None) -> np.ndarray | None:
     """The first column named ``component.suffix`` (or ``*.suffix``), or None."""
     for name in result.dtype.names:
         head, _, tail = name.partition(".")
@@ -106,7 +108,7 @@ def _window(values, mask):
     return {"rms": float(np.sqrt(np.mean(chosen ** 2))), "max_abs": float(np.max(np.abs(chosen)))}
 
 
-def tracking_errors(result):
+def tracking_errors(result: np.ndarray) -> dict[str, np.ndarray]:
     """``{axis: reference - measured}`` for every axis that has both a reference and a plant output."""
     errors = {}
     for axis in AXES:
@@ -116,7 +118,7 @@ def tracking_errors(result):
     return errors
 
 
-def metrics(result: np.ndarray, info: dict, windows=()) -> dict:
+def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[float, float]] = ()) -> dict[str, Any]:
     """Summary of a run as plain data (what ``metrics.json`` holds).
 
     Parameters
@@ -188,7 +190,8 @@ def metrics(result: np.ndarray, info: dict, windows=()) -> dict:
     return summary
 
 
-def write_outputs(out_dir, result, info, plots=True, windows=()):
+def write_outputs(out_dir: str | os.PathLike[str], result: np.ndarray, info: dict[str, Any], plots: bool = True,
+                  windows: Iterable[tuple[float, float]] = ()) -> dict[str, Any]:
     """Write ``results.csv``, ``metrics.json`` (with the error statistics over ``windows``, s) and
     (if ``plots``) the PNG plots into ``out_dir``.
 
@@ -205,7 +208,7 @@ def _json_default(value):
     raise TypeError(f"{value!r} is not JSON serialisable")
 
 
-def plot_run(out_dir, result):
+def plot_run(out_dir: str | os.PathLike[str], result: np.ndarray) -> None:
     """Path vs reference, tracking errors, torques and tensions, one PNG each."""
     import matplotlib
     matplotlib.use("Agg")

@@ -1,16 +1,23 @@
 """One run of an SSP into a results folder, as the command line and the studies make it: the rows
 written as they are computed, and kept, with the metrics, when the run fails or is stopped."""
 import contextlib
+import os
 import signal
 import sys
 import threading
+from collections.abc import Iterable, Iterator
+from typing import Any
+
+import numpy as np
 
 from orchestrator.build import resolve_ssp
 from orchestrator.master import SimulationError, simulate
 from orchestrator.results import ResultWriter
 
 
-def run_and_write(ssp, out, plots=True, windows=(), **options):
+def run_and_write(ssp: str | os.PathLike[str], out: str | os.PathLike[str], plots: bool = True,
+                  windows: Iterable[tuple[float, float]] = (), **options: Any
+                  ) -> tuple[np.ndarray, dict[str, Any], dict[str, Any]]:
     """Run one SSP, writing ``results.csv`` into ``out`` as it goes, then its metrics (the error
     statistics also over ``windows``, s) and plots.
 
@@ -41,7 +48,7 @@ def run_and_write(ssp, out, plots=True, windows=(), **options):
 
 
 @contextlib.contextmanager
-def stop_on_signals():
+def stop_on_signals() -> Iterator[list[int]]:
     """For the time of a run, make SIGINT and SIGTERM ask it to stop at its next block of rows
     instead of killing it, so that every completed step is kept; a second signal acts as usual.
 
@@ -50,7 +57,7 @@ def stop_on_signals():
     Handlers can only be set in the main thread; elsewhere (a worker) nothing changes.
     """
     received = []
-    previous = {}
+    previous: dict[int, Any] = {}
 
     def ask_to_stop(signum, frame):
         received.append(signum)

@@ -1,19 +1,23 @@
 """In-process reference simulations: the co-simulated loops computed with the same ``cdpr``
 functions, in the same order, without FMI, to check that the co-simulation adds nothing."""
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
-from cdpr.carriage import elastic_derivative, pretensioned_joint_angles
+from cdpr.carriage import CarriageModel, elastic_derivative, pretensioned_joint_angles
 from cdpr.control import computed_torque_force
 from cdpr.integrators import rk4_step
 from cdpr.pid_offset import integrate, pid_torques, preloaded_integrals
-from cdpr.point_mass import derivative
+from cdpr.point_mass import PointMassModel, derivative
 from cdpr.tension_distribution import tension_distribution
 from cdpr.trajectory import circle_reference
-from cdpr.trajectory_generation import reference
+from cdpr.trajectory_generation import Plan, reference
 
 
-def point_mass_loop(plant, controller, kp, kd, torque_bounds, circle, initial_state, step, n_steps,
-                    start_time=0.0, delay=0):
+def point_mass_loop(plant: PointMassModel, controller: PointMassModel, kp: Sequence[float], kd: Sequence[float],
+                    torque_bounds: Sequence[float], circle: Sequence[float], initial_state: Sequence[float],
+                    step: float, n_steps: int, start_time: float = 0.0, delay: int = 0) -> dict[str, np.ndarray]:
     """Paper A's discrete loop: circle reference, computed-torque law, plant integrated by RK4.
 
     Parameters
@@ -66,7 +70,9 @@ def point_mass_loop(plant, controller, kp, kd, torque_bounds, circle, initial_st
             "tau": np.array(torques), "saturated": np.array(saturation)}
 
 
-def carriage_loop(model, plan, controller, start, step, n_steps, start_time=0.0):
+def carriage_loop(model: CarriageModel, plan: Plan, controller: dict[str, Any],
+                  start: tuple[Sequence[float], Sequence[float]], step: float, n_steps: int,
+                  start_time: float = 0.0) -> dict[str, np.ndarray]:
     """Paper B's loop monolithic: the trajectory generator, the PID with offset and the whole robot
     (end-effector, winches and both carriages) under one RK4, elastic cables.
 

@@ -6,13 +6,14 @@ one the command recommends; the printed eq. (23), with ``-K_i / omega_c``, is sh
 crossover and margin each really gives. The robot file's own gains are checked the same way, and the
 motor that would explain them at the requested specification is reported.
 """
+import argparse
 import math
 
 from cdpr.pid_tuning import motor_for_gains, open_loop_margins, pid_gains, printed_eq23_kd
 from cdpr.robot import RobotError, load_robot
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--omega-c", type=float, required=True, metavar="RAD_S", help="gain crossover frequency (rad/s)")
     parser.add_argument("--phase-margin", type=float, required=True, metavar="DEG", help="phase margin (degrees)")
     parser.add_argument("--ki", type=float, required=True, help="integral gain K_i (N m/(rad s))")
@@ -24,7 +25,7 @@ def _margins(kp, ki, kd, inertia, damping):
     return f"crosses at {crossover:.2f} rad/s with {math.degrees(margin):.2f} deg"
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     if not (args.omega_c > 0 and 0 < args.phase_margin < 180 and args.ki >= 0):
         raise RobotError(f"--omega-c {args.omega_c:g} must be > 0, --phase-margin {args.phase_margin:g} within "
                          f"(0, 180) deg, --ki {args.ki:g} >= 0")

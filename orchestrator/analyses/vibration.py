@@ -4,7 +4,8 @@ import numpy as np
 PADDING = 32     # zero-padding factor of the spectrum: peak frequencies to a fraction of 1/T
 
 
-def spectral_peaks(time, signal, start, band=(1.0, 20.0), count=2):
+def spectral_peaks(time: np.ndarray, signal: np.ndarray, start: float, band: tuple[float, float] = (1.0, 20.0),
+                   count: int = 2) -> list[tuple[float, float]]:
     """The strongest oscillations of ``signal`` from ``start`` on.
 
     The signal after ``start`` less its mean, Hann-windowed and zero-padded; a peak is a local maximum

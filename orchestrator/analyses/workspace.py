@@ -1,11 +1,15 @@
 """``cdpr-cosim workspace``: a robot's wrench-feasible workspace over a grid (paper B's Figure 3),
 computed by :mod:`cdpr.workspace` on the sweep engine (:func:`orchestrator.sweep.engine`), written as
 ``workspace.json`` and ``workspace.png``."""
+import argparse
 import json
 import math
+import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
-from cdpr.robot import RobotError, load_robot
+from cdpr.robot import Robot, RobotError, load_robot
 from cdpr.workspace import default_tension_bounds, grid_axes, workspace_area, workspace_bounds, wrench_feasible_grid
 from orchestrator.sweep import add_engine_arguments, as_finished, engine
 
@@ -13,7 +17,8 @@ FIGURE_3_ORIENTATIONS = (0.0, 1.0, -1.0, 3.0, -3.0, 5.0, -5.0, 7.0, -7.0, 9.0, -
 ROWS_PER_TASK = 4   # grid rows per task: enough tasks to keep every worker busy to the end
 
 
-def checked_request(robot, orientations, tension_min, tension_max, resolution):
+def checked_request(robot: Robot, orientations: Sequence[float] | None, tension_min: float | None,
+                    tension_max: float | None, resolution: float) -> tuple[list[float], float, float]:
     """Fill the defaults of a workspace request and refuse what cannot be computed, before any work.
 
     Returns ``(orientations in degrees, tension_min, tension_max)``; raises :class:`RobotError`
@@ -35,8 +40,9 @@ def checked_request(robot, orientations, tension_min, tension_max, resolution):
     return list(orientations), tension_min, tension_max
 
 
-def compute_workspace(robot, orientations=None, tension_min=None, tension_max=None, resolution=0.025,
-                      workers=None, scheduler=None):
+def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None, tension_min: float | None = None,
+                      tension_max: float | None = None, resolution: float = 0.025, workers: int | None = None,
+                      scheduler: str | None = None) -> dict[str, Any]:
     """The wrench-feasible workspace of ``robot`` at each orientation (deg), as plain data.
 
     Returns
@@ -77,7 +83,8 @@ def _rows(robot, xs, ys, tension_min, tension_max, orientation, *_):
     return wrench_feasible_grid(robot, xs, ys, tension_min, tension_max, orientation)
 
 
-def plot_workspaces(path, workspaces, titles=None):
+def plot_workspaces(path: str | os.PathLike[str], workspaces: Sequence[Mapping[str, Any]],
+                    titles: Sequence[str] | None = None) -> None:
     """Paper B's Figure 3: per robot a panel with the outline of its workspace at each orientation."""
     import matplotlib
     matplotlib.use("Agg")
@@ -104,7 +111,7 @@ def plot_workspaces(path, workspaces, titles=None):
     plt.close(fig)
 
 
-def write_workspace(out, data):
+def write_workspace(out: str | os.PathLike[str], data: Mapping[str, Any]) -> None:
     """``workspace.json`` and ``workspace.png`` in ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -112,7 +119,7 @@ def write_workspace(out, data):
     plot_workspaces(out / "workspace.png", [data])
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("robot", help="a bundled robot name (paperA, paperB, paperB_conventional, ...) or a "
                                       "robot TOML file")
     parser.add_argument("--orientation", type=float, action="append", metavar="DEG",
@@ -124,7 +131,7 @@ def add_arguments(parser):
     add_engine_arguments(parser)
 
 
-def command(args):
+def command(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     data = compute_workspace(robot, args.orientation, args.tension_min, args.tension_max, args.resolution,
                              args.workers, args.scheduler)
