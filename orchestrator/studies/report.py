@@ -48,7 +48,7 @@ from orchestrator.studies.published import (
 )
 from orchestrator.sweep import add_engine_arguments, load_sweep, run_many, run_sweep, statistics
 
-SWEEPS = Path(__file__).parent.parent / "sweeps"
+SWEEPS = Path(__file__).parents[2] / "sweeps"   # the repository's sweeps/ folder
 HORIZONS = (0.005, 0.01, 0.02, 0.05)     # s, NCGPC prediction horizons of the Figures 5-6 runs
 TABLE_4 = ("Lb-5", "Lb+10")
 VIBRATION_OFFSETS = (50.0, 100.0, 150.0, 200.0)   # N, T_o* of the Figure 8 runs
