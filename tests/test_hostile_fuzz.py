@@ -26,6 +26,8 @@ from orchestrator.master import check_ssp
 from orchestrator.ssp import extract, read_ssd, read_ssv, unpacked
 from orchestrator.sweep import load_sweep
 
+pytestmark = pytest.mark.slow
+
 HANG_SECONDS = 5           # one case taking longer than this counts as a hang
 CASES = collections.Counter()     # (test, outcome) -> cases
 # CDPR_FUZZ_SCALE=N runs N times the examples, drawn afresh each run (a campaign, not the suite)

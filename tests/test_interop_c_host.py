@@ -19,6 +19,7 @@ LIBPYTHON = Path(sysconfig.get_config_var("LIBDIR") or "") / (sysconfig.get_conf
 STEPS = round(STOP_TIME / STEP)
 
 pytestmark = [
+    pytest.mark.interop,
     pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on this machine"),
     pytest.mark.skipif(not sysconfig.get_config_var("Py_ENABLE_SHARED") or not LIBPYTHON.is_file(),
                        reason="this Python has no shared libpython for a C host to load (README)"),

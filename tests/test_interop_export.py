@@ -25,6 +25,8 @@ from orchestrator import simulate
 from orchestrator.build import ssp_names
 from orchestrator.export import export_fmu
 
+pytestmark = pytest.mark.interop
+
 NO_INPUTS = {"start_values": {}, "inputs": {}}
 
 

@@ -8,6 +8,8 @@ from interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu, runtime_
 
 from orchestrator import simulate
 
+pytestmark = pytest.mark.interop
+
 
 @pytest.fixture(scope="module")
 def runtime():

@@ -17,6 +17,8 @@ from orchestrator.build import ssp_names
 from orchestrator.ssp import NS
 from ssp import SOURCES as SSP_SOURCES
 
+pytestmark = pytest.mark.interop
+
 pytest.importorskip("libcosimpy", reason="libcosimpy is in the test extra: pip install -e '.[test]'")
 
 

@@ -44,6 +44,7 @@ def _monolithic(robot, case, stop_time, tension_offset=50.0):
                          1e-3, round(stop_time / 1e-3))
 
 
+@pytest.mark.slow
 def test_carriage_split_matches_the_monolithic_loop_and_stays_stable(paper_b_run, robot, tmp_path):
     """Case I for 10 s (4 s of motion, 6 s at rest): the plant and carriage FMUs exchanging forces
     with their rates, against the whole robot under one RK4."""
@@ -111,6 +112,7 @@ def test_conventional_scheme_runs_case_ii_and_refuses_case_i(paper_b_run, tmp_pa
         paper_b_run("paperB_case1", ssv=(str(conventional),))
 
 
+@pytest.mark.slow
 def test_tension_offset_raises_the_sway_frequency_and_lowers_its_amplitude(paper_b_run, robot):
     """Figure 8 on a 0.4 m move in 1 s: after it, x carries two oscillations. The end-effector's sway
     against the carriages, stiffened by the cable tensions, rises in frequency and falls in amplitude

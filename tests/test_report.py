@@ -11,6 +11,8 @@ from helpers.commands import cli
 from orchestrator.results import read_csv
 from orchestrator.studies.report import lookup
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):

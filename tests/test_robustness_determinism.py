@@ -13,6 +13,8 @@ from orchestrator.build import ssp_names
 from orchestrator.master import SCHEMES
 from orchestrator.results import write_csv
 
+pytestmark = pytest.mark.slow
+
 CASES = [(name, scheme) for name in ssp_names() for scheme in SCHEMES]
 FRESH_PROCESS = """import json, os, sys
 from orchestrator.cli import main

@@ -12,6 +12,8 @@ import pytest
 
 from orchestrator.results import read_csv
 
+pytestmark = pytest.mark.slow
+
 HOST = Path(__file__).parent / "helpers" / "long_run_host.py"
 PAPER_A = ("paperA_ncgpc_circle", "paperA_ctc_circle")
 FLAT_KB = 2048          # growth of resident memory allowed from 10 s to 100 s simulated

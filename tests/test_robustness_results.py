@@ -130,6 +130,7 @@ values = [0.005, 0.006, 0.007, 0.008, 0.009, 0.010, 0.011, 0.012, 0.013, 0.014]
 """
 
 
+@pytest.mark.slow
 def test_sweep_killed_halfway_resumes_without_redoing_or_losing_runs(ncgpc_ssp, tmp_path):
     sweep = tmp_path / "resume.toml"
     sweep.write_text(SWEEP.format(ssp=ncgpc_ssp))

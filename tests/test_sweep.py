@@ -32,6 +32,7 @@ def montecarlo(built, tmp_path_factory):
     return sweep, out, rows
 
 
+@pytest.mark.slow
 def test_monte_carlo_runs_every_sample_on_both_controllers(montecarlo):
     sweep, out, rows = montecarlo
     assert len(rows) == 2 * MONTE_CARLO_SAMPLES and all(r["status"] == "completed" for r in rows)

@@ -131,6 +131,7 @@ def test_carriage_workspace_is_mirror_symmetric(robot_b):
             assert not feasible or abs(x) < 0.45 + 0.05
 
 
+@pytest.mark.slow
 def test_figure_3_both_schemes_at_every_orientation(robot_b, conventional):
     """Paper B's claim, that the carriages enlarge the workspace at every orientation, holds against
     the conventional scheme with each cable led to the end-effector corner on its own side, by 1.1x at
