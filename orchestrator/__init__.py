@@ -5,7 +5,7 @@ import os
 # corrupt its heap at exit after loading pythonfmu FMUs (glibc TLS teardown): one thread.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from orchestrator.master import SimulationError, simulate
-from orchestrator.ssp import SSPError
+from orchestrator.errors import OrchestratorError, SimulationError, SSPError
+from orchestrator.stepping import simulate
 
-__all__ = ["simulate", "SimulationError", "SSPError"]
+__all__ = ["simulate", "OrchestratorError", "SimulationError", "SSPError"]

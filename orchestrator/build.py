@@ -9,8 +9,8 @@ from fmpy import read_model_description
 
 from fmus.build import COMPONENTS, build_fmus
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
-from orchestrator.master import simulate
 from orchestrator.ssp import NS
+from orchestrator.stepping import simulate
 from ssp import SOURCES as SSP_SOURCES
 
 

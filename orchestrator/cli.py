@@ -8,13 +8,15 @@ import threading
 from pathlib import Path
 
 from cdpr.robot import RobotError
+from orchestrator.binding import check_ssp
 from orchestrator.build import build_all, ssp_names
 from orchestrator.docs import update_catalogue
+from orchestrator.errors import OrchestratorError, SimulationError, SSPError
 from orchestrator.export import COMMAND as EXPORT
-from orchestrator.master import SCHEMES, SimulationError, check_ssp, remove_unpacked_fmus, simulate, unpacked_fmu
+from orchestrator.loading import remove_unpacked_fmus, unpacked_fmu
 from orchestrator.report import COMMAND as REPRODUCE
 from orchestrator.results import ResultWriter
-from orchestrator.ssp import SSPError
+from orchestrator.stepping import SCHEMES, simulate
 from orchestrator.sweep import COMMAND as SWEEP
 from orchestrator.tune_pid import COMMAND as TUNE_PID
 from orchestrator.workspace_cli import COMMAND as WORKSPACE
@@ -280,7 +282,7 @@ COMMANDS = {
     "workspace": WORKSPACE,
     "reproduce": REPRODUCE,
 }
-ERRORS = (SSPError, SimulationError, RobotError)   # bad input: one message, exit code 1
+ERRORS = (OrchestratorError, RobotError)   # the layers' bases: bad input, one message, exit code 1
 
 
 def console_main():

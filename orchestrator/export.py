@@ -21,6 +21,7 @@ What the export cannot change: the container transfers its connections once more
 components leave Initialization Mode, and reads their outputs there. See the README ("Using the
 FMUs in other tools") for what that does to the first step.
 """
+import os
 import shutil
 import tempfile
 import uuid
@@ -32,13 +33,14 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
-from orchestrator.master import bound_parameters, check_ssp
-from orchestrator.ssp import SSPError, read_ssd, unpacked
+from orchestrator.binding import bound_parameters, check_ssp
+from orchestrator.exchange import direct_feedthrough, feedthrough_levels
+from orchestrator.ssp import read_ssd, unpacked
 
 CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}   # FMI 2 name -> the container binary's name
 
 
-def export_fmu(ssp, destination):
+def export_fmu(ssp: str | os.PathLike, destination: str | os.PathLike) -> Path:
     """Pack the closed loop of an SSP into one co-simulation FMU at ``destination``.
 
     Parameters
@@ -64,24 +66,23 @@ def export_fmu(ssp, destination):
         system = read_ssd(folder)
         values = bound_parameters(system, folder, (), {})      # the same bindings a run applies
         components, descriptions = {}, {}
-        for name, c in system["components"].items():
-            descriptions[name] = read_model_description(str(c["source"]))
-            components[name] = Component(name=name, filename=Path(c["source"]), modelDescription=descriptions[name])
-        variables = {name: {v.name: v for v in d.modelVariables} for name, d in descriptions.items()}
-        driven = {c["end"] for c in system["connections"]}
-        h = system["step_size"] or 1e-3
+        for name, c in system.components.items():
+            descriptions[name] = read_model_description(str(c.source))
+            components[name] = Component(name=name, filename=Path(c.source), modelDescription=descriptions[name])
+        driven = {c.end for c in system.connections}
+        h = system.step_size or 1e-3
         description = ModelDescription(
-            fmiVersion="2.0", modelName=system["name"], instantiationToken=str(uuid.uuid4()),
-            description=f"{system['name']} (cdpr-cosim export: fmpy container FMU, ordered scheme, {h:g} s)",
+            fmiVersion="2.0", modelName=system.name, instantiationToken=str(uuid.uuid4()),
+            description=f"{system.name} (cdpr-cosim export: fmpy container FMU, ordered scheme, {h:g} s)",
             generationTool="cdpr-cosim export", variableNamingConvention="structured",
-            defaultExperiment=DefaultExperiment(startTime=str(system["start_time"] or 0.0),
-                                                stopTime=None if system["stop_time"] is None
-                                                else str(system["stop_time"]), stepSize=str(h)),
+            defaultExperiment=DefaultExperiment(startTime=str(system.start_time or 0.0),
+                                                stopTime=None if system.stop_time is None
+                                                else str(system.stop_time), stepSize=str(h)),
             coSimulation=CoSimulation(fixedInternalStepSize=h),
             modelVariables=[ModelVariable(type="Real", variability="continuous", causality="independent",
                                           name="time", description="Simulation time")])
         mappings = {}
-        for name in system["components"]:
+        for name in system.components:
             for v in descriptions[name].modelVariables:
                 exposed = v.causality in ("parameter", "output") or \
                     (v.causality == "input" and (name, v.name) not in driven)
@@ -95,11 +96,9 @@ def export_fmu(ssp, destination):
         used = {v.unit for v in description.modelVariables if v.unit}
         description.unitDefinitions = list({u.name: u for d in descriptions.values() for u in d.unitDefinitions
                                             if u.name in used}.values())
-        connections = [Connection(startElement=components[a], startConnectors=[_container_typed(variables[a][y])],
-                                  endElement=components[b], endConnectors=[_container_typed(variables[b][u])])
-                       for (a, y), (b, u) in _feedthrough_order(system, descriptions)]
         configuration = Configuration(parallelDoStep=False, modelDescription=description,
-                                      components=list(components.values()), connections=connections,
+                                      components=list(components.values()),
+                                      connections=_connections(system, descriptions, components),
                                       variableMappings=mappings)
         destination.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix="cdpr-export-") as staging:
@@ -110,47 +109,30 @@ def export_fmu(ssp, destination):
 
 
 def _outer_variable(inner, name, bound):
-    """The container's copy of a component variable; a parameter or input starts at ``bound``,
-    the SSP's ``(type, value, unit, ...)`` binding, else at the component's own start value."""
+    """The container's copy of a component variable; a parameter or input starts at ``bound``, the
+    SSP's binding (a :class:`~orchestrator.ssp.ParameterValue`), else at the component's own start value."""
     outer = copy(inner)
     outer.name, outer.valueReference, outer.declaredType = name, None, None
     if inner.causality != "output":
-        value = inner.start if bound is None else bound[1]
+        value = inner.start if bound is None else bound.value
         outer.start = {"Real": lambda x: repr(float(x)), "Integer": lambda x: str(int(float(x))),
                        "Boolean": lambda x: "true" if str(x).lower() in ("true", "1") else "false",
                        "String": str}[inner.type](value)
     return outer
 
 
-def _feedthrough_order(system, descriptions):
-    """The connections ``((source component, output), (target component, input))`` in an order in
-    which every output is read only after every input it depends on (model description
-    ``dependencies``; none given means all inputs) has been set."""
-    feeds = {c["end"]: c["start"] for c in system["connections"]}
-    depends = {}
-    for name, d in descriptions.items():
-        inputs = [v.name for v in d.modelVariables if v.causality == "input"]
-        for unknown in d.outputs:
-            deps = unknown.dependencies
-            depends[(name, unknown.variable.name)] = [(name, n) for n in
-                                                      (inputs if deps is None else [v.name for v in deps])]
-    order, state = [], {}
-
-    def visit(target, path=()):
-        if state.get(target) == "done":
-            return
-        if target in path:
-            raise SSPError(f"{system['file']}: algebraic loop through "
-                           f"{' -> '.join('.'.join(p) for p in path + (target,))}: it cannot be exported")
-        for upstream in depends.get(feeds[target], []):
-            if upstream in feeds:
-                visit(upstream, path + (target,))
-        state[target] = "done"
-        order.append((feeds[target], target))
-
-    for target in feeds:
-        visit(target)
-    return order
+def _connections(system, descriptions, components):
+    """The container's connections, level by level along the feedthrough chains: the container
+    transfers them in the order given."""
+    variables = {name: {v.name: v for v in d.modelVariables} for name, d in descriptions.items()}
+    connections = []
+    for level in feedthrough_levels(system, direct_feedthrough(descriptions)):
+        for c in level:
+            (a, y), (b, u) = c.start, c.end
+            connections.append(Connection(
+                startElement=components[a], startConnectors=[_container_typed(variables[a][y])],
+                endElement=components[b], endConnectors=[_container_typed(variables[b][u])]))
+    return connections
 
 
 def _container_typed(variable):

@@ -2,24 +2,29 @@
 
 Every document is read as UTF-8 without a DOCTYPE, so without entities of any kind and without
 network access, validated against the SSP 1.0 schemas that fmpy ships, and turned into plain
-dictionaries. Archives (SSPs, and the FMUs inside them) are unpacked by :func:`extract`, which
-writes nothing outside its folder. Every error is a :class:`SSPError` naming the file and, where
-there is one, the line and element.
+records (:class:`System` and the records it holds). Archives (SSPs, and the FMUs inside them) are
+unpacked by :func:`extract`, which writes nothing outside its folder. Every error is a
+:class:`SSPError` naming the file and, where there is one, the line and element.
 """
 import contextlib
 import math
+import os
 import re
 import shutil
 import stat
 import tempfile
 import zipfile
 import zlib
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path, PurePosixPath, PureWindowsPath
+from typing import NamedTuple
 
 from lxml import etree
 
 import fmpy.ssp
+
+from orchestrator.errors import OrchestratorError, SSPError
 
 SCHEMA_DIR = Path(fmpy.ssp.__file__).parent / "schema"
 NS = {
@@ -35,8 +40,58 @@ _ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, O
 TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
 
 
-class SSPError(ValueError):
-    """A system structure package that cannot be used; the message names file, line and element."""
+@dataclass(frozen=True, slots=True)
+class ParameterValue:
+    """A value given to a parameter: by an SSD binding, a parameter set, ``--set`` or a sweep."""
+    type: str                           # one of TYPES, as given (an Enumeration's value is its item name)
+    value: float | int | bool | str
+    unit: str | None
+    origin: str                         # where it was given, for messages: "file:line", "--set", ...
+
+
+class Endpoint(NamedTuple):
+    """One end of a connection: a component's connector (a variable of its FMU)."""
+    component: str
+    connector: str
+
+
+@dataclass(frozen=True, slots=True)
+class Connector:
+    """A connector an SSD declares for a component (``kind`` input, output, parameter, ...)."""
+    kind: str
+    type: str | None                    # one of TYPES, None where the SSD gives none
+    unit: str | None
+    line: int
+
+
+@dataclass(frozen=True, slots=True)
+class Component:
+    """An FMU component of an SSD: its FMU file, declared connectors and bound parameter values."""
+    source: Path
+    connectors: dict[str, Connector]
+    parameters: dict[str, ParameterValue]
+    line: int
+
+
+@dataclass(frozen=True, slots=True)
+class Connection:
+    """A connection of an SSD, from an output (``start``) to an input (``end``)."""
+    start: Endpoint
+    end: Endpoint
+    line: int
+
+
+@dataclass(frozen=True, slots=True)
+class System:
+    """The system of an SSD; times in s, finite, None where the SSD gives none."""
+    name: str
+    file: Path                          # the SSD, for messages
+    components: dict[str, Component]
+    system_parameters: dict[str, ParameterValue]   # names "component.variable"
+    connections: list[Connection]
+    start_time: float | None
+    stop_time: float | None
+    step_size: float | None             # the osp:FixedStepAlgorithm's baseStepSize
 
 
 @contextlib.contextmanager
@@ -56,7 +111,7 @@ def unpacked(path):
     try:
         extract(path, folder)
         yield folder
-    except SSPError as exc:     # of any kind: the callers' own errors keep their type
+    except OrchestratorError as exc:    # of any kind: the callers' own errors keep their type
         exc.args = (str(exc).replace(str(folder), str(path)),)
         raise
     finally:
@@ -170,15 +225,14 @@ def parse_xml(path, schema_name=None):
     return root
 
 
-def read_ssv(path, prefix=""):
+def read_ssv(path: str | os.PathLike, prefix: str = "") -> dict[str, ParameterValue]:
     """Read a parameter set (``.ssv``).
 
     Returns
     -------
     dict
-        ``prefix + parameter name`` -> ``(type, value, unit, origin)``, ``type`` one of
-        :data:`TYPES` (an Enumeration's value is its item name), ``origin`` ``"file:line"`` of the
-        parameter, for messages.
+        ``prefix + parameter name`` -> :class:`ParameterValue`, its ``origin`` ``"file:line"`` of
+        the parameter.
     """
     return _parameter_set(parse_xml(path, "SystemStructureParameterValues.xsd"), path, prefix)
 
@@ -199,12 +253,12 @@ def _parameter_set(element, path, prefix):
             converted = raw.strip() in ("true", "1")
         else:
             converted = raw
-        values[prefix + parameter.get("name")] = (kind, converted, value.get("unit"),
-                                                  f"{path}:{parameter.sourceline}")
+        values[prefix + parameter.get("name")] = ParameterValue(kind, converted, value.get("unit"),
+                                                                f"{path}:{parameter.sourceline}")
     return values
 
 
-def read_ssd(folder, ssd_name="SystemStructure.ssd"):
+def read_ssd(folder: str | os.PathLike, ssd_name: str = "SystemStructure.ssd") -> System:
     """Read and validate the system structure of an unpacked SSP.
 
     Parameters
@@ -216,12 +270,7 @@ def read_ssd(folder, ssd_name="SystemStructure.ssd"):
 
     Returns
     -------
-    dict
-        ``name``, ``file``; ``components``: name -> ``{"source": Path, "connectors": {name:
-        {"kind", "type", "unit", "line"}}, "parameters": {name: (type, value, unit, origin)},
-        "line"}``; ``system_parameters`` (names ``component.variable``); ``connections``: list of
-        ``{"start": (component, connector), "end": (component, connector), "line"}``;
-        ``start_time``, ``stop_time``, ``step_size`` (s, finite, None where absent).
+    System
 
     What the master cannot honour is refused rather than ignored: elements other than FMU
     components (sub-systems, signal dictionaries), transformations on connections, parameter
@@ -241,12 +290,9 @@ def read_ssd(folder, ssd_name="SystemStructure.ssd"):
         name = element.get("name")
         if name in components:
             raise SSPError(f"{path}:{element.sourceline}: two components named {name!r}")
-        components[name] = {
-            "source": _member(path, element, "source", f"component {name!r}: source"),
-            "connectors": _connectors(element),
-            "parameters": _bindings(element, path),
-            "line": element.sourceline,
-        }
+        components[name] = Component(source=_member(path, element, "source", f"component {name!r}: source"),
+                                     connectors=_connectors(element), parameters=_bindings(element, path),
+                                     line=element.sourceline)
     connections = []
     for c in system.iterfind("ssd:Connections/ssd:Connection", NS):
         if c.get("startElement") is None or c.get("endElement") is None:
@@ -256,22 +302,16 @@ def read_ssd(folder, ssd_name="SystemStructure.ssd"):
                 raise SSPError(f"{path}:{child.sourceline}: connection {c.get('startElement')}."
                                f"{c.get('startConnector')} -> {c.get('endElement')}.{c.get('endConnector')}: "
                                f"{etree.QName(child).localname} is not supported")
-        connections.append({"start": (c.get("startElement"), c.get("startConnector")),
-                            "end": (c.get("endElement"), c.get("endConnector")), "line": c.sourceline})
+        connections.append(Connection(start=Endpoint(c.get("startElement"), c.get("startConnector")),
+                                      end=Endpoint(c.get("endElement"), c.get("endConnector")), line=c.sourceline))
     experiment = root.find("ssd:DefaultExperiment", NS)
     fixed = None if experiment is None else experiment.find(".//osp:FixedStepAlgorithm", NS)
     if fixed is not None and fixed.get("baseStepSize") is None:
         raise SSPError(f"{path}:{fixed.sourceline}: FixedStepAlgorithm without a baseStepSize")
-    return {
-        "name": root.get("name"),
-        "file": path,
-        "components": components,
-        "system_parameters": _bindings(system, path),
-        "connections": connections,
-        "start_time": _seconds(path, experiment, "startTime"),
-        "stop_time": _seconds(path, experiment, "stopTime"),
-        "step_size": _seconds(path, fixed, "baseStepSize"),
-    }
+    return System(name=root.get("name"), file=path, components=components,
+                  system_parameters=_bindings(system, path), connections=connections,
+                  start_time=_seconds(path, experiment, "startTime"), stop_time=_seconds(path, experiment, "stopTime"),
+                  step_size=_seconds(path, fixed, "baseStepSize"))
 
 
 def _seconds(path, element, name):
@@ -304,12 +344,9 @@ def _connectors(element):
     connectors = {}
     for c in element.iterfind("ssd:Connectors/ssd:Connector", NS):
         kind_element = next((e for e in c.iterchildren(etree.Element) if etree.QName(e).localname in TYPES), None)
-        connectors[c.get("name")] = {
-            "kind": c.get("kind"),
-            "type": None if kind_element is None else etree.QName(kind_element).localname,
-            "unit": None if kind_element is None else kind_element.get("unit"),
-            "line": c.sourceline,
-        }
+        connectors[c.get("name")] = Connector(
+            kind=c.get("kind"), type=None if kind_element is None else etree.QName(kind_element).localname,
+            unit=None if kind_element is None else kind_element.get("unit"), line=c.sourceline)
     return connectors
 
 

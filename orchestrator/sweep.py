@@ -28,7 +28,7 @@ sweep is not resumed into the same folder. At the end: ``summary.csv`` (one row 
 ``statistics.json`` (median and 95th percentile of each error per system) and ``summary.png``.
 
 Every bad input is refused before any run starts: the file's fields, and every swept variable
-against the FMUs of every system (:mod:`orchestrator.master`'s checks, as for a run).
+against the FMUs of every system (:mod:`orchestrator.binding`'s checks, as for a run).
 """
 import csv
 import hashlib
@@ -43,18 +43,15 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.master import SCHEMES, SimulationError, bound_parameters, check_system, load_units, simulate
+from orchestrator.binding import bound_parameters, check_system
+from orchestrator.errors import SimulationError, SSPError, SweepError
+from orchestrator.loading import load_units
 from orchestrator.results import write_outputs
-from orchestrator.ssp import SSPError, read_ssd, unpacked
+from orchestrator.ssp import ParameterValue, read_ssd, unpacked
+from orchestrator.stepping import SCHEMES, simulate
 
 SCHEDULER_TIMEOUT = 5.0   # s to wait for an existing scheduler to answer
 ERROR_COLUMNS = ("rms", "max_abs")
-
-
-class SweepError(SSPError):
-    """A sweep file, its parameters or its cluster are unusable; the message names the culprit.
-
-    An :class:`SSPError`: the command line reports it as bad input, like an unusable SSP."""
 
 
 # -- the engine ---------------------------------------------------------------------------------
@@ -107,7 +104,7 @@ def load_sweep(path):
     -------
     dict
         ``name``, ``systems`` (names or paths as given), ``options`` (``stop_time``, ``step``,
-        ``scheme`` for :func:`orchestrator.master.simulate`), ``samples`` (int or None), ``seed``,
+        ``scheme`` for :func:`orchestrator.stepping.simulate`), ``samples`` (int or None), ``seed``,
         ``parameters``: per swept parameter ``name``, ``mode`` (``"set"`` or ``"relative"``),
         ``variables``, and ``values`` (grid) or ``range`` (random).
 
@@ -213,7 +210,7 @@ def samples(sweep):
     return [dict(zip(names, map(float, row))) for row in rng.uniform(low, high, (sweep["samples"], len(names)))]
 
 
-def system_values(ssp, sweep):
+def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
     """Check every swept variable against the FMUs of ``ssp``; returns each one's value in the system.
 
     The value is the one bound in the SSP (SSD or parameter sets), else the FMU's start value: the
@@ -236,15 +233,15 @@ def system_values(ssp, sweep):
                 component, _, variable = full_name.partition(".")
                 if component not in units:
                     raise SweepError(f"{origin}: {full_name} names no component of system "
-                                     f"{system['name']!r} ({', '.join(units)})")
+                                     f"{system.name!r} ({', '.join(units)})")
                 trial = {name: dict(parameters) for name, parameters in bound.items()}
-                trial[component][variable] = ("Real", 1.0, None, origin)
+                trial[component][variable] = ParameterValue("Real", 1.0, None, origin)
                 try:
                     check_system(system, units, trial)
                 except SSPError as exc:
                     raise SweepError(str(exc)) from None
                 given = bound[component].get(variable)
-                values[full_name] = float(given[1]) if given else float(units[component].variables[variable].start)
+                values[full_name] = float(given.value) if given else float(units[component].variables[variable].start)
     return values
 
 
@@ -312,7 +309,7 @@ def run_many(runs, out, workers=None, scheduler=None, description="runs", starte
     ----------
     runs : list of dict
         ``id`` (the folder under ``out``), ``ssp`` (path), ``options`` for
-        :func:`orchestrator.master.simulate`, and optionally ``files``: ``{name: JSON data}`` written
+        :func:`orchestrator.stepping.simulate`, and optionally ``files``: ``{name: JSON data}`` written
         beside the outputs.
     out : path-like
     workers, scheduler

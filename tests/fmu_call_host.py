@@ -15,7 +15,7 @@ import sys
 
 from fmpy.fmi1 import FMICallException
 
-from orchestrator.master import _Unit
+from orchestrator.loading import Unit
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal"}
 H = 1e-3
@@ -81,7 +81,7 @@ def _bad_calls(unit, scenario):
 
 
 def main(fmu, mode):
-    good = _Unit("good", fmu)
+    good = Unit("good", fmu)
     good.instantiate()
     _initialized(good)
     inputs = _of(good, "input")
@@ -94,7 +94,7 @@ def main(fmu, mode):
             good.slave.doStep(t, H)
             t += H
         if mode == "hostile":
-            bad = _Unit(f"bad{i}", fmu)
+            bad = Unit(f"bad{i}", fmu)
             bad.instantiate()
             calls[scenario] = _bad_calls(bad, scenario)
     outputs = good.slave.getReal([v.valueReference for v in _of(good, "output")])

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator import master
+from orchestrator import loading
 
 
 @pytest.fixture
@@ -18,7 +18,7 @@ def private_tmp(tmp_path, monkeypatch):
     the readers leave behind is seen, not mixed with other processes' files."""
     folder = tmp_path / "tmp"
     folder.mkdir()
-    master._extraction_root()      # the process's folder of unpacked FMUs lives on elsewhere
+    loading._extraction_root()      # the process's folder of unpacked FMUs lives on elsewhere
     monkeypatch.setattr(tempfile, "tempdir", str(folder))
     return folder
 
@@ -34,7 +34,7 @@ def no_fmu_stepped(monkeypatch):
     """Fail the test if an FMU is instantiated, let alone stepped."""
     def refuse(*args, **kwargs):
         raise AssertionError("an FMU was instantiated although the input was refused")
-    monkeypatch.setattr(master, "FMU2Slave", refuse)
+    monkeypatch.setattr(loading, "FMU2Slave", refuse)
 
 
 def unpack(archive, folder):

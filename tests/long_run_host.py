@@ -14,7 +14,7 @@ import tempfile
 import threading
 
 from orchestrator import simulate
-from orchestrator.master import _MESSAGES, remove_unpacked_fmus
+from orchestrator.loading import _MESSAGES, remove_unpacked_fmus
 from orchestrator.results import ResultWriter
 
 

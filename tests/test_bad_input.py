@@ -80,6 +80,24 @@ def test_connection_between_units_is_refused(ssp_folder, no_fmu_stepped):
         simulate(ssp_folder)
 
 
+@pytest.mark.parametrize("scheme", ["ordered", "jacobi"])
+def test_algebraic_loop_is_refused_by_the_master_and_the_export_alike_naming_its_variables(
+        built, tmp_path, scheme, no_fmu_stepped):
+    folder = tmp_path / "system"
+    with zipfile.ZipFile(built["ssps"]["paperB_case1"]) as archive:
+        archive.extractall(folder)
+    # the PID's torque feeds through from its tension reference, the plant's tensions from its torques
+    ssd = _edit_ssd(folder, 'startElement="trajectory" startConnector="T_ref[1]"',
+                    'startElement="plant" startConnector="T[1]"')
+    message = (f"{ssd}: algebraic loop plant.tau[1] -> plant.T[1] -> controller.T_ref[1] -> controller.tau[1] -> "
+               f"plant.tau[1]: each output depends directly on the input before it, so no input can be set first")
+    with pytest.raises(SSPError, match=f"^{re.escape(message)}$"):
+        simulate(folder, stop_time=0.01, scheme=scheme)
+    run = cli("export", folder, "--out", tmp_path / "loop.fmu")
+    assert run.returncode == 1 and run.stderr == f"error: {message}\n"
+    assert not (tmp_path / "loop.fmu").exists()
+
+
 def test_missing_source_in_the_archive_is_named(ssp_folder, no_fmu_stepped):
     (ssp_folder / "resources" / "NCGPC.fmu").unlink()
     with pytest.raises(SSPError, match=r"component 'controller': source 'resources/NCGPC.fmu' is not in the SSP"):

@@ -12,8 +12,8 @@ import pytest
 
 from conftest import cli
 from hostile_inputs import files_below, forge_sizes, pack, private_tmp, ssp_folder, zip_with  # noqa: F401
-from orchestrator import SSPError, master, ssp
-from orchestrator.master import check_ssp
+from orchestrator import SSPError, loading, ssp
+from orchestrator.binding import check_ssp
 from orchestrator.ssp import MAX_ENTRIES, MAX_UNPACKED_BYTES, extract, unpacked
 
 SSD = b'<?xml version="1.0" encoding="UTF-8"?><ssd:SystemStructureDescription/>'
@@ -55,8 +55,8 @@ def test_fmu_entry_leaving_its_folder_is_refused_by_name(built, ssp_folder, tmp_
     _with_fmu_entries(built["fmus"]["NCGPC"], fmu, [(name, b"x")])
     with pytest.raises(SSPError, match=re.escape(f"{fmu}: entry {name!r} would leave the archive folder")):
         check_ssp(ssp_folder)
-    assert not list(tmp_path.rglob("outside.txt")) and not (master._extraction_root() / "outside.txt").exists()
-    assert not (master._extraction_root() / hashlib.sha256(fmu.read_bytes()).hexdigest()[:16]).exists()
+    assert not list(tmp_path.rglob("outside.txt")) and not (loading._extraction_root() / "outside.txt").exists()
+    assert not (loading._extraction_root() / hashlib.sha256(fmu.read_bytes()).hexdigest()[:16]).exists()
 
 
 @pytest.mark.parametrize("where", ["ssp", "fmu"])

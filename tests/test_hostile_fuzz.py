@@ -21,10 +21,10 @@ from lxml import etree
 
 from cdpr.robot import RobotError, bundled_robots, load_robot, robot_path
 from hostile_inputs import files_below, unpack
-from orchestrator import SSPError, master
-from orchestrator.master import check_ssp
+from orchestrator import SSPError, loading
+from orchestrator.binding import check_ssp
 from orchestrator.ssp import extract, read_ssd, read_ssv, unpacked
-from orchestrator.sweep import load_sweep
+from orchestrator.sweep import SweepError, load_sweep
 
 HANG_SECONDS = 5           # one case taking longer than this counts as a hang
 CASES = collections.Counter()     # (test, outcome) -> cases
@@ -219,8 +219,8 @@ def test_fmu_with_mutated_bytes(system, built, tmp_path_factory, monkeypatch, ed
     root = tmp_path_factory.getbasetemp() / "fuzzed-fmus"
     shutil.rmtree(root, ignore_errors=True)
     root.mkdir()
-    monkeypatch.setattr(master, "_extraction_root", lambda: root)
-    monkeypatch.setattr(master, "_EXTRACTED", {})
+    monkeypatch.setattr(loading, "_extraction_root", lambda: root)
+    monkeypatch.setattr(loading, "_EXTRACTED", {})
     _write_case(system)
     fmu = system["folder"] / "resources" / "NCGPC.fmu"
     try:
@@ -295,7 +295,7 @@ def test_robot_file_with_mutated_text(tmp_path_factory, edits, name):
 def test_sweep_file_with_mutated_text(tmp_path_factory, edits):
     path = tmp_path_factory.getbasetemp() / "fuzzed_sweep.toml"
     path.write_bytes(_utf8(_edit_text(SWEEP, edits)))
-    _outcome("sweep TOML", lambda: load_sweep(path))
+    _outcome("sweep TOML", lambda: load_sweep(path), SweepError)
 
 
 def test_robot_file_not_in_utf8_is_refused(tmp_path):
@@ -308,5 +308,5 @@ def test_robot_file_not_in_utf8_is_refused(tmp_path):
 def test_sweep_file_not_in_utf8_is_refused(tmp_path):
     path = tmp_path / "sweep.toml"
     path.write_bytes(b"\xff" + SWEEP)
-    with pytest.raises(SSPError, match=f"{path}: not valid TOML"):
+    with pytest.raises(SweepError, match=f"{path}: not valid TOML"):
         load_sweep(path)

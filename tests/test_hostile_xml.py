@@ -12,7 +12,7 @@ from lxml import etree
 from conftest import cli
 from hostile_inputs import LoopbackServer, edit, no_fmu_stepped, ssp_folder, unpack, zip_with  # noqa: F401
 from orchestrator import SSPError
-from orchestrator.master import check_ssp
+from orchestrator.binding import check_ssp
 from orchestrator.ssp import parse_xml, read_ssd, read_ssv
 
 SECRET = "TOPSECRET-4f1c"
@@ -145,7 +145,7 @@ def test_schema_location_and_xinclude_stay_inert(ssp_folder, secret):
         system = read_ssd(ssp_folder)
         assert check_ssp(ssp_folder) == []
     assert server.connections == 0
-    assert system["step_size"] == 0.001 and len(system["connections"]) == 14
+    assert system.step_size == 0.001 and len(system.connections) == 14
     assert SECRET not in etree.tostring(parse_xml(ssd, "SystemStructureDescription.xsd")).decode()
 
 

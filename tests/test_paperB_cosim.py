@@ -14,7 +14,7 @@ from cdpr.trajectory_generation import plan_trajectory
 from conftest import cli
 from conftest_paperB import paper_b_run, write_ssv  # noqa: F401 (fixture)
 from orchestrator import simulate
-from orchestrator.master import SimulationError
+from orchestrator import SimulationError
 from orchestrator.paperB_cases import CASES, VIBRATION_MOVE, VIBRATION_TENSION_MAX, radians, start_parameters
 from orchestrator.reference import carriage_loop
 from orchestrator.vibration import spectral_peaks

@@ -10,13 +10,13 @@ import pytest
 
 from orchestrator import simulate
 from orchestrator.build import ssp_names
-from orchestrator.master import SCHEMES
+from orchestrator.stepping import SCHEMES
 from orchestrator.results import write_csv
 
 CASES = [(name, scheme) for name in ssp_names() for scheme in SCHEMES]
 FRESH_PROCESS = """import json, os, sys
 from orchestrator.cli import main
-from orchestrator.master import remove_unpacked_fmus
+from orchestrator.loading import remove_unpacked_fmus
 codes = [main(argv) for argv in json.load(open(sys.argv[1]))]
 remove_unpacked_fmus()
 sys.stdout.flush()

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from orchestrator import SimulationError, simulate
-from orchestrator.master import NAN_CHECK_EVERY
+from orchestrator.stepping import NAN_CHECK_EVERY
 from orchestrator.results import ResultWriter, read_csv, write_csv
 
 

@@ -1,0 +1,203 @@
+"""The co-simulation master's stepping loop: FMUs of an SSP stepped at a fixed communication step
+through fmpy.
+
+Two schemes (recorded with every result):
+
+- ``jacobi``: at each communication point every output is read, then every input is set from those
+  values, then every FMU steps. A connection through a direct-feedthrough output therefore acts one
+  step late, as in other FMI masters.
+- ``ordered``: inputs are set in the order of the feedthrough chains (an input is set only once the
+  outputs it is wired to are up to date), so a 1 ms controller acts on the plant without an extra
+  sample of delay. Algebraic loops are refused.
+
+In both, initial outputs are propagated to the connected inputs (ordered) before the first step,
+and the row recorded at ``t_k`` holds the outputs exchanged at ``t_k``.
+
+The loop calls the FMI functions with preallocated ctypes arrays (:mod:`orchestrator.exchange`):
+each call crosses into Python inside the FMU, so the number of calls per step is what the loop
+minimises.
+"""
+import math
+import os
+import time as clock
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from fmpy.fmi1 import FMICallException
+
+from orchestrator.binding import ParameterSets, bound_parameters, check_system
+from orchestrator.errors import SimulationError, SSPError
+from orchestrator.exchange import Exchange, direct_feedthrough, feedthrough_levels, recorded_outputs
+from orchestrator.loading import load_units
+from orchestrator.ssp import read_ssd, unpacked
+
+SCHEMES = ("ordered", "jacobi")
+NAN_CHECK_EVERY = 100   # steps between checks of the recorded block for NaN or Inf
+MAX_RESULT_BYTES = 4 << 30   # a run whose results would take more memory is refused before it starts
+RowsCallback = Callable[[np.ndarray], str | None]   # receives rows of the result; a message returned stops the run
+
+
+def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float | None = None, scheme: str = "ordered",
+             ssv: ParameterSets = (), overrides: Mapping[str, float] | None = None, start_time: float | None = None,
+             warn: Callable[[str], None] | None = None, on_rows: RowsCallback | None = None) -> tuple[np.ndarray, dict]:
+    """Co-simulate the system of an SSP archive or folder.
+
+    Parameters
+    ----------
+    ssp : path-like
+        ``.ssp`` archive or unpacked SSP folder.
+    stop_time, start_time, step : float, optional
+        Simulated time span and communication step (s); by default the SSD's DefaultExperiment
+        and its ``osp:FixedStepAlgorithm`` step (else 1 ms).
+    scheme : {"ordered", "jacobi"}
+    ssv : sequence of str or (component, path)
+        Extra parameter sets applied after the SSD's bindings: a path whose names are
+        ``component.variable``, or ``(component, path)`` whose names are that component's.
+        Relative paths are looked up on disk, then inside the SSP.
+    overrides : dict, optional
+        ``"component.variable"`` -> value, applied last (the CLI's ``--set``).
+    warn : callable, optional
+        Receives warnings (unconnected inputs); default: collected in ``info["warnings"]``.
+    on_rows : callable, optional
+        Receives the rows of the result as the run goes (a structured array like ``result``),
+        every :data:`NAN_CHECK_EVERY` rows once they are checked finite, and the last rows at the
+        end. Returning a message stops the run there: :class:`SimulationError` with that message,
+        ``info["status"]`` ``"interrupted"``, every row delivered in ``.result``. Its time is not
+        counted in ``wall_time``.
+
+    Returns
+    -------
+    result : numpy structured array
+        Field ``time`` (s), then ``component.variable`` for every output, one row per
+        communication point.
+    info : dict
+        ``scheme``, ``step``, ``wall_time`` (s, stepping only), ``start_time``, ``stop_time``,
+        ``warnings``, ``units`` (per column), ``system`` (its name).
+
+    Raises
+    ------
+    SSPError
+        The SSP, its connections or its parameters are invalid (nothing was stepped).
+    SimulationError
+        An FMU refused its parameters or failed, or a signal became NaN or Inf; ``.result`` holds
+        every step completed before.
+    """
+    if scheme not in SCHEMES:
+        raise SSPError(f"unknown scheme {scheme!r}: choose one of {', '.join(SCHEMES)}")
+    with unpacked(ssp) as folder:
+        system = read_ssd(folder)
+        parameters = bound_parameters(system, folder, ssv, overrides or {})
+        units = load_units(system)
+        try:
+            warnings = check_system(system, units, parameters)
+            for message in warnings:
+                (warn or (lambda m: None))(message)
+            return _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows)
+        finally:
+            for unit in units.values():
+                unit.close()
+
+
+def _experiment(system, start_time, stop_time, step):
+    """The run's start and stop time and step (s), given or the SSD's, and its number of steps."""
+    t0 = start_time if start_time is not None else (system.start_time or 0.0)
+    t_end = stop_time if stop_time is not None else system.stop_time
+    h = step if step is not None else (system.step_size or 1e-3)
+    if t_end is None:
+        raise SSPError(f"{system.file}: no stop time in the DefaultExperiment; give one")
+    if not (h > 0 and t_end > t0 and all(map(math.isfinite, (h, t0, t_end)))):
+        raise SSPError(f"step {h} s must be > 0 and stop time {t_end} s after start time {t0} s, all finite")
+    n_steps = round((t_end - t0) / h)
+    if abs(n_steps * h - (t_end - t0)) > 1e-9 * max(1.0, abs(t_end)):
+        raise SSPError(f"stop time {t_end} s - start time {t0} s is not a whole number of {h} s steps")
+    return t0, t_end, h, n_steps
+
+
+def _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows):
+    t0, t_end, h, n_steps = _experiment(system, start_time, stop_time, step)
+    outputs = recorded_outputs(system, units)
+    units_of = {"time": "s"} | {f"{name}.{v.name}": v.unit or "" for name, o in outputs.items()
+                                for v in o.real + o.boolean}
+    columns = list(units_of)
+    if (n_steps + 1) * len(columns) * 8 > MAX_RESULT_BYTES:
+        raise SSPError(f"{n_steps} steps of {len(columns)} columns need {(n_steps + 1) * len(columns) * 8 / 2**30:.3g}"
+                       f" GiB for the results, more than the limit of {MAX_RESULT_BYTES / 2**30:g} GiB: shorten the "
+                       f"run or lengthen the step")
+    levels = feedthrough_levels(system, direct_feedthrough({n: u.description for n, u in units.items()}))
+    for unit in units.values():
+        unit.instantiate()
+    info = {"scheme": scheme, "step": h, "start_time": t0, "stop_time": t_end, "warnings": warnings,
+            "units": units_of, "system": system.name}
+    data = np.full((n_steps + 1, len(columns)), np.nan)
+    for name, unit in units.items():
+        _initialize(unit, parameters[name], t0, t_end)
+    exchange = Exchange(units, outputs, levels, data)
+    run = exchange.ordered if scheme == "ordered" else exchange.jacobi
+    steps = [(unit.slave.component, unit.slave.dll.fmi2DoStep, unit) for unit in units.values()]
+
+    k = 0
+    wall = clock.perf_counter()
+    try:
+        exchange.ordered()                  # propagate initial outputs to connected inputs
+        for k in range(n_steps + 1):
+            t = t0 + k * h
+            data[k, 0] = t
+            run(k)
+            if k % NAN_CHECK_EVERY == NAN_CHECK_EVERY - 1 or k == n_steps:
+                _check_finite(data, k, columns)
+                if on_rows is not None:
+                    paused = clock.perf_counter()
+                    stop = on_rows(_records(data, columns, k + 1)[k - k % NAN_CHECK_EVERY:])
+                    wall += clock.perf_counter() - paused       # writing results is not stepping
+                    if stop and k < n_steps:
+                        info["status"] = "interrupted"
+                        raise SimulationError(stop, info={"rows": k + 1})
+            if k == n_steps:
+                break
+            for component, do_step, unit in steps:
+                if do_step(component, t, h, 1) != 0:
+                    raise SimulationError(unit.reason(f"doStep at t = {t:.6g} s failed"))
+    except SimulationError as exc:
+        exc.result, exc.info = _records(data, columns, exc.info.get("rows", k)), info
+        info["wall_time"] = clock.perf_counter() - wall
+        info["error"] = str(exc)
+        raise
+    except FMICallException as exc:
+        info["wall_time"] = clock.perf_counter() - wall
+        message = exchange.failed_unit.reason(f"{exc.function} at t = {t0 + k * h:.6g} s failed") \
+            if exchange.failed_unit else str(exc)
+        info["error"] = message
+        raise SimulationError(message, _records(data, columns, k), info) from None
+    info["wall_time"] = clock.perf_counter() - wall
+    return _records(data, columns, n_steps + 1), info
+
+
+def _initialize(unit, parameters, t0, t_end):
+    slave = unit.slave
+    try:
+        slave.setupExperiment(startTime=t0, stopTime=t_end)
+        for variable_name, value in parameters.items():
+            variable = unit.variables[variable_name]
+            setter = {"Real": slave.setReal, "Integer": slave.setInteger,
+                      "Boolean": slave.setBoolean, "String": slave.setString}[variable.type]
+            setter([variable.valueReference], [int(value.value) if variable.type == "Integer" else value.value])
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+    except FMICallException as exc:
+        raise SimulationError(unit.reason(f"initialization failed ({exc.function})")) from None
+
+
+def _check_finite(data, k, columns):
+    start = k - k % NAN_CHECK_EVERY
+    block = data[start:k + 1, 1:]
+    bad = ~np.isfinite(block)
+    if bad.any():
+        row, column = np.argwhere(bad)[0]
+        row += start
+        raise SimulationError(f"{columns[column + 1]} = {block[row - start, column]} at t = "
+                              f"{data[row, 0]:.6g} s", info={"rows": int(row)})
+
+
+def _records(data, columns, rows):
+    dtype = np.dtype([(c, np.float64) for c in columns])
+    return np.ascontiguousarray(data[:rows]).view(dtype).reshape(rows)
