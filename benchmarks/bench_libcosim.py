@@ -12,7 +12,8 @@ import statistics
 import subprocess
 import sys
 
-from bench import benchmark_arguments   # benchmarks/ is on the path when run as a script
+from bench import benchmark_arguments  # benchmarks/ is on the path when run as a script
+
 from orchestrator import simulate
 
 SYSTEMS = ["paperA_ncgpc_circle"]

@@ -11,8 +11,8 @@ from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
-from orchestrator.master import simulate
 from orchestrator.ssp import NS, SSPError
+from orchestrator.stepping import simulate
 from ssp import SOURCES as SSP_SOURCES
 
 BUILD_DIR = Path("build")   # where a shipped system named on the command line is built

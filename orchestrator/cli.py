@@ -8,13 +8,15 @@ from pathlib import Path
 from cdpr.errors import CDPRError
 from orchestrator.analyses.tune_pid import COMMAND as TUNE_PID
 from orchestrator.analyses.workspace import COMMAND as WORKSPACE
+from orchestrator.binding import check_ssp
 from orchestrator.build import BUILD_DIR, build_all, ssp_names
 from orchestrator.docs import update_catalogue
+from orchestrator.errors import OrchestratorError, SSPError
 from orchestrator.export import COMMAND as EXPORT
-from orchestrator.master import SCHEMES, SimulationError, check_ssp, remove_unpacked_fmus, unpacked_fmu
+from orchestrator.loading import remove_unpacked_fmus, unpacked_fmu
 from orchestrator.results import AXES
 from orchestrator.run import run_and_write
-from orchestrator.ssp import SSPError
+from orchestrator.stepping import SCHEMES
 from orchestrator.studies.paper_a import COMMAND as DEMO
 from orchestrator.studies.report import COMMAND as REPRODUCE
 from orchestrator.sweep import COMMAND as SWEEP
@@ -183,7 +185,7 @@ COMMANDS = {
     "workspace": WORKSPACE,
     "reproduce": REPRODUCE,
 }
-ERRORS = (SSPError, SimulationError, CDPRError)   # the layers' bases: bad input, one message, exit code 1
+ERRORS = (OrchestratorError, CDPRError)   # the layers' bases: bad input, one message, exit code 1
 
 
 def console_main():

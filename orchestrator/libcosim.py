@@ -47,11 +47,11 @@ def simulate_libcosim(ssp, stop_time, record=True):
         ``wall_time`` (s, the steps after the first: initialization excluded), ``stop_time`` (s,
         libcosim's time at the end).
     """
+    from libcosimpy._internal import get_last_error_message
     from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy._internal import get_last_error_message
 
     log_output_level(CosimLogLevel.WARNING)
     try:

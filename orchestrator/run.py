@@ -11,8 +11,9 @@ from typing import Any
 import numpy as np
 
 from orchestrator.build import resolve_ssp
-from orchestrator.master import SimulationError, simulate
+from orchestrator.errors import SimulationError
 from orchestrator.results import ResultWriter
+from orchestrator.stepping import simulate
 
 
 def run_and_write(ssp: str | os.PathLike[str], out: str | os.PathLike[str], plots: bool = True,

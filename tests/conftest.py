@@ -7,7 +7,7 @@ from helpers.hostile import unpack
 
 from cdpr.point_mass import point_mass_model
 from cdpr.robot import load_robot
-from orchestrator import master, simulate
+from orchestrator import loading, simulate
 from orchestrator.build import build_all
 from orchestrator.results import metrics
 
@@ -39,7 +39,7 @@ def private_tmp(tmp_path, monkeypatch):
     the readers leave behind is seen, not mixed with other processes' files."""
     folder = tmp_path / "tmp"
     folder.mkdir()
-    master._extraction_root()      # the process's folder of unpacked FMUs lives on elsewhere
+    loading._extraction_root()      # the process's folder of unpacked FMUs lives on elsewhere
     monkeypatch.setattr(tempfile, "tempdir", str(folder))
     return folder
 
@@ -55,7 +55,7 @@ def no_fmu_stepped(monkeypatch):
     """Fail the test if an FMU is instantiated, let alone stepped."""
     def refuse(*args, **kwargs):
         raise AssertionError("an FMU was instantiated although the input was refused")
-    monkeypatch.setattr(master, "FMU2Slave", refuse)
+    monkeypatch.setattr(loading, "FMU2Slave", refuse)
 
 
 @pytest.fixture(scope="session")

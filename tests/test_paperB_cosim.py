@@ -12,10 +12,9 @@ from cdpr.carriage import carriage_model
 from cdpr.robot import load_robot
 from cdpr.statics import StaticsError, static_equilibrium
 from cdpr.trajectory_generation import plan_trajectory
-from orchestrator import simulate
+from orchestrator import SimulationError, simulate
 from orchestrator.analyses.reference_loops import carriage_loop
 from orchestrator.analyses.vibration import spectral_peaks
-from orchestrator.master import SimulationError
 from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, VIBRATION_TENSION_MAX, radians, start_parameters
 from orchestrator.studies.paper_b import write_parameter_set as write_ssv
 from orchestrator.studies.published import PAPER_B_CASES_EA

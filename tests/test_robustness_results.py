@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from orchestrator import SimulationError, simulate
-from orchestrator.master import NAN_CHECK_EVERY
 from orchestrator.results import ResultWriter, read_csv, write_csv
+from orchestrator.stepping import NAN_CHECK_EVERY
 
 
 def _savetxt_bytes(path, result):

@@ -14,8 +14,14 @@ import math
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability
 
-from cdpr.carriage import (carriage_model, joint_angles, length_jacobian, pretensioned_joint_angles,
-                           rigid_derivative, rigid_tensions)
+from cdpr.carriage import (
+    carriage_model,
+    joint_angles,
+    length_jacobian,
+    pretensioned_joint_angles,
+    rigid_derivative,
+    rigid_tensions,
+)
 from cdpr.carriage_split import cable_state, force_rates, plant_step, split_plant
 from cdpr.integrators import rk4_step
 from cdpr.point_mass import DomainError

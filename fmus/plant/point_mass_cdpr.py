@@ -11,7 +11,6 @@ from fmus.base import Component
 from fmus.point_mass_parameters import declare_point_mass_parameters, point_mass_model_of
 
 
-
 class PointMassCDPR(Component):
     description = "Paper A planar CDPR: point mass, four cables from fixed anchors, winch dynamics, RK4"
     state_attributes = ("state",)
