@@ -7,17 +7,24 @@ At an end-effector pose ``Q_e`` the tensions ``T`` and the carriage positions ``
 
 whose end-effector rows are eq. (1)/(10) at rest and whose carriage rows are eq. (14) at rest. With
 four cables and two carriages that is 5 equations in 6 unknowns; fixing ``T_1 = T_o*`` (Section 4.2 b)
-leaves ``T_2, T_3, T_4, x_lc, x_uc``, which Levenberg-Marquardt finds (the carriages enter
+leaves ``T_2, T_3, T_4, x_lc, x_uc``, which Newton's method finds (the carriages enter
 non-linearly). Without carriages (the conventional scheme) the 3 equations are linear in
 ``T_2, T_3, T_4``. The joint references then follow from :func:`cdpr.carriage.joint_angles`.
+
+On plain floats: the trajectory generator solves these inside the FMUs, which carry only the standard
+library. ``tests/test_float_statics.py`` checks the solutions against scipy's Levenberg-Marquardt.
 """
+import math
 from collections import namedtuple
 
-import numpy as np
-from scipy.optimize import least_squares
-
 from cdpr.carriage import length_hessians, length_jacobian
+from cdpr.linear_algebra import SingularMatrixError, solve
 from cdpr.point_mass import DomainError
+
+# Newton steps: the shipped trajectories' solves take 1-10 (the last finding no decrease)
+MAX_ITERATIONS = 50
+# smallest fraction of a Newton step tried before the residual is taken as converged (or stuck)
+MIN_STEP_FRACTION = 2.0 ** -10
 
 Equilibrium = namedtuple("Equilibrium", "q tensions residual")
 Equilibrium.__doc__ = """A static equilibrium: ``q`` (pose and carriage positions; m, m, rad, m...), cable
@@ -33,9 +40,10 @@ def _pose_text(pose):
     return f"pose (x, y, delta) = ({pose[0]:.6g} m, {pose[1]:.6g} m, {pose[2]:.6g} rad)"
 
 
-def _net_force(q, tensions, model):
+def net_force(q, tensions, model):
     """``W - J_L^T T`` (N, N m): what the cables and gravity leave unbalanced, per coordinate."""
-    return np.asarray(model.gravity) - np.asarray(length_jacobian(q, model)).T @ np.asarray(tensions)
+    rows = length_jacobian(q, model)
+    return [w - sum(row[p] * t for row, t in zip(rows, tensions)) for p, w in enumerate(model.gravity)]
 
 
 def static_equilibrium(pose, model, tension_fixed, guess=None):
@@ -68,7 +76,7 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
     n_q, n = len(model.mass), len(model.inertia)
     if n != 4:
         raise ValueError(f"{n} cables: the statics with T_1 fixed is a square system for 4 cables only")
-    scale = np.linalg.norm(model.gravity) + model.tension_max
+    scale = math.hypot(*model.gravity) + model.tension_max
     try:
         if n_q == 3:
             tensions = [tension_fixed, *_conventional_tensions(pose, model, tension_fixed)]
@@ -77,10 +85,10 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
             q, tensions = _carriage_equilibrium(pose, model, tension_fixed, guess)
     except DomainError as exc:
         raise StaticsError(f"{_pose_text(pose)}: the solver left the model's domain ({exc})") from None
-    except np.linalg.LinAlgError:
+    except SingularMatrixError:
         raise StaticsError(f"{_pose_text(pose)}: the cables are singular there and cannot balance the "
                            f"end-effector") from None
-    residual = float(np.linalg.norm(_net_force(q, tensions, model)))
+    residual = math.hypot(*net_force(q, tensions, model))
     if not residual <= 1e-9 * scale:
         raise StaticsError(f"{_pose_text(pose)}: no static equilibrium found (the solver stopped "
                            f"with a force residual of {residual:.3g} N)")
@@ -90,37 +98,59 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
 
 def _conventional_tensions(pose, model, tension_fixed):
     """``T_2, T_3, T_4`` from the 3 linear end-effector equations ``J_L^T T = W`` with ``T_1`` given."""
-    transposed = np.asarray(length_jacobian(pose, model)).T
-    rhs = np.asarray(model.gravity) - transposed[:, 0] * tension_fixed
-    return [float(t) for t in np.linalg.solve(transposed[:, 1:], rhs)]
+    rows = length_jacobian(pose, model)
+    return solve([[row[p] for row in rows[1:]] for p in range(3)],
+                 [w - rows[0][p] * tension_fixed for p, w in enumerate(model.gravity)])
 
 
 def _carriage_equilibrium(pose, model, tension_fixed, guess):
-    """Levenberg-Marquardt on ``z = (T_2..T_4, x_c...)``; the Jacobian is analytic."""
+    """Newton's method with backtracking on ``z = (T_2..T_4, x_c...)``; the Jacobian is analytic.
+
+    A step is halved until it lowers the residual norm, and the iteration ends when no fraction down
+    to :data:`MIN_STEP_FRACTION` does: the residual is then at its rounding floor, or the solver
+    stuck (which the caller's residual check reports).
+    """
     n_q = len(model.mass)
 
     def unpack(z):
-        return pose + list(z[3:]), np.concatenate(([tension_fixed], z[:3]))
+        return pose + list(z[3:]), [tension_fixed, *z[:3]]
 
     def residual(z):
-        q, tensions = unpack(z)
-        return _net_force(q, tensions, model)
+        try:
+            return net_force(*unpack(z), model)
+        except DomainError:
+            return None
 
     def jacobian(z):
         q, tensions = unpack(z)
-        rows = np.asarray(length_jacobian(q, model))
-        carriage_columns = np.tensordot(tensions, np.asarray(length_hessians(q, model))[:, :, 3:], axes=1)
-        return -np.hstack((rows[1:].T, carriage_columns))
+        rows = length_jacobian(q, model)
+        hessians = length_hessians(q, model)
+        return [[-row[p] for row in rows[1:]]
+                + [-sum(t * h[p][c] for t, h in zip(tensions, hessians)) for c in range(3, n_q)]
+                for p in range(n_q)]
 
     if guess is None:
-        carriages = [min(max(pose[0], lo), hi) for lo, hi in model.travel]
-        z0 = np.array([tension_fixed] * 3 + carriages)
+        z = [tension_fixed] * 3 + [min(max(pose[0], lo), hi) for lo, hi in model.travel]
     else:
-        z0 = np.array(list(guess.tensions[1:]) + list(guess.q[3:n_q]))
-    result = least_squares(residual, z0, jac=jacobian, method="lm", x_scale="jac",
-                           xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    q, tensions = unpack(result.x)
-    return q, [float(t) for t in tensions]
+        z = list(guess.tensions[1:]) + list(guess.q[3:n_q])
+    force = residual(z)
+    if force is None:
+        raise DomainError(f"the start {z} is outside the geometric domain")
+    norm = math.hypot(*force)
+    for _ in range(MAX_ITERATIONS):
+        step = solve(jacobian(z), [-f for f in force])
+        fraction = 1.0
+        while fraction >= MIN_STEP_FRACTION:
+            trial = [a + fraction * b for a, b in zip(z, step)]
+            trial_force = residual(trial)
+            trial_norm = math.inf if trial_force is None else math.hypot(*trial_force)
+            if trial_norm < norm:
+                z, force, norm = trial, trial_force, trial_norm
+                break
+            fraction *= 0.5
+        else:
+            break
+    return unpack(z)
 
 
 def _check_limits(pose, q, tensions, model):

@@ -7,11 +7,11 @@ are the two waypoints, each three times: ``Q*(t) = Q_k + (Q_{k+1} - Q_k) sigma(t
 acceleration are zero at every waypoint.
 
 (b)-(c) At every reference pose, ``T_1 = T_o*`` and the static equilibrium of the end-effector and both
-carriages gives ``T_2, T_3, T_4, x_lc*, x_uc*`` (Levenberg-Marquardt, :func:`cdpr.statics.static_equilibrium`).
+carriages gives ``T_2, T_3, T_4, x_lc*, x_uc*`` (Newton's method, :func:`cdpr.statics.static_equilibrium`).
 A segment is a straight line in pose space, so its statics are functions of ``sigma`` alone: they are
 solved once, at initialization, on a grid of ``sigma`` (each solve warm-started from the previous one)
-and interpolated by cubic splines in ``sigma``; the time rates follow by the chain rule through
-``d sigma/dt``.
+and interpolated by not-a-knot cubic splines in ``sigma`` (:mod:`cdpr.cubic_spline`); the time rates
+follow by the chain rule through ``d sigma/dt``.
 
 (d) Joint references ``alpha* = (L_ref - l*) / r_w`` (eq. 8, positive winding in) with ``l*`` the
 unstretched length that carries the static tension: ``L(q*) / (1 + T*/EA)`` for elastic cables (the
@@ -22,10 +22,8 @@ either starts from (the paper zeroes them at the start pose, which differs by a 
 import bisect
 from collections import namedtuple
 
-import numpy as np
-from scipy.interpolate import CubicSpline
-
 from cdpr.carriage import joint_angles, pretensioned_joint_angles
+from cdpr.cubic_spline import linspace, not_a_knot_spline
 from cdpr.statics import StaticsError, static_equilibrium
 
 Segment = namedtuple("Segment", "start duration pose delta_pose coefficients")
@@ -108,7 +106,7 @@ def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, sa
         except StaticsError as exc:
             raise WaypointError(f"waypoint {k + 1} {_pose_text(pose)} is outside the workspace: "
                                 f"{str(exc).split(': ', 1)[1]}") from None
-    sigmas = np.linspace(0.0, 1.0, samples + 1)
+    sigmas = linspace(samples + 1)
     segments, start, guess = [], start_time, None
     for k, (pose0, pose1, duration) in enumerate(zip(waypoints, waypoints[1:], durations)):
         delta_pose = [b - a for a, b in zip(pose0, pose1)]
@@ -122,10 +120,8 @@ def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, sa
                                     f"sigma = {sigma:.4g}, {_pose_text(pose)}: "
                                     f"{str(exc).split(': ', 1)[1]}") from None
             rows.append(row)
-        spline = CubicSpline(sigmas, np.array(rows), axis=0)
-        coefficients = [tuple(tuple(float(c) for c in quantity) for quantity in spline.c[:, j, :].T)
-                        for j in range(samples)]
-        segments.append(Segment(start, float(duration), tuple(pose0), tuple(delta_pose), coefficients))
+        segments.append(Segment(start, float(duration), tuple(pose0), tuple(delta_pose),
+                                not_a_knot_spline(sigmas, rows)))
         start += duration
     return Plan(segments, [s.start for s in segments], start, len(model.mass) - 3, len(model.inertia), samples)
 

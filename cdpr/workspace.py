@@ -32,7 +32,7 @@ import numpy as np
 
 from cdpr.carriage import carriage_model, length_hessians, length_jacobian, structure_matrices
 from cdpr.point_mass import DomainError, point_mass_model, structure_matrix
-from cdpr.statics import _net_force
+from cdpr.statics import net_force
 from cdpr.tension_solvers import solve_tensions
 
 CARRIAGE_GRID = 31   # carriage positions tried per guide before refining (5.3 deg steps of the cable angle)
@@ -358,13 +358,13 @@ def _balance(pose, model, z, held, tolerance, iterations=30):
     n = len(model.coordinate)
     free = [p for p in range(len(z)) if p != held]
 
-    def net_force(z):
+    def unbalanced(z):
         try:
-            return _net_force((*pose, *z[n:]), z[:n], model)
+            return np.array(net_force((*pose, *z[n:]), z[:n], model))
         except DomainError:
             return np.full(len(z) - 1, np.inf)
 
-    force = net_force(z)
+    force = unbalanced(z)
     norm = float(np.linalg.norm(force))
     for _ in range(iterations):
         if not norm > tolerance:
@@ -380,7 +380,7 @@ def _balance(pose, model, z, held, tolerance, iterations=30):
         while fraction > 1e-4:
             trial = z.copy()
             trial[free] += fraction * step
-            trial_force = net_force(trial)
+            trial_force = unbalanced(trial)
             trial_norm = float(np.linalg.norm(trial_force))
             if trial_norm < (1.0 - 1e-4 * fraction) * norm:
                 z, force, norm = trial, trial_force, trial_norm

@@ -1,6 +1,6 @@
 """Wrench-feasible workspace (paper B, Section 2.3, Figure 3): the LP for fixed anchors against a hand
 derivation and the null space of the structure matrix, the passive-carriage search against the
-statics' Levenberg-Marquardt swept over T_1, mirror symmetry, the two schemes compared, and the
+statics' Newton solve swept over T_1, mirror symmetry, the two schemes compared, and the
 command line."""
 import copy
 import json
@@ -82,7 +82,7 @@ def test_conventional_scheme_lp_agrees_with_the_null_space_interval(conventional
 
 @pytest.mark.parametrize("degrees", [-5.0, 9.0])
 def test_carriage_search_agrees_with_the_statics_swept_over_the_first_tension(robot_b, degrees):
-    """The reference: cdpr.statics.static_equilibrium (Levenberg-Marquardt with T_1 held, carriages from
+    """The reference: cdpr.statics.static_equilibrium (Newton's method with T_1 held, carriages from
     under the end-effector) at T_1 = 10, 11, ..., 100 N; feasible when any holds within every bound."""
     model = carriage_model(robot_b)
     delta = math.radians(degrees)
