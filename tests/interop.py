@@ -19,9 +19,9 @@ import pytest
 
 HERE = Path(__file__).parent
 RUN_FMU = HERE / "interop_run_fmu.py"
-# What the FMUs need at run time (numpy; scipy for paper B's) and the host that runs them: the
-# README's "Using the FMUs in other tools" lists the same
-RUNTIME_REQUIREMENTS = ("fmpy>=0.3.20", "numpy>=1.26", "scipy>=1.11")
+# What a Python host needs to run the FMUs, which need only the standard library themselves: an FMI
+# library (fmpy brings numpy for its own use). The README's "Using the FMUs in other tools" says the same
+RUNTIME_REQUIREMENTS = ("fmpy>=0.3.20",)
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cdpr-cosim"
 
 # Inputs and parameters per FMU for a 1 s run at 1 ms; each sets a parameter away from its default,

@@ -1,4 +1,4 @@
-"""Every FMU runs outside the project: in a fresh virtual environment with only numpy, scipy and fmpy,
+"""Every FMU runs outside the project: in a fresh virtual environment with only fmpy (and the numpy it needs),
 ``fmpy.simulate_fmu`` gives the same outputs as the same run in the project's environment."""
 import sys
 

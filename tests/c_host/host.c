@@ -1,14 +1,17 @@
 /* A minimal FMI 2.0 co-simulation host in C: what a non-Python tool does with one of our FMUs.
  *
- *   host [--libpython PATH] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE ...] -- VR ...
+ *   host [--libpython PATH] [--cycles N] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE ...] -- VR ...
  *
  * FMU_DIR is the unpacked FMU. With --libpython the Python runtime is loaded first with
  * RTLD_GLOBAL: pythonfmu's binary is not linked against libpython and takes its Py* symbols from
  * the global namespace, so without it dlopen fails on the first undefined Py* symbol.
  * VR=VALUE pairs are start values (parameters, and inputs then held), set before
  * fmi2SetupExperiment; the VRs after "--" name the Real outputs to print.
- * Prints "time,out1,out2,..." at every communication point (%.17g), then runs
- * fmi2Terminate and fmi2FreeInstance. Exit code 0 on success, 1 with a message on failure.
+ * Each of the N cycles (default 1) is the whole life cycle: dlopen the binary, fmi2Instantiate,
+ * set up, initialize, STEPS steps of fmi2DoStep, fmi2Terminate, fmi2FreeInstance, dlclose. A cycle
+ * prints "cycle,time,out1,out2,..." at every communication point (%.17g), and after its dlclose
+ * "cycle K: unloaded" or "cycle K: still loaded" on stderr. The process then returns from main, so
+ * the C runtime's exit handlers run. Exit code 0 on success, 1 with a message on failure.
  */
 #include <dlfcn.h>
 #include <stdarg.h>
@@ -34,9 +37,19 @@ typedef fmi2Component (*Instantiate)(const char *, int, const char *, const char
                                      const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
 typedef fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
 typedef fmi2Status (*Call)(fmi2Component);
-typedef fmi2Status (*Reals)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
+typedef fmi2Status (*GetReals)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
+typedef fmi2Status (*SetReals)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
 typedef fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef void (*FreeInstance)(fmi2Component);
+
+typedef struct {
+    const char *dir, *model, *guid;
+    long steps;
+    double h;
+    const fmi2ValueReference *set_vr, *get_vr;
+    const fmi2Real *set_value;
+    size_t n_set, n_get;
+} Run;
 
 static void logger(void *env, const char *instance, fmi2Status status, const char *category,
                    const char *message, ...)
@@ -67,9 +80,68 @@ static void check(fmi2Status status, const char *call)
     }
 }
 
+/* One life cycle of the FMU, from dlopen to dlclose; returns 0, or 1 after a message. */
+static int cycle(const Run *run, int k)
+{
+    char path[4096], resources[4096];
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", run->dir, run->model);
+    snprintf(resources, sizeof resources, "file://%s/resources", run->dir);
+    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!library) {
+        fprintf(stderr, "cannot load the FMU: %s\n", dlerror());
+        return 1;
+    }
+    const char *model = run->model;
+    Instantiate instantiate = (Instantiate)symbol(library, model, "fmi2Instantiate");
+    SetupExperiment setup = (SetupExperiment)symbol(library, model, "fmi2SetupExperiment");
+    Call enter = (Call)symbol(library, model, "fmi2EnterInitializationMode");
+    Call exit_init = (Call)symbol(library, model, "fmi2ExitInitializationMode");
+    Call terminate = (Call)symbol(library, model, "fmi2Terminate");
+    SetReals set_real = (SetReals)symbol(library, model, "fmi2SetReal");
+    GetReals get_real = (GetReals)symbol(library, model, "fmi2GetReal");
+    DoStep do_step = (DoStep)symbol(library, model, "fmi2DoStep");
+    FreeInstance free_instance = (FreeInstance)symbol(library, model, "fmi2FreeInstance");
+
+    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = instantiate("host", 1 /* fmi2CoSimulation */, run->guid, resources, &callbacks, 0, 1);
+    if (!c) {
+        fprintf(stderr, "fmi2Instantiate failed\n");
+        return 1;
+    }
+    fmi2Real value[256];
+    if (run->n_set)
+        check(set_real(c, run->set_vr, run->n_set, run->set_value), "fmi2SetReal (start values)");
+    check(setup(c, 0, 0.0, 0.0, 1, run->steps * run->h), "fmi2SetupExperiment");
+    check(enter(c), "fmi2EnterInitializationMode");
+    check(exit_init(c), "fmi2ExitInitializationMode");
+    for (long i = 0;; i++) {
+        double t = i * run->h;
+        check(get_real(c, run->get_vr, run->n_get, value), "fmi2GetReal");
+        printf("%d,%.17g", k, t);
+        for (size_t j = 0; j < run->n_get; j++)
+            printf(",%.17g", value[j]);
+        putchar('\n');
+        if (i == run->steps)
+            break;
+        check(do_step(c, t, run->h, 1), "fmi2DoStep");
+    }
+    check(terminate(c), "fmi2Terminate");
+    free_instance(c);
+    fflush(stdout);
+    if (dlclose(library) != 0) {
+        fprintf(stderr, "dlclose failed: %s\n", dlerror());
+        return 1;
+    }
+    void *again = dlopen(path, RTLD_NOW | RTLD_NOLOAD);
+    fprintf(stderr, "cycle %d: %s\n", k, again ? "still loaded" : "unloaded");
+    if (again)
+        dlclose(again);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
-    int a = 1;
+    int a = 1, cycles = 1;
     if (a + 1 < argc && strcmp(argv[a], "--libpython") == 0) {
         if (!dlopen(argv[a + 1], RTLD_NOW | RTLD_GLOBAL)) {
             fprintf(stderr, "cannot load the Python runtime: %s\n", dlerror());
@@ -77,18 +149,20 @@ int main(int argc, char **argv)
         }
         a += 2;
     }
-    if (argc - a < 5) {
-        fprintf(stderr, "usage: host [--libpython PATH] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP "
+    if (a + 1 < argc && strcmp(argv[a], "--cycles") == 0) {
+        cycles = atoi(argv[a + 1]);
+        a += 2;
+    }
+    if (argc - a < 5 || cycles < 1) {
+        fprintf(stderr, "usage: host [--libpython PATH] [--cycles N] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP "
                         "[VR=VALUE ...] -- VR ...\n");
         return 1;
     }
-    const char *dir = argv[a], *model = argv[a + 1], *guid = argv[a + 2];
-    long steps = atol(argv[a + 3]);
-    double h = atof(argv[a + 4]);
+    Run run = {argv[a], argv[a + 1], argv[a + 2], atol(argv[a + 3]), atof(argv[a + 4])};
     a += 5;
 
     fmi2ValueReference set_vr[256], get_vr[256];
-    fmi2Real set_value[256], get_value[256];
+    fmi2Real set_value[256];
     size_t n_set = 0, n_get = 0;
     for (; a < argc && strcmp(argv[a], "--") != 0 && n_set < 256; a++) {
         char *eq = strchr(argv[a], '=');
@@ -101,49 +175,11 @@ int main(int argc, char **argv)
     }
     for (a++; a < argc && n_get < 256; a++)
         get_vr[n_get++] = (fmi2ValueReference)atol(argv[a]);
+    run.set_vr = set_vr, run.set_value = set_value, run.n_set = n_set;
+    run.get_vr = get_vr, run.n_get = n_get;
 
-    char path[4096], resources[4096];
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, model);
-    snprintf(resources, sizeof resources, "file://%s/resources", dir);
-    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "cannot load the FMU: %s\n", dlerror());
-        return 1;
-    }
-    Instantiate instantiate = (Instantiate)symbol(library, model, "fmi2Instantiate");
-    SetupExperiment setup = (SetupExperiment)symbol(library, model, "fmi2SetupExperiment");
-    Call enter = (Call)symbol(library, model, "fmi2EnterInitializationMode");
-    Call exit_init = (Call)symbol(library, model, "fmi2ExitInitializationMode");
-    Call terminate = (Call)symbol(library, model, "fmi2Terminate");
-    Reals set_real = (Reals)symbol(library, model, "fmi2SetReal");
-    Reals get_real = (Reals)symbol(library, model, "fmi2GetReal");
-    DoStep do_step = (DoStep)symbol(library, model, "fmi2DoStep");
-    FreeInstance free_instance = (FreeInstance)symbol(library, model, "fmi2FreeInstance");
-
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("host", 1 /* fmi2CoSimulation */, guid, resources, &callbacks, 0, 1);
-    if (!c) {
-        fprintf(stderr, "fmi2Instantiate failed\n");
-        return 1;
-    }
-    if (n_set)
-        check(set_real(c, set_vr, n_set, set_value), "fmi2SetReal (start values)");
-    check(setup(c, 0, 0.0, 0.0, 1, steps * h), "fmi2SetupExperiment");
-    check(enter(c), "fmi2EnterInitializationMode");
-    check(exit_init(c), "fmi2ExitInitializationMode");
-    for (long k = 0;; k++) {
-        double t = k * h;
-        check(get_real(c, get_vr, n_get, get_value), "fmi2GetReal");
-        printf("%.17g", t);
-        for (size_t i = 0; i < n_get; i++)
-            printf(",%.17g", get_value[i]);
-        putchar('\n');
-        if (k == steps)
-            break;
-        check(do_step(c, t, h, 1), "fmi2DoStep");
-    }
-    check(terminate(c), "fmi2Terminate");
-    free_instance(c);
-    fflush(stdout);
+    for (int k = 1; k <= cycles; k++)
+        if (cycle(&run, k) != 0)
+            return 1;
     return 0;
 }
