@@ -13,9 +13,17 @@ steps them at a fixed step and moves values along its connections). What the exp
   the order given. The export lists them along the feedthrough chains (an input is set only once
   the outputs feeding it are up to date, as the master's ``ordered`` scheme does), so a step of
   the container is a step of ``cdpr-cosim run --scheme ordered``. Algebraic loops are refused.
-- **A gap of fmpy's writer.** It writes a connection's type as its variables' FMI 2 type name
+- **Step size.** The container steps its components at a fixed internal step (the SSP's, 1 ms) and
+  takes any communication step that is a multiple of it (a 3 ms step is three of ``ordered``), so it
+  declares ``canHandleVariableCommunicationStepSize``; a step that is not a multiple is refused
+  with an error naming both.
+- **Gaps of fmpy's writer.** It writes a connection's type as its variables' FMI 2 type name
   (``Real``), which the container binary does not read (it expects ``Float64``, ``Int32``): the
-  connections are given copies of the variables carrying the container's names.
+  connections are given copies of the variables carrying the container's names. It zips the
+  folder it writes into, archive included (a truncated ``Container.zip`` inside the FMU): the
+  export zips the folder itself. And it adds its binary for every platform it has one for: the
+  export keeps those on which every component has a binary too (no ``darwin64``: pythonfmu has
+  none).
 
 What the export cannot change: the container transfers its connections once more just before its
 components leave Initialization Mode, and reads their outputs there. See the README ("Using the
@@ -24,6 +32,7 @@ FMUs in other tools") for what that does to the first step.
 import shutil
 import tempfile
 import uuid
+import zipfile
 from copy import copy
 from pathlib import Path
 
@@ -72,12 +81,13 @@ def export_fmu(ssp, destination):
         h = system["step_size"] or 1e-3
         description = ModelDescription(
             fmiVersion="2.0", modelName=system["name"], instantiationToken=str(uuid.uuid4()),
-            description=f"{system['name']} (cdpr-cosim export: fmpy container FMU, ordered scheme, {h:g} s)",
+            description=f"{system['name']} (cdpr-cosim export: fmpy container FMU, ordered scheme at {h:g} s; "
+                        f"communication steps: multiples of {h:g} s)",
             generationTool="cdpr-cosim export", variableNamingConvention="structured",
             defaultExperiment=DefaultExperiment(startTime=str(system["start_time"] or 0.0),
                                                 stopTime=None if system["stop_time"] is None
                                                 else str(system["stop_time"]), stepSize=str(h)),
-            coSimulation=CoSimulation(fixedInternalStepSize=h),
+            coSimulation=CoSimulation(fixedInternalStepSize=h, canHandleVariableCommunicationStepSize=True),
             modelVariables=[ModelVariable(type="Real", variability="continuous", causality="independent",
                                           name="time", description="Simulation time")])
         mappings = {}
@@ -103,10 +113,27 @@ def export_fmu(ssp, destination):
                                       variableMappings=mappings)
         destination.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix="cdpr-export-") as staging:
-            archive = Path(staging) / "container.fmu"
-            create_container_fmu(configuration, Path(staging), archive)
-            shutil.move(archive, destination)
+            folder = Path(staging) / "container"
+            folder.mkdir()                     # fmpy empties it first
+            create_container_fmu(configuration, folder, Path(staging) / "fmpy.fmu")
+            platforms = set.intersection(*(_platforms(folder / "resources" / Path(c.filename).stem)
+                                           for c in components.values()))
+            for unsupported in _platforms(folder) - platforms:
+                shutil.rmtree(folder / "binaries" / unsupported)
+            _zip_folder(folder, destination)
     return destination
+
+
+def _platforms(fmu_folder):
+    """The platforms an unpacked FMU has binaries for (``linux64``, ``win64``, ...)."""
+    return {p.name for p in (fmu_folder / "binaries").iterdir() if p.is_dir() and any(p.iterdir())}
+
+
+def _zip_folder(folder, destination):
+    """Write every file under ``folder`` into the archive ``destination``, paths relative to ``folder``."""
+    with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
+        for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+            archive.write(path, path.relative_to(folder).as_posix())
 
 
 def _outer_variable(inner, name, bound):

@@ -2,8 +2,10 @@
 ``fmpy validate`` and, run by ``fmpy.simulate_fmu`` outside the project, reproduces the SSP's
 ``ordered`` run."""
 import functools
+import json
 import subprocess
 import sys
+import zipfile
 
 import numpy as np
 import pytest
@@ -33,7 +35,68 @@ def test_export_command_writes_an_fmu_that_fmpy_validate_accepts(built, tmp_path
     assert done.returncode == 0, done.stderr
     done = subprocess.run([sys.executable, "-m", "fmpy", "validate", str(fmu)], capture_output=True, text=True)
     assert done.returncode == 0 and "No problems found" in done.stdout, done.stdout + done.stderr
+    done = cli("validate", fmu)
+    assert done.returncode == 0 and done.stdout.split() == ["valid", str(fmu)], done.stdout + done.stderr
     assert cli("export", tmp_path / "missing.ssp", "--out", fmu).returncode == 1
+
+
+def test_exported_fmu_holds_the_container_and_its_components_only(exported, built):
+    """Nothing else: no truncated ``Container.zip`` (fmpy zips the folder it writes into), no
+    container binary for a platform its components have none for (pythonfmu: Linux and Windows)."""
+    _, fmu = exported("paperB_case1")
+    expected = {"modelDescription.xml", "resources/container.json", "binaries/linux64/container_fmu.so",
+                "binaries/win64/container_fmu.dll"}
+    for model in ("BezierTrajectory", "PIDOffset", "CarriageCDPR", "CarriageDynamics"):
+        with zipfile.ZipFile(built["fmus"][model]) as component:
+            expected |= {f"resources/{model}/{name}" for name in component.namelist() if not name.endswith("/")}
+    with zipfile.ZipFile(fmu) as archive:
+        assert archive.testzip() is None
+        assert set(archive.namelist()) == expected
+
+
+STEPS_PROBE = """
+import json, os, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+fmu, folder = sys.argv[1], sys.argv[2]
+description = read_model_description(fmu)
+x = next(v.valueReference for v in description.modelVariables if v.name == "plant.x")
+unpacked, runs = extract(fmu, folder), []
+for steps in json.loads(sys.argv[3]):
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=unpacked, instanceName="probe",
+                      modelIdentifier=description.coSimulation.modelIdentifier)
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    t, refused = 0.0, None
+    for h in steps:
+        try:
+            slave.doStep(t, h)
+        except FMICallException as exc:
+            refused = h
+            break
+        t += h
+    runs.append({"time": t, "x": slave.getReal([x])[0], "refused": refused})
+print(json.dumps([description.coSimulation.canHandleVariableCommunicationStepSize, runs]), flush=True)
+os._exit(0)   # no native teardown (see the README's notes)
+"""
+
+
+def test_exported_fmu_takes_variable_steps_that_are_multiples_of_its_own(exported, tmp_path):
+    """It declares ``canHandleVariableCommunicationStepSize``: steps of 2, 3, 1 and 4 ms are those
+    ten 1 ms steps of the ordered scheme, to the bit; a 0.5 ms step is refused."""
+    _, fmu = exported("paperA_ctc_circle")
+    steps = [[1e-3] * 10, [2e-3, 3e-3, 1e-3, 4e-3], [1e-3] * 9 + [5e-4]]
+    done = subprocess.run([sys.executable, "-c", STEPS_PROBE, str(fmu), str(tmp_path / "probe"), json.dumps(steps)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    declared, (fixed, variable, shortened) = json.loads(done.stdout.splitlines()[-1])
+    assert declared is True
+    assert fixed["refused"] is None and variable["refused"] is None
+    assert variable["time"] == pytest.approx(0.01) and variable["x"] == fixed["x"] != 0.0
+    assert shortened["refused"] == 5e-4
 
 
 @pytest.mark.parametrize("system", ssp_names())
