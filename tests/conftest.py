@@ -3,10 +3,11 @@ import sys
 import tempfile
 
 import pytest
-from helpers.hostile import unpack
 
 from cdpr.point_mass import point_mass_model
 from cdpr.robot import load_robot
+from helpers.hostile import unpack
+from helpers.interop import outputs_in_initialization_mode
 from orchestrator import loading, simulate
 from orchestrator.build import build_all
 from orchestrator.results import metrics
@@ -71,6 +72,12 @@ def paper_b_run(built):
         return cache[key]
 
     return run
+
+
+@pytest.fixture(scope="session")
+def computed_in_initialization_mode(built, tmp_path_factory):
+    """:func:`outputs_in_initialization_mode` of the built FMUs."""
+    return outputs_in_initialization_mode(built["fmus"]["CircleTrajectory"], tmp_path_factory.mktemp("probe"))
 
 
 _EXIT_STATUS = []

@@ -6,8 +6,8 @@ import zipfile
 
 import numpy as np
 import pytest
-from helpers.commands import cli
 
+from helpers.commands import cli
 from orchestrator import SimulationError, SSPError, simulate
 from orchestrator.results import read_csv
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
-from helpers.commands import cli
 
+from helpers.commands import cli
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
 

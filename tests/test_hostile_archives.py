@@ -9,9 +9,9 @@ import sys
 import zipfile
 
 import pytest
+
 from helpers.commands import cli
 from helpers.hostile import files_below, forge_sizes, pack, zip_with
-
 from orchestrator import SSPError, loading, ssp
 from orchestrator.binding import check_ssp
 from orchestrator.ssp import MAX_ENTRIES, MAX_UNPACKED_BYTES, extract, unpacked

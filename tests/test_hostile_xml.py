@@ -7,10 +7,10 @@ import zipfile
 
 import pytest
 from fmpy import read_model_description
-from helpers.commands import cli
-from helpers.hostile import LoopbackServer, edit, unpack, zip_with
 from lxml import etree
 
+from helpers.commands import cli
+from helpers.hostile import LoopbackServer, edit, unpack, zip_with
 from orchestrator import SSPError
 from orchestrator.binding import check_ssp
 from orchestrator.ssp import parse_xml, read_ssd, read_ssv

@@ -1,11 +1,11 @@
-"""Every FMU runs outside the project: in a fresh virtual environment with only numpy, scipy and fmpy,
+"""Every FMU runs outside the project: in a fresh virtual environment with only fmpy (and the numpy it needs),
 ``fmpy.simulate_fmu`` gives the same outputs as the same run in the project's environment."""
 import sys
 
 import numpy as np
 import pytest
-from interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu, runtime_environment
 
+from helpers.interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu, runtime_environment
 from orchestrator import simulate
 
 pytestmark = pytest.mark.interop

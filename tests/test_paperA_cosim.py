@@ -1,8 +1,8 @@
 """Paper A's closed loop run through the built FMUs and SSPs, as a user runs it."""
 import numpy as np
 import pytest
-from helpers.commands import CIRCLE, ncgpc_as_ctc_gains
 
+from helpers.commands import CIRCLE, ncgpc_as_ctc_gains
 from orchestrator import simulate
 from orchestrator.analyses.reference_loops import point_mass_loop
 from orchestrator.results import metrics

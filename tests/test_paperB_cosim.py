@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from helpers.commands import cli
 
 from cdpr.carriage import carriage_model
 from cdpr.robot import load_robot
 from cdpr.statics import StaticsError, static_equilibrium
 from cdpr.trajectory_generation import plan_trajectory
+from helpers.commands import cli
 from orchestrator import SimulationError, simulate
 from orchestrator.analyses.reference_loops import carriage_loop
 from orchestrator.analyses.vibration import spectral_peaks

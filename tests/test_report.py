@@ -6,8 +6,8 @@ import re
 
 import numpy as np
 import pytest
-from helpers.commands import cli
 
+from helpers.commands import cli
 from orchestrator.results import read_csv
 from orchestrator.studies.report import lookup
 

@@ -15,13 +15,12 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 HERE = Path(__file__).parent
 RUN_FMU = HERE / "interop_run_fmu.py"
-# What the FMUs need at run time (numpy; scipy for paper B's) and the host that runs them: the
-# README's "Using the FMUs in other tools" lists the same
-RUNTIME_REQUIREMENTS = ("fmpy>=0.3.20", "numpy>=1.26", "scipy>=1.11")
+# What a Python host needs to run the FMUs, which need only the standard library themselves: an FMI
+# library (fmpy brings numpy for its own use). The README's "Using the FMUs in other tools" says the same
+RUNTIME_REQUIREMENTS = ("fmpy>=0.3.20",)
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cdpr-cosim"
 
 # Inputs and parameters per FMU for a 1 s run at 1 ms; each sets a parameter away from its default,
@@ -128,12 +127,6 @@ def outputs_in_initialization_mode(trajectory_fmu, tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.splitlines()[-1]) != 0.0
-
-
-@pytest.fixture(scope="session")
-def computed_in_initialization_mode(built, tmp_path_factory):
-    """:func:`outputs_in_initialization_mode` of the built FMUs."""
-    return outputs_in_initialization_mode(built["fmus"]["CircleTrajectory"], tmp_path_factory.mktemp("probe"))
 
 
 def assert_agree(theirs, ours, from_the_first_step):
