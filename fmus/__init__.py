@@ -1,1 +1,3 @@
-"""The pythonfmu components: one small file per FMU, all FMI plumbing in :mod:`fmus.base`."""
+"""The pythonfmu components: one small file per FMU in ``plant/``, ``controllers/`` and ``trajectory/``,
+all FMI plumbing in :mod:`fmus.base` (the component contract), the helpers components share at this
+level (:mod:`fmus.point_mass_robot`, :mod:`fmus.carriage_robot`) and their errors in :mod:`fmus.errors`."""

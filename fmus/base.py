@@ -1,27 +1,87 @@
 """The FMI plumbing every component shares, so that a component file holds only its equations.
 
-A component subclasses :class:`Component`, declares its variables in ``__init__`` with
-:meth:`~Component.parameter`, :meth:`~Component.input` and :meth:`~Component.output` (arrays become
-``name[1]`` ... ``name[n]``), and implements
+Declarations
+    A component subclasses :class:`Component` and declares its variables in ``__init__``, in the
+    order they appear in ``modelDescription.xml``: :meth:`~Component.parameter` (Real, with bounds),
+    :meth:`~Component.integer_parameter`, :meth:`~Component.boolean_parameter`,
+    :meth:`~Component.choice_parameter` (a String among named choices), :meth:`~Component.input`,
+    :meth:`~Component.output` and :meth:`~Component.flag` (a Boolean output). A list start value
+    declares an array ``name[1]`` ... ``name[n]``, read and written through the list, which the
+    component updates in place (``self.T[:] = ...``). Every parameter is fixed.
 
-- ``initialize()``: build its state from the parameters (called once, at exitInitializationMode);
-- ``evaluate()``: set the outputs from the state, the inputs and the time;
-- ``step(t, h)``: advance the state from ``t`` to ``t + h`` with the inputs held.
+Life cycle
+    An instance is in one :class:`Mode` at a time:
 
-The base validates parameters against their declared bounds, re-evaluates outputs whenever inputs
-changed (direct feedthrough: outputs are valid after the inputs are set, before ``doStep``), logs
-every failure with its reason, and writes what pythonfmu leaves out of ``modelDescription.xml``:
-units, min/max, output dependencies and InitialUnknowns.
+    ``INSTANTIATED`` (fmi2Instantiate)
+        Variables hold their start values or what the host set; reading an output returns it as
+        it is; doStep is refused.
+    ``INITIALIZATION`` (fmi2EnterInitializationMode)
+        Parameters and inputs may be set. The first output read builds the state: ``PROVISIONAL``.
+    ``PROVISIONAL`` (still Initialization Mode)
+        The base checked the parameters set so far and ran ``initialize()``, so that outputs read
+        here come from them, not from the start values (libcosim propagates them before the first
+        step). Setting a parameter returns to ``INITIALIZATION``.
+    ``STEPPING`` (fmi2ExitInitializationMode succeeded)
+        Parameters checked, ``initialize()`` and ``evaluate()`` ran; doStep advances the time; a
+        fixed Real parameter set now is refused. A refused exitInitializationMode leaves the instance
+        ``INSTANTIATED``.
+
+    fmi2Terminate changes nothing (the host frees the instance next). fmi2SetFMUstate restores the
+    mode the state was saved in, with the variables, the time and ``state_attributes``.
+
+    Apart from the mode, the outputs are *stale* once an input is set or a step is taken: they are
+    evaluated again when the host next reads one (getReal, getBoolean) or when the component asks
+    for it in ``step()`` (:meth:`~Component.refresh_outputs`). So outputs with direct feedthrough are
+    valid right after the inputs are set, before doStep, and a step costs no evaluation that nobody
+    reads.
+
+Hooks a component implements
+    ``initialize()``
+        Build the state from the parameters, once the base checked their bounds and choices.
+    ``evaluate()``
+        Set the outputs from the state, the inputs and ``self.time``. An output declared with
+        ``on_demand=method`` is instead computed by ``method`` when first read, once per state and
+        inputs.
+    ``step(t, h)``
+        Advance the state from ``t`` to ``t + h`` with the inputs held.
+    ``state_attributes``
+        Names of the internal state beyond the FMI variables (integrator state, warm starts), saved
+        with the FMU state; what ``initialize()`` derives from the parameters is derived again on
+        restore.
+
+Hooks a component calls
+    :meth:`~Component.refresh_outputs`
+        In ``step()``, when the step uses what ``evaluate()`` computed from the inputs it steps with.
+    :meth:`~Component.finite_state`
+        In a plant's ``step()``: the new state, refused unless every value is finite, naming the
+        variable.
+    :meth:`~Component.resource`, :meth:`~Component.fail`
+        A file bundled in the FMU; log a reason.
+
+Failures
+    An exception raised in a hook is logged with its reason, naming the instance and the call (and
+    the time, once stepping); pythonfmu then reports fmi2Discard from doStep and fmi2Fatal from any
+    other call. Components raise the :mod:`fmus.errors` classes. The base itself refuses doStep
+    outside ``STEPPING``, non-finite input values at setReal (a non-finite parameter at
+    initialization) and fixed Real parameters set in ``STEPPING``.
+
+The base also writes what pythonfmu leaves out of ``modelDescription.xml``: units, min/max, output
+dependencies and InitialUnknowns.
 """
 import copy
+import enum
 import json
 import math
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
+
+from cdpr import __version__
+from fmus.errors import InputError, ParameterError, StateError
 
 # Exponents of the SI base units (kg, m, s, rad) of every unit a component may declare.
 UNITS = {
@@ -50,11 +110,19 @@ QUANTITIES = {
 }
 DISPLAY_UNITS = {"mm": 1000.0, "mm/s": 1000.0, "deg": 180.0 / math.pi, "deg/s": 180.0 / math.pi}
 
-VERSION = "0.1.0"
+
+class Mode(enum.Enum):
+    """Where an instance is in the FMI life cycle (see the module docstring)."""
+
+    INSTANTIATED = "instantiated"
+    INITIALIZATION = "initialization"
+    PROVISIONAL = "provisional"
+    STEPPING = "stepping"
 
 
-class ParameterError(ValueError):
-    """A parameter value outside its physical domain."""
+# The per-call paths compare with these names: a member looked up on its Enum class costs 60 ns more.
+INSTANTIATED, INITIALIZATION, PROVISIONAL, STEPPING = Mode
+BUILT = frozenset({PROVISIONAL, STEPPING})     # the modes in which initialize() has built the state
 
 
 class Component(Fmi2Slave):
@@ -62,29 +130,27 @@ class Component(Fmi2Slave):
 
     author = "cdpr-cosim"
     license = "MIT"
-    version = VERSION
+    version = __version__
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
-    # Internal state beyond the FMI variables (integrator state, filters, warm starts), saved and
-    # restored with fmi2GetFMUstate/fmi2SetFMUstate; what initialize() derives from the
-    # parameters is derived again on restore.
-    state_attributes = ()
+    state_attributes: tuple[str, ...] = ()
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.time = 0.0
+        self._mode = INSTANTIATED
+        self._stale = False        # inputs set or a step taken since the outputs were last evaluated
         self._meta = {}            # variable name -> (unit, min, max)
         self._dependencies = {}    # output name -> tuple of input base names
-        self._bounds = []          # (base name, min, max, strict) of parameters to check
+        self._bounds = []          # (base name, min, max, strict) of Real parameters to check
+        self._choices = []         # (name, allowed values) of String parameters to check
         self._inputs = []          # base names of inputs
-        self._initialized = False
-        self._stale = False
         self._on_demand = {}       # output base name -> method computing it
         self._demand_cache = {}    # output base name -> value for the current state and inputs
         self._accessor_tables = None
-        self._in_initialization = self._provisional = False
 
     # -- declarations ------------------------------------------------------------------------
-    def parameter(self, name, start, unit, description, minimum=None, maximum=None, strict=False):
+    def parameter(self, name: str, start: float | Sequence[float], unit: str, description: str,
+                  minimum: float | None = None, maximum: float | None = None, strict: bool = False) -> None:
         """Declare a fixed Real parameter (a list ``start`` declares ``name[1]`` ... ``name[n]``).
 
         ``minimum``/``maximum`` are inclusive bounds checked at initialization, ``strict`` makes the
@@ -94,12 +160,26 @@ class Component(Fmi2Slave):
                       minimum, maximum)
         self._bounds.append((name, minimum, maximum, strict))
 
-    def input(self, name, start, unit, description):
+    def integer_parameter(self, name: str, start: int, description: str) -> None:
+        """Declare a fixed Integer parameter (a count); ``initialize()`` checks its range."""
+        self._fixed(Integer, name, int(start), description)
+
+    def boolean_parameter(self, name: str, start: bool, description: str) -> None:
+        """Declare a fixed Boolean parameter (a switch)."""
+        self._fixed(Boolean, name, bool(start), description)
+
+    def choice_parameter(self, name: str, start: str, choices: Sequence[str], description: str) -> None:
+        """Declare a fixed String parameter that must be one of ``choices``, checked at initialization."""
+        self._fixed(String, name, start, description)
+        self._choices.append((name, tuple(choices)))
+
+    def input(self, name: str, start: float | Sequence[float], unit: str, description: str) -> None:
         """Declare a continuous Real input (a list ``start`` declares an array)."""
         self._declare(name, start, unit, description, Fmi2Causality.input, Fmi2Variability.continuous)
         self._inputs.append(name)
 
-    def output(self, name, start, unit, description, depends_on=(), on_demand=None):
+    def output(self, name: str, start: float | Sequence[float], unit: str, description: str,
+               depends_on: Sequence[str] = (), on_demand: Callable[[], float | list[float]] | None = None) -> None:
         """Declare a Real output; ``depends_on`` names the inputs it has direct feedthrough from.
 
         ``on_demand``, a method returning the output's value (a list for an array), computes it
@@ -109,12 +189,20 @@ class Component(Fmi2Slave):
                       on_demand=on_demand)
         self._dependencies[name] = tuple(depends_on)
 
-    def flag(self, name, description, depends_on=()):
-        """Declare a Boolean output."""
-        setattr(self, name, False)
-        self.register_variable(Boolean(name, causality=Fmi2Causality.output,
-                                       variability=Fmi2Variability.discrete, description=description))
+    def flag(self, name: str, start: bool | Sequence[bool], description: str, depends_on: Sequence[str] = ()) -> None:
+        """Declare a Boolean output (a list ``start`` declares an array); ``depends_on`` as for outputs."""
+        setattr(self, name, list(start) if isinstance(start, (list, tuple)) else bool(start))
+        array = getattr(self, name)
+        for index, full_name in self._elements(name):
+            getter = None if index is None else (lambda index=index: array[index])
+            self.register_variable(Boolean(full_name, causality=Fmi2Causality.output, getter=getter,
+                                           variability=Fmi2Variability.discrete, description=description))
         self._dependencies[name] = tuple(depends_on)
+
+    def _fixed(self, kind, name, start, description):
+        setattr(self, name, start)
+        self.register_variable(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                    description=description))
 
     def _declare(self, name, start, unit, description, causality, variability, minimum=None, maximum=None,
                  on_demand=None):
@@ -145,7 +233,7 @@ class Component(Fmi2Slave):
         array = getattr(self, name)
         return (lambda: array[index]), (lambda v: array.__setitem__(index, float(v)))
 
-    def resource(self, *parts):
+    def resource(self, *parts: str) -> Path:
         """Path of a file bundled in this FMU's resources folder.
 
         Files are read from there, not through a module's ``__file__``: a module may have been
@@ -156,45 +244,75 @@ class Component(Fmi2Slave):
     def _demanded(self, name):
         value = self._demand_cache.get(name)
         if value is None:
-            if self._initialized:
-                value = self._demand_cache[name] = self._on_demand[name]()
-            else:
-                value = getattr(self, name)     # its start value, before initialization
+            if self._mode is INSTANTIATED:     # not `in BUILT`: an Enum member hashes in Python
+                return getattr(self, name)     # its start value (get_real builds the state otherwise)
+            value = self._demand_cache[name] = self._on_demand[name]()
         return value
 
     # -- what components implement ------------------------------------------------------------
-    def initialize(self):
+    def initialize(self) -> None:
         """Build the state from the parameters."""
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         """Set the outputs from the state, the inputs and ``self.time``."""
 
-    def step(self, t, h):
+    def step(self, t: float, h: float) -> None:
         """Advance the state from ``t`` to ``t + h``."""
 
-    def fail(self, reason):
+    # -- what components call -----------------------------------------------------------------
+    def refresh_outputs(self) -> None:
+        """Evaluate the outputs if an input was set since they were last evaluated.
+
+        For a ``step()`` that uses what ``evaluate()`` computed from the inputs it steps with: the
+        host need not have read the outputs after setting them.
+        """
+        if self._stale:
+            self._evaluate_outputs()
+
+    def finite_state(self, state: Sequence[float], names: Sequence[str]) -> Sequence[float]:
+        """``state`` if every value is finite, else :class:`~fmus.errors.StateError` naming the first that is not.
+
+        Parameters
+        ----------
+        state : sequence of float
+            A state computed by ``step()``.
+        names : sequence of str
+            The declared variable each value is published as (its unit is named with it).
+
+        Returns
+        -------
+        sequence of float
+            ``state`` itself.
+        """
+        if math.isfinite(sum(state)):         # a NaN or an infinity anywhere makes the sum one
+            return state
+        for name, value in zip(names, state):
+            if not math.isfinite(value):
+                raise StateError(f"state {name} = {value}{self._unit_suffix(name)} is not finite")
+        return state                          # finite values whose sum overflows
+
+    def fail(self, reason: str) -> None:
         """Log ``reason`` as an error of this instance (the FMI logger shows it to the user)."""
         self.log(f"{self.instance_name}: {reason}", Fmi2Status.error)
 
     # -- FMI ------------------------------------------------------------------------------------
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self.time = start_time
 
-    def enter_initialization_mode(self):
-        self._in_initialization = True
-        self._provisional = False
+    def enter_initialization_mode(self) -> None:
+        self._mode = INITIALIZATION
 
-    def exit_initialization_mode(self):
-        self._in_initialization = False
+    def exit_initialization_mode(self) -> None:
+        self._mode, self._stale = INSTANTIATED, False    # until the state is built: doStep stays refused
+        self._demand_cache.clear()
         try:
             self._check_parameters()
             self.initialize()
-            self._initialized = True
             self.evaluate()
-            self._stale = False
         except Exception as exc:   # the reason is logged, then pythonfmu reports the failure
             self.fail(f"initialization refused: {exc}")
             raise
+        self._mode = STEPPING
 
     def _initialize_provisionally(self):
         """Outputs read in Initialization Mode come from the parameters set so far, not the start
@@ -205,10 +323,10 @@ class Component(Fmi2Slave):
         except Exception as exc:
             self.fail(f"outputs in initialization mode could not be computed: {exc}")
             raise
-        self._initialized = self._stale = self._provisional = True
+        self._mode, self._stale = PROVISIONAL, True
 
-    def do_step(self, current_time, step_size):
-        if not self._initialized or self._in_initialization:
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._mode is not STEPPING:
             self.fail(f"doStep at t = {current_time:.6g} s refused: called before initialization")
             return False
         try:
@@ -223,30 +341,26 @@ class Component(Fmi2Slave):
 
     # get_real and set_real run several times per step: the accessors are looked up by value
     # reference in tables built on first use (a non-Real or read-only reference is a KeyError)
-    def set_real(self, vrs, values):
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
+        _, setters, parameters, fixed = self._real_accessors()
         if not all(map(math.isfinite, values)) and any(
-                not math.isfinite(v) and vr not in self._parameter_vrs for vr, v in zip(vrs, values)) or (
-                self._initialized and not self._in_initialization and not self._real_accessors()[3].isdisjoint(vrs)):
+                not math.isfinite(v) and vr not in parameters for vr, v in zip(vrs, values)) or (
+                self._mode is STEPPING and not fixed.isdisjoint(vrs)):
             self._refuse_set(vrs, values)   # a non-finite parameter is refused at initialization
-        setters = self._real_accessors()[1]
         for vr, value in zip(vrs, values):
             setters[vr](value)
-        if self._in_initialization and any(vr in self._parameter_vrs for vr in vrs):
-            self._provisional = False              # initialize again with the new parameters
-        self._stale = self._initialized
+        if self._mode is PROVISIONAL and any(vr in parameters for vr in vrs):
+            self._mode = INITIALIZATION            # built again from the new parameters when read
+        self._stale = self._mode is not INSTANTIATED
         self._demand_cache.clear()
 
-    def get_real(self, vrs):
-        if self._in_initialization and not self._provisional:
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
+        if self._mode is INITIALIZATION:
             self._initialize_provisionally()
         if self._stale:
-            self._refresh()
+            self._evaluate_outputs()
         getters = self._real_accessors()[0]
         return [getters[vr]() for vr in vrs]
-
-    @property
-    def _parameter_vrs(self):
-        return self._real_accessors()[2]
 
     def _real_accessors(self):
         if self._accessor_tables is None:
@@ -259,26 +373,26 @@ class Component(Fmi2Slave):
 
     def _refuse_set(self, vrs, values):
         """Refuse a setReal with the reason logged (pythonfmu reports the exception as fmi2Fatal)."""
-        fixed = self._real_accessors()[3] if self._initialized and not self._in_initialization else ()
+        _, _, parameters, fixed = self._real_accessors()
         for vr, value in zip(vrs, values):
             name = self.vars[vr].name
-            if not math.isfinite(value) and vr not in self._parameter_vrs:
-                reason = f"{self.vars[vr].causality.name} {name} = {value} is not finite"
+            if not math.isfinite(value) and vr not in parameters:
+                error = InputError(f"{self.vars[vr].causality.name} {name} = {value} is not finite")
                 break
-            if vr in fixed:
-                reason = f"parameter {name} is fixed: it cannot be set after initialization"
+            if vr in fixed and self._mode is STEPPING:
+                error = ParameterError(f"parameter {name} is fixed: it cannot be set after initialization")
                 break
-        self.fail(f"setReal at t = {self.time:.6g} s refused: {reason}")
-        raise ParameterError(reason)
+        self.fail(f"setReal at t = {self.time:.6g} s refused: {error}")
+        raise error
 
-    def get_boolean(self, vrs):
-        if self._in_initialization and not self._provisional:
+    def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
+        if self._mode is INITIALIZATION:
             self._initialize_provisionally()
         if self._stale:
-            self._refresh()
+            self._evaluate_outputs()
         return super().get_boolean(vrs)
 
-    def _refresh(self):
+    def _evaluate_outputs(self):
         self._stale = False
         self._demand_cache.clear()
         try:
@@ -292,8 +406,7 @@ class Component(Fmi2Slave):
             value = getattr(self, name)
             for index, full_name in self._elements(name):
                 v = value if index is None else value[index]
-                unit = self._meta[full_name][0]
-                unit = "" if unit == "1" else f" {unit}"
+                unit = self._unit_suffix(full_name)
                 if not math.isfinite(v):
                     raise ParameterError(f"parameter {full_name} = {v}{unit} is not finite")
                 if minimum is not None and (v <= minimum if strict else v < minimum):
@@ -301,14 +414,23 @@ class Component(Fmi2Slave):
                                          f"{'>' if strict else '>='} {minimum:g}")
                 if maximum is not None and v > maximum:
                     raise ParameterError(f"parameter {full_name} = {v:g}{unit} must be <= {maximum:g}")
+        for name, choices in self._choices:
+            value = getattr(self, name)
+            if value not in choices:
+                raise ParameterError(f"parameter {name} = {value!r} must be one of {', '.join(map(repr, choices))}")
+
+    def _unit_suffix(self, name):
+        """`` kg`` after a value of the variable ``name`` (nothing for a dimensionless one)."""
+        unit = self._meta[name][0]
+        return "" if unit == "1" else f" {unit}"
 
     # -- FMU state ------------------------------------------------------------------------------
     def _get_fmu_state(self):
+        built = self._mode in BUILT
         return {
-            "time": self.time, "initialized": self._initialized,
+            "time": self.time, "mode": self._mode.value,
             "variables": {vr: copy.deepcopy(v.getter()) for vr, v in self.vars.items() if v.setter is not None},
-            "internal": {name: copy.deepcopy(getattr(self, name)) for name in self.state_attributes
-                         if self._initialized},
+            "internal": {name: copy.deepcopy(getattr(self, name)) for name in self.state_attributes if built},
         }
 
     def _set_fmu_state(self, state):
@@ -316,11 +438,12 @@ class Component(Fmi2Slave):
             self.vars[int(vr)].setter(copy.deepcopy(value))
         self.time = state["time"]
         self._demand_cache.clear()
-        if state["initialized"]:
+        mode = Mode(state["mode"])
+        if mode in BUILT:
             self.initialize()
             for name, value in state["internal"].items():
                 setattr(self, name, copy.deepcopy(value))
-        self._initialized = self._stale = state["initialized"]
+        self._mode, self._stale = mode, mode in BUILT
 
     @staticmethod
     def _fmu_state_to_bytes(state):
@@ -331,8 +454,8 @@ class Component(Fmi2Slave):
         return _untagged(json.loads(data.decode()))
 
     # -- model description ----------------------------------------------------------------------
-    def to_xml(self, model_options=dict()):
-        root = super().to_xml(model_options)
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
+        root = super().to_xml(model_options or {})
         variables = root.find("ModelVariables")
         index_of, input_indices = {}, {}
         for i, element in enumerate(variables, start=1):

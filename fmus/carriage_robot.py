@@ -7,10 +7,7 @@ robots. Names follow the paper: proximal anchors ``A_i`` (the winches, or the fi
 conventional scheme), distal anchors ``b_i`` (end-effector frame), pulley offsets ``v_ci`` from the
 carriage point (eq. 4). Cables 1-2 run over the lower carriage, 3-4 over the upper one (Section 2.1).
 """
-from pythonfmu import String
-
 from cdpr.carriage import carriage_model
-from fmus.fixed_parameters import check_choice, fixed_parameter
 
 ROUTING = (0, 0, 1, 1)          # carriage of each cable: lower, lower, upper, upper
 CARRIAGES = ("lower", "upper")
@@ -94,10 +91,10 @@ def values(table, robot):
 
 def declare_robot(component, robot):
     """Declare the scheme, the cable model and :data:`GEOMETRY` (what the statics need)."""
-    fixed_parameter(component, String, "scheme", robot["scheme"], "passive_carriages (the novel scheme, "
-                    "Figure 1b) or conventional (cables straight from fixed anchors, Figure 1a)")
-    fixed_parameter(component, String, "cable_model", "elastic", "elastic (EA, axial damping; tension 0 when "
-                    "slack) or rigid (inextensible; conventional scheme only)")
+    component.choice_parameter("scheme", robot["scheme"], SCHEMES, "passive_carriages (the novel scheme, "
+                               "Figure 1b) or conventional (cables straight from fixed anchors, Figure 1a)")
+    component.choice_parameter("cable_model", "elastic", CABLE_MODELS, "elastic (EA, axial damping; tension 0 "
+                               "when slack) or rigid (inextensible; conventional scheme only)")
     declare(component, GEOMETRY, robot)
 
 
@@ -120,8 +117,6 @@ def robot_model(component, travel, tension_range, dynamics=None):
     dynamics are the CarriageDynamics component's.
     """
     c = component
-    check_choice(c, "scheme", SCHEMES)
-    check_choice(c, "cable_model", CABLE_MODELS)
     nan = float("nan")
     dynamics = dynamics or {"I_e": nan, "J": [nan] * 4, "b_m": [nan] * 4, "c_a": nan}
     anchors = [[x, y] for x, y in zip(c.A_x, c.A_y)]

@@ -10,6 +10,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 from helpers.commands import cli
 
+import cdpr
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
 
@@ -121,6 +122,10 @@ def test_ssv_override_from_inside_the_archive_and_set_are_applied(ncgpc_ssp, tmp
     assert result["plant.x"][0] == 0.01
     # the +10 % base puts the anchors at 0.3575 m: cable 3 runs from (0.01, 0.2165) to (0.3575, 0.3575)
     assert result["plant.L[3]"][0] == pytest.approx(math.hypot(0.3575 - 0.01, 0.3575 - 0.2165), rel=1e-12)
+
+
+def test_every_fmu_carries_the_package_version(built):
+    assert {read_model_description(str(path)).version for path in built["fmus"].values()} == {cdpr.__version__}
 
 
 def test_every_fmu_carries_its_documentation(built):

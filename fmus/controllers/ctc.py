@@ -1,5 +1,5 @@
 """CTC: paper A's computed-torque control (eq. 34-36), diagonal gains set by the user."""
-from fmus.controllers.point_mass_controller import PointMassController
+from fmus.point_mass_robot import PointMassController
 
 
 class CTC(PointMassController):

@@ -4,7 +4,8 @@ Gains from the prediction horizon by eq. (28); for the point mass (relative degr
 ``Kp = 10/(3T^2)``, ``Kd = 10/(4T)``, error poles ``(-1.25 +- 1.33j)/T``.
 """
 from cdpr.control import RELATIVE_DEGREE, ncgpc_gains
-from fmus.controllers.point_mass_controller import PointMassController
+from fmus.errors import ParameterError
+from fmus.point_mass_robot import PointMassController
 
 
 class NCGPC(PointMassController):
@@ -17,7 +18,7 @@ class NCGPC(PointMassController):
 
     def gains(self):
         if self.rho != RELATIVE_DEGREE:
-            raise ValueError(f"rho = {self.rho:g} is not the relative degree of the point-mass plant "
-                             f"({RELATIVE_DEGREE}: torques act on the acceleration)")
+            raise ParameterError(f"rho = {self.rho:g} is not the relative degree of the point-mass plant "
+                                 f"({RELATIVE_DEGREE}: torques act on the acceleration)")
         k = ncgpc_gains(self.horizon, RELATIVE_DEGREE)
         return (k[0], k[0]), (k[1], k[1])

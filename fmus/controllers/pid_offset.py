@@ -6,13 +6,11 @@ optional preloaded integral so that the loop starts in the trajectory generator'
 The torque depends directly on every input (proportional and derivative terms; the static tensions
 only at the start time, through the preload); the integral and the filter advance in ``step``.
 """
-from pythonfmu import Boolean
-
 from cdpr.pid_offset import filter_rates, integrate, pid_torques, preloaded_integrals
 from cdpr.robot import load_robot
 from fmus.base import Component
 from fmus.carriage_robot import GAINS, declare
-from fmus.fixed_parameters import fixed_parameter
+from fmus.errors import ParameterError
 
 INPUTS = ("alpha_ref", "alpha_dot_ref", "alpha", "alpha_dot", "T_ref")
 
@@ -31,8 +29,8 @@ class PIDOffset(Component):
                        minimum=0.0)
         self.parameter("tau_min", -10.0, "N.m", "Lowest motor torque (anti-windup clamps to it)")
         self.parameter("tau_max", 10.0, "N.m", "Highest motor torque (anti-windup clamps to it)")
-        fixed_parameter(self, Boolean, "preload", True, "Start with the integral that holds the static "
-                        "torques r_w T_ref at rest, instead of 0")
+        self.boolean_parameter("preload", True, "Start with the integral that holds the static torques r_w T_ref "
+                               "at rest, instead of 0")
         self.input("alpha_ref", [0.0] * 4, "rad", "Joint reference alpha_i*")
         self.input("alpha_dot_ref", [0.0] * 4, "rad/s", "Rate of the joint reference")
         self.input("alpha", [0.0] * 4, "rad", "Measured motor angle alpha_i")
@@ -40,13 +38,13 @@ class PIDOffset(Component):
         self.input("T_ref", [offset] * 4, "N", "Static cable tension of the reference "
                    "(read at the start time only, for the preload)")
         self.output("tau", [0.0] * 4, "N.m", "Motor torque command", depends_on=INPUTS)
-        self.flag("saturated", "True when a torque is clamped to [tau_min, tau_max]", depends_on=INPUTS)
+        self.flag("saturated", False, "True when a torque is clamped to [tau_min, tau_max]", depends_on=INPUTS)
 
     def initialize(self):
         if not self.tau_min < self.tau_max:
-            raise ValueError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
+            raise ParameterError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
         if self.preload and min(self.Ki) <= 0.0:
-            raise ValueError("preload needs Ki > 0 on every motor: the integral holds the static torques")
+            raise ParameterError("preload needs Ki > 0 on every motor: the integral holds the static torques")
         self.integrals = None          # the first sample sets them, from its inputs
         self.filtered = None
 
@@ -65,8 +63,7 @@ class PIDOffset(Component):
         self._sample = errors, rates, derivative, integrals, unclamped
 
     def step(self, t, h):
-        if self._stale:                # inputs set since the outputs were last evaluated
-            self.evaluate()
+        self.refresh_outputs()         # the sample of the inputs set, whether or not the host read it
         errors, rates, derivative, integrals, unclamped = self._sample
         self.integrals = integrate(integrals, errors, unclamped, self.tau_min, self.tau_max, h)
         if self.T_f > 0.0:

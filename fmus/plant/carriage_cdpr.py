@@ -12,8 +12,6 @@ with the torques held and the carriages moving along ``x_c + v_c s + a_c s^2 / 2
 """
 import math
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability
-
 from cdpr.carriage import (
     carriage_model,
     joint_angles,
@@ -24,13 +22,16 @@ from cdpr.carriage import (
 )
 from cdpr.carriage_split import cable_state, force_rates, plant_step, split_plant
 from cdpr.integrators import rk4_step
-from cdpr.point_mass import DomainError
 from cdpr.robot import load_robot
 from cdpr.statics import static_equilibrium
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGES, DYNAMICS, declare, declare_robot, robot_model
+from fmus.errors import ParameterError
 
 CARRIAGE_INPUTS = ("x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c")
+# the published variable of each value of the state, rigid cables and elastic ones
+RIGID_STATE = ("x", "y", "delta", "vx", "vy", "omega")
+ELASTIC_STATE = RIGID_STATE + tuple(f"alpha[{i}]" for i in range(1, 5)) + tuple(f"alpha_dot[{i}]" for i in range(1, 5))
 
 
 class CarriageCDPR(Component):
@@ -81,13 +82,8 @@ class CarriageCDPR(Component):
                     depends_on=every_input)
         self.output("dF_uc", 0.0, "N/s", "Rate of F_uc along the present motion (first-order hold)",
                     depends_on=every_input)
-        self.slack = [False] * 4
-        for i in range(4):
-            self.register_variable(Boolean(
-                f"slack[{i + 1}]", causality=Fmi2Causality.output, variability=Fmi2Variability.discrete,
-                description="True when the cable carries no tension (elastic) or would have to push (rigid)",
-                getter=lambda i=i: self.slack[i]))
-        self._dependencies["slack"] = every_input
+        self.flag("slack", [False] * 4, "True when the cable carries no tension (elastic) or would have to push "
+                  "(rigid)", depends_on=every_input)
 
     # -- initialization ------------------------------------------------------------------------
     def initialize(self):
@@ -96,9 +92,9 @@ class CarriageCDPR(Component):
         self.elastic = self.cable_model == "elastic"
         self.passive = self.scheme == "passive_carriages"
         if self.passive and not self.elastic:
-            raise ValueError("cable_model = 'rigid' cannot be split from the carriages: the carriage "
-                             "acceleration enters rigid-cable tensions (an algebraic loop through the "
-                             "carriage mass); use cable_model = 'elastic' with scheme = 'passive_carriages'")
+            raise ParameterError("cable_model = 'rigid' cannot be split from the carriages: the carriage "
+                                 "acceleration enters rigid-cable tensions (an algebraic loop through the "
+                                 "carriage mass); use cable_model = 'elastic' with scheme = 'passive_carriages'")
         carriages = (self.x_lc0, self.x_uc0) if self.passive else ()
         self.model = robot_model(self, [(x, x) for x in carriages], (0.0, math.inf),
                                  {name: getattr(self, name) for name, *_ in DYNAMICS})
@@ -159,7 +155,5 @@ class CarriageCDPR(Component):
             state = plant_step(self.state, tau, self.carriage_motion(), h, self.plant, self.cables()[2], self.lag())
         else:
             state = rk4_step(rigid_derivative, self.state, h, tau, self.model)
-        if not math.isfinite(sum(state)):              # a NaN or an infinity anywhere
-            raise DomainError(f"state {state} is not finite")
-        self.state = state
+        self.state = self.finite_state(state, ELASTIC_STATE if self.elastic else RIGID_STATE)
         self._steps += 1

@@ -10,13 +10,14 @@ A carriage that ends a step beyond its guide limit stops the run: the step fails
 naming the carriage, its position, the limit and the time (an end stop is a hard contact the model
 does not describe; a flag would let the run continue with a meaningless state).
 """
-from pythonfmu import Boolean
-
 from cdpr.carriage_split import carriage_coefficients, carriage_step
 from cdpr.robot import load_robot
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGE, CARRIAGES, declare
-from fmus.fixed_parameters import fixed_parameter
+from fmus.errors import ParameterError, StateError
+
+# the published variable of each value of the carriages' states (x, v, a), lower then upper
+STATE = tuple(f"{quantity}_{name[0]}c" for name in CARRIAGES for quantity in ("x", "v", "a"))
 
 
 class CarriageDynamics(Component):
@@ -30,8 +31,8 @@ class CarriageDynamics(Component):
         declare(self, CARRIAGE, robot)
         self.parameter("x_lc0", x0, "m", "Initial lower carriage position (at rest)")
         self.parameter("x_uc0", x0, "m", "Initial upper carriage position (at rest)")
-        fixed_parameter(self, Boolean, "first_order_hold", True, "Force F + (dF/dt) s over a step and the "
-                        "predicted accelerations as outputs; false: F held, accelerations 0")
+        self.boolean_parameter("first_order_hold", True, "Force F + (dF/dt) s over a step and the predicted "
+                               "accelerations as outputs; false: F held, accelerations 0")
         for name in CARRIAGES:
             c = name[0]
             self.input(f"F_{c}c", 0.0, "N", f"Horizontal cable force on the {name} carriage")
@@ -47,8 +48,8 @@ class CarriageDynamics(Component):
     def initialize(self):
         for k, name in enumerate(CARRIAGES):
             if not self.x_min[k] < self.x_max[k]:
-                raise ValueError(f"guide limits of the {name} carriage: x_min[{k + 1}] = {self.x_min[k]:g} m "
-                                 f"must be below x_max[{k + 1}] = {self.x_max[k]:g} m")
+                raise ParameterError(f"guide limits of the {name} carriage: x_min[{k + 1}] = {self.x_min[k]:g} m "
+                                     f"must be below x_max[{k + 1}] = {self.x_max[k]:g} m")
         self.state = [(self.x_lc0, 0.0, 0.0), (self.x_uc0, 0.0, 0.0)]
         self._coefficients = {}                 # (step, carriage) -> carriage_coefficients
         self._check_limits()
@@ -67,6 +68,7 @@ class CarriageDynamics(Component):
                 self._coefficients[key] = carriage_coefficients(h, self.m_c[k], self.b_c[k])
             x, v, a = carriage_step(x, v, force, rate, self._coefficients[key])
             state.append((x, v, a if hold else 0.0))
+        self.finite_state(state[0] + state[1], STATE)
         self.state = state
         self._check_limits(t + h)
 
@@ -76,5 +78,5 @@ class CarriageDynamics(Component):
                                          ("x_max", self.x_max[k], x > self.x_max[k])):
                 if beyond:
                     when = "at the start" if t is None else f"at t = {t:.6g} s"
-                    raise ValueError(f"the {name} carriage at x = {x:.6g} m is past its guide limit "
+                    raise StateError(f"the {name} carriage at x = {x:.6g} m is past its guide limit "
                                      f"{limit}[{k + 1}] = {bound:g} m {when}")

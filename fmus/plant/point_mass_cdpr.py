@@ -3,12 +3,10 @@
 State ``(x, y, vx, vy)`` integrated by RK4 (ode4) over each communication step, torques held; the
 tensions follow from the rigid-cable model and depend directly on the torque inputs.
 """
-import math
-
 from cdpr.integrators import rk4_step
-from cdpr.point_mass import DomainError, cable_tensions, derivative, structure_matrix
+from cdpr.point_mass import cable_tensions, derivative, structure_matrix
 from fmus.base import Component
-from fmus.point_mass_parameters import declare_point_mass_parameters, point_mass_model_of
+from fmus.point_mass_robot import STATE, declare_point_mass_parameters, point_mass_model_of
 
 
 class PointMassCDPR(Component):
@@ -47,7 +45,4 @@ class PointMassCDPR(Component):
         return structure_matrix(self.x, self.y, self.model.anchors_x, self.model.anchors_y)[2]
 
     def step(self, t, h):
-        state = rk4_step(derivative, self.state, h, self.tau, self.model)
-        if not all(math.isfinite(v) for v in state):
-            raise DomainError(f"state {state} is not finite")
-        self.state = state
+        self.state = self.finite_state(rk4_step(derivative, self.state, h, self.tau, self.model), STATE)

@@ -7,13 +7,11 @@ before the motion starts at ``start_time``, the last one after it ends. At initi
 of every path are solved on ``samples`` intervals of the Bezier parameter per segment; a step only
 interpolates. A waypoint or path outside the workspace refuses initialization, naming it and why.
 """
-from pythonfmu import Integer
-
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation import plan_trajectory, reference
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGES, LIMITS, declare, declare_robot, robot_model
-from fmus.fixed_parameters import fixed_parameter
+from fmus.errors import ParameterError
 
 MAX_WAYPOINTS = 8
 CASE_I_END = (0.2, 0.5, 0.0)     # m, m, rad: the default path is Case I from the robot's initial pose
@@ -31,15 +29,15 @@ class BezierTrajectory(Component):
         self.parameter("T_offset", robot["controller"]["tension_offset"], "N",
                        "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b)", minimum=0.0)
         start, rest = robot["end_effector"]["initial_pose"], [0.0] * (MAX_WAYPOINTS - 2)
-        fixed_parameter(self, Integer, "waypoint_count", 2, f"Number of waypoints (2 to {MAX_WAYPOINTS})")
+        self.integer_parameter("waypoint_count", 2, f"Number of waypoints (2 to {MAX_WAYPOINTS})")
         self.parameter("waypoint_x", [start[0], CASE_I_END[0], *rest], "m", "Waypoint k, end-effector x")
         self.parameter("waypoint_y", [start[1], CASE_I_END[1], *rest], "m", "Waypoint k, end-effector y")
         self.parameter("waypoint_delta", [start[2], CASE_I_END[2], *rest], "rad", "Waypoint k, orientation")
         self.parameter("duration", [5.0] + [1.0] * (MAX_WAYPOINTS - 2), "s",
                        "Time from waypoint k to waypoint k + 1", minimum=0.0, strict=True)
         self.parameter("start_time", 0.0, "s", "When the motion from the first waypoint starts")
-        fixed_parameter(self, Integer, "samples", 32, "Intervals of the Bezier parameter per segment on "
-                        "which the statics are solved and interpolated (>= 2)")
+        self.integer_parameter("samples", 32, "Intervals of the Bezier parameter per segment on which "
+                               "the statics are solved and interpolated (>= 2)")
         self.output("x_ref", start[0], "m", "Reference end-effector position, x")
         self.output("y_ref", start[1], "m", "Reference end-effector position, y")
         self.output("delta_ref", start[2], "rad", "Reference end-effector orientation")
@@ -56,9 +54,9 @@ class BezierTrajectory(Component):
 
     def initialize(self):
         if not 2 <= self.waypoint_count <= MAX_WAYPOINTS:
-            raise ValueError(f"waypoint_count = {self.waypoint_count}: between 2 and {MAX_WAYPOINTS} waypoints")
+            raise ParameterError(f"waypoint_count = {self.waypoint_count}: between 2 and {MAX_WAYPOINTS} waypoints")
         if not self.T_min < self.T_max:
-            raise ValueError(f"T_min = {self.T_min:g} N must be below T_max = {self.T_max:g} N")
+            raise ParameterError(f"T_min = {self.T_min:g} N must be below T_max = {self.T_max:g} N")
         n = self.waypoint_count
         model = robot_model(self, list(zip(self.x_min, self.x_max)), (self.T_min, self.T_max))
         waypoints = list(zip(self.waypoint_x[:n], self.waypoint_y[:n], self.waypoint_delta[:n]))

@@ -1,17 +1,50 @@
-"""The port list and the law shared by paper A's controllers, so that NCGPC and CTC swap in an SSD.
+"""Paper A's point-mass robot for its components: the robot as FMI parameters (the plant's, and each
+controller's nominal model) and :class:`PointMassController`, the port list and the law NCGPC and CTC
+share, so that they swap in an SSD.
 
-Both compute ``F_V = M_eq(X) [Kp e + Kd e' + X_r''] + N(X, X')`` on their own nominal model and
-distribute it over the motor torques within ``[tau_min, tau_max]``; only the gains differ.
+Both controllers compute ``F_V = M_eq(X) [Kp e + Kd e' + X_r''] + N(X, X')`` on their own nominal
+model and distribute it over the motor torques within ``[tau_min, tau_max]``; only the gains differ.
 """
 import math
 
 from cdpr.control import computed_torque_force
+from cdpr.point_mass import PointMassModel
+from cdpr.robot import load_robot
 from cdpr.tension_distribution import tension_distribution
 from fmus.base import Component
-from fmus.point_mass_parameters import declare_point_mass_parameters, point_mass_model_of
+from fmus.errors import InputError, ParameterError
 
 STATE = ("x", "y", "vx", "vy")
 REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
+
+
+def declare_point_mass_parameters(component, what=""):
+    """Declare ``m``, ``r``, ``J[i]``, ``C[i]``, ``anchor_x[i]``, ``anchor_y[i]`` with paper A's values.
+
+    ``what`` prefixes the descriptions (``"nominal"`` in a controller's own model). Returns the
+    robot description the start values came from.
+    """
+    robot = load_robot(component.resource("cdpr", "robots", "paperA.toml"))
+
+    def described(text):
+        return f"{what.capitalize()} {text[0].lower()}{text[1:]}" if what else text
+
+    component.parameter("m", robot["mass"], "kg", described("End-effector mass"), minimum=0.0, strict=True)
+    component.parameter("r", robot["drum_radius"], "m", described("Winch drum radius"),
+                        minimum=0.0, strict=True)
+    component.parameter("J", robot["inertia"], "kg.m2", described("Winch rotor inertia J_i"),
+                        minimum=0.0, strict=True)
+    component.parameter("C", robot["damping"], "N.m.s", described("Winch viscous damping C_i"),
+                        minimum=0.0)
+    component.parameter("anchor_x", [a[0] for a in robot["anchors"]], "m", described("Anchor A_i, x"))
+    component.parameter("anchor_y", [a[1] for a in robot["anchors"]], "m", described("Anchor A_i, y"))
+    return robot
+
+
+def point_mass_model_of(component):
+    """The :class:`cdpr.point_mass.PointMassModel` of the parameters declared above."""
+    return PointMassModel(component.m, component.r, tuple(component.anchor_x), tuple(component.anchor_y),
+                          tuple(component.J), tuple(component.C))
 
 
 class PointMassController(Component):
@@ -37,7 +70,7 @@ class PointMassController(Component):
         self.output("tau", [0.0] * n, "N.m", "Motor torque command", depends_on=feedthrough)
         self.output("Fv", [0.0, 0.0], "N.m", "Virtual force F_V = S tau demanded by the law",
                     depends_on=feedthrough)
-        self.flag("saturated", "True when no torques within the bounds produce F_V (best effort: "
+        self.flag("saturated", False, "True when no torques within the bounds produce F_V (best effort: "
                   "the nearest producible force)", depends_on=feedthrough)
 
     def gains(self):
@@ -46,7 +79,7 @@ class PointMassController(Component):
 
     def initialize(self):
         if not self.tau_min < self.tau_max:
-            raise ValueError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
+            raise ParameterError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
         self.model = point_mass_model_of(self)
         self.kp, self.kd = self.gains()
         n = len(self.tau)
@@ -58,10 +91,10 @@ class PointMassController(Component):
         reference = tuple(getattr(self, name) for name in REFERENCE)
         for name, value in zip(STATE + REFERENCE, state + reference):
             if not math.isfinite(value):
-                raise ValueError(f"input {name} = {value} is not finite")
+                raise InputError(f"input {name} = {value} is not finite")
         (f1, f2), ux, uy = computed_torque_force(state, reference, self.kp, self.kd, self.model)
         if not (math.isfinite(f1) and math.isfinite(f2)):
-            raise ValueError(f"virtual force F_V = ({f1}, {f2}) N m is not finite")
+            raise InputError(f"virtual force F_V = ({f1}, {f2}) N m is not finite")
         tau, self.saturated, self.active_set = tension_distribution(
             ux, uy, f1, f2, self.lower, self.upper, self.active_set)
         self.tau[:] = tau

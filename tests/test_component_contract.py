@@ -1,0 +1,119 @@
+"""The component contract of fmus/base.py on the Python classes themselves (no FMU built): the life
+cycle's modes, the parameter checks the base does, the step refused on a state that is not finite,
+the hook through which a component refreshes its outputs, and the one version number."""
+import importlib.metadata
+import math
+from pathlib import Path
+
+import pytest
+
+import cdpr
+from fmus.base import Component, Mode
+from fmus.controllers.pid_offset import PIDOffset
+from fmus.errors import ComponentError, ParameterError
+from fmus.plant import carriage_cdpr, carriage_dynamics, point_mass_cdpr
+
+RESOURCES = str(Path(__file__).resolve().parents[1])    # holds cdpr/robots/, as an FMU's resources do
+H = 1e-3
+
+
+def _instance(cls, parameters=None):
+    component = cls(instance_name="unit", resources=RESOURCES)
+    component.setup_experiment(0.0, None, None)
+    component.enter_initialization_mode()
+    for name, value in (parameters or {}).items():
+        setattr(component, name, value)
+    return component
+
+
+def _vr(component, name):
+    return next(vr for vr, v in component.vars.items() if v.name == name)
+
+
+def _messages(component):
+    return [m.msg for m in component.log_queue]
+
+
+def test_modes_follow_the_fmi_calls_and_outputs_in_initialization_come_from_the_parameters_set():
+    plant = point_mass_cdpr.PointMassCDPR(instance_name="unit", resources=RESOURCES)
+    assert plant._mode is Mode.INSTANTIATED
+    assert plant.do_step(0.0, H) is False
+    assert _messages(plant) == ["unit: doStep at t = 0 s refused: called before initialization"]
+    plant.setup_experiment(0.0, None, None)
+    plant.enter_initialization_mode()
+    assert plant._mode is Mode.INITIALIZATION
+    plant.set_real([_vr(plant, "x0")], [0.05])
+    assert plant.get_real([_vr(plant, "x")]) == [0.05]           # not the start value 0
+    assert plant._mode is Mode.PROVISIONAL
+    plant.set_real([_vr(plant, "x0")], [0.1])
+    assert plant._mode is Mode.INITIALIZATION
+    assert plant.get_real([_vr(plant, "x")]) == [0.1]
+    plant.exit_initialization_mode()
+    assert plant._mode is Mode.STEPPING and plant.do_step(0.0, H)
+    with pytest.raises(ParameterError, match="parameter x0 is fixed"):
+        plant.set_real([_vr(plant, "x0")], [0.2])
+    assert _messages(plant)[-1] == "unit: setReal at t = 0.001 s refused: parameter x0 is fixed: it cannot be set after initialization"
+
+
+def test_refused_initialization_leaves_the_instance_unable_to_step():
+    plant = _instance(point_mass_cdpr.PointMassCDPR, {"m": -1.0})
+    with pytest.raises(ParameterError):
+        plant.exit_initialization_mode()
+    assert plant._mode is Mode.INSTANTIATED and plant.do_step(0.0, H) is False
+    assert _messages(plant) == ["unit: initialization refused: parameter m = -1 kg must be > 0",
+                                "unit: doStep at t = 0 s refused: called before initialization"]
+
+
+@pytest.mark.parametrize("parameters, reason", [
+    ({"scheme": "magic"}, "parameter scheme = 'magic' must be one of 'passive_carriages', 'conventional'"),
+    # before the base checked choices, the plant took any other cable model for 'rigid' and said so
+    ({"cable_model": "stiff"}, "parameter cable_model = 'stiff' must be one of 'elastic', 'rigid'"),
+])
+def test_a_choice_outside_its_list_is_refused_at_initialization_naming_the_choices(parameters, reason):
+    plant = _instance(carriage_cdpr.CarriageCDPR, parameters)
+    with pytest.raises(ComponentError, match=reason):
+        plant.exit_initialization_mode()
+    assert _messages(plant) == [f"unit: initialization refused: {reason}"]
+
+
+@pytest.mark.parametrize("module, cls, integrator, broken, shown", [
+    (point_mass_cdpr, "PointMassCDPR", "rk4_step", lambda s: (s[0], s[1], math.inf, s[3]), "vx = inf m/s"),
+    (carriage_cdpr, "CarriageCDPR", "plant_step", lambda s: (*s[:8], math.nan, *s[9:]), "alpha[3] = nan rad"),
+    (carriage_dynamics, "CarriageDynamics", "carriage_step", lambda s: (s[0], -math.inf, s[2]), "v_lc = -inf m/s"),
+])
+def test_a_step_to_a_state_that_is_not_finite_is_discarded_naming_variable_and_time(
+        monkeypatch, module, cls, integrator, broken, shown):
+    component = _instance(getattr(module, cls))
+    component.exit_initialization_mode()
+    assert component.do_step(0.0, H)
+    before = component.state
+    stepped = getattr(module, integrator)
+    if cls == "CarriageDynamics":
+        monkeypatch.setattr(module, integrator, lambda *args: broken(stepped(*args)))
+    else:
+        monkeypatch.setattr(module, integrator, lambda state, *args: broken(stepped(state, *args)))
+    assert component.do_step(H, H) is False
+    assert _messages(component) == [f"unit: doStep from t = 0.001 s to 0.002 s failed: state {shown} is not finite"]
+    assert component.state == before and component.time == H
+
+
+def test_a_step_uses_the_inputs_just_set_whether_or_not_the_host_read_the_outputs():
+    inputs = {f"alpha_ref[{i}]": 0.01 * i for i in range(1, 5)} | {"alpha_dot[2]": -0.3}
+
+    def integrals_after_one_step(read_first, set_inputs=True):
+        pid = _instance(PIDOffset)
+        pid.exit_initialization_mode()
+        if set_inputs:
+            pid.set_real([_vr(pid, n) for n in inputs], list(inputs.values()))
+        if read_first:
+            pid.get_real([_vr(pid, "tau[1]")])
+        assert pid.do_step(0.0, H)
+        return pid.integrals
+
+    read = integrals_after_one_step(read_first=True)
+    assert integrals_after_one_step(read_first=False) == read
+    assert integrals_after_one_step(read_first=False, set_inputs=False) != read
+
+
+def test_one_version_for_the_package_and_every_fmu():
+    assert importlib.metadata.version("cdpr-cosim") == cdpr.__version__ == Component.version == "0.2.0"
