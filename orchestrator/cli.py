@@ -185,7 +185,7 @@ COMMANDS = {
     "workspace": WORKSPACE,
     "reproduce": REPRODUCE,
 }
-ERRORS = (OrchestratorError, CDPRError)   # the layers' bases: bad input, one message, exit code 1
+ERRORS = (OrchestratorError, CDPRError)   # the bases of the layers the CLI calls: bad input, one message, exit 1
 
 
 def console_main():
