@@ -1,10 +1,12 @@
-"""Build every component into an ``.fmu`` with pythonfmu, bundling the physics core.
+"""Build every component into an ``.fmu`` with pythonfmu, bundling the physics core and its kernels.
 
 pythonfmu imports an FMU's entry module by its file name, once per process: each FMU gets an
 entry module named after the model and a digest of everything bundled, whose imports go through
-:mod:`fmus.isolation`.
+:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`) is compiled for the platform built on
+into the bundled ``cdpr/native/``; without a C compiler the FMUs run the plain-float code.
 """
 import hashlib
+import logging
 import shutil
 import sys
 import tempfile
@@ -13,8 +15,11 @@ from pathlib import Path
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
+from cdpr.native import compile_library
+
 FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
+LOG = logging.getLogger(__name__)
 
 # FMU model name -> the component's source file, which defines the class of that name
 COMPONENTS = {
@@ -52,7 +57,20 @@ del _util, _pathlib, _sys, _isolation, _entered
 
 
 def _copy_package(source, destination):
-    shutil.copytree(source, destination, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    # a kernel library lying in the sources is not bundled: the build compiles its own
+    shutil.copytree(source, destination, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.dll",
+                                                                       "*.dylib"))
+
+
+def _compile_kernels(native):
+    """Compile the kernel library into the staging copy ``native`` of ``cdpr/native``; log which code
+    the FMUs will run."""
+    built = compile_library(native)
+    if built is None:
+        LOG.warning("FMUs built without native kernels, they run the plain-float code: %s",
+                    compile_library.failure)
+    else:
+        LOG.info("FMUs built with native kernels %s", built.name)
 
 
 def _digest(folder):
@@ -85,6 +103,7 @@ def build_fmus(out_dir, names=None):
         packages = [Path(staging) / p.name for p in (CDPR_DIR, FMUS_DIR)]
         for source, copy in zip((CDPR_DIR, FMUS_DIR), packages):
             _copy_package(source, copy)
+        _compile_kernels(packages[0] / "native")
         digest = _digest(Path(staging))
         for name in names or COMPONENTS:
             source = COMPONENTS[name]

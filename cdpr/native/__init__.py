@@ -1,0 +1,124 @@
+"""Typed kernels of the per-step physics: the C sources beside this file, called through ctypes.
+
+Every ``*.c`` here (plain C99, no Python headers, so the library depends on no Python version) is
+compiled by :func:`compile_library` into one shared library named for the platform; the FMU build
+does that into each FMU's copy of this folder. :func:`library` loads the library of the running
+platform from the folder of the ``cdpr`` package imported, once; where there is none, or
+``CDPR_NATIVE=0`` is set, it is None and the plain-float code runs. A wrapper module per family of
+kernels (``cdpr/native/<family>.py``) exposes each kernel with the signature and return values of
+the plain-float function it replaces, or None without the library; :func:`implementation` says which
+runs, for a component to log once.
+"""
+import ctypes
+import os
+import platform
+import shlex
+import shutil
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+FOLDER = Path(__file__).parent
+LIBRARY_STEM = "cdpr_kernels"
+# IEEE semantics, no fused multiply-add: the kernels then round as the plain-float code does
+FLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
+LIBRARIES = ("-lm",)                  # sqrt and the like, linked rather than found in the host process
+COMPILERS = ("cc", "gcc", "clang")    # tried in this order when neither ``compiler`` nor CC is given
+
+_loaded = None                        # (library or None, description), set by the first _load()
+
+
+def platform_tag():
+    """The running platform as the library's name has it, e.g. ``linux-x86_64`` or ``darwin-arm64``."""
+    system = {"win32": "windows", "cygwin": "windows"}.get(sys.platform, platform.system().lower())
+    machine = platform.machine().lower()
+    machine = {"amd64": "x86_64", "aarch64": "arm64"}.get(machine, machine)
+    if struct.calcsize("P") == 4:    # a 32-bit Python on a 64-bit machine loads 32-bit libraries
+        machine = {"x86_64": "x86", "arm64": "arm"}.get(machine, machine)
+    return f"{system}-{machine}"
+
+
+def library_name():
+    """File name of the kernel library for the running platform, e.g. ``cdpr_kernels-linux-x86_64.so``."""
+    suffix = {"windows": ".dll", "darwin": ".dylib"}.get(platform_tag().partition("-")[0], ".so")
+    return f"{LIBRARY_STEM}-{platform_tag()}{suffix}"
+
+
+def compile_library(destination, compiler=None):
+    """Compile every kernel source of this folder into one shared library in ``destination``.
+
+    Parameters
+    ----------
+    destination : path-like
+        Folder to write the library into, created if missing.
+    compiler : str, optional
+        A C compiler taking gcc's options; default the CC environment variable, else the first of
+        :data:`COMPILERS` on the PATH.
+
+    Returns
+    -------
+    Path or None
+        The library (named by :func:`library_name`), or None when no compiler is found or the
+        compilation fails: :data:`compile_library.failure` then says why (None after a success).
+    """
+    destination = Path(destination)
+    compile_library.failure = None
+    sources = sorted(p.name for p in FOLDER.glob("*.c"))
+    command = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
+    command = shlex.split(command, posix=os.name != "nt") if command else None   # CC="ccache gcc"
+    if not sources:
+        compile_library.failure = f"no kernel sources in {FOLDER}"
+    elif command is None:
+        compile_library.failure = f"no C compiler found (CC is not set, none of {', '.join(COMPILERS)} on the PATH)"
+    if compile_library.failure:
+        return None
+    destination.mkdir(parents=True, exist_ok=True)
+    target = destination.resolve() / library_name()
+    # relative source names, compiled where they lie: the library's bytes do not depend on the folder
+    try:
+        run = subprocess.run([*command, *FLAGS, "-o", str(target), *sources, *LIBRARIES], cwd=FOLDER,
+                             capture_output=True, text=True)
+    except OSError as exc:
+        compile_library.failure = f"C compiler {shlex.join(command)!r} could not run: {exc}"
+        return None
+    if run.returncode != 0 or not target.is_file():
+        target.unlink(missing_ok=True)
+        output = (run.stderr or run.stdout).strip() or "no output"
+        compile_library.failure = (f"{shlex.join(command)} {' '.join(FLAGS)} failed "
+                                   f"(exit status {run.returncode}): {output}")
+        return None
+    return target
+
+
+compile_library.failure = None
+
+
+def library():
+    """The kernel library of this ``cdpr`` package for the running platform, loaded once; None when
+    there is none, it does not load, or the environment sets ``CDPR_NATIVE=0``."""
+    return _load()[0]
+
+
+def implementation():
+    """What runs, in one line for a log: ``native kernels <library>`` or ``plain-float code: <why>``."""
+    return _load()[1]
+
+
+def _load():
+    global _loaded
+    if _loaded is None:
+        _loaded = _open(FOLDER / library_name())
+    return _loaded
+
+
+def _open(path):
+    if os.environ.get("CDPR_NATIVE") == "0":
+        return None, "plain-float code: CDPR_NATIVE=0"
+    if not path.is_file():
+        return None, f"plain-float code: no kernel library for {platform_tag()}"
+    try:
+        # PyDLL keeps the GIL over the call: a kernel takes less time than releasing and taking it
+        return ctypes.PyDLL(str(path)), f"native kernels {path.name}"
+    except OSError as exc:
+        return None, f"plain-float code: {path.name} does not load ({exc})"
