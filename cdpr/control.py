@@ -8,6 +8,7 @@ import math
 from collections.abc import Sequence
 
 from cdpr.point_mass import PointMassModel, mass_matrix_and_drift
+from cdpr.tension_distribution import tension_distribution
 
 RELATIVE_DEGREE = 2  # of the point mass with torque inputs: position, then acceleration
 
@@ -72,3 +73,41 @@ def computed_torque_force(state: Sequence[float], reference: Sequence[float], kp
     a2 = kp[1] * (y_ref - y) + kd[1] * (vy_ref - vy) + ay_ref
     return (m11 * a1 + m12 * a2 + n1, m12 * a1 + m22 * a2 + n2), ux, uy
 
+
+def distributed_torques(state: Sequence[float], reference: Sequence[float], kp: Sequence[float],
+                        kd: Sequence[float], model: PointMassModel, lower: Sequence[float], upper: Sequence[float],
+                        hint: tuple[int, ...] | None = None
+                        ) -> tuple[tuple[float, float], list[float], bool, tuple[int, ...]]:
+    """Motor torques of the computed-torque law: its force :func:`computed_torque_force` distributed
+    within bounds by :func:`cdpr.tension_distribution.tension_distribution`.
+
+    Parameters
+    ----------
+    state, reference, kp, kd, model
+        As :func:`computed_torque_force` takes them.
+    lower, upper : sequence of float
+        Torque bounds per motor (N m).
+    hint : tuple, optional
+        The active set returned by the previous call.
+
+    Returns
+    -------
+    (f1, f2) : tuple of float
+        The virtual force ``F_V`` (N m).
+    tau : list of float
+        Motor torques (N m), within the bounds; ``S tau = F_V`` unless saturated.
+    saturated : bool
+        True when no torques within the bounds produce ``F_V`` (``tau`` then gives the nearest).
+    active_set : tuple
+        To pass back as ``hint``.
+
+    Raises
+    ------
+    ValueError
+        If ``F_V`` is not finite.
+    """
+    (f1, f2), ux, uy = computed_torque_force(state, reference, kp, kd, model)
+    if not (math.isfinite(f1) and math.isfinite(f2)):
+        raise ValueError(f"virtual force F_V = ({f1}, {f2}) N m is not finite")
+    tau, saturated, active_set = tension_distribution(ux, uy, f1, f2, lower, upper, hint)
+    return (f1, f2), tau, saturated, active_set

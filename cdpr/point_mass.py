@@ -15,6 +15,7 @@ from collections import namedtuple
 from collections.abc import Sequence
 
 from cdpr.errors import CDPRError
+from cdpr.integrators import rk4_step
 from cdpr.robot import Robot
 
 PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping")
@@ -141,6 +142,16 @@ def derivative(state: Sequence[float], tau: Sequence[float],
     x, y, vx, vy = state
     ax, ay = acceleration(x, y, vx, vy, tau, model)
     return (vx, vy, ax, ay)
+
+
+def step_state(state: Sequence[float], tau: Sequence[float], h: float,
+               model: PointMassModel) -> tuple[float, float, float, float]:
+    """The state ``(x, y, vx, vy)`` after one RK4 step (:func:`cdpr.integrators.rk4_step`) of ``h``
+    (s) under the torques ``tau`` (N m) held; raises :class:`DomainError` if it is not finite."""
+    state = rk4_step(derivative, state, h, tau, model)
+    if not all(math.isfinite(v) for v in state):
+        raise DomainError(f"state {state} is not finite")
+    return state
 
 
 def cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[float],

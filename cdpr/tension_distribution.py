@@ -22,7 +22,7 @@ FREE, LOWER, UPPER = 0, -1, 1
 
 
 @lru_cache(maxsize=None)
-def _active_sets(n):
+def active_sets(n: int) -> tuple[tuple[int, ...], ...]:
     """Every assignment of (free, lower, upper) with at least two free cables, fewest bounds first."""
     sets = []
     for n_bound in range(n - 1):
@@ -109,7 +109,7 @@ def tension_distribution(ux: Sequence[float], uy: Sequence[float], w1: float, w2
             return forces, True, hint
     violated = _violated_edges(ux, uy, w1, w2, lo, hi, tol)
     if not violated:
-        for pattern in _active_sets(len(ux)):
+        for pattern in active_sets(len(ux)):
             forces = _kkt_solution(pattern, ux, uy, w1, w2, lo, hi, tol)
             if forces is not None:
                 return forces, False, pattern

@@ -6,6 +6,7 @@ entry module named after the model and a digest of everything bundled, whose imp
 into the bundled ``cdpr/native/``; without a C compiler the FMUs run the plain-float code.
 """
 import hashlib
+import importlib.util
 import logging
 import shutil
 import sys
@@ -14,8 +15,6 @@ from pathlib import Path
 
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
-
-from cdpr.native import compile_library
 
 FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
@@ -63,12 +62,16 @@ def _copy_package(source, destination):
 
 
 def _compile_kernels(native):
-    """Compile the kernel library into the staging copy ``native`` of ``cdpr/native``; log which code
-    the FMUs will run."""
-    built = compile_library(native)
+    """Compile the kernel library of the staging copy ``native`` of ``cdpr/native`` into it, by that
+    copy's own ``compile_library`` (loaded from its file: the packager packs ``cdpr``, imports none of
+    it); log which code the FMUs will run."""
+    spec = importlib.util.spec_from_file_location("cdpr_native_staged", native / "__init__.py")
+    staged = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(staged)
+    built = staged.compile_library(native)
     if built is None:
         LOG.warning("FMUs built without native kernels, they run the plain-float code: %s",
-                    compile_library.failure)
+                    staged.compile_library.failure)
     else:
         LOG.info("FMUs built with native kernels %s", built.name)
 

@@ -46,7 +46,7 @@ def library_name():
 
 
 def compile_library(destination, compiler=None):
-    """Compile every kernel source of this folder into one shared library in ``destination``.
+    """Compile every kernel source (``*.c``) of this folder into one shared library in ``destination``.
 
     Parameters
     ----------
@@ -64,10 +64,10 @@ def compile_library(destination, compiler=None):
     """
     destination = Path(destination)
     compile_library.failure = None
-    sources = sorted(p.name for p in FOLDER.glob("*.c"))
+    files = sorted(p.name for p in FOLDER.glob("*.c"))
     command = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
     command = shlex.split(command, posix=os.name != "nt") if command else None   # CC="ccache gcc"
-    if not sources:
+    if not files:
         compile_library.failure = f"no kernel sources in {FOLDER}"
     elif command is None:
         compile_library.failure = f"no C compiler found (CC is not set, none of {', '.join(COMPILERS)} on the PATH)"
@@ -77,7 +77,7 @@ def compile_library(destination, compiler=None):
     target = destination.resolve() / library_name()
     # relative source names, compiled where they lie: the library's bytes do not depend on the folder
     try:
-        run = subprocess.run([*command, *FLAGS, "-o", str(target), *sources, *LIBRARIES], cwd=FOLDER,
+        run = subprocess.run([*command, *FLAGS, "-o", str(target), *files, *LIBRARIES], cwd=FOLDER,
                              capture_output=True, text=True)
     except OSError as exc:
         compile_library.failure = f"C compiler {shlex.join(command)!r} could not run: {exc}"

@@ -4,14 +4,17 @@ Both compute ``F_V = M_eq(X) [Kp e + Kd e' + X_r''] + N(X, X')`` on their own no
 distribute it over the motor torques within ``[tau_min, tau_max]``; only the gains differ.
 """
 import math
+from operator import attrgetter
 
-from cdpr.control import computed_torque_force
-from cdpr.tension_distribution import tension_distribution
+from cdpr import native
+from cdpr.control import distributed_torques
+from cdpr.native import point_mass as kernels
 from fmus.base import Component
 from fmus.point_mass_parameters import declare_point_mass_parameters, point_mass_model_of
 
 STATE = ("x", "y", "vx", "vy")
 REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
+_STATE, _REFERENCE = attrgetter(*STATE), attrgetter(*REFERENCE)    # a tuple in one call, each step
 
 
 class PointMassController(Component):
@@ -39,6 +42,8 @@ class PointMassController(Component):
                     depends_on=feedthrough)
         self.flag("saturated", "True when no torques within the bounds produce F_V (best effort: "
                   "the nearest producible force)", depends_on=feedthrough)
+        self.distributed_torques = kernels.distributed_torques or distributed_torques
+        self.log(native.implementation())
 
     def gains(self):
         """``(kp, kd)``: proportional (1/s²) and derivative (1/s) gains per axis."""
@@ -54,15 +59,11 @@ class PointMassController(Component):
         self.active_set = None
 
     def evaluate(self):
-        state = tuple(getattr(self, name) for name in STATE)
-        reference = tuple(getattr(self, name) for name in REFERENCE)
-        for name, value in zip(STATE + REFERENCE, state + reference):
-            if not math.isfinite(value):
-                raise ValueError(f"input {name} = {value} is not finite")
-        (f1, f2), ux, uy = computed_torque_force(state, reference, self.kp, self.kd, self.model)
-        if not (math.isfinite(f1) and math.isfinite(f2)):
-            raise ValueError(f"virtual force F_V = ({f1}, {f2}) N m is not finite")
-        tau, self.saturated, self.active_set = tension_distribution(
-            ux, uy, f1, f2, self.lower, self.upper, self.active_set)
+        state, reference = _STATE(self), _REFERENCE(self)
+        if not all(map(math.isfinite, state + reference)):
+            name, value = next((n, v) for n, v in zip(STATE + REFERENCE, state + reference) if not math.isfinite(v))
+            raise ValueError(f"input {name} = {value} is not finite")
+        (f1, f2), tau, self.saturated, self.active_set = self.distributed_torques(
+            state, reference, self.kp, self.kd, self.model, self.lower, self.upper, self.active_set)
         self.tau[:] = tau
         self.Fv[:] = (f1, f2)

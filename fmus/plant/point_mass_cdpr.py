@@ -3,13 +3,11 @@
 State ``(x, y, vx, vy)`` integrated by RK4 (ode4) over each communication step, torques held; the
 tensions follow from the rigid-cable model and depend directly on the torque inputs.
 """
-import math
-
-from cdpr.integrators import rk4_step
-from cdpr.point_mass import DomainError, cable_tensions, derivative, structure_matrix
+from cdpr import native
+from cdpr.native import point_mass as kernels
+from cdpr.point_mass import cable_tensions, step_state, structure_matrix
 from fmus.base import Component
 from fmus.point_mass_parameters import declare_point_mass_parameters, point_mass_model_of
-
 
 
 class PointMassCDPR(Component):
@@ -32,6 +30,9 @@ class PointMassCDPR(Component):
         self.output("T", [0.0] * n, "N", "Cable tension (negative: the rigid model needs a push)",
                     depends_on=("tau",), on_demand=self.tensions)
         self.output("L", [0.0] * n, "m", "Cable length", on_demand=self.lengths)
+        self.step_state = kernels.step_state or step_state
+        self.cable_tensions = kernels.cable_tensions or cable_tensions
+        self.log(native.implementation())
 
     def initialize(self):
         self.model = point_mass_model_of(self)
@@ -42,13 +43,10 @@ class PointMassCDPR(Component):
         self.x, self.y, self.vx, self.vy = self.state
 
     def tensions(self):
-        return cable_tensions(*self.state, self.tau, self.model)
+        return self.cable_tensions(*self.state, self.tau, self.model)
 
     def lengths(self):
         return structure_matrix(self.x, self.y, self.model.anchors_x, self.model.anchors_y)[2]
 
     def step(self, t, h):
-        state = rk4_step(derivative, self.state, h, self.tau, self.model)
-        if not all(math.isfinite(v) for v in state):
-            raise DomainError(f"state {state} is not finite")
-        self.state = state
+        self.state = self.step_state(self.state, self.tau, h, self.model)
