@@ -90,25 +90,24 @@ static int derivative(int n, const double *model, const double *state, const dou
     return acceleration(n, model, state, tau, rate + 2, ux, uy, lengths);
 }
 
+/* The derivative at the RK4 stage state + scale * rate. */
+static int stage_derivative(int n, const double *model, const double *state, double scale, const double *rate,
+                            const double *tau, double *stage_rate)
+{
+    double stage[4];
+    for (int i = 0; i < 4; i++)
+        stage[i] = state[i] + scale * rate[i];
+    return derivative(n, model, stage, tau, stage_rate);
+}
+
 /* step_state(): the state after one RK4 step, rk4_step() on derivative(), of ``inputs`` =
  * (state 4, tau n, h); a non-finite result is a domain error. */
 int cdpr_point_mass_step(int n, const double *model, const double *inputs, double *next)
 {
     const double *state = inputs, *tau = inputs + 4;
-    double h = inputs[4 + n], k1[4], k2[4], k3[4], k4[4], stage[4], half = 0.5 * h, sixth = h / 6.0;
-    if (derivative(n, model, state, tau, k1))
-        return DOMAIN_ERROR;
-    for (int i = 0; i < 4; i++)
-        stage[i] = state[i] + half * k1[i];
-    if (derivative(n, model, stage, tau, k2))
-        return DOMAIN_ERROR;
-    for (int i = 0; i < 4; i++)
-        stage[i] = state[i] + half * k2[i];
-    if (derivative(n, model, stage, tau, k3))
-        return DOMAIN_ERROR;
-    for (int i = 0; i < 4; i++)
-        stage[i] = state[i] + h * k3[i];
-    if (derivative(n, model, stage, tau, k4))
+    double h = inputs[4 + n], k1[4], k2[4], k3[4], k4[4], half = 0.5 * h, sixth = h / 6.0;
+    if (derivative(n, model, state, tau, k1) || stage_derivative(n, model, state, half, k1, tau, k2)
+        || stage_derivative(n, model, state, half, k2, tau, k3) || stage_derivative(n, model, state, h, k3, tau, k4))
         return DOMAIN_ERROR;
     for (int i = 0; i < 4; i++) {
         next[i] = state[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
