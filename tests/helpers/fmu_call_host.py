@@ -11,6 +11,7 @@ other instance), and ``survived``. Run in a process of its own because a bad cal
 """
 import json
 import math
+import os
 import sys
 
 from fmpy.fmi1 import FMICallException
@@ -99,6 +100,10 @@ def main(fmu, mode):
             calls[scenario] = _bad_calls(bad, scenario)
     outputs = good.slave.getReal([v.valueReference for v in _of(good, "output")])
     print(json.dumps({"calls": calls, "good": [repr(v) for v in outputs], "survived": True}))
+    sys.stdout.flush()
+    # pythonfmu's finalizePythonInterpreter, run at exit, reads an instance already freed (valgrind):
+    # depending on the heap's layout glibc then aborts, after everything is written
+    os._exit(0)
 
 
 if __name__ == "__main__":
