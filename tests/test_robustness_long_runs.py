@@ -19,6 +19,7 @@ PAPER_A = ("paperA_ncgpc_circle", "paperA_ctc_circle")
 FLAT_KB = 2048          # growth of resident memory allowed from 10 s to 100 s simulated
 KB_PER_RUN = 4          # growth allowed per run over runs 100 to 1000 (4 MB in all)
 RUNS = 1000
+LOGGED = 2              # messages of a clean run: the plant and the controller say which code they run
 
 
 @pytest.fixture(scope="module")
@@ -73,14 +74,14 @@ def test_100_s_run_closes_its_files_and_removes_its_temporary_folders(reports, n
     assert (after["fds"], after["threads"], after["python_threads"]) == (before["fds"], before["threads"],
                                                                          before["python_threads"])
     assert [t.split("-")[:2] for t in after["temporary"]] == [["cdpr", "fmus"]]   # the FMUs, kept for the process
-    assert report["temporary_at_exit"] == [] and after["messages"] == 0
+    assert report["temporary_at_exit"] == [] and after["messages"] == LOGGED
 
 
 def test_sequential_runs_leave_no_descriptor_thread_or_temporary_folder(reports):
     many = reports[0]["many"]
     samples = list(many["after_runs"].values())
     assert {(s["fds"], s["threads"], s["python_threads"], len(s["temporary"]), s["messages"]) for s in samples} \
-        == {(samples[0]["fds"], 1, 1, 1, 0)}
+        == {(samples[0]["fds"], 1, 1, 1, LOGGED)}
     assert many["temporary_at_exit"] == []
 
 
