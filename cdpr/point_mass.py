@@ -73,11 +73,6 @@ def structure_matrix(x: float, y: float, anchors_x: Sequence[float], anchors_y: 
     return ux, uy, lengths
 
 
-def cable_lengths(x: float, y: float, model: PointMassModel) -> list[float]:
-    """Cable lengths ``L_i = |A_i - X|`` (m) at position ``(x, y)`` (m), as :func:`structure_matrix` gives them."""
-    return structure_matrix(x, y, model.anchors_x, model.anchors_y)[2]
-
-
 def mass_matrix_and_drift(x: float, y: float, vx: float, vy: float, model: PointMassModel) -> tuple[
         tuple[float, float, float], tuple[float, float], tuple[list[float], list[float], list[float]]]:
     """Equivalent mass matrix ``M_eq`` and drift vector ``N`` of eq. (2) at state ``(X, X')``.

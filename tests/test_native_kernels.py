@@ -7,7 +7,6 @@ import logging
 import math
 import os
 import random
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -43,15 +42,13 @@ os._exit(0)
 
 @pytest.fixture(scope="module")
 def kernels(tmp_path_factory):
-    """:mod:`cdpr.native.point_mass` on a kernel library compiled beside a copy of the kernel
-    sources, as an FMU's copy of ``cdpr/native`` holds them."""
-    folder = tmp_path_factory.mktemp("native")
-    for source in native.FOLDER.glob("*.c"):
-        shutil.copy(source, folder)
+    """:mod:`cdpr.native.point_mass` on a kernel library compiled for this module, as an FMU's copy
+    of ``cdpr`` finds it beside its sources."""
+    folder = tmp_path_factory.mktemp("kernels")
+    assert native.compile_library(folder) is not None, native.compile_library.failure
     saved = native.FOLDER, native._loaded
     native.FOLDER, native._loaded = folder, None
     try:
-        assert native.compile_library(folder) is not None, native.compile_library.failure
         assert native.implementation() == f"native kernels {native.library_name()}"
         yield importlib.reload(cdpr.native.point_mass)
     finally:
@@ -114,7 +111,6 @@ def test_kernels_give_the_plain_float_results_on_random_states(kernels):
         what = (case, model, state, tau, h)
         _assert_same(kernels.step_state(state, tau, h, model), point_mass.step_state(state, tau, h, model), what)
         _assert_same(kernels.cable_tensions(*state, tau, model), point_mass.cable_tensions(*state, tau, model), what)
-        _assert_same(kernels.cable_lengths(*state[:2], model), point_mass.cable_lengths(*state[:2], model), what)
         # errors from 0.1 mm to 10 cm: forces within the bounds and beyond
         scale = 10.0 ** rng.uniform(-4.0, -1.0)
         reference = (state[0] + rng.uniform(-scale, scale), state[1] + rng.uniform(-scale, scale),
@@ -150,8 +146,6 @@ def test_kernels_give_the_paper_a_robot_along_a_trajectory(kernels, paper_a_mode
         tau, hint = plain[1], plain[3]
         _assert_same(kernels.cable_tensions(*state, tau, paper_a_model),
                      point_mass.cable_tensions(*state, tau, paper_a_model), (t, state))
-        _assert_same(kernels.cable_lengths(*state[:2], paper_a_model),
-                     point_mass.cable_lengths(*state[:2], paper_a_model), (t, state))
         step = point_mass.step_state(state, tau, 1e-3, paper_a_model)
         _assert_same(kernels.step_state(state, tau, 1e-3, paper_a_model), step, (t, state))
         state = step
@@ -177,7 +171,6 @@ def test_kernels_report_the_plain_float_domain_errors(kernels, paper_a_model, st
     if state[2] < 1e100:
         for kernel, reference_code, args in (
                 (kernels.cable_tensions, point_mass.cable_tensions, (*state, tau, paper_a_model)),
-                (kernels.cable_lengths, point_mass.cable_lengths, (*state[:2], paper_a_model)),
                 (kernels.distributed_torques, control.distributed_torques,
                  (state, reference, (1e3, 1e3), (60.0, 60.0), paper_a_model, lower, upper))):
             assert _raised(kernel, *args) == _raised(reference_code, *args) == (DomainError, plain[1])

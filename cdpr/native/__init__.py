@@ -29,7 +29,7 @@ COMPILERS = ("cc", "gcc", "clang")    # tried in this order when neither ``compi
 _loaded = None                        # (library or None, description), set by the first _load()
 
 
-def platform_tag() -> str:
+def platform_tag():
     """The running platform as the library's name has it, e.g. ``linux-x86_64`` or ``darwin-arm64``."""
     system = {"win32": "windows", "cygwin": "windows"}.get(sys.platform, platform.system().lower())
     machine = platform.machine().lower()
@@ -39,13 +39,13 @@ def platform_tag() -> str:
     return f"{system}-{machine}"
 
 
-def library_name() -> str:
+def library_name():
     """File name of the kernel library for the running platform, e.g. ``cdpr_kernels-linux-x86_64.so``."""
     suffix = {"windows": ".dll", "darwin": ".dylib"}.get(platform_tag().partition("-")[0], ".so")
     return f"{LIBRARY_STEM}-{platform_tag()}{suffix}"
 
 
-def compile_library(destination: str | os.PathLike[str], compiler: str | None = None) -> Path | None:
+def compile_library(destination, compiler=None):
     """Compile every kernel source (``*.c``) of this folder into one shared library in ``destination``.
 
     Parameters
@@ -94,13 +94,13 @@ def compile_library(destination: str | os.PathLike[str], compiler: str | None = 
 compile_library.failure = None
 
 
-def library() -> ctypes.CDLL | None:
+def library():
     """The kernel library of this ``cdpr`` package for the running platform, loaded once; None when
     there is none, it does not load, or the environment sets ``CDPR_NATIVE=0``."""
     return _load()[0]
 
 
-def implementation() -> str:
+def implementation():
     """What runs, in one line for a log: ``native kernels <library>`` or ``plain-float code: <why>``."""
     return _load()[1]
 

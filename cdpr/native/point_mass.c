@@ -1,4 +1,4 @@
-/* Kernels of paper A's point-mass robot, for n cables: the RK4 step, the cable tensions and lengths
+/* Kernels of paper A's point-mass robot, for n cables: the RK4 step and the cable tensions
  * (cdpr/point_mass.py, cdpr/integrators.py) and the computed-torque force distributed within bounds
  * (cdpr/control.py, cdpr/tension_distribution.py).
  *
@@ -30,13 +30,6 @@ static int structure(int n, const double *model, double x, double y, double *ux,
         lengths[i] = length;
     }
     return 0;
-}
-
-/* cable_lengths(): L_i = |A_i - X| (m) at ``position`` = (x, y). */
-int cdpr_point_mass_lengths(int n, const double *model, const double *position, double *lengths)
-{
-    double ux[n], uy[n];
-    return structure(n, model, position[0], position[1], ux, uy, lengths);
 }
 
 /* mass_matrix_and_drift(): M_eq = (m11, m12, m22) and N = (n1, n2) at the state (x, y, vx, vy). */

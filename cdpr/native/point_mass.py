@@ -1,5 +1,5 @@
 """Paper A's point-mass kernels (``point_mass.c``) with the signatures of the plain-float code they
-replace: :func:`step_state`, :func:`cable_tensions` and :func:`cable_lengths` of :mod:`cdpr.point_mass`,
+replace: :func:`step_state` and :func:`cable_tensions` of :mod:`cdpr.point_mass`,
 :func:`distributed_torques` of :mod:`cdpr.control`; each is None without the kernel library.
 
 A model's parameters are packed into C arrays at its first call, beside the arrays its calls fill
@@ -8,12 +8,10 @@ builds its own model). A state the kernel finds out of the domain is handed to t
 code, which raises the error with its message.
 """
 import ctypes
-from collections.abc import Sequence
 from functools import lru_cache
 
 from cdpr import control, point_mass
 from cdpr.native import library
-from cdpr.point_mass import PointMassModel
 from cdpr.tension_distribution import active_sets
 
 _MODELS_KEPT = 64                         # packed models kept before the cache starts afresh
@@ -26,17 +24,14 @@ class _Kernels:
     def __init__(self, lib, n):
         self.model, self.step_inputs = ctypes.c_double * (2 + 4 * n), ctypes.c_double * (5 + n)
         self.tension_inputs, self.torque_inputs = ctypes.c_double * (4 + n), ctypes.c_double * (14 + 2 * n)
-        self.state, self.position = ctypes.c_double * 4, ctypes.c_double * 2
-        self.per_cable, self.torque_outputs = ctypes.c_double * n, ctypes.c_double * (2 + n)
+        self.state, self.tensions, self.torque_outputs = ctypes.c_double * 4, ctypes.c_double * n, ctypes.c_double * (2 + n)
         self.pattern, sets = ctypes.c_byte * n, active_sets(n)
         self.n_sets, self.sets = len(sets), (ctypes.c_byte * (n * len(sets)))(*(s for p in sets for s in p))
         # PYFUNCTYPE: the GIL is kept over a call, shorter than releasing and taking it again
         self.step = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.step_inputs, self.state)(
             ("cdpr_point_mass_step", lib))
         self.cable_tensions = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.tension_inputs,
-                                                self.per_cable)(("cdpr_point_mass_tensions", lib))
-        self.cable_lengths = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.position,
-                                               self.per_cable)(("cdpr_point_mass_lengths", lib))
+                                                self.tensions)(("cdpr_point_mass_tensions", lib))
         self.torques = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.torque_inputs, ctypes.c_int,
                                          type(self.sets), ctypes.POINTER(ctypes.c_byte), self.torque_outputs,
                                          self.pattern)(("cdpr_point_mass_torques", lib))
@@ -61,8 +56,7 @@ class _Arrays:
         self.parameters = k.model(model.mass, model.drum_radius, *model.anchors_x, *model.anchors_y,
                                   *model.inertia, *model.damping)
         self.step_inputs, self.next = k.step_inputs(), k.state()
-        self.tension_inputs, self.tensions = k.tension_inputs(), k.per_cable()
-        self.position, self.lengths = k.position(), k.per_cable()
+        self.tension_inputs, self.tensions = k.tension_inputs(), k.tensions()
         self.torque_inputs, self.torque_outputs = k.torque_inputs(), k.torque_outputs()
         self.hint, self.active_set = k.pattern(), k.pattern()
 
@@ -86,8 +80,7 @@ def _raise_as_plain(plain, *args):
                        f"the plain-float code did not: {args}")
 
 
-def _step_state(state: Sequence[float], tau: Sequence[float], h: float,
-                model: PointMassModel) -> tuple[float, float, float, float]:
+def _step_state(state, tau, h, model):
     a = _arrays_of(model)
     a.step_inputs[:] = (*state, *tau, h)
     if a.kernels.step(a.n, a.parameters, a.step_inputs, a.next):
@@ -95,8 +88,7 @@ def _step_state(state: Sequence[float], tau: Sequence[float], h: float,
     return tuple(a.next[:])
 
 
-def _cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[float],
-                    model: PointMassModel) -> list[float]:
+def _cable_tensions(x, y, vx, vy, tau, model):
     a = _arrays_of(model)
     a.tension_inputs[:] = (x, y, vx, vy, *tau)
     if a.kernels.cable_tensions(a.n, a.parameters, a.tension_inputs, a.tensions):
@@ -104,18 +96,7 @@ def _cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[floa
     return a.tensions[:]
 
 
-def _cable_lengths(x: float, y: float, model: PointMassModel) -> list[float]:
-    a = _arrays_of(model)
-    a.position[:] = x, y
-    if a.kernels.cable_lengths(a.n, a.parameters, a.position, a.lengths):
-        _raise_as_plain(point_mass.cable_lengths, x, y, model)
-    return a.lengths[:]
-
-
-def _distributed_torques(state: Sequence[float], reference: Sequence[float], kp: Sequence[float],
-                         kd: Sequence[float], model: PointMassModel, lower: Sequence[float],
-                         upper: Sequence[float], hint: tuple[int, ...] | None = None
-                         ) -> tuple[tuple[float, float], list[float], bool, tuple[int, ...]]:
+def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=None):
     a = _arrays_of(model)
     k = a.kernels
     a.torque_inputs[:] = (*state, *reference, *kp, *kd, *lower, *upper)
@@ -131,7 +112,6 @@ def _distributed_torques(state: Sequence[float], reference: Sequence[float], kp:
 
 
 if library() is None:
-    step_state = cable_tensions = cable_lengths = distributed_torques = None
+    step_state = cable_tensions = distributed_torques = None
 else:
-    step_state, cable_tensions, cable_lengths = _step_state, _cable_tensions, _cable_lengths
-    distributed_torques = _distributed_torques
+    step_state, cable_tensions, distributed_torques = _step_state, _cable_tensions, _distributed_torques

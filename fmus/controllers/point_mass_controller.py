@@ -42,7 +42,6 @@ class PointMassController(Component):
                     depends_on=feedthrough)
         self.flag("saturated", "True when no torques within the bounds produce F_V (best effort: "
                   "the nearest producible force)", depends_on=feedthrough)
-        # the kernels this FMU bundles for the platform it runs on, else the plain-float code
         self.distributed_torques = kernels.distributed_torques or distributed_torques
         self.log(native.implementation())
 

@@ -5,7 +5,7 @@ tensions follow from the rigid-cable model and depend directly on the torque inp
 """
 from cdpr import native
 from cdpr.native import point_mass as kernels
-from cdpr.point_mass import cable_lengths, cable_tensions, step_state
+from cdpr.point_mass import cable_tensions, step_state, structure_matrix
 from fmus.base import Component
 from fmus.point_mass_parameters import declare_point_mass_parameters, point_mass_model_of
 
@@ -30,16 +30,14 @@ class PointMassCDPR(Component):
         self.output("T", [0.0] * n, "N", "Cable tension (negative: the rigid model needs a push)",
                     depends_on=("tau",), on_demand=self.tensions)
         self.output("L", [0.0] * n, "m", "Cable length", on_demand=self.lengths)
-        # the kernels this FMU bundles for the platform it runs on, else the plain-float code
         self.step_state = kernels.step_state or step_state
         self.cable_tensions = kernels.cable_tensions or cable_tensions
-        self.cable_lengths = kernels.cable_lengths or cable_lengths
         self.log(native.implementation())
 
     def initialize(self):
         self.model = point_mass_model_of(self)
         self.state = (self.x0, self.y0, self.vx0, self.vy0)
-        self.cable_lengths(self.x0, self.y0, self.model)                # raises if not in the domain
+        structure_matrix(self.x0, self.y0, self.model.anchors_x, self.model.anchors_y)  # in the domain
 
     def evaluate(self):
         self.x, self.y, self.vx, self.vy = self.state
@@ -48,7 +46,7 @@ class PointMassCDPR(Component):
         return self.cable_tensions(*self.state, self.tau, self.model)
 
     def lengths(self):
-        return self.cable_lengths(self.x, self.y, self.model)
+        return structure_matrix(self.x, self.y, self.model.anchors_x, self.model.anchors_y)[2]
 
     def step(self, t, h):
         self.state = self.step_state(self.state, self.tau, h, self.model)
