@@ -14,10 +14,13 @@ import math
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability
 
+from cdpr import carriage_split
 from cdpr.carriage import (carriage_model, joint_angles, length_jacobian, pretensioned_joint_angles,
                            rigid_derivative, rigid_tensions)
-from cdpr.carriage_split import cable_state, force_rates, plant_step, split_plant
+from cdpr.carriage_split import split_plant
 from cdpr.integrators import rk4_step
+from cdpr.native import carriage as kernels
+from cdpr.native import implementation
 from cdpr.point_mass import DomainError
 from cdpr.robot import load_robot
 from cdpr.statics import static_equilibrium
@@ -82,6 +85,10 @@ class CarriageCDPR(Component):
                 description="True when the cable carries no tension (elastic) or would have to push (rigid)",
                 getter=lambda i=i: self.slack[i]))
         self._dependencies["slack"] = every_input
+        self._cable_state = kernels.cable_state or carriage_split.cable_state
+        self._force_rates = kernels.force_rates or carriage_split.force_rates
+        self._plant_step = kernels.plant_step or carriage_split.plant_step
+        self.log(implementation())
 
     # -- initialization ------------------------------------------------------------------------
     def initialize(self):
@@ -117,7 +124,7 @@ class CarriageCDPR(Component):
             self.slack[:] = [t == 0.0 for t in tensions]
             if self.passive:
                 self.F_lc, self.F_uc = forces
-                self.dF_lc, self.dF_uc = force_rates(detail, s, self.tau, self.carriage_motion(), self.plant)
+                self.dF_lc, self.dF_uc = self._force_rates(detail, s, self.tau, self.carriage_motion(), self.plant)
         else:
             rows = length_jacobian(s[:3], self.model)
             r = self.model.drum_radius
@@ -143,14 +150,15 @@ class CarriageCDPR(Component):
         not depend on."""
         key = (self._steps, *self.carriage_motion(), self.lag())
         if self._cables is None or self._cables[0] != key:
-            self._cables = key, cable_state(self.state, self.carriage_motion(), self.plant, self.lag())
+            self._cables = key, self._cable_state(self.state, self.carriage_motion(), self.plant, self.lag())
         return self._cables[1]
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self, t, h):
         tau = list(self.tau)
         if self.elastic:
-            state = plant_step(self.state, tau, self.carriage_motion(), h, self.plant, self.cables()[2], self.lag())
+            state = self._plant_step(self.state, tau, self.carriage_motion(), h, self.plant, self.cables()[2],
+                                     self.lag())
         else:
             state = rk4_step(rigid_derivative, self.state, h, tau, self.model)
         if not math.isfinite(sum(state)):              # a NaN or an infinity anywhere

@@ -9,8 +9,11 @@ interpolates. A waypoint or path outside the workspace refuses initialization, n
 """
 from pythonfmu import Integer
 
+from cdpr import trajectory_generation
+from cdpr.native import implementation
+from cdpr.native import trajectory as kernels
 from cdpr.robot import load_robot
-from cdpr.trajectory_generation import plan_trajectory, reference
+from cdpr.trajectory_generation import plan_trajectory
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGES, LIMITS, declare, declare_robot, robot_model
 from fmus.fixed_parameters import fixed_parameter
@@ -53,6 +56,8 @@ class BezierTrajectory(Component):
                     "the stretch of elastic cables compensated)")
         self.output("alpha_dot_ref", [0.0] * 4, "rad/s", "Rate of the joint reference")
         self.output("T_ref", [robot["cables"]["tension_min"]] * 4, "N", "Static cable tension at the reference pose")
+        self._reference = kernels.reference or trajectory_generation.reference
+        self.log(implementation())
 
     def initialize(self):
         if not 2 <= self.waypoint_count <= MAX_WAYPOINTS:
@@ -67,7 +72,7 @@ class BezierTrajectory(Component):
                                     start_time=self.start_time)
 
     def evaluate(self):
-        pose, rates, carriages, tensions, alpha, alpha_rates = reference(self.plan, self.time)
+        pose, rates, carriages, tensions, alpha, alpha_rates = self._reference(self.plan, self.time)
         self.x_ref, self.y_ref, self.delta_ref = pose
         self.vx_ref, self.vy_ref, self.omega_ref = rates
         self.x_lc_ref, self.x_uc_ref = carriages or (0.0, 0.0)

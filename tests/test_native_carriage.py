@@ -1,0 +1,210 @@
+"""Paper B's native kernels (cdpr/native/carriage.c, trajectory.c) against the plain-float code they
+replace, to 1e-12 relative: on random states of random robots (3 to 6 cables, 0 to 3 carriages,
+pulleys or fixed anchors, slack and taut cables), on random plans, and in every shipped paper B
+system under both schemes, FMUs with the kernels against FMUs run with ``CDPR_NATIVE=0``.
+
+The kernels called directly are this tree's sources, compiled for the test."""
+import ctypes
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from cdpr import carriage_split, trajectory_generation
+from cdpr.carriage_split import SplitPlant
+from cdpr.native import carriage, compile_library, trajectory
+from cdpr.point_mass import DomainError
+from cdpr.trajectory_generation import Plan, Segment
+from orchestrator import master, simulate
+
+RELATIVE = 1e-12
+CASES = 3000
+H = 1e-3
+PAPER_B = ["paperB_case1", "paperB_case2", "paperB_case3", "paperB_case4", "paperB_case5", "paperB_case6",
+           "paperB_conventional_case2", "paperB_prototype_horizontal", "paperB_vibration"]
+STOP_TIME = 0.6      # s: 600 steps of each system in the time budget; the random states cover every branch
+
+
+@pytest.fixture(scope="module")
+def native(tmp_path_factory):
+    """The kernels of ``cdpr/native/*.c`` as they are, with the wrappers' signatures."""
+    path = compile_library(tmp_path_factory.mktemp("kernels"))
+    assert path is not None, compile_library.failure
+    lib = ctypes.PyDLL(str(path))
+    cable_state, force_rates, plant_step = carriage.kernels(lib)
+    return SimpleNamespace(cable_state=cable_state, force_rates=force_rates, plant_step=plant_step,
+                           reference=trajectory.kernel(lib))
+
+
+def _floats(value):
+    if isinstance(value, (list, tuple)):
+        return [x for item in value for x in _floats(item)]
+    return [value]
+
+
+def assert_matches(native, plain, what):
+    """Same structure and types; every float of ``native`` within :data:`RELATIVE` of ``plain``'s."""
+    assert type(native) is type(plain), what
+    if isinstance(plain, (list, tuple)):
+        assert [type(x) for x in native] == [type(x) for x in plain], what
+    ours, theirs = _floats(native), _floats(plain)
+    assert len(ours) == len(theirs), what
+    for i, (a, b) in enumerate(zip(ours, theirs)):
+        assert a == b or abs(a - b) <= RELATIVE * abs(b) or (math.isnan(a) and math.isnan(b)), \
+            f"{what}: value {i} is {a!r}, plain floats {b!r}"
+
+
+def _random_plant(rng):
+    """A plant of random size and geometry whose cables, at rest at the origin, are about as long as
+    their unstretched lengths (some slack, some taut)."""
+    n, n_c = rng.randint(3, 6), rng.randint(0, 3)
+    radius = rng.choice([0.0, rng.uniform(0.005, 0.04)]) if n_c else 0.0
+    r = rng.uniform(0.01, 0.05)
+    cables = []
+    for i in range(n):
+        k = rng.randrange(-1, n_c) if n_c else -1
+        px, py = rng.uniform(-1.0, 1.0), rng.choice([-1.0, 1.0]) * rng.uniform(0.6, 1.2)
+        winch_x = px + rng.choice([-1.0, 1.0]) * rng.uniform(0.2, 0.6)
+        run_direction = math.copysign(1.0, px - winch_x)
+        run_side = math.copysign(1.0, py)           # the run is on the side away from the end-effector
+        cables.append([k, px, py, winch_x, run_direction, run_side, rng.uniform(-0.1, 0.1),
+                       rng.uniform(-0.1, 0.1), 10.0, rng.uniform(1e-4, 1e-3), rng.uniform(0.0, 0.01)])
+    plant = SplitPlant(tuple(map(tuple, cables)), rng.uniform(1.0, 5.0), rng.uniform(0.01, 0.1), 0.0,
+                       -9.81 * rng.uniform(1.0, 5.0), radius, r, rng.uniform(1e4, 1e5), rng.uniform(0.0, 50.0),
+                       n_c)
+    try:
+        details = []
+        carriage_split._evaluate([0.0] * (6 + 2 * n), [0.0] * n, 0.0, [0.0] * (3 * n_c), plant, details)
+    except DomainError:
+        return None
+    for cable, detail in zip(cables, details):
+        cable[8] = (detail[9] + detail[10]) * (1.0 + rng.uniform(-2e-3, 1e-3))   # length and stretch
+    return plant._replace(cables=tuple(map(tuple, cables)))
+
+
+def _random_motion(rng, plant):
+    n, n_c = len(plant.cables), plant.n_carriages
+    state = (rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.2, 0.2),
+             *(rng.uniform(-0.5, 0.5) for _ in range(3)), *(rng.uniform(-0.05, 0.05) for _ in range(n)),
+             *(rng.uniform(-5.0, 5.0) for _ in range(n)))
+    carriages = (*(rng.uniform(-0.05, 0.05) for _ in range(n_c)), *(rng.uniform(-0.5, 0.5) for _ in range(n_c)),
+                 *(rng.uniform(-10.0, 10.0) for _ in range(n_c)))
+    tau = [rng.uniform(0.0, 5.0) for _ in range(n)]
+    return state, carriages, tau, rng.choice([0.0, H, rng.uniform(0.0, 2 * H)])
+
+
+def _outcome(function, *args):
+    """``function(*args)``, or the type and message of what it raised."""
+    try:
+        return function(*args)
+    except (DomainError, ValueError) as exc:
+        return type(exc), str(exc)
+
+
+def test_plant_kernels_are_the_plain_float_code_on_random_robots_and_states(native):
+    rng = random.Random(13)
+    evaluated = failed = 0
+    tensions = []
+    while evaluated + failed < CASES:
+        plant = _random_plant(rng)
+        if plant is None:
+            continue
+        state, carriages, tau, lag = _random_motion(rng, plant)
+        plain = _outcome(carriage_split.cable_state, state, carriages, plant, lag)
+        ours = _outcome(native.cable_state, state, carriages, plant, lag)
+        what = f"case {evaluated + failed}: {plant}, {state}, {carriages}, lag {lag}"
+        if not isinstance(plain[0], list):
+            assert ours == plain, what              # the same exception and message
+            failed += 1
+            continue
+        evaluated += 1
+        tensions.extend(plain[0])
+        assert_matches(ours[:2], plain[:2], f"cable_state, {what}")
+        assert_matches(native.force_rates(ours[2], state, tau, carriages, plant),
+                       carriage_split.force_rates(plain[2], state, tau, carriages, plant), f"force_rates, {what}")
+        step = carriage_split.plant_step(state, tau, carriages, H, plant, plain[2], lag)
+        assert_matches(native.plant_step(state, tau, carriages, H, plant, ours[2], lag), step,
+                       f"plant_step from the cable state, {what}")
+        assert_matches(native.plant_step(state, tau, carriages, H, plant, None, lag), step, f"plant_step, {what}")
+    slack = tensions.count(0.0) / len(tensions)
+    assert evaluated > 0.9 * CASES and 0.2 < slack < 0.8, (evaluated, slack)   # slack and taut cables both
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: (*s[:2], math.inf, *s[3:]), "math domain error"),                  # math.cos(inf)
+    (lambda s: (*s[:6], 1e3, *s[7:]), "the winch wound in the whole cable"),
+    (lambda s: (math.nan, *s[1:]), "is on the pulley"),                          # NaN fails every test
+    (lambda s: (s[0], 2.0, *s[2:]), "is behind the run of its cable"),           # above the upper pulleys
+])
+def test_a_kernel_refusing_a_state_raises_what_the_plain_float_code_raises(native, change, message):
+    rng = random.Random(5)
+    while (plant := _random_plant(rng)) is None or plant.pulley_radius == 0.0:
+        pass
+    state, carriages, tau, lag = _random_motion(rng, plant)
+    state = change(state)
+    for name, args in (("cable_state", (state, carriages, plant, lag)),
+                       ("plant_step", (state, tau, carriages, H, plant, None, lag))):
+        plain = _outcome(getattr(carriage_split, name), *args)
+        assert message in plain[1] and _outcome(getattr(native, name), *args) == plain, name
+
+
+def _random_plan(rng):
+    n_segments, intervals = rng.randint(1, 4), rng.randint(2, 40)
+    n_c, n = rng.randint(0, 3), rng.randint(3, 6)
+    segments, start = [], rng.uniform(-1.0, 1.0)
+    for _ in range(n_segments):
+        duration = rng.uniform(0.1, 5.0)
+        coefficients = [tuple(tuple(rng.uniform(-100.0, 100.0) for _ in range(4)) for _ in range(n_c + 2 * n))
+                        for _ in range(intervals)]
+        segments.append(Segment(start, duration, tuple(rng.uniform(-1.0, 1.0) for _ in range(3)),
+                                tuple(rng.uniform(-1.0, 1.0) for _ in range(3)), coefficients))
+        start += duration
+    return Plan(segments, [s.start for s in segments], start, n_c, n, intervals)
+
+
+def test_reference_kernel_is_the_plain_float_code_on_random_plans_and_times(native):
+    rng = random.Random(17)
+    for case in range(CASES // 10):
+        plan = _random_plan(rng)
+        edges = [*plan.starts, plan.end_time]
+        times = [*edges, *(rng.uniform(edges[0] - 1.0, edges[-1] + 1.0) for _ in range(10))]
+        for t in times:
+            assert_matches(native.reference(plan, t), trajectory_generation.reference(plan, t),
+                           f"plan {case} at t = {t!r}")
+    plain = _outcome(trajectory_generation.reference, plan, math.nan)
+    assert plain[0] is ValueError and _outcome(native.reference, plan, math.nan) == plain
+
+
+# runs every shipped paper B system with the FMUs' plain-float code, writing one .npy per run
+PLAIN_RUNS = """
+import json, sys
+import numpy as np
+from orchestrator import master, simulate
+out, stop_time, runs = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3])
+for name, ssp, scheme in runs:
+    np.save(f"{out}/{name}-{scheme}.npy", simulate(ssp, stop_time=stop_time, scheme=scheme)[0])
+print(json.dumps(master._MESSAGES["plant"][-1]))
+"""
+
+
+@pytest.mark.slow
+def test_every_paper_b_system_runs_the_same_with_the_kernels_in_its_fmus(built, tmp_path):
+    runs = [(name, str(built["ssps"][name]), scheme) for name in PAPER_B for scheme in master.SCHEMES]
+    plain = subprocess.run([sys.executable, "-c", PLAIN_RUNS, str(tmp_path), str(STOP_TIME), json.dumps(runs)],
+                           env={**os.environ, "CDPR_NATIVE": "0"}, capture_output=True, text=True, check=True)
+    for name, ssp, scheme in runs:
+        result = simulate(ssp, stop_time=STOP_TIME, scheme=scheme)[0]
+        reference = np.load(tmp_path / f"{name}-{scheme}.npy")
+        assert result.dtype == reference.dtype and len(result) == round(STOP_TIME / H) + 1
+        for column in reference.dtype.names:
+            np.testing.assert_allclose(result[column], reference[column], rtol=RELATIVE, atol=0.0,
+                                       err_msg=f"{name} {scheme} {column}")
+    # the FMUs say which code they ran
+    assert master._MESSAGES["plant"][-1].startswith("native kernels cdpr_kernels-")
+    assert json.loads(plain.stdout) == "plain-float code: CDPR_NATIVE=0"
