@@ -3,9 +3,9 @@ objects whose argument types are exact array types.
 
 ctypes converts an argument declared as an exact array type several times faster than one declared
 ``POINTER(c_double)``, and fills an array from one ``struct.pack`` several times faster than from
-Python floats (measured: 0.6 against 1.2 us a call with four arrays, 0.75 against 6 us for 26
-doubles); a kernel therefore takes its inputs in one array, and each packed plant or plan has its
-own function objects, typed for its sizes.
+Python floats (measured on the 2-core machine, loaded: a call with four arrays 0.6 against 1.2 us,
+26 doubles 0.75 against 6 us); a kernel therefore takes its inputs in one array, and each packed
+plant or plan has its own function objects, typed for its sizes.
 """
 import ctypes
 import struct
