@@ -94,7 +94,7 @@ static int stage_derivative(int n, const double *model, const double *state, dou
 }
 
 /* step_state(): the state after one RK4 step, rk4_step() on derivative(), of ``inputs`` =
- * (state 4, tau n, h); a non-finite result is a domain error. */
+ * (state 4, tau n, h); a domain error where a stage leaves the domain (a non-finite result is returned). */
 int cdpr_point_mass_step(int n, const double *model, const double *inputs, double *next)
 {
     const double *state = inputs, *tau = inputs + 4;
@@ -102,11 +102,8 @@ int cdpr_point_mass_step(int n, const double *model, const double *inputs, doubl
     if (derivative(n, model, state, tau, k1) || stage_derivative(n, model, state, half, k1, tau, k2)
         || stage_derivative(n, model, state, half, k2, tau, k3) || stage_derivative(n, model, state, h, k3, tau, k4))
         return DOMAIN_ERROR;
-    for (int i = 0; i < 4; i++) {
+    for (int i = 0; i < 4; i++)
         next[i] = state[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        if (!isfinite(next[i]))
-            return DOMAIN_ERROR;
-    }
     return 0;
 }
 
