@@ -1,11 +1,14 @@
-"""Wall time of the co-simulation hot path: 10 s simulated at 1 ms, median of several runs.
+"""Time of the co-simulation hot path: 10 s simulated at 1 ms, median of several runs.
 
-    python benchmarks/bench.py [--runs N] [--stop-time S] [SYSTEM ...]
+    python benchmarks/bench.py [--runs N] [--stop-time S] [--no-kernels] [SYSTEM ...]
 
 Startup (unpacking, instantiation, initialization) is excluded: the master times the stepping
-loop only. Prints the real-time factor (simulated time / wall time) per system and scheme.
+loop only. Prints, per system and scheme, the wall time and the process's CPU time (which other
+load on a shared machine inflates less), each as a real-time factor (simulated time / time) and
+per step. ``--no-kernels`` runs the FMUs' plain-float code instead of their native kernels.
 """
 import argparse
+import os
 import statistics
 import sys
 from pathlib import Path
@@ -17,26 +20,35 @@ SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1"]
 
 
 def benchmark_arguments(argv, description, systems, runs):
-    """The benchmarks' shared command line; returns the arguments and the built SSPs."""
+    """The benchmarks' shared command line; returns the arguments and what ``build_all`` built."""
     parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("systems", nargs="*", default=systems)
     parser.add_argument("--runs", type=int, default=runs)
     parser.add_argument("--stop-time", type=float, default=10.0)
     parser.add_argument("--build", type=Path, default=Path("build"))
+    parser.add_argument("--no-kernels", action="store_true",
+                        help="run the plain-float code (CDPR_NATIVE=0 for every FMU of this process)")
     args = parser.parse_args(argv)
-    return args, build_all(args.build)["ssps"]
+    if args.no_kernels:
+        os.environ["CDPR_NATIVE"] = "0"     # read by each FMU's cdpr.native when it first loads
+    return args, build_all(args.build)
 
 
 def main(argv=None):
-    args, ssps = benchmark_arguments(argv, __doc__, SYSTEMS, runs=5)
-    print(f"{'system':24} {'scheme':8} {'wall s (median)':>16} {'real-time factor':>17} {'us/step':>8}")
+    args, built = benchmark_arguments(argv, __doc__, SYSTEMS, runs=5)
+    ssps = built["ssps"]
+    code = "plain-float code" if args.no_kernels else "native kernels"
+    print(f"{code}, {args.stop_time:g} s simulated at 1 ms, median of {args.runs} runs")
+    print(f"{'system':24} {'scheme':8} {'wall s':>7} {'wall RTF':>9} {'us/step':>8} {'CPU s':>7} {'CPU RTF':>8} "
+          f"{'us/step':>8}")
+    steps = round(args.stop_time / 1e-3)
     for system in args.systems:
         for scheme in ("ordered", "jacobi"):
-            walls = [simulate(ssps[system], stop_time=args.stop_time, scheme=scheme)[1]["wall_time"]
-                     for _ in range(args.runs)]
-            wall = statistics.median(walls)
-            steps = round(args.stop_time / 1e-3)
-            print(f"{system:24} {scheme:8} {wall:16.3f} {args.stop_time / wall:16.1f}x {wall / steps * 1e6:8.1f}")
+            infos = [simulate(ssps[system], stop_time=args.stop_time, scheme=scheme)[1] for _ in range(args.runs)]
+            wall = statistics.median(i["wall_time"] for i in infos)
+            cpu = statistics.median(i["cpu_time"] for i in infos)
+            print(f"{system:24} {scheme:8} {wall:7.3f} {args.stop_time / wall:8.1f}x {wall / steps * 1e6:8.1f} "
+                  f"{cpu:7.3f} {args.stop_time / cpu:7.1f}x {cpu / steps * 1e6:8.1f}")
     return 0
 
 

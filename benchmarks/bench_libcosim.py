@@ -26,7 +26,8 @@ def libcosim_wall(ssp, stop_time):
 
 
 def main(argv=None):
-    args, ssps = benchmark_arguments(argv, __doc__, SYSTEMS, runs=3)
+    args, built = benchmark_arguments(argv, __doc__, SYSTEMS, runs=3)
+    ssps = built["ssps"]
     print(f"{'system':24} {'ours jacobi s':>14} {'libcosim s':>11} {'libcosim / ours':>16}")
     for system in args.systems:
         ours = statistics.median(simulate(ssps[system], stop_time=args.stop_time, scheme="jacobi")[1]["wall_time"]

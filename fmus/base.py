@@ -39,9 +39,9 @@ Hooks a component implements
     ``initialize()``
         Build the state from the parameters, once the base checked their bounds and choices.
     ``evaluate()``
-        Set the outputs from the state, the inputs and ``self.time``. An output declared with
-        ``on_demand=method`` is instead computed by ``method`` when first read, once per state and
-        inputs.
+        Set the outputs from the state, the inputs and ``self.time``. Outputs declared with
+        ``on_demand=method`` are instead set by ``method``, run after ``evaluate()`` when the host
+        first reads one of them (once per state and inputs); several outputs may share one method.
     ``step(t, h)``
         Advance the state from ``t`` to ``t + h`` with the inputs held.
     ``state_attributes``
@@ -51,7 +51,8 @@ Hooks a component implements
 
 Hooks a component calls
     :meth:`~Component.refresh_outputs`
-        In ``step()``, when the step uses what ``evaluate()`` computed from the inputs it steps with.
+        In ``step()``, when the step uses what ``evaluate()`` or an on-demand method computed from
+        the inputs it steps with.
     :meth:`~Component.finite_state`
         In a plant's ``step()``: the new state, refused unless every value is finite, naming the
         variable.
@@ -123,6 +124,7 @@ class Mode(enum.Enum):
 # The per-call paths compare with these names: a member looked up on its Enum class costs 60 ns more.
 INSTANTIATED, INITIALIZATION, PROVISIONAL, STEPPING = Mode
 BUILT = frozenset({PROVISIONAL, STEPPING})     # the modes in which initialize() has built the state
+COMPILED = 64          # compiled readers (or writers) kept per instance; a host reading ever new lists
 
 
 class Component(Fmi2Slave):
@@ -144,9 +146,13 @@ class Component(Fmi2Slave):
         self._bounds = []          # (base name, min, max, strict) of Real parameters to check
         self._choices = []         # (name, allowed values) of String parameters to check
         self._inputs = []          # base names of inputs
-        self._on_demand = {}       # output base name -> method computing it
-        self._demand_cache = {}    # output base name -> value for the current state and inputs
-        self._accessor_tables = None
+        self._reals = {}           # value reference -> (base name, index or None, length) of a Real
+        self._booleans = {}        # the same of a Boolean
+        self._real_parameters = set()   # value references of the Real parameters (all fixed)
+        self._demands = []         # the on-demand methods, each once
+        self._on_demand = {}       # output base name -> its method's index in _demands
+        self._pending = set()      # indices of the on-demand methods not run since evaluate()
+        self._readers, self._boolean_readers, self._writers = {}, {}, {}   # tuple of value references -> function
 
     # -- declarations ------------------------------------------------------------------------
     def parameter(self, name: str, start: float | Sequence[float], unit: str, description: str,
@@ -179,43 +185,65 @@ class Component(Fmi2Slave):
         self._inputs.append(name)
 
     def output(self, name: str, start: float | Sequence[float], unit: str, description: str,
-               depends_on: Sequence[str] = (), on_demand: Callable[[], float | list[float]] | None = None) -> None:
+               depends_on: Sequence[str] = (), on_demand: Callable[[], None] | None = None) -> None:
         """Declare a Real output; ``depends_on`` names the inputs it has direct feedthrough from.
 
-        ``on_demand``, a method returning the output's value (a list for an array), computes it
-        only when a host reads it, once per state and inputs, instead of in ``evaluate()``.
+        ``on_demand``, a method that sets this output (and every other declared with the same
+        method), runs when a host first reads one of them after ``evaluate()``, instead of
+        ``evaluate()`` setting them: outputs that nobody reads cost nothing.
         """
         self._declare(name, start, unit, description, Fmi2Causality.output, Fmi2Variability.continuous,
                       on_demand=on_demand)
         self._dependencies[name] = tuple(depends_on)
 
-    def flag(self, name: str, start: bool | Sequence[bool], description: str, depends_on: Sequence[str] = ()) -> None:
-        """Declare a Boolean output (a list ``start`` declares an array); ``depends_on`` as for outputs."""
+    def flag(self, name: str, start: bool | Sequence[bool], description: str, depends_on: Sequence[str] = (),
+             on_demand: Callable[[], None] | None = None) -> None:
+        """Declare a Boolean output (a list ``start`` declares an array); ``depends_on`` and
+        ``on_demand`` as for outputs."""
         setattr(self, name, list(start) if isinstance(start, (list, tuple)) else bool(start))
+        self._demanded_by(name, on_demand)
         array = getattr(self, name)
         for index, full_name in self._elements(name):
             getter = None if index is None else (lambda index=index: array[index])
-            self.register_variable(Boolean(full_name, causality=Fmi2Causality.output, getter=getter,
-                                           variability=Fmi2Variability.discrete, description=description))
+            self._booleans[self._register(Boolean(full_name, causality=Fmi2Causality.output, getter=getter,
+                                                  variability=Fmi2Variability.discrete, description=description))
+                           ] = (name, index, len(array) if index is not None else 1)
         self._dependencies[name] = tuple(depends_on)
 
     def _fixed(self, kind, name, start, description):
         setattr(self, name, start)
-        self.register_variable(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                                    description=description))
+        vr = self._register(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                 description=description))
+        if kind is Boolean:
+            self._booleans[vr] = (name, None, 1)
 
     def _declare(self, name, start, unit, description, causality, variability, minimum=None, maximum=None,
                  on_demand=None):
         if unit not in UNITS:
             raise KeyError(f"{name}: unit {unit!r} is not in fmus.base.UNITS")
         setattr(self, name, list(start) if isinstance(start, (list, tuple)) else float(start))
-        if on_demand is not None:
-            self._on_demand[name] = on_demand
-        for index, full_name in self._elements(name):
+        self._demanded_by(name, on_demand)
+        elements = self._elements(name)
+        for index, full_name in elements:
             self._meta[full_name] = (unit, minimum, maximum)
             getter, setter = self._accessors(name, index)
-            self.register_variable(Real(full_name, causality=causality, variability=variability,
-                                        description=description, getter=getter, setter=setter))
+            vr = self._register(Real(full_name, causality=causality, variability=variability,
+                                     description=description, getter=getter, setter=setter))
+            self._reals[vr] = (name, index, len(elements))
+            if causality == Fmi2Causality.parameter:
+                self._real_parameters.add(vr)
+
+    def _register(self, variable):
+        self.register_variable(variable)
+        return variable.value_reference
+
+    def _demanded_by(self, name, method):
+        if not name.isidentifier():
+            raise ValueError(f"{name!r} is not a Python identifier: a variable's base name is an attribute")
+        if method is not None:
+            if method not in self._demands:
+                self._demands.append(method)
+            self._on_demand[name] = self._demands.index(method)
 
     def _elements(self, name):
         value = getattr(self, name)
@@ -224,14 +252,11 @@ class Component(Fmi2Slave):
         return [(None, name)]
 
     def _accessors(self, name, index):
-        if name in self._on_demand:
-            if index is None:
-                return (lambda: self._demanded(name)), None
-            return (lambda: self._demanded(name)[index]), None
+        demanded = name in self._on_demand          # set by its method, not by a host
         if index is None:
-            return (lambda: getattr(self, name)), (lambda v: setattr(self, name, float(v)))
+            return (lambda: getattr(self, name)), None if demanded else (lambda v: setattr(self, name, float(v)))
         array = getattr(self, name)
-        return (lambda: array[index]), (lambda v: array.__setitem__(index, float(v)))
+        return (lambda: array[index]), None if demanded else (lambda v: array.__setitem__(index, float(v)))
 
     def resource(self, *parts: str) -> Path:
         """Path of a file bundled in this FMU's resources folder.
@@ -240,14 +265,6 @@ class Component(Fmi2Slave):
         imported by another FMU of the same process, whose folder can be gone by now.
         """
         return Path(self.resources).joinpath(*parts)
-
-    def _demanded(self, name):
-        value = self._demand_cache.get(name)
-        if value is None:
-            if self._mode is INSTANTIATED:     # not `in BUILT`: an Enum member hashes in Python
-                return getattr(self, name)     # its start value (get_real builds the state otherwise)
-            value = self._demand_cache[name] = self._on_demand[name]()
-        return value
 
     # -- what components implement ------------------------------------------------------------
     def initialize(self) -> None:
@@ -261,13 +278,15 @@ class Component(Fmi2Slave):
 
     # -- what components call -----------------------------------------------------------------
     def refresh_outputs(self) -> None:
-        """Evaluate the outputs if an input was set since they were last evaluated.
+        """Evaluate the outputs, on-demand ones included, if an input was set since they were last evaluated.
 
-        For a ``step()`` that uses what ``evaluate()`` computed from the inputs it steps with: the
-        host need not have read the outputs after setting them.
+        For a ``step()`` that uses what ``evaluate()`` or an on-demand method computed from the
+        inputs it steps with: the host need not have read the outputs after setting them.
         """
         if self._stale:
             self._evaluate_outputs()
+        if self._pending:
+            self._demand(frozenset(self._pending))
 
     def finite_state(self, state: Sequence[float], names: Sequence[str]) -> Sequence[float]:
         """``state`` if every value is finite, else :class:`~fmus.errors.StateError` naming the first that is not.
@@ -304,11 +323,11 @@ class Component(Fmi2Slave):
 
     def exit_initialization_mode(self) -> None:
         self._mode, self._stale = INSTANTIATED, False    # until the state is built: doStep stays refused
-        self._demand_cache.clear()
+        self._pending = set()
         try:
             self._check_parameters()
             self.initialize()
-            self.evaluate()
+            self._evaluate()
         except Exception as exc:   # the reason is logged, then pythonfmu reports the failure
             self.fail(f"initialization refused: {exc}")
             raise
@@ -332,74 +351,95 @@ class Component(Fmi2Slave):
         try:
             self.step(current_time, step_size)
             self.time = current_time + step_size
-            self._demand_cache.clear()
             self._stale = True        # outputs are evaluated when first read: often inputs change first
         except Exception as exc:
             self.fail(f"doStep from t = {current_time:.6g} s to {current_time + step_size:.6g} s failed: {exc}")
             return False
         return True
 
-    # get_real and set_real run several times per step: the accessors are looked up by value
-    # reference in tables built on first use (a non-Real or read-only reference is a KeyError)
+    # get_real, get_boolean and set_real run several times per step, mostly with the same value
+    # references: each list of them is compiled once into one function (a reference that is not
+    # there, or a read-only one set, is a KeyError)
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
-        _, setters, parameters, fixed = self._real_accessors()
-        if not all(map(math.isfinite, values)) and any(
-                not math.isfinite(v) and vr not in parameters for vr, v in zip(vrs, values)) or (
-                self._mode is STEPPING and not fixed.isdisjoint(vrs)):
+        key = tuple(vrs)
+        write, parameters = self._writers.get(key) or self._writer(key)
+        if not math.isfinite(sum(values)) and any(       # a NaN or an infinity anywhere makes the sum one
+                not math.isfinite(v) and vr not in self._real_parameters for vr, v in zip(vrs, values)) or (
+                parameters and self._mode is STEPPING):
             self._refuse_set(vrs, values)   # a non-finite parameter is refused at initialization
-        for vr, value in zip(vrs, values):
-            setters[vr](value)
-        if self._mode is PROVISIONAL and any(vr in parameters for vr in vrs):
+        write(self, values)
+        if parameters and self._mode is PROVISIONAL:
             self._mode = INITIALIZATION            # built again from the new parameters when read
         self._stale = self._mode is not INSTANTIATED
-        self._demand_cache.clear()
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         if self._mode is INITIALIZATION:
             self._initialize_provisionally()
         if self._stale:
             self._evaluate_outputs()
-        getters = self._real_accessors()[0]
-        return [getters[vr]() for vr in vrs]
-
-    def _real_accessors(self):
-        if self._accessor_tables is None:
-            reals = [(vr, v) for vr, v in self.vars.items() if isinstance(v, Real)]
-            self._accessor_tables = ({vr: v.getter for vr, v in reals},
-                                     {vr: v.setter for vr, v in reals if v.setter is not None},
-                                     {vr for vr, v in reals if v.causality == Fmi2Causality.parameter},
-                                     frozenset(vr for vr, v in reals if v.variability == Fmi2Variability.fixed))
-        return self._accessor_tables
-
-    def _refuse_set(self, vrs, values):
-        """Refuse a setReal with the reason logged (pythonfmu reports the exception as fmi2Fatal)."""
-        _, _, parameters, fixed = self._real_accessors()
-        for vr, value in zip(vrs, values):
-            name = self.vars[vr].name
-            if not math.isfinite(value) and vr not in parameters:
-                error = InputError(f"{self.vars[vr].causality.name} {name} = {value} is not finite")
-                break
-            if vr in fixed and self._mode is STEPPING:
-                error = ParameterError(f"parameter {name} is fixed: it cannot be set after initialization")
-                break
-        self.fail(f"setReal at t = {self.time:.6g} s refused: {error}")
-        raise error
+        key = tuple(vrs)
+        return (self._readers.get(key) or self._reader(key, self._reals, self._readers))(self)
 
     def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
         if self._mode is INITIALIZATION:
             self._initialize_provisionally()
         if self._stale:
             self._evaluate_outputs()
-        return super().get_boolean(vrs)
+        key = tuple(vrs)
+        return (self._boolean_readers.get(key) or self._reader(key, self._booleans, self._boolean_readers))(self)
+
+    def _reader(self, vrs, variables, readers):
+        elements = [variables[vr] for vr in vrs]
+        demands = frozenset(self._on_demand[name] for name, _, _ in elements if name in self._on_demand)
+        if len(readers) >= COMPILED:
+            readers.clear()
+        readers[vrs] = _compiled_reader(elements, demands)
+        return readers[vrs]
+
+    def _writer(self, vrs):
+        elements = [self._reals[vr] for vr in vrs]
+        for vr, (name, _, _) in zip(vrs, elements):
+            if name in self._on_demand:
+                raise KeyError(f"{self.vars[vr].name} is computed on demand: it cannot be set")
+        if len(self._writers) >= COMPILED:
+            self._writers.clear()
+        self._writers[vrs] = _compiled_writer(elements), not self._real_parameters.isdisjoint(vrs)
+        return self._writers[vrs]
+
+    def _refuse_set(self, vrs, values):
+        """Refuse a setReal with the reason logged (pythonfmu reports the exception as fmi2Fatal)."""
+        for vr, value in zip(vrs, values):
+            name = self.vars[vr].name
+            if not math.isfinite(value) and vr not in self._real_parameters:
+                error = InputError(f"{self.vars[vr].causality.name} {name} = {value} is not finite")
+                break
+            if vr in self._real_parameters and self._mode is STEPPING:
+                error = ParameterError(f"parameter {name} is fixed: it cannot be set after initialization")
+                break
+        self.fail(f"setReal at t = {self.time:.6g} s refused: {error}")
+        raise error
 
     def _evaluate_outputs(self):
         self._stale = False
-        self._demand_cache.clear()
         try:
-            self.evaluate()
+            self._evaluate()
         except Exception as exc:
             self.fail(f"outputs at t = {self.time:.6g} s could not be evaluated: {exc}")
             raise
+
+    def _evaluate(self):
+        self.evaluate()
+        self._pending = set(range(len(self._demands)))
+
+    def _demand(self, which):
+        """Run the on-demand methods numbered in ``which`` that have not run since ``evaluate()``."""
+        for index in sorted(which & self._pending):
+            self._pending.discard(index)
+            try:
+                self._demands[index]()
+            except Exception as exc:
+                self.fail(f"outputs at t = {self.time:.6g} s could not be evaluated: {exc}")
+                raise
 
     def _check_parameters(self):
         for name, minimum, maximum, strict in self._bounds:
@@ -437,7 +477,7 @@ class Component(Fmi2Slave):
         for vr, value in state["variables"].items():
             self.vars[int(vr)].setter(copy.deepcopy(value))
         self.time = state["time"]
-        self._demand_cache.clear()
+        self._pending = set()
         mode = Mode(state["mode"])
         if mode in BUILT:
             self.initialize()
@@ -514,6 +554,59 @@ class Component(Fmi2Slave):
                     attributes["displayUnit"] = display
                 SubElement(simple, "Real", attributes)
         return definitions
+
+
+def _compiled_reader(elements, demands):
+    """A function of a component returning the values of ``elements`` as a list, in one expression
+    (``[s.x, *s.T, s.L[2]]``), after the on-demand methods numbered in ``demands``.
+
+    ``elements`` are ``(base name, index or None, length)``; whole arrays are unpacked as they are,
+    which the components keep in place and at their length.
+    """
+    values = []
+    for name, start, count, length in _runs(elements):
+        if start is None:
+            values.append(f"s.{name}")
+        elif count == 1:
+            values.append(f"s.{name}[{start}]")
+        else:
+            values.append(f"*s.{name}" if count == length else f"*s.{name}[{start}:{start + count}]")
+    demand = "    if s._pending and not DEMANDS.isdisjoint(s._pending):\n        s._demand(DEMANDS)\n"
+    return _compiled(f"def read(s):\n{demand if demands else ''}    return [{', '.join(values)}]\n",
+                     "read", DEMANDS=demands)
+
+
+def _compiled_writer(elements):
+    """A function of a component and a list of values setting ``elements`` (as for
+    :func:`_compiled_reader`) to them in order, arrays in place."""
+    lines, position = [], 0
+    for name, start, count, _ in _runs(elements):
+        if start is None:
+            lines.append(f"s.{name} = v[{position}]")
+        elif count == 1:
+            lines.append(f"s.{name}[{start}] = v[{position}]")
+        else:
+            lines.append(f"s.{name}[{start}:{start + count}] = v[{position}:{position + count}]")
+        position += count
+    return _compiled("def write(s, v):\n" + "".join(f"    {line}\n" for line in lines), "write")
+
+
+def _runs(elements):
+    """``(name, start, count, length)``: the runs of consecutive elements of one array in ``elements``
+    (start None for a scalar)."""
+    runs = []
+    for name, index, length in elements:
+        last = runs[-1] if runs else None
+        if index is not None and last and last[0] == name and last[1] is not None and last[1] + last[2] == index:
+            runs[-1] = (name, last[1], last[2] + 1, length)
+        else:
+            runs.append((name, index, 1, length))
+    return runs
+
+
+def _compiled(source, name, **namespace):
+    exec(compile(source, f"<fmus.base {name}>", "exec"), namespace)
+    return namespace[name]
 
 
 def _tagged(value):

@@ -21,6 +21,7 @@ import math
 import os
 import time as clock
 from collections.abc import Callable, Mapping
+from contextlib import contextmanager
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
@@ -63,7 +64,7 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
         every :data:`NAN_CHECK_EVERY` rows once they are checked finite, and the last rows at the
         end. Returning a message stops the run there: :class:`SimulationError` with that message,
         ``info["status"]`` ``"interrupted"``, every row delivered in ``.result``. Its time is not
-        counted in ``wall_time``.
+        counted in ``wall_time`` or ``cpu_time``.
 
     Returns
     -------
@@ -71,7 +72,8 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
         Field ``time`` (s), then ``component.variable`` for every output, one row per
         communication point.
     info : dict
-        ``scheme``, ``step``, ``wall_time`` (s, stepping only), ``start_time``, ``stop_time``,
+        ``scheme``, ``step``, ``wall_time`` and ``cpu_time`` (s, stepping only: the process's CPU
+        time, which other load on the machine does not inflate), ``start_time``, ``stop_time``,
         ``warnings``, ``units`` (per column), ``system`` (its name).
 
     Raises
@@ -136,7 +138,7 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
     steps = [(unit.slave.component, unit.slave.dll.fmi2DoStep, unit) for unit in units.values()]
 
     k = 0
-    wall = clock.perf_counter()
+    stepping = _Stopwatch()
     try:
         exchange.ordered()                  # propagate initial outputs to connected inputs
         for k in range(n_steps + 1):
@@ -146,9 +148,8 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
             if k % NAN_CHECK_EVERY == NAN_CHECK_EVERY - 1 or k == n_steps:
                 _check_finite(data, k, columns)
                 if on_rows is not None:
-                    paused = clock.perf_counter()
-                    stop = on_rows(_records(data, columns, k + 1)[k - k % NAN_CHECK_EVERY:])
-                    wall += clock.perf_counter() - paused       # writing results is not stepping
+                    with stepping.paused():                     # writing results is not stepping
+                        stop = on_rows(_records(data, columns, k + 1)[k - k % NAN_CHECK_EVERY:])
                     if stop and k < n_steps:
                         info["status"] = "interrupted"
                         raise SimulationError(stop, info={"rows": k + 1})
@@ -159,17 +160,34 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
                     raise SimulationError(unit.reason(f"doStep at t = {t:.6g} s failed"))
     except SimulationError as exc:
         exc.result, exc.info = _records(data, columns, exc.info.get("rows", k)), info
-        info["wall_time"] = clock.perf_counter() - wall
+        info.update(stepping.times())
         info["error"] = str(exc)
         raise
     except FMICallException as exc:
-        info["wall_time"] = clock.perf_counter() - wall
+        info.update(stepping.times())
         message = exchange.failed_unit.reason(f"{exc.function} at t = {t0 + k * h:.6g} s failed") \
             if exchange.failed_unit else str(exc)
         info["error"] = message
         raise SimulationError(message, _records(data, columns, k), info) from None
-    info["wall_time"] = clock.perf_counter() - wall
+    info.update(stepping.times())
     return _records(data, columns, n_steps + 1), info
+
+
+class _Stopwatch:
+    """Wall and CPU time since it was made, less the time spent ``paused()``."""
+
+    def __init__(self):
+        self.wall, self.cpu = clock.perf_counter(), clock.process_time()
+
+    @contextmanager
+    def paused(self):
+        wall, cpu = clock.perf_counter(), clock.process_time()
+        yield
+        self.wall += clock.perf_counter() - wall
+        self.cpu += clock.process_time() - cpu
+
+    def times(self):
+        return {"wall_time": clock.perf_counter() - self.wall, "cpu_time": clock.process_time() - self.cpu}
 
 
 def _initialize(unit, parameters, t0, t_end):

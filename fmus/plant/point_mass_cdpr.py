@@ -43,10 +43,10 @@ class PointMassCDPR(Component):
         self.x, self.y, self.vx, self.vy = self.state
 
     def tensions(self):
-        return self.cable_tensions(*self.state, self.tau, self.model)
+        self.T[:] = self.cable_tensions(*self.state, self.tau, self.model)
 
     def lengths(self):
-        return structure_matrix(self.x, self.y, self.model.anchors_x, self.model.anchors_y)[2]
+        self.L[:] = structure_matrix(self.x, self.y, self.model.anchors_x, self.model.anchors_y)[2]
 
     def step(self, t, h):
         self.state = self.finite_state(self.step_state(self.state, self.tau, h, self.model), STATE)
