@@ -29,11 +29,13 @@ Life cycle
     fmi2Terminate changes nothing (the host frees the instance next). fmi2SetFMUstate restores the
     mode the state was saved in, with the variables, the time and ``state_attributes``.
 
-    Apart from the mode, the outputs are *stale* once an input is set or a step is taken: they are
-    evaluated again when the host next reads one (getReal, getBoolean) or when the component asks
-    for it in ``step()`` (:meth:`~Component.refresh_outputs`). So outputs with direct feedthrough are
-    valid right after the inputs are set, before doStep, and a step costs no evaluation that nobody
-    reads.
+    Apart from the mode, the outputs are *stale* once a step is taken or an input they depend on
+    is set: they are evaluated again when the host next reads one (getReal, getBoolean) or when the
+    component asks for it in ``step()`` (:meth:`~Component.refresh_outputs`). ``evaluate()`` runs
+    again after an input is set only if an output it sets declares a dependency on that input;
+    on-demand methods run again after any input is set. So outputs with direct feedthrough are
+    valid right after the inputs are set, before doStep, and a step costs no evaluation that
+    nobody reads.
 
 Hooks a component implements
     ``initialize()``
@@ -150,6 +152,7 @@ class Component(Fmi2Slave):
         self._booleans = {}        # the same of a Boolean
         self._real_parameters = set()   # value references of the Real parameters (all fixed)
         self._demands = []         # the on-demand methods, each once
+        self._every_demand = frozenset()    # their indices
         self._on_demand = {}       # output base name -> its method's index in _demands
         self._pending = set()      # indices of the on-demand methods not run since evaluate()
         self._readers, self._boolean_readers, self._writers = {}, {}, {}   # tuple of value references -> function
@@ -243,6 +246,7 @@ class Component(Fmi2Slave):
         if method is not None:
             if method not in self._demands:
                 self._demands.append(method)
+                self._every_demand = frozenset(range(len(self._demands)))
             self._on_demand[name] = self._demands.index(method)
 
     def _elements(self, name):
@@ -362,7 +366,7 @@ class Component(Fmi2Slave):
     # there, or a read-only one set, is a KeyError)
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         key = tuple(vrs)
-        write, parameters = self._writers.get(key) or self._writer(key)
+        write, parameters, evaluated = self._writers.get(key) or self._writer(key)
         if not math.isfinite(sum(values)) and any(       # a NaN or an infinity anywhere makes the sum one
                 not math.isfinite(v) and vr not in self._real_parameters for vr, v in zip(vrs, values)) or (
                 parameters and self._mode is STEPPING):
@@ -370,7 +374,10 @@ class Component(Fmi2Slave):
         write(self, values)
         if parameters and self._mode is PROVISIONAL:
             self._mode = INITIALIZATION            # built again from the new parameters when read
-        self._stale = self._mode is not INSTANTIATED
+        if self._mode is not INSTANTIATED:
+            if evaluated:
+                self._stale = True
+            self._pending = set(self._every_demand)
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         if self._mode is INITIALIZATION:
@@ -401,9 +408,14 @@ class Component(Fmi2Slave):
         for vr, (name, _, _) in zip(vrs, elements):
             if name in self._on_demand:
                 raise KeyError(f"{self.vars[vr].name} is computed on demand: it cannot be set")
+        names = {name for name, _, _ in elements}
+        # evaluate() runs again only if an output it sets depends on one of these (or they are parameters)
+        evaluated = any(output not in self._on_demand and not names.isdisjoint(inputs)
+                        for output, inputs in self._dependencies.items())
+        parameters = not self._real_parameters.isdisjoint(vrs)
         if len(self._writers) >= COMPILED:
             self._writers.clear()
-        self._writers[vrs] = _compiled_writer(elements), not self._real_parameters.isdisjoint(vrs)
+        self._writers[vrs] = _compiled_writer(elements), parameters, evaluated or parameters
         return self._writers[vrs]
 
     def _refuse_set(self, vrs, values):
@@ -429,7 +441,7 @@ class Component(Fmi2Slave):
 
     def _evaluate(self):
         self.evaluate()
-        self._pending = set(range(len(self._demands)))
+        self._pending = set(self._every_demand)
 
     def _demand(self, which):
         """Run the on-demand methods numbered in ``which`` that have not run since ``evaluate()``."""

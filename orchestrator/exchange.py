@@ -1,12 +1,16 @@
 """The exchange plan: what is read, set and recorded at each communication point, in which order
-(the feedthrough levels), and the exchange that carries it out with few FMI calls.
+(the feedthrough levels), and the exchange that carries it out with the fewest FMI calls.
 
-Each FMU's Real outputs are read into one array, the connected ones first: a read of only the
-connected outputs leaves the others unevaluated, which matters when an output is costly and its
-inputs are about to change (the plant's tensions).
+A plan is a list of FMI reads and writes at numbered points of one communication point: the
+reads of a point come before its writes. The ordered scheme's plan (:func:`ordered_plan`) reads
+each output once, when every input it depends on is set, and sets each FMU's inputs in as few
+writes as its outputs allow; the Jacobi plan (:func:`jacobi_plan`) reads every output, then sets
+every input, one read of each type and one write per FMU. :class:`Exchange` carries a plan out
+on preallocated ctypes arrays: the Real outputs are read straight into the row the result records.
 """
 import ctypes
-from collections.abc import Callable, Mapping
+import operator
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,85 +101,124 @@ def _loop(inputs, feeds):
     return " -> ".join(".".join(endpoint) for endpoint in chain)
 
 
-# -- the exchange ---------------------------------------------------------------------------------
 @dataclass(frozen=True, slots=True)
-class _Part:
-    """One FMU's side of the exchange: its FMI functions, and its outputs' buffers and columns."""
-    unit: Unit
-    component: object                   # the fmi2Component handle
-    get_real: Callable
-    get_bool: Callable
-    set_real: Callable
-    real_vr: ctypes.Array
-    n_real: int
-    n_connected: int                    # the first ``n_connected`` Real outputs are the connected ones
-    real: ctypes.Array                  # the Real outputs as last read
-    bool_vr: ctypes.Array
-    n_bool: int
-    bool: ctypes.Array
-    columns: slice                      # of a result row: the Real outputs ...
-    bool_columns: slice                 # ... and the Boolean ones
-    position: dict[str, int]            # Real output name -> its index in ``real``
-    view: np.ndarray | None             # ``real`` as a numpy array, None without Real outputs
-    bool_view: np.ndarray | None
+class Read:
+    """One FMI read (getReal or getBoolean) of outputs of one FMU, at ``point``."""
+    point: int
+    component: str
+    type: str                           # "Real" or "Boolean"
+    outputs: tuple[str, ...]            # in the order of the result's columns
 
 
 @dataclass(frozen=True, slots=True)
-class _InputSet:
-    """The inputs of one FMU that one level sets, in one FMI call, from the outputs feeding them."""
-    target: int                         # the FMU's index in the exchange's parts
-    reads: list[tuple[int, bool]]       # (source FMU, read all its outputs) to read first if not up to date
-    sources: list[tuple[ctypes.Array, int]]   # per input: its source FMU's Real outputs, and the position
-    vrs: ctypes.Array
-    n: int
-    values: ctypes.Array
+class Write:
+    """One FMI write (setReal or setBoolean) of inputs of one FMU, after the reads of ``point``."""
+    point: int
+    component: str
+    type: str
+    connections: tuple[Connection, ...]
 
 
-def _part(unit, outputs, column):
-    """The exchange's part for ``unit``, whose outputs take the result's columns from ``column`` on."""
-    real_vr = [v.valueReference for v in outputs.real]
-    bool_vr = [v.valueReference for v in outputs.boolean]
-    real, booleans = (fmi2Real * len(real_vr))(), (fmi2Boolean * len(bool_vr))()
-    end = column + len(real_vr)
-    return _Part(unit=unit, component=unit.slave.component, get_real=unit.slave.dll.fmi2GetReal,
-                 get_bool=unit.slave.dll.fmi2GetBoolean, set_real=unit.slave.dll.fmi2SetReal,
-                 real_vr=(fmi2ValueReference * len(real_vr))(*real_vr), n_real=len(real_vr),
-                 n_connected=outputs.n_connected, real=real,
-                 bool_vr=(fmi2ValueReference * len(bool_vr))(*bool_vr), n_bool=len(bool_vr), bool=booleans,
-                 columns=slice(column, end), bool_columns=slice(end, end + len(bool_vr)),
-                 position={v.name: i for i, v in enumerate(outputs.real)},
-                 view=np.frombuffer(real, dtype=np.float64) if real_vr else None,
-                 bool_view=np.frombuffer(booleans, dtype=np.int32) if bool_vr else None)
+def jacobi_plan(system: System, outputs: Mapping[str, Outputs], types: Mapping[Endpoint, str]) -> list[Read | Write]:
+    """Every output read, then every input set from what was read: per FMU one read of each type
+    of output it has and one write of each type of input connected."""
+    plan = [Read(0, name, kind, tuple(v.name for v in variables)) for name, o in outputs.items()
+            for kind, variables in (("Real", o.real), ("Boolean", o.boolean)) if variables]
+    return plan + _writes(system, {c.end: 0 for c in system.connections}, types)
 
 
-def _input_sets(levels, units, parts, index):
-    """Per level, the :class:`_InputSet` of every FMU whose inputs that level sets."""
-    last_set = {}                       # FMU -> the last level that sets one of its inputs
-    for k, connections in enumerate(levels):
-        for c in connections:
-            last_set[index[c.end.component]] = k
+def ordered_plan(system: System, outputs: Mapping[str, Outputs], feedthrough: Mapping[Endpoint, list[Endpoint]],
+                 levels: list[list[Connection]], types: Mapping[Endpoint, str]) -> list[Read | Write]:
+    """The fewest reads and writes that set each input once the outputs it is wired to are up to
+    date and read each output once the inputs it depends on are set.
+
+    Points ``0 .. len(levels)``: an input starts in the write of its feedthrough level (``levels``,
+    :func:`feedthrough_levels`); an FMU's write is merged into its next one while none of its
+    outputs that depend on the inputs moved is needed in between. Each output is then read at a
+    point between the one after its inputs are set and the first write it feeds (the last point
+    for what is only recorded), in as few reads per FMU and type as those intervals allow.
+    """
+    final = len(levels)
+    position = {c.end: k for k, level in enumerate(levels) for c in level}
+    feeds = {}
+    for c in system.connections:
+        feeds.setdefault(c.start, []).append(c.end)
+    recorded = {name: [(kind, v.name) for kind, variables in (("Real", o.real), ("Boolean", o.boolean))
+                       for v in variables] for name, o in outputs.items()}
+
+    def inputs_of(output):               # the connected inputs it depends on
+        return [d for d in feedthrough.get(output, []) if d in position]
+
+    def needed(output):
+        return min([position[u] for u in feeds.get(output, [])], default=final)
+
+    merged = True
+    while merged:                        # a merge can only delay what an output is needed for: repeat
+        merged = False
+        for name in recorded:
+            points = sorted({k for u, k in position.items() if u.component == name})
+            for early, late in zip(points, points[1:]):
+                moved = {u for u, k in position.items() if u.component == name and k == early}
+                if all(not early < needed(Endpoint(name, y)) <= late for _, y in recorded[name]
+                       if moved.intersection(inputs_of(Endpoint(name, y)))):
+                    position.update(dict.fromkeys(moved, late))
+                    merged = True
+                    break
     plan = []
-    for k, connections in enumerate(levels):
-        by_target = {}
-        for c in connections:
-            by_target.setdefault(c.end.component, []).append(c)
-        sets = []
-        for target, items in by_target.items():
-            vrs = [units[target].variables[c.end.connector].valueReference for c in items]
-            sources = [parts[index[c.start.component]] for c in items]
-            # a source read after its last input set is read whole: it will not change again
-            reads = sorted({(index[c.start.component], last_set.get(index[c.start.component], -1) < k)
-                            for c in items})
-            sets.append(_InputSet(target=index[target], reads=reads,
-                                  sources=[(p.real, p.position[c.start.connector]) for p, c in zip(sources, items)],
-                                  vrs=(fmi2ValueReference * len(vrs))(*vrs), n=len(vrs),
-                                  values=(fmi2Real * len(vrs))()))
-        plan.append(sets)
-    return plan
+    for name, variables in recorded.items():
+        for kind in ("Real", "Boolean"):
+            spans = [(1 + max((position[u] for u in inputs_of(Endpoint(name, y))), default=-1),
+                      needed(Endpoint(name, y)), y) for k, y in variables if k == kind]
+            points = []
+            for ready, need, _ in sorted(spans, key=lambda span: span[1]):
+                if not any(ready <= p <= need for p in points):
+                    points.append(need)
+            # each output in the latest read it may be in: what is only recorded goes with the last
+            at = {y: max(p for p in points if ready <= p <= need) for ready, need, y in spans}
+            plan += [Read(p, name, kind, tuple(y for _, _, y in spans if at[y] == p)) for p in points]
+    return plan + _writes(system, position, types)
+
+
+def _writes(system, position, types):
+    """One :class:`Write` per FMU, point and type of the inputs ``position`` places there."""
+    writes = {}
+    for c in system.connections:
+        writes.setdefault((position[c.end], c.end.component, types[c.end]), []).append(c)
+    return [Write(point, name, kind, tuple(connections)) for (point, name, kind), connections in writes.items()]
+
+
+def connector_types(system: System, units: Mapping[str, Unit]) -> dict[Endpoint, str]:
+    """The type of every connected variable, ``Real`` or ``Boolean``.
+
+    Raises
+    ------
+    SSPError
+        A connection joins variables of another type: the master exchanges Real and Boolean values only.
+    """
+    types = {}
+    for c in system.connections:
+        for end in (c.start, c.end):
+            types[end] = units[end.component].variables[end.connector].type
+        if types[c.end] not in _KINDS:
+            raise SSPError(f"{system.file}:{c.line}: connection {'.'.join(c.start)} -> {'.'.join(c.end)} joins "
+                           f"{types[c.end]} variables: the master exchanges Real and Boolean values only")
+    return types
+
+
+# -- the exchange ---------------------------------------------------------------------------------
+_KINDS = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
+          "Boolean": (fmi2Boolean, np.int32, "fmi2GetBoolean", "fmi2SetBoolean")}
+
+
+def fmi_functions(unit: Unit) -> dict[str, ctypes._CFuncPtr]:
+    """``unit``'s FMI functions the loop calls, without declared argument types: the loop passes
+    ctypes objects of the exact types (fmpy's declared types cost ~1 us more a call to convert)."""
+    return {name: unit.slave.dll[name] for name in ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal",
+                                                    "fmi2SetBoolean", "fmi2DoStep")}
 
 
 class Exchange:
-    """Moves values along the connections at one communication point, with few FMI calls.
+    """Carries out plans at each communication point: reads, writes and the result's row.
 
     Parameters
     ----------
@@ -183,74 +226,106 @@ class Exchange:
         The instantiated FMUs, in the order of ``outputs``' columns.
     outputs : dict
         :func:`recorded_outputs`.
-    levels : list
-        :func:`feedthrough_levels`.
+    plans : dict
+        Scheme name -> plan (:func:`ordered_plan`, :func:`jacobi_plan`).
     data : numpy array
         The result, one row per communication point: column 0 the time, then ``outputs``.
+
+    Attributes
+    ----------
+    steps : list
+        ``(fmi2DoStep, component handle, unit)`` per FMU, for the loop's doStep calls.
+    failed_unit : Unit or None
+        The FMU whose call failed, once one did.
     """
 
-    def __init__(self, units, outputs, levels, data):
-        self.data, self.failed_unit = data, None
-        self.parts = []
-        column = 1
-        for name, unit in units.items():
-            self.parts.append(_part(unit, outputs[name], column))
-            column = self.parts[-1].bool_columns.stop
-        self.levels = _input_sets(levels, units, self.parts, {name: i for i, name in enumerate(units)})
-        self.whole = [False] * len(self.parts)      # all outputs read since the last change
-        self.connected = [False] * len(self.parts)  # the connected outputs read since the last change
+    def __init__(self, units, outputs, plans, data):
+        self.rows, self.failed_unit = data[:, 1:], None
+        self.row = (fmi2Real * self.rows.shape[1])()        # the outputs of this point, as recorded
+        self._row = np.frombuffer(self.row, dtype=np.float64)
+        self._column = {}
+        for name, o in outputs.items():
+            for v in o.real + o.boolean:
+                self._column[Endpoint(name, v.name)] = len(self._column)
+        self._units = units
+        self._functions = {name: fmi_functions(unit) for name, unit in units.items()}
+        self._handles = {name: ctypes.c_void_p(unit.slave.component) for name, unit in units.items()}
+        self.steps = [(self._functions[name]["fmi2DoStep"], self._handles[name], unit) for name, unit in units.items()]
+        self._programs = {scheme: self._program(plan) for scheme, plan in plans.items()}
 
-    def _get(self, i, whole=True):
-        p = self.parts[i]
-        n = p.n_real if whole else p.n_connected
-        if n and p.get_real(p.component, p.real_vr, n, p.real) != 0:
-            self.failed_unit = p.unit
-            raise FMICallException("fmi2GetReal", 3)
-        if whole and p.n_bool and p.get_bool(p.component, p.bool_vr, p.n_bool, p.bool) != 0:
-            self.failed_unit = p.unit
-            raise FMICallException("fmi2GetBoolean", 3)
-        self.connected[i] = True
-        self.whole[i] = whole or (p.n_connected == p.n_real and not p.n_bool)
+    def _program(self, plan):
+        """The plan as ``(function, arguments, unit or None, FMI function name)``: FMI calls, which
+        return a status (0 when it succeeded), and copies between arrays, which return None."""
+        program = []
+        buffers, values = [(self.row, self._row)], {}   # output -> (its buffer's index, its index there)
+        for point in sorted({item.point for item in plan}):
+            for item in [i for i in plan if i.point == point and isinstance(i, Read)]:
+                program += self._read(item, buffers, values)
+            for item in [i for i in plan if i.point == point and isinstance(i, Write)]:
+                program += self._write(item, buffers, values)
+        return program
 
-    def _set(self, inputs):
-        values = inputs.values
-        for j, (array, position) in enumerate(inputs.sources):
-            values[j] = array[position]
-        p = self.parts[inputs.target]
-        if p.set_real(p.component, inputs.vrs, inputs.n, values) != 0:
-            self.failed_unit = p.unit
-            raise FMICallException("fmi2SetReal", 3)
-        self.whole[inputs.target] = self.connected[inputs.target] = False
+    def _read(self, read, buffers, values):
+        ctype, dtype, get, _ = _KINDS[read.type]
+        unit, n = self._units[read.component], len(read.outputs)
+        columns = [self._column[Endpoint(read.component, y)] for y in read.outputs]
+        copies = []
+        if read.type == "Real" and columns == list(range(columns[0], columns[0] + n)):
+            which, first = 0, columns[0]                              # read into the row itself
+        else:
+            buffer = (ctype * n)()
+            which, first = len(buffers), 0
+            buffers.append((buffer, np.frombuffer(buffer, dtype=dtype)))
+            copies.append((operator.setitem, (self._row, np.array(columns), buffers[which][1]), None, None))
+        buffer = buffers[which][0]
+        for i, y in enumerate(read.outputs):
+            values[Endpoint(read.component, y)] = which, first + i
+        vrs = (fmi2ValueReference * n)(*(unit.variables[y].valueReference for y in read.outputs))
+        call = (self._functions[read.component][get], (self._handles[read.component], vrs, ctypes.c_size_t(n),
+                                                       _window(buffer, first, n, ctype)), unit, get)
+        return [call] + copies
 
-    def _record(self, k):
-        row = self.data[k]
-        for p in self.parts:
-            if p.view is not None:
-                row[p.columns] = p.view
-            if p.bool_view is not None:
-                row[p.bool_columns] = p.bool_view
+    def _write(self, write, buffers, values):
+        ctype, dtype, _, set_ = _KINDS[write.type]
+        unit, n = self._units[write.component], len(write.connections)
+        # the inputs in the order their values lie in: in one run they are set from where they were read
+        connections = sorted(write.connections, key=lambda c: values[c.start])
+        runs = []                          # [buffer's index, first index, count]
+        for which, index in (values[c.start] for c in connections):
+            if runs and runs[-1][0] == which and runs[-1][1] + runs[-1][2] == index:
+                runs[-1][2] += 1
+            else:
+                runs.append([which, index, 1])
+        copies = []
+        if len(runs) == 1:
+            array = _window(buffers[runs[0][0]][0], runs[0][1], n, ctype)
+        else:
+            array = (ctype * n)()
+            view, at = np.frombuffer(array, dtype=dtype), 0
+            for which, index, count in runs:
+                copies.append((operator.setitem, (view, slice(at, at + count), buffers[which][1][index:index + count]),
+                               None, None))
+                at += count
+        vrs = (fmi2ValueReference * n)(*(unit.variables[c.end.connector].valueReference for c in connections))
+        call = (self._functions[write.component][set_], (self._handles[write.component], vrs, ctypes.c_size_t(n), array),
+                unit, set_)
+        return copies + [call]
 
-    def ordered(self, k=0):
-        """Set inputs level by level, then read whatever changed since, and record."""
-        whole, connected = self.whole, self.connected
-        for i in range(len(whole)):
-            whole[i] = connected[i] = False
-        for sets in self.levels:
-            for inputs in sets:
-                for i, read_whole in inputs.reads:
-                    if not connected[i]:
-                        self._get(i, read_whole)
-                self._set(inputs)
-        for i in range(len(whole)):
-            if not whole[i]:
-                self._get(i)
-        self._record(k)
+    def _run(self, program):
+        for function, arguments, unit, name in program:
+            status = function(*arguments)
+            if status:
+                self.failed_unit = unit
+                raise FMICallException(name, status)
 
-    def jacobi(self, k):
-        """Read every output, record, then set every input from what was read."""
-        for i in range(len(self.parts)):
-            self._get(i)
-        self._record(k)
-        for sets in self.levels:
-            for inputs in sets:
-                self._set(inputs)
+    def exchange(self, scheme, k=0):
+        """Carry out the plan of ``scheme``, then record the outputs read in row ``k``."""
+        self._run(self._programs[scheme])
+        self.rows[k] = self._row
+
+
+def _window(buffer, first, n, ctype):
+    """``n`` values of ``buffer`` from index ``first`` on, as a ctypes array sharing its memory."""
+    if first == 0 and len(buffer) == n:
+        return buffer
+    return (ctype * n).from_buffer(buffer, first * ctypes.sizeof(ctype))

@@ -15,8 +15,9 @@ and the row recorded at ``t_k`` holds the outputs exchanged at ``t_k``.
 
 The loop calls the FMI functions with preallocated ctypes arrays (:mod:`orchestrator.exchange`):
 each call crosses into Python inside the FMU, so the number of calls per step is what the loop
-minimises.
+minimises: per step, one doStep per FMU and the reads and writes of the scheme's plan.
 """
+import ctypes
 import math
 import os
 import time as clock
@@ -28,7 +29,15 @@ from fmpy.fmi1 import FMICallException
 
 from orchestrator.binding import ParameterSets, bound_parameters, check_system
 from orchestrator.errors import SimulationError, SSPError
-from orchestrator.exchange import Exchange, direct_feedthrough, feedthrough_levels, recorded_outputs
+from orchestrator.exchange import (
+    Exchange,
+    connector_types,
+    direct_feedthrough,
+    feedthrough_levels,
+    jacobi_plan,
+    ordered_plan,
+    recorded_outputs,
+)
 from orchestrator.loading import load_units
 from orchestrator.ssp import read_ssd, unpacked
 
@@ -125,7 +134,11 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
         raise SSPError(f"{n_steps} steps of {len(columns)} columns need {(n_steps + 1) * len(columns) * 8 / 2**30:.3g}"
                        f" GiB for the results, more than the limit of {MAX_RESULT_BYTES / 2**30:g} GiB: shorten the "
                        f"run or lengthen the step")
-    levels = feedthrough_levels(system, direct_feedthrough({n: u.description for n, u in units.items()}))
+    feedthrough = direct_feedthrough({n: u.description for n, u in units.items()})
+    levels = feedthrough_levels(system, feedthrough)
+    types = connector_types(system, units)
+    plans = {"ordered": ordered_plan(system, outputs, feedthrough, levels, types),
+             "jacobi": jacobi_plan(system, outputs, types)}
     for unit in units.values():
         unit.instantiate()
     info = {"scheme": scheme, "step": h, "start_time": t0, "stop_time": t_end, "warnings": warnings,
@@ -133,18 +146,17 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
     data = np.full((n_steps + 1, len(columns)), np.nan)
     for name, unit in units.items():
         _initialize(unit, parameters[name], t0, t_end)
-    exchange = Exchange(units, outputs, levels, data)
-    run = exchange.ordered if scheme == "ordered" else exchange.jacobi
-    steps = [(unit.slave.component, unit.slave.dll.fmi2DoStep, unit) for unit in units.values()]
+    exchange = Exchange(units, outputs, plans, data)
+    step_size = ctypes.c_double(h)
 
     k = 0
     stepping = _Stopwatch()
     try:
-        exchange.ordered()                  # propagate initial outputs to connected inputs
+        exchange.exchange("ordered")        # propagate initial outputs to connected inputs
         for k in range(n_steps + 1):
             t = t0 + k * h
             data[k, 0] = t
-            run(k)
+            exchange.exchange(scheme, k)
             if k % NAN_CHECK_EVERY == NAN_CHECK_EVERY - 1 or k == n_steps:
                 _check_finite(data, k, columns)
                 if on_rows is not None:
@@ -155,8 +167,9 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
                         raise SimulationError(stop, info={"rows": k + 1})
             if k == n_steps:
                 break
-            for component, do_step, unit in steps:
-                if do_step(component, t, h, 1) != 0:
+            time = ctypes.c_double(t)
+            for do_step, component, unit in exchange.steps:
+                if do_step(component, time, step_size, 1) != 0:
                     raise SimulationError(unit.reason(f"doStep at t = {t:.6g} s failed"))
     except SimulationError as exc:
         exc.result, exc.info = _records(data, columns, exc.info.get("rows", k)), info

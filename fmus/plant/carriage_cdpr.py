@@ -40,7 +40,7 @@ ELASTIC_STATE = RIGID_STATE + tuple(f"alpha[{i}]" for i in range(1, 5)) + tuple(
 class CarriageCDPR(Component):
     description = ("Paper B planar CDPR: end-effector and winches on four cables over passive carriages "
                    "(carriage motion as inputs) or from fixed anchors; elastic or rigid cables; RK4")
-    state_attributes = ("state", "_steps")
+    state_attributes = ("state",)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -77,16 +77,19 @@ class CarriageCDPR(Component):
                     "positive winding in")
         self.output("alpha_dot", [0.0] * 4, "rad/s", "Motor angular velocity")
         every_input = ("tau",) + CARRIAGE_INPUTS
+        cables = self.cable_outputs
         self.output("T", list(start.tensions), "N", "Cable tension (elastic: 0 when slack; rigid: negative "
-                    "when the model needs a push)", depends_on=every_input)
-        self.output("F_lc", 0.0, "N", "Horizontal cable force on the lower carriage (A_c T)", depends_on=CARRIAGE_INPUTS)
-        self.output("F_uc", 0.0, "N", "Horizontal cable force on the upper carriage (A_c T)", depends_on=CARRIAGE_INPUTS)
+                    "when the model needs a push)", depends_on=every_input, on_demand=cables)
+        self.output("F_lc", 0.0, "N", "Horizontal cable force on the lower carriage (A_c T)", depends_on=CARRIAGE_INPUTS,
+                    on_demand=cables)
+        self.output("F_uc", 0.0, "N", "Horizontal cable force on the upper carriage (A_c T)", depends_on=CARRIAGE_INPUTS,
+                    on_demand=cables)
         self.output("dF_lc", 0.0, "N/s", "Rate of F_lc along the present motion (first-order hold)",
-                    depends_on=every_input)
+                    depends_on=every_input, on_demand=cables)
         self.output("dF_uc", 0.0, "N/s", "Rate of F_uc along the present motion (first-order hold)",
-                    depends_on=every_input)
+                    depends_on=every_input, on_demand=cables)
         self.flag("slack", [False] * 4, "True when the cable carries no tension (elastic) or would have to push "
-                  "(rigid)", depends_on=every_input)
+                  "(rigid)", depends_on=every_input, on_demand=cables)
         self._cable_state = kernels.cable_state or carriage_split.cable_state
         self._force_rates = kernels.force_rates or carriage_split.force_rates
         self._plant_step = kernels.plant_step or carriage_split.plant_step
@@ -94,8 +97,7 @@ class CarriageCDPR(Component):
 
     # -- initialization ------------------------------------------------------------------------
     def initialize(self):
-        self._steps = 0
-        self._cables = None                            # (key, cable_state) of the last step evaluated
+        self._detail = None                            # the cable state's detail, for the step (elastic cables)
         self.elastic = self.cable_model == "elastic"
         self.passive = self.scheme == "passive_carriages"
         if self.passive and not self.elastic:
@@ -121,17 +123,26 @@ class CarriageCDPR(Component):
         self.x, self.y, self.delta, self.vx, self.vy, self.omega = s[:6]
         if self.elastic:
             self.alpha[:], self.alpha_dot[:] = s[6:10], s[10:14]
-            tensions, forces, detail = self.cables()
-            self.T[:] = tensions
-            self.slack[:] = [t == 0.0 for t in tensions]
-            if self.passive:
-                self.F_lc, self.F_uc = forces
-                self.dF_lc, self.dF_uc = self._force_rates(detail, s, self.tau, self.carriage_motion(), self.plant)
         else:
             rows = length_jacobian(s[:3], self.model)
             r = self.model.drum_radius
             self.alpha[:] = joint_angles(s[:3], [0.0] * 4, self.model)
             self.alpha_dot[:] = [-sum(a * v for a, v in zip(row, s[3:6])) / r for row in rows]
+
+    def cable_outputs(self):
+        """The outputs that depend on the inputs (on demand): tensions, slack flags and, with passive
+        carriages, the cable forces on the carriages and their rates; for elastic cables also the
+        cable state's detail the step starts from."""
+        s = self.state
+        if self.elastic:
+            carriages = self.carriage_motion()
+            tensions, forces, self._detail = self._cable_state(s, carriages, self.plant, self.lag())
+            self.T[:] = tensions
+            self.slack[:] = [t == 0.0 for t in tensions]
+            if self.passive:
+                self.F_lc, self.F_uc = forces
+                self.dF_lc, self.dF_uc = self._force_rates(self._detail, s, self.tau, carriages, self.plant)
+        else:
             self.T[:] = rigid_tensions(s, self.tau, self.model)
             self.slack[:] = [t < 0.0 for t in self.T]
 
@@ -146,22 +157,13 @@ class CarriageCDPR(Component):
             return ()
         return (self.x_lc, self.x_uc, self.v_lc, self.v_uc, self.a_lc, self.a_uc)
 
-    def cables(self):
-        """:func:`cdpr.carriage_split.cable_state` for the state and carriage inputs, computed once per
-        step and carriage inputs: outputs are evaluated again when the torques are set, which it does
-        not depend on."""
-        key = (self._steps, *self.carriage_motion(), self.lag())
-        if self._cables is None or self._cables[0] != key:
-            self._cables = key, self._cable_state(self.state, self.carriage_motion(), self.plant, self.lag())
-        return self._cables[1]
-
     # -- stepping ------------------------------------------------------------------------------
     def step(self, t, h):
         tau = list(self.tau)
         if self.elastic:
-            state = self._plant_step(self.state, tau, self.carriage_motion(), h, self.plant, self.cables()[2],
+            self.refresh_outputs()                     # the cable state for the inputs stepped with
+            state = self._plant_step(self.state, tau, self.carriage_motion(), h, self.plant, self._detail,
                                      self.lag())
         else:
             state = rk4_step(rigid_derivative, self.state, h, tau, self.model)
         self.state = self.finite_state(state, ELASTIC_STATE if self.elastic else RIGID_STATE)
-        self._steps += 1
