@@ -16,6 +16,7 @@ Prints per step: the whole, the master alone, FMI calls and base bookkeeping (no
 master), and the physics and component code (the whole less the no-op hooks). Needs a C compiler
 for the stub.
 """
+import contextlib
 import ctypes
 import gc
 import shutil
@@ -27,10 +28,9 @@ from pathlib import Path
 
 from bench import benchmark_arguments  # benchmarks/ is on the path when run as a script
 
-from orchestrator import simulate, stepping
+from orchestrator import exchange, simulate, stepping
 
 SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1"]
-LOOP_CALLS = ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2DoStep")
 STUB_SOURCE = "int cdpr_stub(void *component, const void *a, const void *b, const void *c) { return 0; }\n"
 
 
@@ -44,14 +44,30 @@ def stub_library(folder):
     return ctypes.CDLL(str(library))
 
 
-def to_stub(library):
-    """After each FMU's initialization: its loop calls go to the stub, with fmpy's argument types."""
-    def patch(unit):
-        for name in LOOP_CALLS:
-            original, stub = getattr(unit.slave.dll, name), library["cdpr_stub"]
-            stub.argtypes, stub.restype = original.argtypes, original.restype
-            setattr(unit.slave.dll, name, stub)
-    return patch
+@contextlib.contextmanager
+def patched(module, name, value):
+    original = getattr(module, name)
+    setattr(module, name, value)
+    try:
+        yield
+    finally:
+        setattr(module, name, original)
+
+
+def stubbed(library):
+    """Every FMI call of the loop goes to the stub, called as the loop calls the FMUs' functions."""
+    functions = exchange.fmi_functions
+    return patched(exchange, "fmi_functions", lambda unit: dict.fromkeys(functions(unit), library["cdpr_stub"]))
+
+
+def after_initialization(patch):
+    """Each FMU patched by ``patch(unit)`` once it is initialized."""
+    initialize = stepping._initialize
+
+    def initialized(unit, *args):
+        initialize(unit, *args)
+        patch(unit)
+    return patched(stepping, "_initialize", initialized)
 
 
 def no_op_hooks(unit):
@@ -66,20 +82,10 @@ def no_op_hooks(unit):
         component._demands = [lambda: None for _ in component._demands]
 
 
-def timed(ssp, stop_time, runs, after_initialization=None):
-    """Median wall and CPU time (s) of the stepping loop, each FMU patched by ``after_initialization``."""
-    initialize = stepping._initialize
-
-    def patched(unit, *args):
-        initialize(unit, *args)
-        after_initialization(unit)
-
-    if after_initialization:
-        stepping._initialize = patched
-    try:
+def timed(ssp, stop_time, runs, patch=contextlib.nullcontext()):
+    """Median wall and CPU time (s) of the stepping loop, run inside ``patch``."""
+    with patch:
         infos = [simulate(ssp, stop_time=stop_time, scheme="ordered")[1] for _ in range(runs)]
-    finally:
-        stepping._initialize = initialize
     return statistics.median(i["wall_time"] for i in infos), statistics.median(i["cpu_time"] for i in infos)
 
 
@@ -94,8 +100,8 @@ def main(argv=None):
         stub = stub_library(folder)
         for system in args.systems:
             whole = timed(ssps[system], args.stop_time, args.runs)
-            hooks = timed(ssps[system], args.stop_time, args.runs, no_op_hooks)
-            master = timed(ssps[system], args.stop_time, args.runs, to_stub(stub))
+            hooks = timed(ssps[system], args.stop_time, args.runs, after_initialization(no_op_hooks))
+            master = timed(ssps[system], args.stop_time, args.runs, stubbed(stub))
             columns = (whole, master, [h - m for h, m in zip(hooks, master)], [w - h for w, h in zip(whole, hooks)])
             print(f"{system:24} " + " ".join(f"{w / steps * 1e6:6.1f}/{c / steps * 1e6:<6.1f}" for w, c in columns))
     return 0

@@ -1,12 +1,14 @@
 """The exchange plan: what is read, set and recorded at each communication point, in which order
-(the feedthrough levels), and the exchange that carries it out with the fewest FMI calls.
+(the feedthrough levels), and the exchange that carries it out in few FMI calls.
 
 A plan is a list of FMI reads and writes at numbered points of one communication point: the
 reads of a point come before its writes. The ordered scheme's plan (:func:`ordered_plan`) reads
-each output once, when every input it depends on is set, and sets each FMU's inputs in as few
-writes as its outputs allow; the Jacobi plan (:func:`jacobi_plan`) reads every output, then sets
-every input, one read of each type and one write per FMU. :class:`Exchange` carries a plan out
-on preallocated ctypes arrays: the Real outputs are read straight into the row the result records.
+each output once, as soon as every input it depends on is set, in as few reads per FMU as the
+feedthrough chains allow, and sets each FMU's inputs in as few writes as its outputs allow; the
+Jacobi plan (:func:`jacobi_plan`) reads every output, then sets every input: per FMU one read of
+each type and one write. Every output is recorded, Boolean ones included, so each FMU with
+Boolean outputs is read once by getBoolean. :class:`Exchange` carries a plan out on
+preallocated ctypes arrays: the Real outputs are read straight into the row the result records.
 """
 import ctypes
 import operator
@@ -129,14 +131,16 @@ def jacobi_plan(system: System, outputs: Mapping[str, Outputs], types: Mapping[E
 
 def ordered_plan(system: System, outputs: Mapping[str, Outputs], feedthrough: Mapping[Endpoint, list[Endpoint]],
                  levels: list[list[Connection]], types: Mapping[Endpoint, str]) -> list[Read | Write]:
-    """The fewest reads and writes that set each input once the outputs it is wired to are up to
-    date and read each output once the inputs it depends on are set.
+    """The reads and writes of the ordered scheme: each input set once the outputs it is wired to
+    are up to date, each output read once the inputs it depends on are set.
 
     Points ``0 .. len(levels)``: an input starts in the write of its feedthrough level (``levels``,
     :func:`feedthrough_levels`); an FMU's write is merged into its next one while none of its
-    outputs that depend on the inputs moved is needed in between. Each output is then read at a
-    point between the one after its inputs are set and the first write it feeds (the last point
-    for what is only recorded), in as few reads per FMU and type as those intervals allow.
+    outputs that depend on the inputs moved is needed in between (an FMU whose outputs do not
+    depend on its inputs is written once, last). Each output may then be read from the point after
+    its inputs are set up to the first write it feeds (the last point for what is only recorded):
+    the fewest reads per FMU and type that cover those intervals, each output in the latest read
+    it may be in.
     """
     final = len(levels)
     position = {c.end: k for k, level in enumerate(levels) for c in level}
@@ -212,9 +216,14 @@ _KINDS = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
 
 def fmi_functions(unit: Unit) -> dict[str, ctypes._CFuncPtr]:
     """``unit``'s FMI functions the loop calls, without declared argument types: the loop passes
-    ctypes objects of the exact types (fmpy's declared types cost ~1 us more a call to convert)."""
-    return {name: unit.slave.dll[name] for name in ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal",
-                                                    "fmi2SetBoolean", "fmi2DoStep")}
+    ctypes objects of the exact types (fmpy's declared types cost ~1 us more a call to convert).
+
+    They keep the interpreter lock over the call: a pythonfmu FMU takes it at once, where releasing
+    it first would cost two handovers of the lock per call.
+    """
+    library = ctypes.PyDLL(unit.slave.dll._name, handle=unit.slave.dll._handle)
+    return {name: library[name] for name in ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2SetBoolean",
+                                             "fmi2DoStep")}
 
 
 class Exchange:

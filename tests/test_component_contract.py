@@ -3,6 +3,7 @@ cycle's modes, the parameter checks the base does, the step refused on a state t
 the hook through which a component refreshes its outputs, and the one version number."""
 import importlib.metadata
 import math
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -116,6 +117,47 @@ def test_a_step_uses_the_inputs_just_set_whether_or_not_the_host_read_the_output
     read = integrals_after_one_step(read_first=True)
     assert integrals_after_one_step(read_first=False) == read
     assert integrals_after_one_step(read_first=False, set_inputs=False) != read
+
+
+def _counted(component, *methods):
+    """Count the calls of ``component``'s ``methods`` (bound at instantiation, replaced on the instance)."""
+    calls = Counter()
+    for name in methods:
+        method = getattr(component, name)
+        setattr(component, name, lambda *args, method=method, name=name: (calls.update([name]), method(*args))[1])
+    return calls
+
+
+def test_an_input_set_evaluates_again_only_the_outputs_that_depend_on_it():
+    plant = _instance(point_mass_cdpr.PointMassCDPR)
+    plant.exit_initialization_mode()
+    calls = _counted(plant, "evaluate", "cable_tensions")
+    x_and_tension = [_vr(plant, "x"), _vr(plant, "T[1]")]
+    x, tension = plant.get_real(x_and_tension)
+    plant.set_real([_vr(plant, f"tau[{i}]") for i in range(1, 5)], [0.5, 0.5, 0.5, 0.5])
+    x_after, tension_after = plant.get_real(x_and_tension)
+    assert x_after == x and tension_after != tension          # the tensions depend on the torques
+    assert calls == {"cable_tensions": 2}                        # the state's outputs were not evaluated again
+    assert plant.do_step(0.0, H)
+    plant.get_real(x_and_tension)
+    assert calls == {"cable_tensions": 3, "evaluate": 1}
+
+
+@pytest.mark.parametrize("reads", [True, False])
+def test_the_carriage_plant_computes_its_cables_once_per_step_whether_or_not_the_host_reads_them(reads):
+    plant = _instance(carriage_cdpr.CarriageCDPR)
+    plant.exit_initialization_mode()
+    calls = _counted(plant, "_cable_state", "_force_rates")
+    inputs = [_vr(plant, n) for n in ("tau[1]", "x_lc", "t_c")]
+    tau, x_lc, _ = plant.get_real(inputs)
+    for k in range(3):
+        plant.get_real([_vr(plant, n) for n in ("alpha[1]", "x")])       # the state, before the inputs are set
+        plant.set_real(inputs, [tau + 0.01 * k, x_lc, k * H])
+        if reads:
+            plant.get_real([_vr(plant, n) for n in ("T[1]", "F_lc", "dF_lc", "dF_uc")])
+            plant.get_boolean([_vr(plant, "slack[1]")])
+        assert plant.do_step(k * H, H)
+    assert calls == {"_cable_state": 3, "_force_rates": 3}
 
 
 def test_one_version_for_the_package_and_every_fmu():

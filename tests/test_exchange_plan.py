@@ -1,10 +1,22 @@
-"""The exchange plan: the feedthrough levels the ordered scheme and the export share."""
+"""The exchange plan: the feedthrough levels the ordered scheme and the export share, the reads
+and writes of each scheme, and the FMI calls per step the master makes on the shipped systems."""
+from collections import Counter
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
-from orchestrator import SSPError
-from orchestrator.exchange import direct_feedthrough, feedthrough_levels
+from orchestrator import SSPError, exchange, simulate
+from orchestrator.exchange import (
+    Outputs,
+    Read,
+    Write,
+    connector_types,
+    direct_feedthrough,
+    feedthrough_levels,
+    jacobi_plan,
+    ordered_plan,
+)
 from orchestrator.loading import load_units
 from orchestrator.ssp import Connection, Endpoint, System, read_ssd, unpacked
 
@@ -53,3 +65,128 @@ def test_the_shipped_closed_loop_sets_the_controller_first_then_the_plant(ncgpc_
     assert [sorted({c.end.component for c in level}) for level in levels] == [["controller"], ["plant"]]
     assert sorted(_ends(levels)[1]) == [f"plant.tau[{i}]" for i in range(1, 5)]
     assert sum(map(len, levels)) == len(system.connections)
+
+
+def _outputs(**names):
+    """``a="y z", a_flags="f"``: the recorded outputs of each component, Real and Boolean."""
+    def variables(text):
+        return [SimpleNamespace(name=n) for n in text.split()]
+    return {c: Outputs(real=variables(names.get(c, "")), n_connected=0, boolean=variables(names.get(f"{c}_flags", "")))
+            for c in {k.removesuffix("_flags") for k in names}}
+
+
+def _reals(system):
+    return dict.fromkeys([c.start for c in system.connections] + [c.end for c in system.connections], "Real")
+
+
+def _calls(plan):
+    """``{component: ["read Real 0 y z", "write Real 1 a.y", ...]}`` of a plan, in point order."""
+    calls = {}
+    for item in sorted(plan, key=lambda i: (i.point, isinstance(i, Write))):
+        text = (f"read {item.type} {item.point} {' '.join(item.outputs)}" if isinstance(item, Read) else
+                f"write {item.type} {item.point} {' '.join('.'.join(c.start) for c in item.connections)}")
+        calls.setdefault(item.component, []).append(text)
+    return calls
+
+
+def test_ordered_plan_reads_each_output_once_its_inputs_are_set_and_merges_writes_nothing_reads_between():
+    # paper B's shape: the plant's state feeds the controller, its torques the plant; the plant's
+    # carriage force f depends on the carriage input x only, its rate g on the torque as well; the
+    # carriages' outputs depend on no input, so their writes (f at level 1, g at 2) can wait for g
+    system = _system(("plant.alpha", "controller.alpha"), ("controller.tau", "plant.tau"),
+                     ("carriages.x", "plant.x"), ("plant.f", "carriages.f"), ("plant.g", "carriages.g"))
+    feedthrough = _feedthrough(controller_tau="controller.alpha", plant_f="plant.x", plant_g="plant.x plant.tau",
+                               plant_T="plant.x plant.tau", plant_slack="plant.tau")
+    levels = feedthrough_levels(system, feedthrough)
+    assert _ends(levels) == [["controller.alpha", "plant.x"], ["plant.tau", "carriages.f"], ["carriages.g"]]
+    outputs = _outputs(controller="tau", controller_flags="saturated", plant="alpha f g T y",
+                       plant_flags="slack", carriages="x")
+    types = _reals(system)
+    plan = ordered_plan(system, outputs, feedthrough, levels, types)
+    assert _calls(plan) == {
+        "controller": ["write Real 0 plant.alpha", "read Real 1 tau", "read Boolean 3 saturated"],
+        "plant": ["read Real 0 alpha", "write Real 1 controller.tau carriages.x", "read Real 2 f g T y",
+                  "read Boolean 3 slack"],
+        "carriages": ["read Real 1 x", "write Real 2 plant.f plant.g"],
+    }
+    # Jacobi: every output read, then each FMU written once
+    assert _calls(jacobi_plan(system, outputs, types)) == {
+        "controller": ["read Real 0 tau", "read Boolean 0 saturated", "write Real 0 plant.alpha"],
+        "plant": ["read Real 0 alpha f g T y", "read Boolean 0 slack", "write Real 0 controller.tau carriages.x"],
+        "carriages": ["read Real 0 x", "write Real 0 plant.f plant.g"],
+    }
+
+
+def test_a_write_stays_apart_when_an_output_that_depends_on_it_is_needed_before_the_next():
+    # b.u's write cannot wait for b.w's: b.y depends on b.u and is needed to compute a.z, which b.w needs
+    system = _system(("a.x", "b.u"), ("b.y", "a.v"), ("a.z", "b.w"))
+    feedthrough = _feedthrough(b_y="b.u", a_z="a.v")
+    outputs = _outputs(a="x z", b="y")
+    types = _reals(system)
+    plan = ordered_plan(system, outputs, feedthrough, feedthrough_levels(system, feedthrough), types)
+    assert _calls(plan)["b"] == ["write Real 0 a.x", "read Real 1 y", "write Real 2 a.z"]
+    assert _calls(plan)["a"] == ["read Real 0 x", "write Real 1 b.y", "read Real 2 z"]
+
+
+def test_a_boolean_connection_is_read_and_written_as_boolean_apart_from_the_reals():
+    system = _system(("a.flag", "b.enable"), ("a.y", "b.u"))
+    types = _reals(system) | {Endpoint("a", "flag"): "Boolean", Endpoint("b", "enable"): "Boolean"}
+    plan = ordered_plan(system, _outputs(a="y", a_flags="flag"), {}, feedthrough_levels(system, {}), types)
+    assert _calls(plan) == {"a": ["read Real 0 y", "read Boolean 0 flag"],
+                            "b": ["write Boolean 0 a.flag", "write Real 0 a.y"]}
+
+
+def test_a_connection_of_integers_is_refused_naming_it(ssp_folder):
+    system = read_ssd(ssp_folder)
+    units = load_units(system)
+    first = system.connections[0]
+    for end in first.start, first.end:
+        units[end.component].variables[end.connector].type = "Integer"
+    with pytest.raises(SSPError, match=rf"{first.line}: connection {'.'.join(first.start)} -> {'.'.join(first.end)} "
+                                       "joins Integer variables: the master exchanges Real and Boolean values only"):
+        connector_types(system, units)
+
+
+def _fmi_calls_per_step(ssp, scheme, monkeypatch):
+    """``{"component.fmi2Function": calls per step}`` the master makes: the calls of a 20-step run
+    less those of a 10-step one (initialization and the first exchange cancel out), over 10."""
+    counts = Counter()
+    functions = exchange.fmi_functions
+
+    def counted(unit):
+        def counting(name, function):
+            def call(*arguments):
+                counts[f"{unit.name}.{name}"] += 1
+                return function(*arguments)
+            return call
+        return {name: counting(name, function) for name, function in functions(unit).items()}
+
+    monkeypatch.setattr(exchange, "fmi_functions", counted)
+    runs = []
+    for stop_time in (0.01, 0.02):
+        counts.clear()
+        simulate(ssp, stop_time=stop_time, scheme=scheme)
+        runs.append(Counter(counts))
+    return {name: calls / 10 for name, calls in (runs[1] - runs[0]).items()}
+
+
+# paper A: 3 doSteps, 2 setReals (controller, plant), and 5 reads: the plant's state before the
+# torques exist and its tensions after (they depend on the torques), the trajectory, and the
+# controller's Real and Boolean outputs (its saturated flag is recorded); Jacobi reads the plant once
+PAPER_A = {"trajectory.fmi2GetReal": 1, "trajectory.fmi2DoStep": 1, "controller.fmi2SetReal": 1,
+           "controller.fmi2GetReal": 1, "controller.fmi2GetBoolean": 1, "controller.fmi2DoStep": 1,
+           "plant.fmi2GetReal": 2, "plant.fmi2SetReal": 1, "plant.fmi2DoStep": 1}
+# paper B adds the carriages, read once (no output depends on their inputs) and written once, last;
+# the plant is written once (carriage motion and torques together) and reads its slack flags
+PAPER_B = {**PAPER_A, "plant.fmi2GetBoolean": 1, "carriages.fmi2GetReal": 1, "carriages.fmi2SetReal": 1,
+           "carriages.fmi2DoStep": 1}
+
+
+@pytest.mark.parametrize("system, scheme, calls", [
+    ("paperA_ncgpc_circle", "ordered", PAPER_A), ("paperA_ncgpc_circle", "jacobi", {**PAPER_A, "plant.fmi2GetReal": 1}),
+    ("paperB_case1", "ordered", PAPER_B), ("paperB_case1", "jacobi", {**PAPER_B, "plant.fmi2GetReal": 1}),
+])
+def test_the_master_makes_the_fewest_fmi_calls_per_step_the_scheme_allows(built, monkeypatch, system, scheme, calls):
+    assert _fmi_calls_per_step(built["ssps"][system], scheme, monkeypatch) == calls
+    assert sum(calls.values()) == {("paperA_ncgpc_circle", "ordered"): 10, ("paperA_ncgpc_circle", "jacobi"): 9,
+                                   ("paperB_case1", "ordered"): 14, ("paperB_case1", "jacobi"): 13}[system, scheme]
