@@ -148,7 +148,7 @@ class Component(Fmi2Slave):
         self._bounds = []          # (base name, min, max, strict) of Real parameters to check
         self._choices = []         # (name, allowed values) of String parameters to check
         self._inputs = []          # base names of inputs
-        self._reals = {}           # value reference -> (base name, index or None, length) of a Real
+        self._reals = {}           # value reference -> (base name, index or None) of a Real
         self._booleans = {}        # the same of a Boolean
         self._real_parameters = set()   # value references of the Real parameters (all fixed)
         self._demands = []         # the on-demand methods, each once
@@ -210,7 +210,7 @@ class Component(Fmi2Slave):
             getter = None if index is None else (lambda index=index: array[index])
             self._booleans[self._register(Boolean(full_name, causality=Fmi2Causality.output, getter=getter,
                                                   variability=Fmi2Variability.discrete, description=description))
-                           ] = (name, index, len(array) if index is not None else 1)
+                           ] = (name, index)
         self._dependencies[name] = tuple(depends_on)
 
     def _fixed(self, kind, name, start, description):
@@ -218,7 +218,7 @@ class Component(Fmi2Slave):
         vr = self._register(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                                  description=description))
         if kind is Boolean:
-            self._booleans[vr] = (name, None, 1)
+            self._booleans[vr] = (name, None)
 
     def _declare(self, name, start, unit, description, causality, variability, minimum=None, maximum=None,
                  on_demand=None):
@@ -226,13 +226,12 @@ class Component(Fmi2Slave):
             raise KeyError(f"{name}: unit {unit!r} is not in fmus.base.UNITS")
         setattr(self, name, list(start) if isinstance(start, (list, tuple)) else float(start))
         self._demanded_by(name, on_demand)
-        elements = self._elements(name)
-        for index, full_name in elements:
+        for index, full_name in self._elements(name):
             self._meta[full_name] = (unit, minimum, maximum)
             getter, setter = self._accessors(name, index)
             vr = self._register(Real(full_name, causality=causality, variability=variability,
                                      description=description, getter=getter, setter=setter))
-            self._reals[vr] = (name, index, len(elements))
+            self._reals[vr] = (name, index)
             if causality == Fmi2Causality.parameter:
                 self._real_parameters.add(vr)
 
@@ -380,24 +379,22 @@ class Component(Fmi2Slave):
             self._pending = set(self._every_demand)
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
-        if self._mode is INITIALIZATION:
-            self._initialize_provisionally()
-        if self._stale:
-            self._evaluate_outputs()
-        key = tuple(vrs)
-        return (self._readers.get(key) or self._reader(key, self._reals, self._readers))(self)
+        return self._read(vrs, self._reals, self._readers)
 
     def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
+        return self._read(vrs, self._booleans, self._boolean_readers)
+
+    def _read(self, vrs, variables, readers):
         if self._mode is INITIALIZATION:
             self._initialize_provisionally()
         if self._stale:
             self._evaluate_outputs()
         key = tuple(vrs)
-        return (self._boolean_readers.get(key) or self._reader(key, self._booleans, self._boolean_readers))(self)
+        return (readers.get(key) or self._reader(key, variables, readers))(self)
 
     def _reader(self, vrs, variables, readers):
         elements = [variables[vr] for vr in vrs]
-        demands = frozenset(self._on_demand[name] for name, _, _ in elements if name in self._on_demand)
+        demands = frozenset(self._on_demand[name] for name, _ in elements if name in self._on_demand)
         if len(readers) >= COMPILED:
             readers.clear()
         readers[vrs] = _compiled_reader(elements, demands)
@@ -405,10 +402,10 @@ class Component(Fmi2Slave):
 
     def _writer(self, vrs):
         elements = [self._reals[vr] for vr in vrs]
-        for vr, (name, _, _) in zip(vrs, elements):
+        for vr, (name, _) in zip(vrs, elements):
             if name in self._on_demand:
                 raise KeyError(f"{self.vars[vr].name} is computed on demand: it cannot be set")
-        names = {name for name, _, _ in elements}
+        names = {name for name, _ in elements}
         # evaluate() runs again only if an output it sets depends on one of these (or they are parameters)
         evaluated = any(output not in self._on_demand and not names.isdisjoint(inputs)
                         for output, inputs in self._dependencies.items())
@@ -569,51 +566,37 @@ class Component(Fmi2Slave):
 
 
 def _compiled_reader(elements, demands):
-    """A function of a component returning the values of ``elements`` as a list, in one expression
-    (``[s.x, *s.T, s.L[2]]``), after the on-demand methods numbered in ``demands``.
-
-    ``elements`` are ``(base name, index or None, length)``; whole arrays are unpacked as they are,
-    which the components keep in place and at their length.
-    """
-    values = []
-    for name, start, count, length in _runs(elements):
-        if start is None:
-            values.append(f"s.{name}")
-        elif count == 1:
-            values.append(f"s.{name}[{start}]")
-        else:
-            values.append(f"*s.{name}" if count == length else f"*s.{name}[{start}:{start + count}]")
+    """A function of a component returning the values of ``elements`` (``(base name, index or
+    None)`` each) as a list, in one expression (``[s.x, *s.T[0:4], s.L[2]]``), after the on-demand
+    methods numbered in ``demands``."""
+    values = ", ".join(place if count == 1 else f"*{place}" for place, count in _places(elements))
     demand = "    if s._pending and not DEMANDS.isdisjoint(s._pending):\n        s._demand(DEMANDS)\n"
-    return _compiled(f"def read(s):\n{demand if demands else ''}    return [{', '.join(values)}]\n",
-                     "read", DEMANDS=demands)
+    return _compiled(f"def read(s):\n{demand if demands else ''}    return [{values}]\n", "read", DEMANDS=demands)
 
 
 def _compiled_writer(elements):
     """A function of a component and a list of values setting ``elements`` (as for
     :func:`_compiled_reader`) to them in order, arrays in place."""
     lines, position = [], 0
-    for name, start, count, _ in _runs(elements):
-        if start is None:
-            lines.append(f"s.{name} = v[{position}]")
-        elif count == 1:
-            lines.append(f"s.{name}[{start}] = v[{position}]")
-        else:
-            lines.append(f"s.{name}[{start}:{start + count}] = v[{position}:{position + count}]")
+    for place, count in _places(elements):
+        lines.append(f"    {place} = v[{position}]\n" if count == 1 else
+                     f"    {place} = v[{position}:{position + count}]\n")
         position += count
-    return _compiled("def write(s, v):\n" + "".join(f"    {line}\n" for line in lines), "write")
+    return _compiled("def write(s, v):\n" + "".join(lines), "write")
 
 
-def _runs(elements):
-    """``(name, start, count, length)``: the runs of consecutive elements of one array in ``elements``
-    (start None for a scalar)."""
-    runs = []
-    for name, index, length in elements:
-        last = runs[-1] if runs else None
-        if index is not None and last and last[0] == name and last[1] is not None and last[1] + last[2] == index:
-            runs[-1] = (name, last[1], last[2] + 1, length)
+def _places(elements):
+    """``(place, count)``: where the values of ``elements`` live, consecutive elements of one array
+    as one slice: ``("s.x", 1)``, ``("s.T[0:4]", 4)``, ``("s.L[2]", 1)``."""
+    runs = []                          # [name, first index or None, count]
+    for name, index in elements:
+        if index is not None and runs and runs[-1][0] == name and runs[-1][1] is not None \
+                and runs[-1][1] + runs[-1][2] == index:
+            runs[-1][2] += 1
         else:
-            runs.append((name, index, 1, length))
-    return runs
+            runs.append([name, index, 1])
+    return [(f"s.{name}" if first is None else f"s.{name}[{first}]" if count == 1 else
+             f"s.{name}[{first}:{first + count}]", count) for name, first, count in runs]
 
 
 def _compiled(source, name, **namespace):
