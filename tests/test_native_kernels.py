@@ -7,6 +7,7 @@ import logging
 import math
 import os
 import random
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -43,13 +44,15 @@ os._exit(0)
 
 @pytest.fixture(scope="module")
 def kernels(tmp_path_factory):
-    """:mod:`cdpr.native.point_mass` on a kernel library compiled for this module, as an FMU's copy
-    of ``cdpr`` finds it beside its sources."""
-    folder = tmp_path_factory.mktemp("kernels")
-    assert native.compile_library(folder) is not None, native.compile_library.failure
+    """:mod:`cdpr.native.point_mass` on a kernel library compiled beside a copy of the kernel
+    sources, as an FMU's copy of ``cdpr/native`` holds them."""
+    folder = tmp_path_factory.mktemp("native")
+    for source in native.FOLDER.glob("*.c"):
+        shutil.copy(source, folder)
     saved = native.FOLDER, native._loaded
     native.FOLDER, native._loaded = folder, None
     try:
+        assert native.compile_library(folder) is not None, native.compile_library.failure
         assert native.implementation() == f"native kernels {native.library_name()}"
         yield importlib.reload(cdpr.native.point_mass)
     finally:
