@@ -101,13 +101,9 @@ def distributed_torques(state: Sequence[float], reference: Sequence[float], kp: 
     active_set : tuple
         To pass back as ``hint``.
 
-    Raises
-    ------
-    ValueError
-        If ``F_V`` is not finite.
+    A force that is not finite (inputs beyond floats) gives torques that are not finite either: the
+    caller checks ``F_V``.
     """
     (f1, f2), ux, uy = computed_torque_force(state, reference, kp, kd, model)
-    if not (math.isfinite(f1) and math.isfinite(f2)):
-        raise ValueError(f"virtual force F_V = ({f1}, {f2}) N m is not finite")
     tau, saturated, active_set = tension_distribution(ux, uy, f1, f2, lower, upper, hint)
     return (f1, f2), tau, saturated, active_set

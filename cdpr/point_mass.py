@@ -147,11 +147,9 @@ def derivative(state: Sequence[float], tau: Sequence[float],
 def step_state(state: Sequence[float], tau: Sequence[float], h: float,
                model: PointMassModel) -> tuple[float, float, float, float]:
     """The state ``(x, y, vx, vy)`` after one RK4 step (:func:`cdpr.integrators.rk4_step`) of ``h``
-    (s) under the torques ``tau`` (N m) held; raises :class:`DomainError` if it is not finite."""
-    state = rk4_step(derivative, state, h, tau, model)
-    if not all(math.isfinite(v) for v in state):
-        raise DomainError(f"state {state} is not finite")
-    return state
+    (s) under the torques ``tau`` (N m) held. Raises :class:`DomainError` where a stage leaves the
+    domain; a step ending on a value that is not finite is the caller's to refuse."""
+    return rk4_step(derivative, state, h, tau, model)
 
 
 def cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[float],

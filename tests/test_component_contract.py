@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 import cdpr
+from cdpr import native
 from fmus.base import Component, Mode
 from fmus.controllers.pid_offset import PIDOffset
 from fmus.errors import ComponentError, ParameterError
@@ -31,7 +32,8 @@ def _vr(component, name):
 
 
 def _messages(component):
-    return [m.msg for m in component.log_queue]
+    """What the instance logged, less the line of paper A's components saying which code they run."""
+    return [m.msg for m in component.log_queue if m.msg != native.implementation()]
 
 
 def test_modes_follow_the_fmi_calls_and_outputs_in_initialization_come_from_the_parameters_set():
@@ -77,7 +79,7 @@ def test_a_choice_outside_its_list_is_refused_at_initialization_naming_the_choic
 
 
 @pytest.mark.parametrize("module, cls, integrator, broken, shown", [
-    (point_mass_cdpr, "PointMassCDPR", "rk4_step", lambda s: (s[0], s[1], math.inf, s[3]), "vx = inf m/s"),
+    (point_mass_cdpr, "PointMassCDPR", "step_state", lambda s: (s[0], s[1], math.inf, s[3]), "vx = inf m/s"),
     (carriage_cdpr, "CarriageCDPR", "plant_step", lambda s: (*s[:8], math.nan, *s[9:]), "alpha[3] = nan rad"),
     (carriage_dynamics, "CarriageDynamics", "carriage_step", lambda s: (s[0], -math.inf, s[2]), "v_lc = -inf m/s"),
 ])
@@ -87,11 +89,12 @@ def test_a_step_to_a_state_that_is_not_finite_is_discarded_naming_variable_and_t
     component.exit_initialization_mode()
     assert component.do_step(0.0, H)
     before = component.state
-    stepped = getattr(module, integrator)
+    owner = component if cls == "PointMassCDPR" else module    # the plant steps by the code it picked
+    stepped = getattr(owner, integrator)
     if cls == "CarriageDynamics":
-        monkeypatch.setattr(module, integrator, lambda *args: broken(stepped(*args)))
+        monkeypatch.setattr(owner, integrator, lambda *args: broken(stepped(*args)))
     else:
-        monkeypatch.setattr(module, integrator, lambda state, *args: broken(stepped(state, *args)))
+        monkeypatch.setattr(owner, integrator, lambda state, *args: broken(stepped(state, *args)))
     assert component.do_step(H, H) is False
     assert _messages(component) == [f"unit: doStep from t = 0.001 s to 0.002 s failed: state {shown} is not finite"]
     assert component.state == before and component.time == H

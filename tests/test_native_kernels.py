@@ -98,7 +98,8 @@ def _assert_same(kernel, plain, what):
         for k, p in zip(kernel, plain):
             _assert_same(k, p, what)
     elif isinstance(plain, float):
-        assert math.isclose(kernel, plain, rel_tol=1e-12, abs_tol=0.0), (what, kernel, plain)
+        both_nan = math.isnan(kernel) and math.isnan(plain)
+        assert both_nan or math.isclose(kernel, plain, rel_tol=1e-12, abs_tol=0.0), (what, kernel, plain)
     else:
         assert kernel == plain, what
 
@@ -164,28 +165,33 @@ def _raised(function, *args):
 @pytest.mark.parametrize("state, expected", [
     ((math.nan, 0.1, 0.0, 0.0), "end-effector position (nan, 0.1) m is not finite"),
     ((-0.325, 0.325, 0.0, 0.0), "end-effector at (-0.325, 0.325) m is on anchor (-0.325, 0.325) m"),
-    ((0.0, 0.1, 1e200, 1e200), "is not finite"),                   # leaves the domain within the step
+    ((0.0, 0.1, 1e200, 1e200), "end-effector position (nan, nan) m is not finite"),   # within the step
 ])
 def test_kernels_report_the_plain_float_domain_errors(kernels, paper_a_model, state, expected):
     tau, lower, upper = [1.0] * 4, [0.01] * 4, [10.0] * 4
     reference = (0.0, 0.2, 0.0, 0.0, 0.0, 0.0)
     plain = _raised(point_mass.step_state, state, tau, 1e-3, paper_a_model)
-    assert plain[0] is DomainError and expected in plain[1]
+    assert plain == (DomainError, expected)
     assert _raised(kernels.step_state, state, tau, 1e-3, paper_a_model) == plain
     if state[2] < 1e100:
         for kernel, reference_code, args in (
                 (kernels.cable_tensions, point_mass.cable_tensions, (*state, tau, paper_a_model)),
                 (kernels.distributed_torques, control.distributed_torques,
                  (state, reference, (1e3, 1e3), (60.0, 60.0), paper_a_model, lower, upper))):
-            assert _raised(kernel, *args) == _raised(reference_code, *args) == (DomainError, plain[1])
+            assert _raised(kernel, *args) == _raised(reference_code, *args) == plain
 
 
-def test_a_virtual_force_beyond_floats_is_refused_as_by_the_plain_float_code(kernels, paper_a_model):
+def test_values_beyond_floats_come_out_as_from_the_plain_float_code(kernels, paper_a_model):
+    """A step ending beyond floats, and a force beyond floats, for the components to refuse."""
+    state, tau = (0.0, 0.1, 10 ** 41.17, 0.0), [1.0] * 4        # every stage in the domain, the end not
+    stepped = point_mass.step_state(state, tau, 1e-3, paper_a_model)
+    assert not all(map(math.isfinite, stepped))
+    _assert_same(kernels.step_state(state, tau, 1e-3, paper_a_model), stepped, state)
     args = ((0.0, 0.2, 0.0, 0.0), (1e307, 0.2, 0.0, 0.0, 0.0, 0.0), (1e3, 1e3), (60.0, 60.0), paper_a_model,
             [0.01] * 4, [10.0] * 4)
-    plain = _raised(control.distributed_torques, *args)
-    assert plain == (ValueError, "virtual force F_V = (inf, nan) N m is not finite")
-    assert _raised(kernels.distributed_torques, *args) == plain
+    plain = control.distributed_torques(*args)
+    assert math.isinf(plain[0][0]) and math.isnan(plain[0][1])
+    _assert_same(kernels.distributed_torques(*args), plain, args)
 
 
 def test_without_a_compiler_the_build_says_why(tmp_path, monkeypatch):

@@ -94,7 +94,7 @@ static int stage_derivative(int n, const double *model, const double *state, dou
 }
 
 /* step_state(): the state after one RK4 step, rk4_step() on derivative(), of ``inputs`` =
- * (state 4, tau n, h); a non-finite result is a domain error. */
+ * (state 4, tau n, h). */
 int cdpr_point_mass_step(int n, const double *model, const double *inputs, double *next)
 {
     const double *state = inputs, *tau = inputs + 4;
@@ -102,11 +102,8 @@ int cdpr_point_mass_step(int n, const double *model, const double *inputs, doubl
     if (derivative(n, model, state, tau, k1) || stage_derivative(n, model, state, half, k1, tau, k2)
         || stage_derivative(n, model, state, half, k2, tau, k3) || stage_derivative(n, model, state, h, k3, tau, k4))
         return DOMAIN_ERROR;
-    for (int i = 0; i < 4; i++) {
+    for (int i = 0; i < 4; i++)
         next[i] = state[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        if (!isfinite(next[i]))
-            return DOMAIN_ERROR;
-    }
     return 0;
 }
 
@@ -300,7 +297,7 @@ static int distribute(const Distribution *d, int n_sets, const signed char *sets
 /* distributed_torques(): the computed-torque force F_V = M_eq [Kp e + Kd e' + X_r''] + N at ``inputs``
  * = (state 4, reference 6, Kp 2, Kd 2, lower n, upper n), distributed over the torques within
  * [lower, upper]; ``outputs`` = (F_V 2, tau n). Returns as distribute(), or DOMAIN_ERROR for a state
- * out of the domain or a non-finite F_V. */
+ * out of the domain. */
 int cdpr_point_mass_torques(int n, const double *model, const double *inputs, int n_sets, const signed char *sets,
                             const signed char *hint, double *outputs, signed char *active_set)
 {
@@ -312,8 +309,6 @@ int cdpr_point_mass_torques(int n, const double *model, const double *inputs, in
     double a2 = kp[1] * (reference[1] - state[1]) + kd[1] * (reference[3] - state[3]) + reference[5];
     force[0] = matrix[0] * a1 + matrix[1] * a2 + drift[0];
     force[1] = matrix[1] * a1 + matrix[2] * a2 + drift[1];
-    if (!(isfinite(force[0]) && isfinite(force[1])))
-        return DOMAIN_ERROR;
     Distribution d = {n, ux, uy, inputs + 14, inputs + 14 + n, force[0], force[1]};
     return distribute(&d, n_sets, sets, hint, outputs + 2, active_set);
 }
