@@ -147,8 +147,8 @@ def derivative(state: Sequence[float], tau: Sequence[float],
 def step_state(state: Sequence[float], tau: Sequence[float], h: float,
                model: PointMassModel) -> tuple[float, float, float, float]:
     """The state ``(x, y, vx, vy)`` after one RK4 step (:func:`cdpr.integrators.rk4_step`) of ``h``
-    (s) under the torques ``tau`` (N m) held; raises :class:`DomainError` where a stage leaves the
-    model's domain (a result that is not finite is the caller's to refuse, naming the variable)."""
+    (s) under the torques ``tau`` (N m) held. Raises :class:`DomainError` where a stage leaves the
+    domain; a step ending on a value that is not finite is the caller's to refuse."""
     return rk4_step(derivative, state, h, tau, model)
 
 

@@ -94,7 +94,7 @@ static int stage_derivative(int n, const double *model, const double *state, dou
 }
 
 /* step_state(): the state after one RK4 step, rk4_step() on derivative(), of ``inputs`` =
- * (state 4, tau n, h); a domain error where a stage leaves the domain (a non-finite result is returned). */
+ * (state 4, tau n, h). */
 int cdpr_point_mass_step(int n, const double *model, const double *inputs, double *next)
 {
     const double *state = inputs, *tau = inputs + 4;
@@ -297,7 +297,7 @@ static int distribute(const Distribution *d, int n_sets, const signed char *sets
 /* distributed_torques(): the computed-torque force F_V = M_eq [Kp e + Kd e' + X_r''] + N at ``inputs``
  * = (state 4, reference 6, Kp 2, Kd 2, lower n, upper n), distributed over the torques within
  * [lower, upper]; ``outputs`` = (F_V 2, tau n). Returns as distribute(), or DOMAIN_ERROR for a state
- * out of the domain or a non-finite F_V. */
+ * out of the domain. */
 int cdpr_point_mass_torques(int n, const double *model, const double *inputs, int n_sets, const signed char *sets,
                             const signed char *hint, double *outputs, signed char *active_set)
 {
@@ -309,8 +309,6 @@ int cdpr_point_mass_torques(int n, const double *model, const double *inputs, in
     double a2 = kp[1] * (reference[1] - state[1]) + kd[1] * (reference[3] - state[3]) + reference[5];
     force[0] = matrix[0] * a1 + matrix[1] * a2 + drift[0];
     force[1] = matrix[1] * a1 + matrix[2] * a2 + drift[1];
-    if (!(isfinite(force[0]) && isfinite(force[1])))
-        return DOMAIN_ERROR;
     Distribution d = {n, ux, uy, inputs + 14, inputs + 14 + n, force[0], force[1]};
     return distribute(&d, n_sets, sets, hint, outputs + 2, active_set);
 }
