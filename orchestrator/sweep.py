@@ -87,14 +87,21 @@ def engine(workers=None, scheduler=None):
 
 def as_finished(client, function, tasks, description, unit="run"):
     """Submit ``function(*task)`` for every task; yield ``(task, result)`` as each finishes, with a
-    progress bar (tqdm) on standard error."""
+    progress bar (tqdm) on standard error when it is a terminal.
+
+    A task lost with its worker (the process killed, the machine gone) is run again by dask on
+    another worker, up to ``distributed.scheduler.allowed-failures`` times. Each result is released
+    once taken, so that a worker lost later is not asked to compute it again.
+    """
     from distributed import as_completed
     from tqdm import tqdm
 
     futures = {client.submit(function, *task, pure=False): task for task in tasks}
-    with tqdm(total=len(futures), desc=description, unit=unit, smoothing=0.1) as bar:
+    with tqdm(total=len(futures), desc=description, unit=unit, smoothing=0.1, disable=None) as bar:
         for future in as_completed(futures):
-            yield futures[future], future.result()
+            task, result = futures.pop(future), future.result()
+            future.release()
+            yield task, result
             bar.update()
 
 
@@ -346,7 +353,8 @@ def run_many(runs, out, workers=None, scheduler=None, description="runs", starte
         archives = {}
         for ssp in sorted({str(r["ssp"]) for r in pending}):
             data = Path(ssp).read_bytes()
-            archives[ssp] = (hashlib.sha256(data).hexdigest(), client.scatter(data, broadcast=True))
+            digest = hashlib.sha256(data).hexdigest()
+            archives[ssp] = (digest, client.submit(_archive_bytes, data, key=f"ssp-{digest}"))
         by_id = {r["id"]: r for r in pending}
         tasks = [(*archives[str(r["ssp"])], r["options"], r["id"]) for r in pending]
         for task, (result, info) in as_finished(client, simulate_run, tasks, description):
@@ -363,6 +371,12 @@ def finished(folder):
         return json.loads((Path(folder) / "metrics.json").read_text()).get("status") == "completed"
     except (OSError, ValueError):
         return False
+
+
+def _archive_bytes(data):
+    """An SSP's bytes as a task of their own: the workers fetch them from each other, and, unlike
+    scattered data, the scheduler computes them again when every worker holding them is lost."""
+    return data
 
 
 _ARCHIVES = {}   # sha256 -> path of an SSP written into this worker process's temporary folder
