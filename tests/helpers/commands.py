@@ -14,7 +14,11 @@ def ncgpc_as_ctc_gains(horizon):
 CIRCLE = (0.2165, 8 * math.pi, 0.0, 0.0)
 
 
+def cli_command(*args):
+    """The argument list that runs the installed command line with ``args``."""
+    return [sys.executable, "-m", "orchestrator.cli", *map(str, args)]
+
+
 def cli(*args, cwd=None):
     """Run the installed command line as a user would; returns the CompletedProcess."""
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(cli_command(*args), cwd=cwd, capture_output=True, text=True, timeout=300)
