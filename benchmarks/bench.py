@@ -11,19 +11,41 @@ import sys
 from pathlib import Path
 
 from orchestrator import simulate
-from orchestrator.build import build_all
+from orchestrator.build import build_all, ssp_names
 
 SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1"]
 
 
-def benchmark_arguments(argv, description, systems, runs):
-    """The benchmarks' shared command line; returns the arguments and the built SSPs."""
+def _positive(kind):
+    """An argument's type: a number of ``kind`` (int or float) > 0."""
+    def positive(text):
+        value = kind(text)
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"{text}: must be > 0")
+        return value
+    return positive
+
+
+def benchmark_arguments(argv, description, systems, runs, stop_time=10.0, samples=None):
+    """The benchmarks' shared command line: ``[--runs N] [--stop-time S] [--build DIR] [SYSTEM ...]``,
+    and ``--samples N`` for the benchmarks that sweep (given its default ``samples``). Returns the
+    arguments and the built SSPs; an unknown system is refused before anything is built."""
     parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("systems", nargs="*", default=systems)
-    parser.add_argument("--runs", type=int, default=runs)
-    parser.add_argument("--stop-time", type=float, default=10.0)
-    parser.add_argument("--build", type=Path, default=Path("build"))
+    parser.add_argument("systems", nargs="*", default=systems, metavar="SYSTEM",
+                        help=f"shipped systems (default: {' '.join(systems)})")
+    parser.add_argument("--runs", type=_positive(int), default=runs,
+                        help="repetitions of each measurement (default: %(default)s)")
+    parser.add_argument("--stop-time", type=_positive(float), default=stop_time,
+                        help="simulated time of each run, s (default: %(default)s)")
+    parser.add_argument("--build", type=Path, default=Path("build"),
+                        help="where the FMUs and SSPs are built (default: build)")
+    if samples is not None:
+        parser.add_argument("--samples", type=_positive(int), default=samples,
+                            help="samples of the sweep (default: %(default)s)")
     args = parser.parse_args(argv)
+    unknown = [system for system in args.systems if system not in ssp_names()]
+    if unknown:
+        parser.error(f"{', '.join(unknown)}: not a shipped system ({', '.join(ssp_names())})")
     return args, build_all(args.build)["ssps"]
 
 
