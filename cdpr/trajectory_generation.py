@@ -127,6 +127,25 @@ def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, sa
     return Plan(segments, [s.start for s in segments], start, len(model.mass) - 3, len(model.inertia), samples)
 
 
+def _sample(plan, t):
+    """The segment at time ``t`` (s), ``sigma``, ``d sigma/dt`` (1/s), ``d2 sigma/dt2`` (1/s2), the
+    ``sigma`` interval ``j`` and ``u = sigma - sigma_j``."""
+    index = max(bisect.bisect_right(plan.starts, t) - 1, 0)
+    segment = plan.segments[index]
+    tau = (t - segment.start) / segment.duration
+    if tau <= 0.0:
+        sigma, rate, acceleration = 0.0, 0.0, 0.0
+    elif tau >= 1.0:
+        sigma, rate, acceleration = 1.0, 0.0, 0.0
+    else:
+        sigma, slope = quintic_blend(tau)
+        rate = slope / segment.duration
+        acceleration = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau)) / (segment.duration * segment.duration)
+    n = plan.intervals
+    j = min(int(sigma * n), n - 1)
+    return segment, sigma, rate, acceleration, j, sigma - j / n
+
+
 def reference(plan, t):
     """The references at time ``t`` (s).
 
@@ -141,19 +160,7 @@ def reference(plan, t):
     alpha, alpha_rate : list of float
         Joint references (rad) and their rates (rad/s).
     """
-    index = max(bisect.bisect_right(plan.starts, t) - 1, 0)
-    segment = plan.segments[index]
-    tau = (t - segment.start) / segment.duration
-    if tau <= 0.0:
-        sigma, rate = 0.0, 0.0
-    elif tau >= 1.0:
-        sigma, rate = 1.0, 0.0
-    else:
-        sigma, slope = quintic_blend(tau)
-        rate = slope / segment.duration
-    n = plan.intervals
-    j = min(int(sigma * n), n - 1)
-    u = sigma - j / n
+    segment, sigma, rate, _, j, u = _sample(plan, t)
     values = [((c3 * u + c2) * u + c1) * u + c0 for c3, c2, c1, c0 in segment.coefficients[j]]
     n_c, n_cables = plan.n_carriages, plan.n_cables
     slopes = [rate * ((3.0 * c3 * u + 2.0 * c2) * u + c1)
@@ -162,3 +169,10 @@ def reference(plan, t):
     return (pose, [rate * d for d in segment.delta_pose], values[:n_c], values[n_c:n_c + n_cables],
             values[n_c + n_cables:], slopes)
 
+
+def joint_accelerations(plan, t):
+    """``alpha*''`` (rad/s2) at time ``t`` (s): ``alpha_sigma sigma'' + alpha_sigma_sigma sigma'^2`` along
+    the splines of :func:`reference`, zero at every waypoint (the quintic blend rests there)."""
+    segment, _, rate, acceleration, j, u = _sample(plan, t)
+    return [acceleration * ((3.0 * c3 * u + 2.0 * c2) * u + c1) + rate * rate * (6.0 * c3 * u + 2.0 * c2)
+            for c3, c2, c1, _ in segment.coefficients[j][plan.n_carriages + plan.n_cables:]]

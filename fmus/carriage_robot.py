@@ -57,6 +57,9 @@ DYNAMICS = (
     ("b_m", "N.m.s", "Motor viscous friction b_m,i", lambda r: r["winches"]["damping"], NONNEGATIVE),
     ("c_a", "N.s/m", "Cable axial damping (elastic cables)", lambda r: r["cables"]["axial_damping"], NONNEGATIVE),
 )
+# the controller's model of the motors (PIDOffset, feedforward 2)
+MOTOR = tuple((name, unit, f"{description}, in the controller's motor model (feedforward 2)", value, bounds)
+              for name, unit, description, value, bounds in DYNAMICS if name in ("J", "b_m"))
 LIMITS = (
     ("T_min", "N", "Lowest cable tension allowed", lambda r: r["cables"]["tension_min"], NONNEGATIVE),
     ("T_max", "N", "Highest cable tension allowed", lambda r: r["cables"]["tension_max"], NONNEGATIVE),

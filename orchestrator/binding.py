@@ -28,14 +28,21 @@ def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: Para
     ``extra_sets`` are parameter set files whose names are ``component.variable``, or
     ``(component, file)`` whose names are that component's; a relative file is looked up on disk,
     then in ``folder`` (the SSP's). ``overrides`` are ``component.variable`` -> value (``--set``).
+    A name that is one of the system's settings (:attr:`System.settings`) sets every variable it is
+    mapped to.
     """
     values = {name: dict(c.parameters) for name, c in system.components.items()}
 
     def assign(full_name, value):
+        if full_name in system.settings:
+            for target in system.settings[full_name]:
+                assign(target, ParameterValue(value.type, value.value, value.unit, f"{value.origin} ({full_name})"))
+            return
         component, _, variable = full_name.partition(".")
         if component not in values or not variable:
+            settings = f" or one of its settings ({', '.join(system.settings)})" if system.settings else ""
             raise SSPError(f"{value.origin}: {full_name!r} does not name a component of system "
-                           f"{system.name!r} ({', '.join(values)}) and one of its variables")
+                           f"{system.name!r} ({', '.join(values)}) and one of its variables{settings}")
         values[component][variable] = value
 
     for name, value in system.system_parameters.items():
@@ -60,8 +67,8 @@ def check_system(system: System, units: Mapping[str, Unit],
                  parameters: Mapping[str, Mapping[str, ParameterValue]]) -> list[str]:
     """Check connectors, connections and parameters against the FMUs before anything is stepped.
 
-    Returns the warnings (unconnected inputs); raises :class:`SSPError` on the first problem,
-    naming the SSD's line or the value's origin.
+    Returns the warnings (unconnected inputs, settings whose variables were given different
+    values); raises :class:`SSPError` on the first problem, naming the SSD's line or the value's origin.
     """
     _check_connectors(system, units)
     driven = _check_connections(system, units)
@@ -73,6 +80,22 @@ def check_system(system: System, units: Mapping[str, Unit],
                                 f"value {variable.start}")
         for variable_name, value in parameters[name].items():
             _check_parameter(unit, variable_name, value)
+    return warnings + _disagreements(system, parameters)
+
+
+def _disagreements(system, parameters):
+    """A warning per setting whose variables were given different values (one of them set alone)."""
+    warnings = []
+    for setting, targets in system.settings.items():
+        given = {}
+        for target in targets:
+            component, _, variable = target.partition(".")
+            value = parameters.get(component, {}).get(variable)
+            if value is not None:
+                given.setdefault(value.value, []).append(f"{target} = {value.value} ({value.origin})")
+        if len(given) > 1:
+            warnings.append(f"{' but '.join('; '.join(names) for names in given.values())}: these are one "
+                            f"setting, {setting}, and disagree; --set {setting}=VALUE changes them together")
     return warnings
 
 

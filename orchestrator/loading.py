@@ -24,10 +24,15 @@ from orchestrator.errors import SSPError
 from orchestrator.ssp import System, extract, parse_xml
 
 _MESSAGES = {}   # instance name -> the messages its FMU logged
+_WARNINGS = {}   # instance name -> the messages its FMU logged with status fmi2Warning
+FMI2_WARNING = 1
 
 
 def _route_message(environment, instance, status, category, message):
-    _MESSAGES.setdefault(instance.decode(errors="replace"), []).append(message.decode(errors="replace"))
+    name, text = instance.decode(errors="replace"), message.decode(errors="replace")
+    _MESSAGES.setdefault(name, []).append(text)
+    if status == FMI2_WARNING:
+        _WARNINGS.setdefault(name, []).append(text)
 
 
 # fmpy's native proxy formats the FMUs' printf-style messages; it keeps a single target for the
@@ -52,7 +57,7 @@ class Unit:
         if self.description.coSimulation is None:
             raise SSPError(f"{source}: component {name!r} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.description.modelVariables}
-        self.messages = []
+        self.messages, self.warnings = [], []     # what the FMU logged; those of status fmi2Warning
         self.slave = None
         self.failed = False
 
@@ -60,7 +65,7 @@ class Unit:
         self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.directory,
                                modelIdentifier=self.description.coSimulation.modelIdentifier,
                                instanceName=self.name)
-        _MESSAGES[self.name] = self.messages
+        _MESSAGES[self.name], _WARNINGS[self.name] = self.messages, self.warnings
         self.slave.instantiate(callbacks=_CALLBACKS, loggingOn=True)
         # pythonfmu inserts the resources folder into sys.path at every instantiation: one is enough
         resources = str(Path(self.directory) / "resources")

@@ -136,9 +136,9 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
     dict
         Tracking error RMS and maximum per axis (m, rad) over the run and each window; when x, y and
         delta are all tracked, the pose error's mean norm (m-rad: position and angle in one norm), with
-        the mean position error norm (m) and mean absolute orientation error (rad) apart; first time of torque saturation (s,
-        None if never), slack cables (first time, fraction of samples, which), tension and torque
-        ranges, the run's settings.
+        the mean and largest position error norm (m) and mean absolute orientation error (rad) apart;
+        first time of torque saturation (s, None if never), slack cables (first time, fraction of
+        samples, which), tension and torque ranges, the run's settings.
     """
     time = result["time"]
     simulated = float(time[-1] - time[0]) if len(time) else 0.0
@@ -167,6 +167,7 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
         summary["pose_error"] = {
             "mean_norm": float(np.mean(np.sqrt(sum(e ** 2 for e in errors.values())))),
             "position_mean_norm": float(np.mean(np.hypot(errors["x"], errors["y"]))),
+            "position_max_norm": float(np.max(np.hypot(errors["x"], errors["y"]))) if len(time) else None,
             "orientation_mean_abs": float(np.mean(np.abs(errors["delta"]))),
         }
     slack = [n for n in result.dtype.names if n.partition(".")[2].startswith("slack[")]

@@ -30,6 +30,7 @@ NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
 MAX_UNPACKED_BYTES = 1 << 30       # an archive that unpacks to more than this is refused
@@ -87,6 +88,7 @@ class System:
     file: Path                          # the SSD, for messages
     components: dict[str, Component]
     system_parameters: dict[str, ParameterValue]   # names "component.variable"
+    settings: dict[str, list[str]]      # System-level parameters a ParameterMapping spreads over variables
     connections: list[Connection]
     start_time: float | None
     stop_time: float | None
@@ -270,10 +272,12 @@ def read_ssd(folder: str | os.PathLike, ssd_name: str = "SystemStructure.ssd") -
     Returns
     -------
     System
+        Its ``settings`` are the System-level parameters a ParameterMapping spreads over several
+        variables, ``{name: ["component.variable", ...]}``: one setting for all of them.
 
     What the master cannot honour is refused rather than ignored: elements other than FMU
     components (sub-systems, signal dictionaries), transformations on connections, parameter
-    mappings, and files referenced from outside the SSP folder.
+    mappings with transformations, and files referenced from outside the SSP folder.
     """
     folder = Path(folder)
     path = folder / ssd_name
@@ -307,8 +311,10 @@ def read_ssd(folder: str | os.PathLike, ssd_name: str = "SystemStructure.ssd") -
     fixed = None if experiment is None else experiment.find(".//osp:FixedStepAlgorithm", NS)
     if fixed is not None and fixed.get("baseStepSize") is None:
         raise SSPError(f"{path}:{fixed.sourceline}: FixedStepAlgorithm without a baseStepSize")
+    settings = {}
+    system_parameters = _bindings(system, path, settings)
     return System(name=root.get("name"), file=path, components=components,
-                  system_parameters=_bindings(system, path), connections=connections,
+                  system_parameters=system_parameters, settings=settings, connections=connections,
                   start_time=_seconds(path, experiment, "startTime"), stop_time=_seconds(path, experiment, "stopTime"),
                   step_size=_seconds(path, fixed, "baseStepSize"))
 
@@ -349,20 +355,56 @@ def _connectors(element):
     return connectors
 
 
-def _bindings(element, path):
-    """Parameter values of an element's ParameterBindings, later bindings overriding earlier ones."""
+def _bindings(element, path, settings=None):
+    """Parameter values of an element's ParameterBindings, later bindings overriding earlier ones.
+
+    A binding's ParameterMapping renames each mapped parameter to its targets (one source may feed
+    several); ``settings``, when given, collects ``{source: [targets]}``.
+    """
     values = {}
     for binding in element.iterfind("ssd:ParameterBindings/ssd:ParameterBinding", NS):
-        if binding.find("ssd:ParameterMapping", NS) is not None:
-            raise SSPError(f"{path}:{binding.sourceline}: ParameterMapping is not supported")
         prefix = binding.get("prefix", "")
         if binding.get("source") is not None:
             if binding.get("sourceBase", "SSD") != "SSD":
                 raise SSPError(f"{path}:{binding.sourceline}: sourceBase {binding.get('sourceBase')!r} "
                                f"is not supported (only SSD)")
-            values.update(read_ssv(_member(path, binding, "source", "parameter set"), prefix))
+            found = read_ssv(_member(path, binding, "source", "parameter set"))
         else:
             inline = binding.find("ssd:ParameterValues/ssv:ParameterSet", NS)
-            if inline is not None:
-                values.update(_parameter_set(inline, path, prefix))
+            found = {} if inline is None else _parameter_set(inline, path, "")
+        targets = _mapping(binding, path)
+        for name, value in found.items():
+            for target in targets.get(name, [name]):
+                values[prefix + target] = value
+        if settings is not None:
+            settings.update({source: [prefix + t for t in names] for source, names in targets.items()})
     return values
+
+
+def _mapping(binding, path):
+    """``{source: [targets]}`` of a binding's ParameterMapping (inline or a ``.ssm`` file), empty without one."""
+    element = binding.find("ssd:ParameterMapping", NS)
+    if element is None:
+        return {}
+    if element.get("source") is not None:
+        if element.get("sourceBase", "SSD") != "SSD":
+            raise SSPError(f"{path}:{element.sourceline}: sourceBase {element.get('sourceBase')!r} "
+                           f"is not supported (only SSD)")
+        where = _member(path, element, "source", "parameter mapping")
+        mapping = parse_xml(where, "SystemStructureParameterMapping.xsd")
+    else:
+        where, mapping = path, element.find("ssm:ParameterMapping", NS)
+        if mapping is None:
+            raise SSPError(f"{path}:{element.sourceline}: ParameterMapping holds no ssm:ParameterMapping")
+        schema = _schema("SystemStructureParameterMapping.xsd")
+        if not schema.validate(mapping):
+            raise SSPError(f"{path}:{schema.error_log.last_error.line}: does not follow the SSP 1.0 schema: "
+                           f"{schema.error_log.last_error.message}")
+    targets = {}
+    for entry in mapping.iterfind("ssm:MappingEntry", NS):
+        for child in entry.iterchildren(etree.Element):
+            if etree.QName(child).localname.endswith("Transformation"):
+                raise SSPError(f"{where}:{child.sourceline}: mapping entry {entry.get('source')} -> "
+                               f"{entry.get('target')}: {etree.QName(child).localname} is not supported")
+        targets.setdefault(entry.get("source"), []).append(entry.get("target"))
+    return targets

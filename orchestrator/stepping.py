@@ -57,7 +57,9 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
     overrides : dict, optional
         ``"component.variable"`` -> value, applied last (the CLI's ``--set``).
     warn : callable, optional
-        Receives warnings (unconnected inputs); default: collected in ``info["warnings"]``.
+        Receives warnings (unconnected inputs, settings given different values, what the FMUs
+        logged as warnings at initialization), all before the first step; they are also collected in
+        ``info["warnings"]``.
     on_rows : callable, optional
         Receives the rows of the result as the run goes (a structured array like ``result``),
         every :data:`NAN_CHECK_EVERY` rows once they are checked finite, and the last rows at the
@@ -89,10 +91,11 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
         parameters = bound_parameters(system, folder, ssv, overrides or {})
         units = load_units(system)
         try:
-            warnings = check_system(system, units, parameters)
+            warn = warn or (lambda m: None)
+            warnings = [m.replace(str(folder), str(ssp)) for m in check_system(system, units, parameters)]
             for message in warnings:
-                (warn or (lambda m: None))(message)
-            return _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows)
+                warn(message)
+            return _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn)
         finally:
             for unit in units.values():
                 unit.close()
@@ -113,7 +116,7 @@ def _experiment(system, start_time, stop_time, step):
     return t0, t_end, h, n_steps
 
 
-def _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows):
+def _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn):
     t0, t_end, h, n_steps = _experiment(system, start_time, stop_time, step)
     outputs = recorded_outputs(system, units)
     units_of = {"time": "s"} | {f"{name}.{v.name}": v.unit or "" for name, o in outputs.items()
@@ -131,6 +134,9 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
     data = np.full((n_steps + 1, len(columns)), np.nan)
     for name, unit in units.items():
         _initialize(unit, parameters[name], t0, t_end)
+        for message in unit.warnings:
+            warnings.append(message)
+            warn(message)
     exchange = Exchange(units, outputs, levels, data)
     run = exchange.ordered if scheme == "ordered" else exchange.jacobi
     steps = [(unit.slave.component, unit.slave.dll.fmi2DoStep, unit) for unit in units.values()]

@@ -54,6 +54,9 @@ from orchestrator.stepping import SCHEMES, simulate
 
 SCHEDULER_TIMEOUT = 5.0   # s to wait for an existing scheduler to answer
 ERROR_COLUMNS = ("rms", "max_abs")
+# metrics.json's pose_error keys -> their summary.csv columns
+POSE_COLUMNS = {"mean_norm": "pose_mean_norm", "position_mean_norm": "position_mean_norm",
+                "position_max_norm": "position_max_norm", "orientation_mean_abs": "orientation_mean_abs"}
 
 
 # -- the engine ---------------------------------------------------------------------------------
@@ -186,9 +189,9 @@ def _parameter(entry, index, random, fail):
         fail(where, "needs exactly one of set = [...] (the values themselves) or relative = [...] "
                     "(the system's value times 1 + the sample)")
     variables = entry[modes[0]]
-    if (not isinstance(variables, list) or not variables
-            or not all(isinstance(v, str) and "." in v for v in variables)):
-        fail(f"{where}.{modes[0]}", f"= {variables!r} must be a list of 'component.variable' names")
+    if not isinstance(variables, list) or not variables or not all(isinstance(v, str) and v for v in variables):
+        fail(f"{where}.{modes[0]}", f"= {variables!r} must be a list of 'component.variable' names or "
+                                    f"settings of the systems")
     parameter = {"name": name, "mode": modes[0], "variables": variables}
     if random:
         low_high = entry.get("range")
@@ -226,7 +229,9 @@ def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
 
     The value is the one bound in the SSP (SSD or parameter sets), else the FMU's start value: the
     nominal of a ``relative`` parameter. The checks are the master's for a run (``check_system``): the
-    variable must exist, be a parameter, be Real, and accept the value's unit.
+    variable must exist, be a parameter, accept a number and the value's unit; an Integer one takes
+    whole ``values`` only, set as they are. A system setting (``read_ssd``'s ``settings``) is checked
+    on every variable it sets.
 
     Raises
     ------
@@ -241,19 +246,32 @@ def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
         for parameter in sweep["parameters"]:
             origin = f"{sweep['file']}: parameter {parameter['name']!r}"
             for full_name in parameter["variables"]:
-                component, _, variable = full_name.partition(".")
-                if component not in units:
-                    raise SweepError(f"{origin}: {full_name} names no component of system "
-                                     f"{system.name!r} ({', '.join(units)})")
-                trial = {name: dict(parameters) for name, parameters in bound.items()}
-                trial[component][variable] = ParameterValue("Real", 1.0, None, origin)
-                try:
-                    check_system(system, units, trial)
-                except SSPError as exc:
-                    raise SweepError(str(exc)) from None
+                targets = system.settings.get(full_name, [full_name])
+                for target in targets:
+                    _check_swept(system, units, bound, parameter, target, origin)
+                component, _, variable = targets[0].partition(".")
                 given = bound[component].get(variable)
                 values[full_name] = float(given.value) if given else float(units[component].variables[variable].start)
     return values
+
+
+def _check_swept(system, units, bound, parameter, full_name, origin):
+    component, _, variable = full_name.partition(".")
+    if component not in units:
+        raise SweepError(f"{origin}: {full_name} names no component of system {system.name!r} "
+                         f"({', '.join(units)}) nor one of its settings")
+    trial = {name: dict(parameters) for name, parameters in bound.items()}
+    trial[component][variable] = ParameterValue("Real", 1.0, None, origin)
+    try:
+        check_system(system, units, trial)
+    except SSPError as exc:
+        raise SweepError(str(exc)) from None
+    if units[component].variables[variable].type == "Integer" and (
+            parameter["mode"] != "set" or "values" not in parameter
+            or not all(float(v).is_integer() for v in parameter["values"])):
+        raise SweepError(f"{origin}: {full_name} is an Integer: sweep it with set = [...] over whole "
+                         f"values = [...], not {parameter.get('values') or 'a range'}"
+                         f"{' relative to its value' if parameter['mode'] != 'set' else ''}")
 
 
 def overrides(parameters, sample, nominal):
@@ -390,18 +408,21 @@ def summary_row(run, metrics):
     for axis, entry in metrics["tracking_error"].items():
         for key in ERROR_COLUMNS:
             row[f"{axis}_{key}"] = entry.get(key)
+    for key, value in metrics.get("pose_error", {}).items():
+        row[POSE_COLUMNS[key]] = value
     row["first_saturation_time"] = metrics.get("first_saturation_time")
     row["wall_time"] = metrics.get("wall_time")
     return row
 
 
 def statistics(rows):
-    """Per system and error column, over completed runs: ``n``, ``median``, ``p95`` (95th percentile)
-    and ``max`` (m)."""
+    """Per system and error column (tracking and pose errors), over completed runs: ``n``, ``median``,
+    ``p95`` (95th percentile) and ``max`` (m, rad, m-rad)."""
     stats = {}
     for system in dict.fromkeys(r["system"] for r in rows):
         done = [r for r in rows if r["system"] == system and r["status"] == "completed"]
-        columns = [c for c in done[0] if c.endswith(tuple(f"_{k}" for k in ERROR_COLUMNS))] if done else []
+        columns = [c for c in done[0] if c.endswith(tuple(f"_{k}" for k in ERROR_COLUMNS))
+                   or c in POSE_COLUMNS.values()] if done else []
         stats[system] = {"runs": len([r for r in rows if r["system"] == system]), "completed": len(done)}
         for column in columns:
             values = np.array([r[column] for r in done], dtype=float)

@@ -143,11 +143,18 @@ MEANING = {
         'endElement="plant" endConnector="tau[1]"/>', 'endElement="plant" endConnector="tau[1]">'
         '<ssc:LinearTransformation factor="2"/></ssd:Connection>', "LinearTransformation", "SystemStructure.ssd",
         "connection controller.tau[1] -> plant.tau[1]: LinearTransformation is not supported"),
-    "parameter mapping": (
+    "transformation in a parameter mapping": (
         '<ssd:ParameterBinding source="resources/paperA_plant_nominal.ssv"/>',
-        '<ssd:ParameterBinding source="resources/paperA_plant_nominal.ssv"><ssd:ParameterMapping source="m.ssm"/>'
-        '</ssd:ParameterBinding>', 'source="resources/paperA_plant_nominal.ssv"', "SystemStructure.ssd",
-        "ParameterMapping is not supported"),
+        '<ssd:ParameterBinding source="resources/paperA_plant_nominal.ssv"><ssd:ParameterMapping>'
+        '<ssm:ParameterMapping xmlns:ssm="http://ssp-standard.org/SSP1/SystemStructureParameterMapping" version="1.0">'
+        '<ssm:MappingEntry source="m" target="m"><ssc:LinearTransformation factor="2"/></ssm:MappingEntry>'
+        '</ssm:ParameterMapping></ssd:ParameterMapping></ssd:ParameterBinding>', "LinearTransformation factor",
+        "SystemStructure.ssd", "mapping entry m -> m: LinearTransformation is not supported"),
+    "parameter mapping outside the SSP": (
+        '<ssd:ParameterBinding source="resources/paperA_plant_nominal.ssv"/>',
+        '<ssd:ParameterBinding source="resources/paperA_plant_nominal.ssv"><ssd:ParameterMapping source="../m.ssm"/>'
+        '</ssd:ParameterBinding>', 'source="../m.ssm"', "SystemStructure.ssd",
+        "parameter mapping '../m.ssm' is not in the SSP"),
     "sub-system element": (
         "<ssd:Elements>", '<ssd:Elements><ssd:System name="inner"/>', "<ssd:Elements>", "SystemStructure.ssd",
         "System 'inner': only FMU components are supported as elements"),

@@ -13,7 +13,7 @@ def _system(*connections):
     """A system of just the connections ``("a.y", "b.u")``, for the plan alone."""
     def endpoint(text):
         return Endpoint(*text.split("."))
-    return System(name="s", file=Path("s.ssd"), components={}, system_parameters={},
+    return System(name="s", file=Path("s.ssd"), components={}, system_parameters={}, settings={},
                   connections=[Connection(endpoint(y), endpoint(u), line) for line, (y, u) in enumerate(connections)],
                   start_time=None, stop_time=None, step_size=None)
 

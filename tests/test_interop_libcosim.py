@@ -49,10 +49,22 @@ def undeclared_connectors(system):
     return sorted(".".join(u) for u in used - declared)
 
 
+def _inline_values(element):
+    return {p.get("name"): next(p.iterchildren(etree.Element)).get("value") for p in element.iterfind(
+        "ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS)}
+
+
 def system_level_bindings(system):
-    """Whether the shipped SSD binds parameters on the System element, which libcosim ignores."""
+    """Whether the shipped SSD binds parameters on the System element (through its mappings) to values
+    its components' own bindings do not give them: libcosim ignores System-level bindings."""
     root = etree.parse(str(SSP_SOURCES / f"{system}.ssd")).getroot()
-    return root.find("ssd:System/ssd:ParameterBindings", NS) is not None
+    element = root.find("ssd:System", NS)
+    targets = {}
+    for entry in element.iterfind(".//ssm:MappingEntry", NS):
+        targets.setdefault(entry.get("source"), []).append(entry.get("target"))
+    components = {c.get("name"): _inline_values(c) for c in element.iterfind("ssd:Elements/ssd:Component", NS)}
+    return any(components.get(target.partition(".")[0], {}).get(target.partition(".")[2]) != value
+               for name, value in _inline_values(element).items() for target in targets.get(name, [name]))
 
 
 def shipped_systems():

@@ -41,7 +41,8 @@ def test_direct_feedthrough_is_declared_where_it_is(built):
     carriages = {"x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c"}
     assert all(not plant[n] for n in ("x", "delta", "omega", "alpha[2]", "alpha_dot[4]"))
     assert plant["F_lc"] == carriages and plant["dF_uc"] == plant["T[3]"] == carriages | {"tau"}
-    assert dependencies("PIDOffset")["tau[1]"] == {"alpha_ref", "alpha_dot_ref", "alpha", "alpha_dot", "T_ref"}
+    assert dependencies("PIDOffset")["tau[1]"] == {"alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha", "alpha_dot",
+                                                   "T_ref"}
     assert not any(dependencies("CarriageDynamics").values()) and not any(dependencies("BezierTrajectory").values())
 
 

@@ -3,20 +3,36 @@ as a 1 ms digital controller (:mod:`cdpr.pid_offset`): derivative on the measure
 optional first-order derivative filter, conditional integration while the torque is clamped, and an
 optional preloaded integral so that the loop starts in the trajectory generator's static equilibrium.
 
+The offset ``tau_o`` of eq. 18 (``tau = Delta tau + tau_o``) in one of three readings, the Integer
+parameter ``feedforward``:
+
+- ``0`` (the default): ``r_w T_o*`` on every motor, eq. 19 as printed: "tau_o can be set, in a first
+  approach, equal for all cables to a fixed value within the allowed tension range T_o* in
+  [T_min, T_max] multiplied by the winch pulley radius, r_w".
+- ``1``: ``r_w T_i*(t)`` per motor, the static tensions the trajectory generator solves at every
+  reference pose (Section 4.2 c: "for the established values of Q_e* and T_1 = T_o*, the static
+  equilibrium problem is solved"); ``T_ref`` is then used at every sample.
+- ``2``: reading 1 plus the motor sets' dynamics along the joint reference, ``J alpha*'' + b_m alpha*'``
+  (eq. 13: "tau = J alpha'' + b_m alpha' + r_w T"), with this component's ``J`` and ``b_m``.
+
 The torque depends directly on every input (proportional and derivative terms; the static tensions
-only at the start time, through the preload); the integral and the filter advance in ``step``.
+at the start time through the preload, and at every sample under readings 1 and 2; the reference's
+acceleration under reading 2); the integral and the filter advance in ``step``.
 """
-from cdpr.pid_offset import filter_rates, integrate, pid_torques, preloaded_integrals
+from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
 from cdpr.robot import load_robot
 from fmus.base import Component
-from fmus.carriage_robot import GAINS, declare
+from fmus.carriage_robot import GAINS, MOTOR, declare
 from fmus.errors import ParameterError
 
-INPUTS = ("alpha_ref", "alpha_dot_ref", "alpha", "alpha_dot", "T_ref")
+INPUTS = ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha", "alpha_dot", "T_ref")
 
 
 class PIDOffset(Component):
-    description = "Paper B joint PID per motor plus r_w T_o* (eq. 20), anti-windup, optional derivative filter"
+    description = ("Paper B joint PID per motor plus the offset of eq. 18, anti-windup, optional derivative "
+                   "filter; feedforward 0: r_w T_o* on every motor (eq. 19 as printed, 'in a first "
+                   "approach'), 1: r_w T_i*(t) of the generator's statics (Section 4.2), 2: 1 plus "
+                   "J alpha*'' + b_m alpha*' (motor dynamics, eq. 13)")
     state_attributes = ("integrals", "filtered")
 
     def __init__(self, **kwargs):
@@ -24,7 +40,10 @@ class PIDOffset(Component):
         robot = load_robot(self.resource("cdpr", "robots", "paperB.toml"))
         offset = robot["controller"]["tension_offset"]
         declare(self, GAINS, robot)
+        declare(self, MOTOR, robot)
         self.parameter("T_offset", offset, "N", "T_o*: the offset torque is r_w T_o* (eq. 19)", minimum=0.0)
+        self.integer_parameter("feedforward", 0, "The offset tau_o of eq. 18: " + "; ".join(
+            f"{k}: {what} ('{sentence}')" for k, (what, sentence) in FEEDFORWARD.items()))
         self.parameter("T_f", 0.0, "s", "Derivative filter time constant (0: the measured rate, unfiltered)",
                        minimum=0.0)
         self.parameter("tau_min", -10.0, "N.m", "Lowest motor torque (anti-windup clamps to it)")
@@ -33,14 +52,18 @@ class PIDOffset(Component):
                                "at rest, instead of 0")
         self.input("alpha_ref", [0.0] * 4, "rad", "Joint reference alpha_i*")
         self.input("alpha_dot_ref", [0.0] * 4, "rad/s", "Rate of the joint reference")
+        self.input("alpha_ddot_ref", [0.0] * 4, "rad/s2", "Acceleration of the joint reference (feedforward 2)")
         self.input("alpha", [0.0] * 4, "rad", "Measured motor angle alpha_i")
         self.input("alpha_dot", [0.0] * 4, "rad/s", "Measured motor angular velocity")
-        self.input("T_ref", [offset] * 4, "N", "Static cable tension of the reference "
-                   "(read at the start time only, for the preload)")
+        self.input("T_ref", [offset] * 4, "N", "Static cable tension of the reference (at the start time "
+                   "for the preload; at every sample under feedforward 1 and 2)")
         self.output("tau", [0.0] * 4, "N.m", "Motor torque command", depends_on=INPUTS)
         self.flag("saturated", False, "True when a torque is clamped to [tau_min, tau_max]", depends_on=INPUTS)
 
     def initialize(self):
+        if self.feedforward not in FEEDFORWARD:
+            raise ParameterError(f"parameter feedforward = {self.feedforward} is not a reading of the offset: "
+                                 + "; ".join(f"{k} for {what}" for k, (what, _) in FEEDFORWARD.items()))
         if not self.tau_min < self.tau_max:
             raise ParameterError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
         if self.preload and min(self.Ki) <= 0.0:
@@ -51,13 +74,15 @@ class PIDOffset(Component):
     def evaluate(self):
         integrals = self.integrals
         if integrals is None:
-            integrals = (preloaded_integrals(self.T_ref, self.T_offset, self.r_w, self.Ki) if self.preload
-                         else [0.0] * 4)
+            held = [self.T_offset] * 4 if self.feedforward == 0 else self.T_ref
+            integrals = preloaded_integrals(self.T_ref, held, self.r_w, self.Ki) if self.preload else [0.0] * 4
         errors = [r - a for r, a in zip(self.alpha_ref, self.alpha)]
         rates = [r - a for r, a in zip(self.alpha_dot_ref, self.alpha_dot)]
         derivative = self.filtered if self.T_f > 0.0 and self.filtered is not None else rates
-        torques, unclamped = pid_torques(errors, derivative, integrals, self.Kp, self.Ki, self.Kd,
-                                         self.r_w * self.T_offset, self.tau_min, self.tau_max)
+        offsets = offset_torques(self.feedforward, self.T_offset, self.T_ref, self.alpha_dot_ref,
+                                 self.alpha_ddot_ref, self.r_w, self.J, self.b_m)
+        torques, unclamped = pid_torques(errors, derivative, integrals, self.Kp, self.Ki, self.Kd, offsets,
+                                         self.tau_min, self.tau_max)
         self.tau[:] = torques
         self.saturated = torques != unclamped
         self._sample = errors, rates, derivative, integrals, unclamped

@@ -8,9 +8,15 @@ with the torques held and the carriages moving along ``x_c + v_c s + a_c s^2 / 2
 (conventional scheme): state ``(pose, rates)``, :func:`cdpr.carriage.rigid_derivative`. Motor angles
 ``alpha_i = -l_i / r_w`` for a free (unstretched) cable length ``l_i``: the encoder zero of
 :mod:`cdpr.trajectory_generation`. The plant starts at rest at ``(x0, y0, delta0)`` with the carriages at
-``x_lc0, x_uc0`` and the elastic cables stretched to carry ``T0``.
+``x_lc0, x_uc0`` and the elastic cables stretched to carry ``T0``. With ``start_at_rest`` the start is
+derived at initialization instead: the static equilibrium of ``(x0, y0, delta0)`` with ``T_1 = T_offset``
+(the trajectory generator's statics) gives the tensions and the carriages' positions, so that ``T_offset``
+alone sets the start; ``T0`` is then not read, and ``x_lc0, x_uc0`` (where the carriages component starts
+them) are checked against that equilibrium: a difference is logged as a warning naming both.
 """
 import math
+
+from pythonfmu.enums import Fmi2Status
 
 from cdpr.carriage import (
     carriage_model,
@@ -29,6 +35,8 @@ from fmus.carriage_robot import CARRIAGES, DYNAMICS, declare, declare_robot, rob
 from fmus.errors import ParameterError
 
 CARRIAGE_INPUTS = ("x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c")
+START_TENSION_MAX = 1e4     # N: the start needs only T >= 0; this bound scales the statics' residual check
+START_TOLERANCE = 1e-9      # m: carriage start positions farther from the start equilibrium are reported
 # the published variable of each value of the state, rigid cables and elastic ones
 RIGID_STATE = ("x", "y", "delta", "vx", "vy", "omega")
 ELASTIC_STATE = RIGID_STATE + tuple(f"alpha[{i}]" for i in range(1, 5)) + tuple(f"alpha_dot[{i}]" for i in range(1, 5))
@@ -53,7 +61,11 @@ class CarriageCDPR(Component):
         self.parameter("x_lc0", start.q[3], "m", "Initial lower carriage position (passive carriages)")
         self.parameter("x_uc0", start.q[4], "m", "Initial upper carriage position (passive carriages)")
         self.parameter("T0", list(start.tensions), "N", "Initial cable tension (elastic cables start "
-                       "stretched to carry it)", minimum=0.0)
+                       "stretched to carry it; not read with start_at_rest)", minimum=0.0)
+        self.parameter("T_offset", robot["controller"]["tension_offset"], "N", "T_o*: T_1 of the start "
+                       "equilibrium (start_at_rest)", minimum=0.0)
+        self.boolean_parameter("start_at_rest", False, "Start in the static equilibrium of (x0, y0, delta0) "
+                               "with T_1 = T_offset, derived at initialization (T0 not read)")
         self.input("tau", [self.r_w * t for t in start.tensions], "N.m", "Motor torque, positive winding the "
                    "cable in (start: the static torques r_w T0)")
         for carriage, x in zip(CARRIAGES, start.q[3:]):
@@ -98,15 +110,32 @@ class CarriageCDPR(Component):
         carriages = (self.x_lc0, self.x_uc0) if self.passive else ()
         self.model = robot_model(self, [(x, x) for x in carriages], (0.0, math.inf),
                                  {name: getattr(self, name) for name, *_ in DYNAMICS})
-        q0 = (self.x0, self.y0, self.delta0, *carriages)
+        q0, tensions = (self.x0, self.y0, self.delta0, *carriages), self.T0
+        if self.start_at_rest:
+            q0, tensions = self.start_equilibrium()
         zeros = [0.0] * 4
         if self.elastic:
             self.plant = split_plant(self.model, zeros)
-            alpha = pretensioned_joint_angles(q0, self.T0, zeros, self.model)
+            alpha = pretensioned_joint_angles(q0, tensions, zeros, self.model)
             self.state = (*q0[:3], 0.0, 0.0, 0.0, *alpha, *zeros)
         else:
             joint_angles(q0, zeros, self.model)        # in the geometric domain
             self.state = (*q0, 0.0, 0.0, 0.0)
+
+    def start_equilibrium(self):
+        """``(q0, tensions)`` at rest in ``(x0, y0, delta0)`` with ``T_1 = T_offset``; a carriage start
+        ``x_lc0, x_uc0`` elsewhere is logged as a warning naming both positions."""
+        pose = (self.x0, self.y0, self.delta0)
+        unbounded = ((-math.inf, math.inf),) * len(self.model.travel)
+        statics = self.model._replace(tension_max=START_TENSION_MAX, travel=unbounded)
+        equilibrium = static_equilibrium(pose, statics, self.T_offset)
+        for carriage, name, given, found in zip(CARRIAGES, ("x_lc0", "x_uc0"), (self.x_lc0, self.x_uc0),
+                                                equilibrium.q[3:]):
+            if abs(given - found) > START_TOLERANCE:
+                self.log(f"{self.instance_name}: the {carriage} carriage starts at {name} = {given:.9g} m, but "
+                         f"the start equilibrium with T_1 = T_offset = {self.T_offset:g} N has it at "
+                         f"{found:.9g} m: the carriages start off balance", Fmi2Status.warning)
+        return equilibrium.q, equilibrium.tensions
 
     # -- outputs -------------------------------------------------------------------------------
     def evaluate(self):

@@ -8,7 +8,7 @@ of every path are solved on ``samples`` intervals of the Bezier parameter per se
 interpolates. A waypoint or path outside the workspace refuses initialization, naming it and why.
 """
 from cdpr.robot import load_robot
-from cdpr.trajectory_generation import plan_trajectory, reference
+from cdpr.trajectory_generation import joint_accelerations, plan_trajectory, reference
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGES, LIMITS, declare, declare_robot, robot_model
 from fmus.errors import ParameterError
@@ -50,6 +50,8 @@ class BezierTrajectory(Component):
         self.output("alpha_ref", [0.0] * 4, "rad", "Joint reference alpha_i* (inverse kinematics, eq. 8, with "
                     "the stretch of elastic cables compensated)")
         self.output("alpha_dot_ref", [0.0] * 4, "rad/s", "Rate of the joint reference")
+        self.output("alpha_ddot_ref", [0.0] * 4, "rad/s2", "Acceleration of the joint reference (for the "
+                    "controller's motor-model feed-forward)")
         self.output("T_ref", [robot["cables"]["tension_min"]] * 4, "N", "Static cable tension at the reference pose")
 
     def initialize(self):
@@ -72,3 +74,4 @@ class BezierTrajectory(Component):
         self.T_ref[:] = tensions
         self.alpha_ref[:] = alpha
         self.alpha_dot_ref[:] = alpha_rates
+        self.alpha_ddot_ref[:] = joint_accelerations(self.plan, self.time)

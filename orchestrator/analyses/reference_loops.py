@@ -106,7 +106,7 @@ def carriage_loop(model: CarriageModel, plan: Plan, controller: dict[str, Any],
     n = len(model.inertia)
     zeros = [0.0] * n
     state = (*q0, *[0.0] * len(q0), *pretensioned_joint_angles(q0, tensions0, zeros, model), *zeros)
-    offset = model.drum_radius * controller["tension_offset"]
+    offsets = [model.drum_radius * controller["tension_offset"]] * n
     bounds = controller["tau_min"], controller["tau_max"]
     gains = controller["kp"], controller["ki"], controller["kd"]
     states, torques, integrals = [state], [], None
@@ -115,12 +115,12 @@ def carriage_loop(model: CarriageModel, plan: Plan, controller: dict[str, Any],
     for k in range(n_steps + 1):
         _, _, _, tensions, alpha_ref, alpha_rate_ref = reference(plan, reference_time)
         if integrals is None:
-            integrals = (preloaded_integrals(tensions, controller["tension_offset"], model.drum_radius, gains[1])
+            integrals = (preloaded_integrals(tensions, [controller["tension_offset"]] * n, model.drum_radius, gains[1])
                          if controller["preload"] else zeros)
         alpha, alpha_rate = state[2 * n_q:2 * n_q + n], state[2 * n_q + n:]
         errors = [r - a for r, a in zip(alpha_ref, alpha)]
         rates = [r - a for r, a in zip(alpha_rate_ref, alpha_rate)]
-        tau, unclamped = pid_torques(errors, rates, integrals, *gains, offset, *bounds)
+        tau, unclamped = pid_torques(errors, rates, integrals, *gains, offsets, *bounds)
         torques.append(tau)
         if k == n_steps:
             break

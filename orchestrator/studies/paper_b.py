@@ -22,17 +22,19 @@ from pathlib import Path
 from lxml import etree
 
 from cdpr.carriage import carriage_model
+from cdpr.pid_offset import FEEDFORWARD
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
 from fmus.base import UNITS
-from fmus.carriage_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, values
+from fmus.carriage_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, MOTOR, values
 from ssp import SOURCES
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
       "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
-SSD, SSC, SSV, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "osp"))
+SSD, SSC, SSV, SSM, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "ssm", "osp"))
 Case = namedtuple("Case", "title waypoints durations hold", defaults=(1.0,))
 Case.__doc__ = """A paper B trajectory: ``waypoints`` ``(x m, y m, delta deg)``, segment ``durations`` (s), and
 the ``hold`` (s) at the last waypoint before the run stops."""
@@ -64,11 +66,10 @@ def radians(case):
     return [(x, y, math.radians(d)) for x, y, d in case.waypoints]
 
 
-def start_parameters(robot, case, tension_offset, tension_max=None):
-    """``{"component.variable": value}`` that start a system at rest in its first waypoint's equilibrium.
-
-    The static solve is the trajectory generator's (``T_1 = T_o*``), so the plant's initial
-    configuration and tensions, the carriages' positions and the generator's first sample agree.
+def start_equilibrium(robot, case, tension_offset, tension_max=None):
+    """The rest the systems start in, ``(q0, tensions)``: the static equilibrium of the first waypoint with
+    ``T_1 = T_o*`` (m, m, rad, m...; N), solved as the trajectory generator and the plant's
+    ``start_at_rest`` solve it.
 
     Raises
     ------
@@ -80,25 +81,18 @@ def start_parameters(robot, case, tension_offset, tension_max=None):
     plan = plan_trajectory(radians(case)[:2], case.durations[:1], carriage_model(robot), tension_offset,
                            samples=2)
     pose, _, carriages, tensions, _, _ = reference(plan, 0.0)
-    start = {"plant.x0": pose[0], "plant.y0": pose[1], "plant.delta0": pose[2],
-             **{f"plant.T0[{i + 1}]": t for i, t in enumerate(tensions)},
-             "controller.T_offset": tension_offset, "trajectory.T_offset": tension_offset}
-    for name, x in zip(("x_lc0", "x_uc0"), carriages):
+    return (*pose, *carriages), tensions
+
+
+def start_parameters(robot, case, tension_offset, tension_max=None):
+    """``{"component.variable" or setting: value}`` that start a system at rest in its first waypoint's
+    equilibrium (:func:`start_equilibrium`): the setting ``T_offset`` (T_o*), the start pose and where
+    the carriages start. The plant derives its start tensions from them (``start_at_rest``)."""
+    q0, _ = start_equilibrium(robot, case, tension_offset, tension_max)
+    start = {SETTING: tension_offset, "plant.x0": q0[0], "plant.y0": q0[1], "plant.delta0": q0[2]}
+    for name, x in zip(("x_lc0", "x_uc0"), q0[3:]):
         start[f"plant.{name}"] = start[f"carriages.{name}"] = x
     return start
-
-
-def _real(parent, name, value, unit):
-    parameter = etree.SubElement(parent, f"{SSV}Parameter", name=name)
-    attributes = {"value": repr(float(value))}
-    if unit and unit != "1":
-        attributes["unit"] = unit
-    etree.SubElement(parameter, f"{SSV}Real", attributes)
-
-
-def _typed(parent, name, kind, value):
-    parameter = etree.SubElement(parent, f"{SSV}Parameter", name=name)
-    etree.SubElement(parameter, f"{SSV}{kind}", value=str(value))
 
 
 def _parameter_set(parent, name, reals, others=()):
@@ -127,16 +121,16 @@ def _parameter_set(parent, name, reals, others=()):
 
 
 def _units_of(name):
-    """Unit of a start parameter, by name."""
-    return {"x0": "m", "y0": "m", "delta0": "rad", "x_lc0": "m", "x_uc0": "m", "T0": "N", "T_offset": "N"}[
-        name.split("[")[0]]
+    """Unit of a start parameter (``component.variable``) or setting, by name."""
+    return {"x0": "m", "y0": "m", "delta0": "rad", "x_lc0": "m", "x_uc0": "m", SETTING: "N"}[
+        name.partition(".")[2] or name]
 
 
 def robot_parameters(robot, scheme=None):
     """``{"component.variable": (value, unit)}`` that set the four components to ``robot``."""
     entries = {}
     for component, tables in (("plant", (GEOMETRY, DYNAMICS)), ("trajectory", (GEOMETRY, LIMITS)),
-                              ("carriages", (CARRIAGE,)), ("controller", (GAINS,))):
+                              ("carriages", (CARRIAGE,)), ("controller", (GAINS, MOTOR))):
         for table in tables:
             for name, value in values(table, robot).items():
                 entries[f"{component}.{name}"] = value
@@ -146,13 +140,15 @@ def robot_parameters(robot, scheme=None):
 CONNECTIONS_CARRIAGES = ([("carriages", n, "plant", n) for n in ("x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c")]
                          + [("plant", n, "carriages", n) for n in ("F_lc", "F_uc", "dF_lc", "dF_uc")])
 CONNECTIONS_LOOP = ([("trajectory", f"{n}[{i}]", "controller", f"{n}[{i}]")
-                     for n in ("alpha_ref", "alpha_dot_ref", "T_ref") for i in range(1, 5)]
+                     for n in ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref") for i in range(1, 5)]
                     + [("plant", f"{n}[{i}]", "controller", f"{n}[{i}]") for n in ("alpha", "alpha_dot")
                        for i in range(1, 5)]
                     + [("controller", f"tau[{i}]", "plant", f"tau[{i}]") for i in range(1, 5)])
+SETTING = "T_offset"                  # T_o*: one setting of the system, mapped onto the components
+SET_BY_SETTING = ("trajectory", "controller", "plant")
 SOURCES_OF = {"trajectory": "BezierTrajectory", "controller": "PIDOffset", "plant": "CarriageCDPR",
               "carriages": "CarriageDynamics"}
-CONNECTOR_UNITS = {"alpha_ref": "rad", "alpha_dot_ref": "rad/s", "T_ref": "N", "alpha": "rad", "alpha_dot": "rad/s",
+CONNECTOR_UNITS = {"alpha_ref": "rad", "alpha_dot_ref": "rad/s", "alpha_ddot_ref": "rad/s2", "T_ref": "N", "alpha": "rad", "alpha_dot": "rad/s",
                    "tau": "N.m", "x_lc": "m", "x_uc": "m", "v_lc": "m/s", "v_uc": "m/s", "a_lc": "m/s2", "a_uc": "m/s2",
                    "F_lc": "N", "F_uc": "N", "dF_lc": "N/s", "dF_uc": "N/s", "t_c": "s"}
 
@@ -172,11 +168,21 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
 
     ``start`` holds ``{"component.variable": value or (value, unit)}``, bound inline on each
     component, one binding per component: libcosim applies only a component's first binding, and
-    none on the System. The carriages' connections come first: the master then sets the plant's
-    carriage inputs before it reads the plant's outputs for the controller.
+    none on the System. Its :data:`SETTING` ``T_offset`` is bound on the System and mapped onto the
+    generator's, the controller's and the plant's ``T_offset`` (one setting for the three, the plant
+    starting at rest in the equilibrium it implies); each of them also carries the value in its own
+    binding, which is what libcosim runs. The carriages' connections come first: the master then
+    sets the plant's carriage inputs before it reads the plant's outputs for the controller.
     """
     root = etree.Element(f"{SSD}SystemStructureDescription", nsmap=NS, version="1.0", name=name)
     system = etree.SubElement(root, f"{SSD}System", name=name, description=description)
+    offset = start[SETTING]
+    binding = etree.SubElement(etree.SubElement(system, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
+    _parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_settings", {SETTING: (offset, "N")})
+    mapping = etree.SubElement(etree.SubElement(binding, f"{SSD}ParameterMapping"), f"{SSM}ParameterMapping",
+                               version="1.0")
+    for component in SET_BY_SETTING:
+        etree.SubElement(mapping, f"{SSM}MappingEntry", source=SETTING, target=f"{component}.{SETTING}")
     elements = etree.SubElement(system, f"{SSD}Elements")
     components = ["trajectory", "controller", "plant"] + (["carriages"] if passive else [])
     waypoints = radians(case)
@@ -196,11 +202,14 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
         _connectors(element, component, connections)
         reals, others = inline.get(component, ({}, []))
         reals = dict(reals)
+        if component in SET_BY_SETTING:
+            reals[SETTING] = (offset, "N")
         for key, value in start.items():
             owner, _, variable = key.partition(".")
-            if owner == component and not key.endswith("T_offset"):
-                reals[variable] = value if isinstance(value, tuple) else (value, _units_of(variable))
+            if owner == component:
+                reals[variable] = value if isinstance(value, tuple) else (value, _units_of(key))
         others = others + (scheme if component in ("trajectory", "plant") else [])
+        others = others + ([("start_at_rest", "Boolean", "true")] if component == "plant" else [])
         if reals or others:
             binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"),
                                        f"{SSD}ParameterBinding")
@@ -254,8 +263,12 @@ def sources(folder=SOURCES):
     for t in PROTOTYPE_OFFSETS:
         start = start_parameters(prototype, PROTOTYPE_MOVE, t)
         files[f"parameters/paperB_prototype_T{t:g}.ssv"] = (
-            _parameter_set(None, f"paperB_prototype_T{t:g}", {k: (v, _units_of(k.partition(".")[2])) for k, v in start.items()}),
-            f"Paper B prototype move with T* = {t:g} N: offset, and the start at rest it implies")
+            _parameter_set(None, f"paperB_prototype_T{t:g}", {k: (v, _units_of(k)) for k, v in start.items()}),
+            f"Paper B prototype move with T* = {t:g} N: the setting T_offset, and the start at rest it implies")
+    for reading, (what, _) in FEEDFORWARD.items():
+        files[f"parameters/paperB_feedforward{reading}.ssv"] = (
+            _parameter_set(None, f"paperB_feedforward{reading}", {}, [("controller.feedforward", "Integer", reading)]),
+            f"Paper B offset, reading {reading}: {what}")
     files["paperB_prototype_horizontal.ssd"] = (
         system_ssd("paperB_prototype_horizontal", "Paper B prototype (Table 2): 0.5 m horizontal move, "
                    f"T* = {PROTOTYPE_OFFSETS[0]:g} N (paperB_prototype_T85.ssv for 85 N)", PROTOTYPE_MOVE,
