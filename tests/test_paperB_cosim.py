@@ -15,7 +15,14 @@ from helpers.commands import cli
 from orchestrator import SimulationError, simulate
 from orchestrator.analyses.reference_loops import carriage_loop
 from orchestrator.analyses.vibration import spectral_peaks
-from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, VIBRATION_TENSION_MAX, radians, start_parameters
+from orchestrator.studies.paper_b import (
+    CASES,
+    VIBRATION_MOVE,
+    VIBRATION_TENSION_MAX,
+    radians,
+    start_equilibrium,
+    start_parameters,
+)
 from orchestrator.studies.paper_b import write_parameter_set as write_ssv
 from orchestrator.studies.published import PAPER_B_CASES_EA
 
@@ -33,14 +40,12 @@ def robot():
 
 
 def _monolithic(robot, case, stop_time, tension_offset=50.0):
-    start = start_parameters(robot, case, tension_offset)
-    q0 = tuple(start[f"plant.{n}"] for n in ("x0", "y0", "delta0", "x_lc0", "x_uc0"))
+    start = start_equilibrium(robot, case, tension_offset)
     gains = robot["controller"]
     controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4,
                   "tension_offset": tension_offset, "tau_min": -10.0, "tau_max": 10.0, "preload": True}
     plan = plan_trajectory(radians(case), case.durations, carriage_model(robot), tension_offset)
-    return carriage_loop(carriage_model(robot), plan, controller, (q0, [start[f"plant.T0[{i}]"] for i in range(1, 5)]),
-                         1e-3, round(stop_time / 1e-3))
+    return carriage_loop(carriage_model(robot), plan, controller, start, 1e-3, round(stop_time / 1e-3))
 
 
 @pytest.mark.slow

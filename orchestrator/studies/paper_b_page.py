@@ -2,7 +2,8 @@
 runs every paper B system and writes ``paperB_results.md`` with its figures into ``--out``.
 
 Each number in the page comes from a run of the built ``.ssp`` files through :func:`orchestrator.simulate`
-(the tests in ``tests/test_paperB_*.py`` assert the same numbers independently).
+or the sweep engine (the readings of the offset, :mod:`orchestrator.studies.paper_b_readings`); the
+tests in ``tests/test_paperB_*.py`` assert the same numbers independently.
 """
 import argparse
 import math
@@ -20,19 +21,29 @@ from orchestrator import simulate
 from orchestrator.analyses.reference_loops import carriage_loop
 from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.build import build_all
-from orchestrator.results import metrics
-from orchestrator.studies.paper_b import (
-    CASES,
-    VIBRATION_MOVE,
-    VIBRATION_TENSION_MAX,
-    radians,
-    sources,
-    start_parameters,
-    write_parameter_set,
+from orchestrator.results import metrics, read_csv
+from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, radians, sources, start_equilibrium, write_parameter_set
+from orchestrator.studies.paper_b_readings import (
+    ATTRIBUTION_CASES,
+    ATTRIBUTION_READING,
+    ATTRIBUTION_VARIANTS,
+    attribution,
+    case_entries,
+    case_i_durations,
+    case_rows,
+    case_table,
+    closest_sentence,
+    meeting_duration,
+    orientation_by_segment,
+    plot_durations,
+    prototype_rows,
+    reference_interpolation_error,
+    run_readings,
+    vibration_rows,
 )
-from orchestrator.studies.published import PAPER_B_CASES_EA, PAPER_B_PROTOTYPE_MAX_ERROR_MM
+from orchestrator.studies.published import PAPER_B_CASES_EA
 
-OFFSETS = (50.0, 100.0, 150.0, 200.0)
+WORKERS = 2              # sweep workers: the page is written on a 2-core machine
 WFW_ORIENTATIONS = {"case4": 0.0, "case5": -5.0, "case6": 9.0}
 
 
@@ -40,43 +51,43 @@ def _row(values):
     return "| " + " | ".join(values) + " |"
 
 
-def _max_position_error(result):
-    return float(np.max(np.hypot(result["trajectory.x_ref"] - result["plant.x"],
-                                 result["trajectory.y_ref"] - result["plant.y"])))
-
-
-def cases_table(ssps, cold):
+def cases_table(ssps, cold, entries):
+    """The cases as shipped (reading 0) beside the paper's, and the same with the integral starting at 0."""
     lines = [_row(["case", "waypoints (x m, y m, delta deg)", "durations (s)", "e_a ours", "e_a cold start",
                    "e_a paper", "max position error (mm)", "max delta error (mrad)", "tensions (N)"]),
              _row(["---"] * 9)]
-    for key, case in CASES.items():
-        for scheme, system in (("novel", f"paperB_{key}"), ("conventional", f"paperB_conventional_{key}")):
-            if system not in ssps:
-                continue
-            result, info = simulate(ssps[system])
-            summary = metrics(result, info)
-            cold_ea = metrics(*simulate(ssps[system], ssv=[cold]))["pose_error"]["mean_norm"]
-            waypoints = " -> ".join(f"({x:g}, {y:g}, {d:g})" for x, y, d in case.waypoints)
-            lines.append(_row([f"{case.title.split(':')[0]} ({scheme})", waypoints,
-                               " + ".join(f"{d:g}" for d in case.durations) + f", hold {case.hold:g}",
-                               f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}", f"{PAPER_B_CASES_EA[key][1]:.3g}",
-                               f"{_max_position_error(result) * 1e3:.2f}",
-                               f"{summary['tracking_error']['delta']['max_abs'] * 1e3:.2f}",
-                               f"[{summary['tension']['min']:.1f}, {summary['tension']['max']:.1f}]"]))
+    for key, scheme, entry in case_entries(entries):
+        if entry["feedforward"] != 0:
+            continue
+        case, summary = CASES[key], entry["metrics"]
+        cold_ea = metrics(*simulate(ssps[entry["system"]], ssv=[cold]))["pose_error"]["mean_norm"]
+        waypoints = " -> ".join(f"({x:g}, {y:g}, {d:g})" for x, y, d in case.waypoints)
+        lines.append(_row([f"{case.title.split(':')[0]} ({scheme})", waypoints,
+                           " + ".join(f"{d:g}" for d in case.durations) + f", hold {case.hold:g}",
+                           f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}", f"{PAPER_B_CASES_EA[key][1]:.3g}",
+                           f"{summary['pose_error']['position_max_norm'] * 1e3:.2f}",
+                           f"{summary['tracking_error']['delta']['max_abs'] * 1e3:.2f}",
+                           f"[{summary['tension']['min']:.1f}, {summary['tension']['max']:.1f}]"]))
     return "\n".join(lines)
+
+
+def _markdown(header, rows):
+    return "\n".join([_row(header), _row(["---"] * len(header))] + [_row(r) for r in rows])
+
+
+def readings_table(rows):
+    return _markdown(*case_table(rows))
 
 
 def split_figures(ssps, robot, zoh):
     """Co-simulation against the monolithic loop over Case I (10 s), both schemes, and the zero-order hold."""
     case = CASES["case1"]
-    start = start_parameters(robot, case, 50.0)
+    start = start_equilibrium(robot, case, 50.0)
     gains = robot["controller"]
     controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4, "tension_offset": 50.0,
                   "tau_min": -10.0, "tau_max": 10.0, "preload": True}
-    q0 = tuple(start[f"plant.{n}"] for n in ("x0", "y0", "delta0", "x_lc0", "x_uc0"))
     plan = plan_trajectory(radians(case), case.durations, carriage_model(robot), 50.0)
-    monolithic = carriage_loop(carriage_model(robot), plan, controller,
-                               (q0, [start[f"plant.T0[{i}]"] for i in range(1, 5)]), 1e-3, 10000)["state"]
+    monolithic = carriage_loop(carriage_model(robot), plan, controller, start, 1e-3, 10000)["state"]
     names = ("plant.x", "plant.y", "plant.delta", "carriages.x_lc", "carriages.x_uc")
     rows = [_row(["run (Case I, 10 s, 1 ms)", "x (m)", "y (m)", "delta (rad)", "x_lc (m)", "x_uc (m)"]),
             _row(["---"] * 6)]
@@ -87,50 +98,84 @@ def split_figures(ssps, robot, zoh):
     return "\n".join(rows)
 
 
-def sweep(ssps, robot, out):
+def sweep(folder, entries, out):
+    """Figure 8 per reading: the sway and the servo mode after the move, and the x error during it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [_row(["T_o* (N)", "sway f (Hz)", "sway amplitude in x (mm, spectral)", "servo-mode f (Hz)",
-                  "servo-mode amplitude (mm)", "max x error during the move (mm)"]), _row(["---"] * 6)]
+    rows = [_row(["reading", "T_o* (N)", "sway f (Hz)", "sway amplitude in x (mm, spectral)", "servo-mode f (Hz)",
+                  "servo-mode amplitude (mm)", "max x error during the move (mm)"]), _row(["---"] * 7)]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     moved = VIBRATION_MOVE.durations[0]
-    found = []
-    for offset in OFFSETS:
-        result, _ = simulate(ssps["paperB_vibration"], overrides=start_parameters(robot, VIBRATION_MOVE, offset,
-                                                                                  VIBRATION_TENSION_MAX))
+    found = vibration_rows(folder, entries)
+    for row in found:
+        result = read_csv(folder / row["source"])
         t, x = result["time"], result["plant.x"]
         (servo_f, servo_a), = spectral_peaks(t, x, moved, band=(1.0, 3.0), count=1)
-        (sway_f, sway_a), = spectral_peaks(t, x, moved, band=(3.0, 20.0), count=1)
-        found.append((offset, sway_f, sway_a))
-        during = t <= moved
-        rows.append(_row([f"{offset:g}", f"{sway_f:.2f}", f"{sway_a * 1e3:.3f}", f"{servo_f:.2f}",
-                          f"{servo_a * 1e3:.3f}",
-                          f"{np.max(np.abs(result['trajectory.x_ref'] - x)[during]) * 1e3:.1f}"]))
-        axes[0].plot(t, (x - result["trajectory.x_ref"]) * 1e3, lw=1, label=f"T_o* = {offset:g} N")
-    offsets, frequencies, amplitudes = zip(*found)
-    axes[1].plot(offsets, frequencies, "o-")
-    axes[2].plot(offsets, np.array(amplitudes) * 1e3, "o-")
-    axes[0].set(xlabel="time (s)", ylabel="x - x* (mm)", title="0.4 m in 1 s, then at rest")
+        rows.append(_row([f"{row['feedforward']}", f"{row['T_offset']:g}", f"{row['frequency']:.2f}",
+                          f"{row['amplitude'] * 1e3:.3f}", f"{servo_f:.2f}", f"{servo_a * 1e3:.3f}",
+                          f"{row['max_x_error'] * 1e3:.1f}"]))
+        if row["feedforward"] == 0:
+            axes[0].plot(t, (x - result["trajectory.x_ref"]) * 1e3, lw=1, label=f"T_o* = {row['T_offset']:g} N")
+    for reading in sorted({r["feedforward"] for r in found}):
+        mine = [r for r in found if r["feedforward"] == reading]
+        axes[1].plot([r["T_offset"] for r in mine], [r["frequency"] for r in mine], "o-", label=f"reading {reading}")
+        axes[2].plot([r["T_offset"] for r in mine], [r["amplitude"] * 1e3 for r in mine], "o-", label=f"reading {reading}")
+    axes[0].set(xlabel="time (s)", ylabel="x - x* (mm)", title="0.4 m in 1 s, then at rest (reading 0)")
     axes[1].set(xlabel="T_o* (N)", ylabel="sway frequency (Hz)", title="End-effector sway, from x")
     axes[2].set(xlabel="T_o* (N)", ylabel="sway amplitude in x (mm)", title="End-effector sway, from x")
-    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "paperB_toffset_sweep.png", dpi=110)
     plt.close(fig)
     return "\n".join(rows)
 
 
-def prototype(ssps):
-    rows = [_row(["T* (N)", "max position error ours (mm)", "paper (experiment, mm)", "tensions (N)"]),
-            _row(["---"] * 4)]
-    for offset, paper in PAPER_B_PROTOTYPE_MAX_ERROR_MM.items():
-        result, info = simulate(ssps["paperB_prototype_horizontal"], ssv=[f"resources/paperB_prototype_T{offset}.ssv"])
-        summary = metrics(result, info)
-        rows.append(_row([f"{offset}", f"{_max_position_error(result) * 1e3:.2f}", f"{paper:g}",
-                          f"[{summary['tension']['min']:.1f}, {summary['tension']['max']:.1f}]"]))
-    return "\n".join(rows)
+def prototype(entries):
+    return _markdown(["T* (N)", "reading", "max position error ours (mm)", "paper (experiment, mm)", "e_a (m-rad)",
+                      "tensions (N)"],
+                     [[f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}", f"{r['paper_mm']:g}",
+                       f"{r['e_a']:.3e}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]"] for r in prototype_rows(entries)])
+
+
+def durations(ssps, scratch, out):
+    """Case I's e_a against its duration per reading, the figure and the durations that meet the paper's."""
+    target = PAPER_B_CASES_EA["case1"][1]
+    found = case_i_durations(ssps["paperB_case1"], scratch, workers=WORKERS)
+    plot_durations(out / "paperB_case1_durations.png", found, target)
+    header = ["reading"] + [f"{d:g} s" for d, _ in found[0]] + [f"duration for {target:g} m-rad"]
+    rows = []
+    for reading, points in found.items():
+        meets = meeting_duration(points, target)
+        rows.append([f"{reading}"] + [f"{e:.3e}" for _, e in points]
+                    + ["beyond the longest run" if meets is None else f"{meets:.1f} s"])
+    return _markdown(header, rows)
+
+
+def what_is_left(ssps, scratch, folder, entries, robot):
+    """The remaining error under reading 2: the model changed one thing at a time, the generator's
+    interpolation, and Case IV's orientation error per segment."""
+    found = attribution(ssps, scratch, workers=WORKERS)
+    header = ["change (reading 2)"] + [f"{CASES[c].title.split(':')[0]}: e_a, orientation part" for c in ATTRIBUTION_CASES]
+    rows = []
+    for variant in ATTRIBUTION_VARIANTS:
+        cells = [variant]
+        for case in ATTRIBUTION_CASES:
+            pose = found[case][variant]
+            cells.append("run failed" if pose is None else f"{pose['mean_norm']:.3e}, {pose['orientation_mean_abs']:.3e}")
+        rows.append(cells)
+    variants = _markdown(header, rows)
+    model = carriage_model(robot)
+    interpolation = ", ".join(f"{CASES[c].title.split(':')[0]} {reference_interpolation_error(model, CASES[c], 50.0) * 1e6:.2g} µm"
+                              for c in ATTRIBUTION_CASES)
+    case4 = next(e for key, scheme, e in case_entries(entries)
+                 if key == "case4" and scheme == "novel" and e["feedforward"] == ATTRIBUTION_READING)
+    segments = _markdown(["segment (Case IV, reading 2)", "mean orientation error (mrad)", "strongest oscillation"],
+                         [[f"{a:g}-{b:g} s", f"{m * 1e3:.3f}", f"{f:.2f} Hz, {amp * 1e3:.3f} mrad"]
+                          for a, b, m, (f, amp) in orientation_by_segment(folder, case4, CASES["case4"])])
+    return variants, interpolation, segments
 
 
 def workspace_figure(robot, out):
@@ -182,11 +227,18 @@ def main(argv=None):
     args.out.mkdir(parents=True, exist_ok=True)
     robot = load_robot("paperB")
     with tempfile.TemporaryDirectory() as scratch:
-        ssps = build_all(Path(scratch) / "build")["ssps"]
-        cold = str(write_parameter_set(Path(scratch) / "cold.ssv", {"controller.preload": False}))
-        zoh = str(write_parameter_set(Path(scratch) / "zoh.ssv", {"carriages.first_order_hold": False}))
-        sections = {"cases": cases_table(ssps, cold), "split": split_figures(ssps, robot, zoh),
-                    "sweep": sweep(ssps, robot, args.out), "prototype": prototype(ssps), "wall": wall_times(ssps)}
+        scratch = Path(scratch)
+        ssps = build_all(scratch / "build")["ssps"]
+        cold = str(write_parameter_set(scratch / "cold.ssv", {"controller.preload": False}))
+        zoh = str(write_parameter_set(scratch / "zoh.ssv", {"carriages.first_order_hold": False}))
+        entries = run_readings(lambda name: ssps[name], scratch / "readings", workers=WORKERS)
+        rows = case_rows(entries)
+        variants, interpolation, segments = what_is_left(ssps, scratch / "attribution", scratch / "readings", entries, robot)
+        sections = {"cases": cases_table(ssps, cold, entries), "readings": readings_table(rows),
+                    "closest": closest_sentence(rows), "durations": durations(ssps, scratch / "durations", args.out),
+                    "variants": variants, "interpolation": interpolation, "segments": segments,
+                    "split": split_figures(ssps, robot, zoh), "sweep": sweep(scratch / "readings", entries, args.out),
+                    "prototype": prototype(entries), "wall": wall_times(ssps)}
     workspace_figure(robot, args.out)
     refused = "\n".join(f"- {CASES[k].title.split(':')[0]}: {reason}" for k, reason in sources()[1].items())
     template = (Path(__file__).parent / "paper_b_page.md.in").read_text()

@@ -18,15 +18,24 @@ from pathlib import Path
 import numpy as np
 
 from cdpr.control import ncgpc_gains
+from cdpr.pid_offset import FEEDFORWARD
 from cdpr.pid_tuning import pid_gains
 from cdpr.robot import load_robot
 from cdpr.stiffness import x_stiffness_map
 from cdpr.workspace import grid_axes, workspace_bounds
-from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace, plot_workspaces
 from orchestrator.build import build_all
 from orchestrator.results import read_csv
-from orchestrator.studies.paper_b import VIBRATION_MOVE, VIBRATION_TENSION_MAX, start_parameters
+from orchestrator.studies.paper_b_readings import (
+    case_entries,
+    case_rows,
+    case_table,
+    closeness,
+    closest_sentence,
+    prototype_rows,
+    run_readings,
+    vibration_rows,
+)
 from orchestrator.studies.published import (
     PAPER_A_CTC_GAP,
     PAPER_A_ERROR_AT_4S_CM,
@@ -39,10 +48,8 @@ from orchestrator.studies.published import (
     PAPER_A_TENSIONS,
     PAPER_A_TORQUE_RANGE_NM,
     PAPER_A_WINDOWS,
-    PAPER_B_CASES_EA,
     PAPER_B_KD,
     PAPER_B_KP,
-    PAPER_B_PROTOTYPE_MAX_ERROR_MM,
     PAPER_B_TENSION_BOUNDS_N,
     PAPER_B_VIBRATION_TREND,
 )
@@ -51,7 +58,6 @@ from orchestrator.sweep import add_engine_arguments, load_sweep, run_many, run_s
 SWEEPS = Path(__file__).parents[2] / "sweeps"   # the repository's sweeps/ folder
 HORIZONS = (0.005, 0.01, 0.02, 0.05)     # s, NCGPC prediction horizons of the Figures 5-6 runs
 TABLE_4 = ("Lb-5", "Lb+10")
-VIBRATION_OFFSETS = (50.0, 100.0, 150.0, 200.0)   # N, T_o* of the Figure 8 runs
 PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
 WORKSPACE_RESOLUTION = 0.025   # m
 STIFFNESS_RESOLUTION = 0.025   # m
@@ -343,23 +349,7 @@ def _plot_paper_a_compare(folder, runs, figures):
 
 
 # -- paper B ------------------------------------------------------------------------------------
-def paper_b_runs(ssps):
-    """Cases I-VI, the prototype's move with T* = 50 and 85 N, and Figure 8's fast move for several T_o*,
-    for the paper B systems that exist."""
-    runs = [{"id": f"B/{case}", "ssp": ssps[f"paperB_{case}"], "options": {}}
-            for case in PAPER_B_CASES_EA if f"paperB_{case}" in ssps]
-    if "paperB_prototype_horizontal" in ssps:
-        runs += [{"id": f"B/prototype_T{offset}", "ssp": ssps["paperB_prototype_horizontal"],
-                  "options": {"ssv": [f"resources/paperB_prototype_T{offset}.ssv"]}} for offset in PAPER_B_PROTOTYPE_MAX_ERROR_MM]
-    if "paperB_vibration" in ssps:
-        robot = load_robot("paperB")
-        runs += [{"id": f"B/vibration_T{offset:g}", "ssp": ssps["paperB_vibration"], "options": {
-            "overrides": start_parameters(robot, VIBRATION_MOVE, offset, VIBRATION_TENSION_MAX)}}
-                 for offset in VIBRATION_OFFSETS]
-    return runs
-
-
-def paper_b_section(report, runs, workers, scheduler):
+def paper_b_section(report, workers, scheduler):
     folder = report.folder
     report.heading("Paper B: the passive-carriage robot (Juárez-Pérez et al. 2022)")
     robot, conventional = load_robot("paperB"), load_robot("paperB_conventional")
@@ -433,53 +423,59 @@ def paper_b_section(report, runs, workers, scheduler):
     report.figure("paperB_fig4_stiffness.png", "Figure 4 re-made: x-stiffness maps (log scale); blank where the "
                   "closed form leaves [10, 100] N or, for the carriages next to the lower guide, the stiffness is negative")
 
-    if not runs:
+    if not any(name.startswith("paperB_") for name in report.ssps):
         report.paragraph("No paper B system (ssp/paperB_*.ssd) exists yet: its cases are not run.")
         return
-    run_many(runs, folder / "runs", workers, scheduler, "paper B")
-    ran = {r["id"] for r in runs}
-    rows = []
+    entries = run_readings(_resolver(report.ssps), folder, workers, scheduler)
+    rows = case_rows(entries)
+    report.heading("Cases I-VI under the three readings of the offset (Sections 4.3 and 5)", 3)
+    report.paragraph("The offset tau_o of eq. 18, per reading (PIDOffset feedforward): 0, r_w T_o* on every motor, "
+                     "eq. 19 as printed ('in a first approach'); 1, the trajectory generator's static tensions "
+                     "r_w T_i*(t) (Section 4.2), our interpretation; 2, reading 1 plus the motor model "
+                     "J alpha*'' + b_m alpha*' of eq. 13, our interpretation. Each row's numbers are its "
+                     "metrics.json's pose_error (mean_norm = e_a of eq. 24, position_mean_norm, orientation_mean_abs, "
+                     "position_max_norm), tracking_error/delta/max_abs and tension (sweeps/paperB_readings.toml). "
+                     + closest_sentence(rows))
+    header, table = case_table(rows)
+    report.table(header + ("source",), [(*cells, row["source"]) for cells, row in zip(table, rows)])
     low, high = PAPER_B_TENSION_BOUNDS_N
-    for case, (roman, paper) in PAPER_B_CASES_EA.items():
-        if f"B/{case}" not in ran:
-            continue
-        source = f"runs/B/{case}/metrics.json"
-        rows.append((f"Case {roman}: e_a, eq. 24 (m-rad)", f"{paper:g}", f"{source}: pose_error/mean_norm",
-                     "not reproduced, see below"))
-        rows.append((f"Case {roman}: tensions, lowest (N)", f">= {low:g}", f"{source}: tension/min", ""))
-        rows.append((f"Case {roman}: tensions, highest (N)", f"<= {high:g}", f"{source}: tension/max", ""))
-    for offset, paper in PAPER_B_PROTOTYPE_MAX_ERROR_MM.items():
-        if f"B/prototype_T{offset}" in ran:
-            rows.append((f"prototype, T* = {offset} N: max x error (mm)", f"about {paper:g}",
-                         f"runs/B/prototype_T{offset}/metrics.json: tracking_error/x/max_abs x 1000",
-                         "a measurement in the paper, a model here"))
-    report.heading("Cases and prototype (Sections 5-6)", 3)
-    report.numbers(rows)
-    vibration = [o for o in VIBRATION_OFFSETS if f"B/vibration_T{o:g}" in ran]
+    outside = [r for r in rows if not (low <= r["tensions"][0] and r["tensions"][1] <= high)]
+    report.paragraph(f"Tensions inside [{low:g}, {high:g}] N in every case under every reading"
+                     if not outside else f"Tensions leave [{low:g}, {high:g}] N in: "
+                     + ", ".join(f"Case {r['case']} reading {r['feedforward']}" for r in outside))
+    prototype = prototype_rows(entries)
+    if prototype:
+        report.heading("Prototype move, T* = 50 and 85 N, under each reading (Section 6.2, Figures 15-16)", 3)
+        report.table(("T* (N)", "reading", "max position error ours (mm)", "paper, experiment (mm)", "e_a (m-rad)",
+                      "tensions (N)", "source"),
+                     [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}", f"about {r['paper_mm']:g}",
+                       f"{r['e_a']:.3e}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]", r["source"]) for r in prototype])
+    vibration = vibration_rows(folder, entries)
     if vibration:
-        rows = []
-        for offset in vibration:
-            result = read_csv(folder / "runs" / "B" / f"vibration_T{offset:g}" / "results.csv")
-            (frequency, amplitude), = spectral_peaks(result["time"], result["plant.x"], VIBRATION_MOVE.durations[0],
-                                                     band=(3.0, 20.0), count=1)
-            where = f"computed from runs/B/vibration_T{offset:g}/results.csv"
-            rows.append((f"T_o* = {offset:g} N: sway frequency (Hz)", PAPER_B_VIBRATION_TREND[0], (frequency, where), ""))
-            rows.append((f"T_o* = {offset:g} N: sway amplitude (mm)", PAPER_B_VIBRATION_TREND[1], (amplitude * 1000, where), ""))
-        report.heading("Vibration against T_o* (Section 4.3, Figure 8)", 3)
-        report.numbers(rows)
-    report.figure(_plot_paper_b_cases(folder, sorted(ran)), "Cases I-VI, prototype and Figure 8 runs: tracking errors")
-    report.paragraph("What we cannot reproduce, and why. (1) The cases' average errors e_a: ours are one to two "
-                     "orders larger. The paper gives neither the durations nor the waypoints of Cases IV-VI "
-                     "(ours: orchestrator/studies/paper_b.py), and our model keeps what a joint-space PID cannot "
-                     "see: elastic cables and passive carriages whose sway no motor controls. (2) The "
-                     "prototype: the paper measured a 97 % lower error with T* = 85 N; on our model of it the "
-                     "higher offset lowers the error a few per cent, and the prototype's friction, cables and "
-                     "sensors are not described. (3) The workspace comparison turns on how the conventional "
-                     "scheme's cables meet the end-effector (Figure 1a is not in the text): see above. (4) The "
-                     "stiffness values scale with the cables' EA, which the paper does not give; the carriages' "
-                     "x-stiffness comes from the tensions alone, hence two orders below the fixed anchors' "
-                     "whatever EA is. Reproduced: tensions within [10, 100] N in every case, and the trend of "
-                     "Figure 8 (higher T_o*, higher sway frequency, lower amplitude).")
+        report.heading("Vibration against T_o*, under each reading (Section 4.3, Figure 8)", 3)
+        report.paragraph(f"The sway after the move, read from plant.x's spectrum (computed from each run's results.csv); "
+                         f"Figure 8: the sway frequency {PAPER_B_VIBRATION_TREND[0]}, its amplitude {PAPER_B_VIBRATION_TREND[1]}.")
+        report.table(("T_o* (N)", "reading", "sway frequency (Hz)", "sway amplitude (mm)", "max x error during the move (mm)",
+                      "source"),
+                     [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['frequency']:.2f}", f"{r['amplitude'] * 1e3:.3f}",
+                       f"{r['max_x_error'] * 1e3:.2f}", r["source"]) for r in vibration])
+    report.figure(_plot_paper_b_cases(folder, entries), "Cases I-VI: pose error |Q* - Q| per reading of the offset")
+    found = closeness(rows)
+    printed, best = found[0], min(found.values(), key=lambda f: abs(math.log(f[0])))
+    report.paragraph("What we cannot reproduce, and why. (1) The cases' average errors e_a: with the offset as eq. 19 "
+                     f"prints it, ours are {printed[1]:.0f}-{printed[2]:.0f} times the paper's; every change of the "
+                     "static tensions along the path must then come from the PID's integral. Fed forward as our "
+                     f"interpretation of Section 4.2 reads it, the closest reading is {best[1]:.2g}-{best[2]:.2g} "
+                     "times the paper's: what is left is the passive carriages' mode, excited by the move (see "
+                     "docs/paperB_results.md), and the durations and Cases IV-VI's waypoints, which the paper does "
+                     "not give (ours: orchestrator/studies/paper_b.py). (2) The prototype: the paper measured a 97 % "
+                     f"lower error with T* = 85 N; on our model of it the higher offset changes it by {_prototype_change(prototype)} "
+                     "and the prototype's friction, cables and sensors are not described. (3) The "
+                     "workspace comparison turns on how the conventional scheme's cables meet the end-effector "
+                     "(Figure 1a is not in the text): see above. (4) The stiffness values scale with the cables' EA, "
+                     "which the paper does not give; the carriages' x-stiffness comes from the tensions alone, hence "
+                     "two orders below the fixed anchors' whatever EA is. Reproduced: tensions within [10, 100] N in "
+                     "every case, and the trend of Figure 8 (higher T_o*, higher sway frequency, lower amplitude).")
 
 
 def _plot_stiffness(folder, maps):
@@ -495,15 +491,25 @@ def _plot_stiffness(folder, maps):
     return _save(fig, folder, "paperB_fig4_stiffness.png")
 
 
-def _plot_paper_b_cases(folder, runs):
+def _prototype_change(rows):
+    """'x % under reading k, ...': how T* = 85 N changes the largest position error against 50 N."""
+    by = {(r["T_offset"], r["feedforward"]): r["max_position"] for r in rows}
+    return ", ".join(f"{100 * (by[(85.0, k)] / by[(50.0, k)] - 1):+.0f} % under reading {k}"
+                     for k in FEEDFORWARD if (50.0, k) in by and (85.0, k) in by) + ";"
+
+
+def _plot_paper_b_cases(folder, entries):
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(10, 4))
-    for run in runs:
-        result = read_csv(folder / "runs" / run / "results.csv")
-        error = np.sqrt(sum((result[f"trajectory.{a}_ref"] - result[f"plant.{a}"]) ** 2 for a in ("x", "y", "delta")))
-        ax.plot(result["time"], error, lw=0.8, label=run.split("/")[1])
-    ax.set(xlabel="time (s)", ylabel="|Q* - Q| (m-rad, eq. 24)", yscale="log")
-    ax.legend(fontsize=7, ncol=3)
+    fig, axes = plt.subplots(1, len(FEEDFORWARD), figsize=(15, 4), sharey=True)
+    for ax, reading in zip(axes, FEEDFORWARD):
+        for key, scheme, entry in case_entries(entries):
+            if entry["feedforward"] == reading:
+                result = read_csv(folder / entry["folder"] / "results.csv")
+                error = np.sqrt(sum((result[f"trajectory.{a}_ref"] - result[f"plant.{a}"]) ** 2 for a in ("x", "y", "delta")))
+                ax.plot(result["time"], error, lw=0.8, label=f"{key}" + (" conventional" if scheme != "novel" else ""))
+        ax.set(xlabel="time (s)", yscale="log", title=f"reading {reading}: {FEEDFORWARD[reading][0][:40]}")
+    axes[0].set(ylabel="|Q* - Q| (m-rad, eq. 24)")
+    axes[-1].legend(fontsize=7)
     return _save(fig, folder, "paperB_runs.png")
 
 
@@ -525,7 +531,7 @@ def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, sche
         run_many(paper_a_runs(report.ssps), out / "runs", workers, scheduler, "paper A")
         paper_a_section(report, montecarlo_samples, workers, scheduler)
     if "B" in papers:
-        paper_b_section(report, paper_b_runs(report.ssps), workers, scheduler)
+        paper_b_section(report, workers, scheduler)
     report.paragraph(f"Run time: {clock.perf_counter() - start:.0f} s.")
     report.write()
     return out / "report.md"
