@@ -440,7 +440,7 @@ def paper_b_section(report, workers, scheduler):
     report.table(header + ("source",), [(*cells, row["source"]) for cells, row in zip(table, rows)])
     low, high = PAPER_B_TENSION_BOUNDS_N
     outside = [r for r in rows if not (low <= r["tensions"][0] and r["tensions"][1] <= high)]
-    report.paragraph(f"Tensions inside [{low:g}, {high:g}] N in every case under every reading"
+    report.paragraph(f"Tensions inside [{low:g}, {high:g}] N in every case under every reading."
                      if not outside else f"Tensions leave [{low:g}, {high:g}] N in: "
                      + ", ".join(f"Case {r['case']} reading {r['feedforward']}" for r in outside))
     prototype = prototype_rows(entries)
@@ -507,7 +507,7 @@ def _plot_paper_b_cases(folder, entries):
                 result = read_csv(folder / entry["folder"] / "results.csv")
                 error = np.sqrt(sum((result[f"trajectory.{a}_ref"] - result[f"plant.{a}"]) ** 2 for a in ("x", "y", "delta")))
                 ax.plot(result["time"], error, lw=0.8, label=f"{key}" + (" conventional" if scheme != "novel" else ""))
-        ax.set(xlabel="time (s)", yscale="log", title=f"reading {reading}: {FEEDFORWARD[reading][0][:40]}")
+        ax.set(xlabel="time (s)", yscale="log", title=f"reading {reading}: {FEEDFORWARD[reading][0].split(',')[0]}")
     axes[0].set(ylabel="|Q* - Q| (m-rad, eq. 24)")
     axes[-1].legend(fontsize=7)
     return _save(fig, folder, "paperB_runs.png")
