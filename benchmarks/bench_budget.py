@@ -82,16 +82,15 @@ def no_op_hooks(unit):
         component._demands = [lambda: None for _ in component._demands]
 
 
-def timed(ssp, stop_time, runs, patch=contextlib.nullcontext()):
-    """Median wall and CPU time (s) of the stepping loop, run inside ``patch``."""
-    with patch:
+def timed(ssp, stop_time, runs, patch=None):
+    """Median wall and CPU time (s) of the stepping loop, run inside ``patch`` (a context manager)."""
+    with patch or contextlib.nullcontext():
         infos = [simulate(ssp, stop_time=stop_time, scheme="ordered")[1] for _ in range(runs)]
     return statistics.median(i["wall_time"] for i in infos), statistics.median(i["cpu_time"] for i in infos)
 
 
 def main(argv=None):
-    args, built = benchmark_arguments(argv, __doc__, SYSTEMS, runs=5)
-    ssps = built["ssps"]
+    args, ssps = benchmark_arguments(argv, __doc__, SYSTEMS, runs=5)
     steps = round(args.stop_time / 1e-3)
     code = "plain-float code" if args.no_kernels else "native kernels"
     print(f"{code}, ordered scheme, {args.stop_time:g} s at 1 ms, median of {args.runs} runs; us per step, wall / CPU")

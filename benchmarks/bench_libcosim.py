@@ -26,8 +26,7 @@ def libcosim_wall(ssp, stop_time):
 
 
 def main(argv=None):
-    args, built = benchmark_arguments(argv, __doc__, SYSTEMS, runs=3)
-    ssps = built["ssps"]
+    args, ssps = benchmark_arguments(argv, __doc__, SYSTEMS, runs=3)
     print(f"{'system':24} {'ours jacobi s':>14} {'libcosim s':>11} {'libcosim / ours':>16}")
     for system in args.systems:
         ours = statistics.median(simulate(ssps[system], stop_time=args.stop_time, scheme="jacobi")[1]["wall_time"]
