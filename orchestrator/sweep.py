@@ -93,16 +93,23 @@ def as_finished(client, function, tasks, description, unit="run"):
     progress bar (tqdm) on standard error when it is a terminal.
 
     A task lost with its worker (the process killed, the machine gone) is run again by dask on
-    another worker, up to ``distributed.scheduler.allowed-failures`` times. Each result is released
-    once taken, so that a worker lost later is not asked to compute it again.
+    another worker, up to ``distributed.scheduler.allowed-failures`` times; one that kills its
+    workers more often raises :class:`SweepError`, what finished before it having been yielded. Each
+    result is released once taken, so that a worker lost later is not asked to compute it again.
     """
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
     from tqdm import tqdm
 
     futures = {client.submit(function, *task, pure=False): task for task in tasks}
     with tqdm(total=len(futures), desc=description, unit=unit, smoothing=0.1, disable=None) as bar:
         for future in as_completed(futures):
-            task, result = futures.pop(future), future.result()
+            task = futures.pop(future)
+            try:
+                result = future.result()
+            except KilledWorker:
+                raise SweepError(f"{description}: {unit} {task[-1]} killed every worker it ran on, "
+                                 f"{len(futures)} {unit}s left unfinished; what finished is kept, and the "
+                                 f"same command resumes the rest") from None
             future.release()
             yield task, result
             bar.update()

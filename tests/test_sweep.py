@@ -12,7 +12,7 @@ import pytest
 from helpers.commands import cli
 from orchestrator import simulate
 from orchestrator.results import read_csv
-from orchestrator.sweep import SweepError, load_sweep, run_sweep, samples, statistics
+from orchestrator.sweep import SweepError, as_finished, engine, load_sweep, run_sweep, samples, statistics
 
 SWEEPS = os.path.join(os.path.dirname(__file__), "..", "sweeps")
 MONTE_CARLO_SAMPLES = 10
@@ -198,3 +198,17 @@ def test_shipped_sweeps_are_valid():
     assert {p["name"]: p["range"] for p in montecarlo["parameters"]} == {
         "dr": [0.0, 0.05], "dJ": [-0.1, 0.0], "dLb": [-0.05, 0.1], "dC": [0.0, 0.1], "dm": [0.0, 0.2]}
     assert [len(p["variables"]) for p in montecarlo["parameters"]] == [1, 4, 8, 4, 1]
+
+
+def _kill_own_worker(run_id):
+    os._exit(1)
+
+
+def test_a_run_that_kills_its_workers_is_one_clear_error_naming_it():
+    import dask
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), engine(workers=1) as client:
+        with pytest.raises(SweepError) as refused:
+            list(as_finished(client, _kill_own_worker, [("0007",)], "killer"))
+    assert str(refused.value) == ("killer: run 0007 killed every worker it ran on, 0 runs left unfinished; "
+                                  "what finished is kept, and the same command resumes the rest")
