@@ -291,6 +291,13 @@ class Component(Fmi2Slave):
         if self._pending:
             self._demand(frozenset(self._pending))
 
+    def require_below(self, low: str, high: str) -> None:
+        """Refuse the parameters unless ``low`` is below ``high`` (two scalar parameters of one unit):
+        :class:`~fmus.errors.ParameterError` naming both values."""
+        if not getattr(self, low) < getattr(self, high):
+            raise ParameterError(f"{low} = {getattr(self, low):g}{self._unit_suffix(low)} must be below "
+                                 f"{high} = {getattr(self, high):g}{self._unit_suffix(high)}")
+
     def finite_state(self, state: Sequence[float], names: Sequence[str]) -> Sequence[float]:
         """``state`` if every value is finite, else :class:`~fmus.errors.StateError` naming the first that is not.
 

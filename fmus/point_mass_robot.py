@@ -14,7 +14,7 @@ from cdpr.native import point_mass as kernels
 from cdpr.point_mass import PointMassModel
 from cdpr.robot import load_robot
 from fmus.base import Component
-from fmus.errors import InputError, ParameterError
+from fmus.errors import InputError
 
 STATE = ("x", "y", "vx", "vy")
 REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
@@ -83,8 +83,7 @@ class PointMassController(Component):
         raise NotImplementedError
 
     def initialize(self):
-        if not self.tau_min < self.tau_max:
-            raise ParameterError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
+        self.require_below("tau_min", "tau_max")
         self.model = point_mass_model_of(self)
         self.kp, self.kd = self.gains()
         n = len(self.tau)

@@ -11,9 +11,11 @@ import pytest
 import cdpr
 from cdpr import native
 from fmus.base import Component, Mode
+from fmus.controllers.ncgpc import NCGPC
 from fmus.controllers.pid_offset import PIDOffset
 from fmus.errors import ComponentError, ParameterError
 from fmus.plant import carriage_cdpr, carriage_dynamics, point_mass_cdpr
+from fmus.trajectory.bezier_trajectory import BezierTrajectory
 
 RESOURCES = str(Path(__file__).resolve().parents[1])    # holds cdpr/robots/, as an FMU's resources do
 H = 1e-3
@@ -77,6 +79,18 @@ def test_a_choice_outside_its_list_is_refused_at_initialization_naming_the_choic
     with pytest.raises(ComponentError, match=reason):
         plant.exit_initialization_mode()
     assert _messages(plant) == [f"unit: initialization refused: {reason}"]
+
+
+@pytest.mark.parametrize("cls, parameters, reason", [
+    (PIDOffset, {"tau_min": 2.0, "tau_max": 2.0}, "tau_min = 2 N.m must be below tau_max = 2 N.m"),
+    (NCGPC, {"tau_max": 0.0}, "tau_min = 0.01 N.m must be below tau_max = 0 N.m"),
+    (BezierTrajectory, {"T_min": 120.0}, "T_min = 120 N must be below T_max = 100 N"),
+])
+def test_bounds_out_of_order_are_refused_naming_both(cls, parameters, reason):
+    component = _instance(cls, parameters)
+    with pytest.raises(ParameterError, match=reason):
+        component.exit_initialization_mode()
+    assert _messages(component) == [f"unit: initialization refused: {reason}"]
 
 
 @pytest.mark.parametrize("module, cls, integrator, broken, shown", [

@@ -64,8 +64,7 @@ class PIDOffset(Component):
         if self.feedforward not in FEEDFORWARD:
             raise ParameterError(f"parameter feedforward = {self.feedforward} is not a reading of the offset: "
                                  + "; ".join(f"{k} for {what}" for k, (what, _) in FEEDFORWARD.items()))
-        if not self.tau_min < self.tau_max:
-            raise ParameterError(f"tau_min = {self.tau_min:g} N.m must be below tau_max = {self.tau_max:g} N.m")
+        self.require_below("tau_min", "tau_max")
         if self.preload and min(self.Ki) <= 0.0:
             raise ParameterError("preload needs Ki > 0 on every motor: the integral holds the static torques")
         self.integrals = None          # the first sample sets them, from its inputs

@@ -62,8 +62,7 @@ class BezierTrajectory(Component):
     def initialize(self):
         if not 2 <= self.waypoint_count <= MAX_WAYPOINTS:
             raise ParameterError(f"waypoint_count = {self.waypoint_count}: between 2 and {MAX_WAYPOINTS} waypoints")
-        if not self.T_min < self.T_max:
-            raise ParameterError(f"T_min = {self.T_min:g} N must be below T_max = {self.T_max:g} N")
+        self.require_below("T_min", "T_max")
         n = self.waypoint_count
         model = robot_model(self, list(zip(self.x_min, self.x_max)), (self.T_min, self.T_max))
         waypoints = list(zip(self.waypoint_x[:n], self.waypoint_y[:n], self.waypoint_delta[:n]))
