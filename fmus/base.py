@@ -84,9 +84,11 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from cdpr import __version__
+from cdpr.robot import Robot, load_robot
 from fmus.errors import InputError, ParameterError, StateError
 
 # Exponents of the SI base units (kg, m, s, rad) of every unit a component may declare.
+ROBOT_FILE = "robot.toml"   # the robot an FMU is built for, in its resources (fmus/build.py stages it)
 UNITS = {
     "1": {}, "s": {"s": 1}, "1/s": {"s": -1}, "1/s2": {"s": -2},
     "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
@@ -268,6 +270,10 @@ class Component(Fmi2Slave):
         imported by another FMU of the same process, whose folder can be gone by now.
         """
         return Path(self.resources).joinpath(*parts)
+
+    def robot(self) -> Robot:
+        """The description of the robot this FMU was built for (:data:`ROBOT_FILE` in its resources)."""
+        return load_robot(self.resource(ROBOT_FILE))
 
     # -- what components implement ------------------------------------------------------------
     def initialize(self) -> None:

@@ -16,6 +16,9 @@ from pathlib import Path
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
+from cdpr.robot import load_robot, robot_path
+from fmus.base import ROBOT_FILE
+
 FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
 LOG = logging.getLogger(__name__)
@@ -26,10 +29,15 @@ COMPONENTS = {
     "CircleTrajectory": FMUS_DIR / "trajectory" / "circle_trajectory.py",
     "NCGPC": FMUS_DIR / "controllers" / "ncgpc.py",
     "CTC": FMUS_DIR / "controllers" / "ctc.py",
-    "CarriageCDPR": FMUS_DIR / "plant" / "carriage_cdpr.py",
+    "RigidBodyCDPR": FMUS_DIR / "plant" / "rigid_body_cdpr.py",
     "CarriageDynamics": FMUS_DIR / "plant" / "carriage_dynamics.py",
     "BezierTrajectory": FMUS_DIR / "trajectory" / "bezier_trajectory.py",
     "PIDOffset": FMUS_DIR / "controllers" / "pid_offset.py",
+}
+# the components built for a robot of each model
+MODELS = {
+    "point_mass": ("PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC"),
+    "carriage": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset"),
 }
 
 # pythonfmu's binary finds the class by reading the ``class Name(Base):`` lines of the entry
@@ -84,21 +92,50 @@ def _digest(folder):
     return h.hexdigest()[:12]
 
 
-def build_fmus(out_dir, names=None):
-    """Build FMUs into ``out_dir``.
+def fmu_name(robot_name, model):
+    """File stem of ``model``'s FMU built for the robot ``robot_name``: ``<robot>_<model>``."""
+    return f"{robot_name}_{model}"
+
+
+def split_fmu_name(stem):
+    """``(robot name, model)`` of an FMU file stem :func:`fmu_name` made, or None for another name."""
+    robot_name, _, model = stem.rpartition("_")
+    return (robot_name, model) if robot_name and model in COMPONENTS else None
+
+
+def built_for(robot):
+    """One sentence for an FMU's documentation: the robot it was built for and what that fixes."""
+    described = load_robot(robot)
+    cables = len(described["cables"]["distal_anchors"] if "cables" in described else described["anchors"])
+    carriages = len(described.get("carriages", ()))
+    return (f"Built for the robot {described['name']} ({described['model']}, {cables} cables, {carriages} "
+            f"carriages): {described['description']}. The number of cables and carriages is fixed when an FMU "
+            f"is built (FMI variables are); the robot's other values are parameters. For another robot: "
+            f"cdpr-cosim build --robot FILE.")
+
+
+def build_fmus(out_dir, robot, names=None):
+    """Build the FMUs of one robot into ``out_dir``.
+
+    Each FMU carries the robot description as ``resources/robot.toml`` (:data:`fmus.base.ROBOT_FILE`):
+    it sets the number of cables and carriages, which FMI variables fix when the FMU is built, and
+    the start values of the parameters.
 
     Parameters
     ----------
     out_dir : path-like
         Destination folder, created if missing.
+    robot : str or path-like
+        A bundled robot name or a robot file (:func:`cdpr.robot.load_robot`).
     names : iterable of str, optional
-        Model names from :data:`COMPONENTS`; all by default.
+        Model names from :data:`COMPONENTS`; by default every one :data:`MODELS` lists for the robot.
 
     Returns
     -------
     dict
-        Model name -> path of the built ``.fmu``.
+        :func:`fmu_name` -> path of the built ``.fmu`` (``<out_dir>/<robot>_<model>.fmu``).
     """
+    described = load_robot(robot)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     built = {}
@@ -107,14 +144,17 @@ def build_fmus(out_dir, names=None):
         for source, copy in zip((CDPR_DIR, FMUS_DIR), packages):
             _copy_package(source, copy)
         _compile_kernels(packages[0] / "native")
+        robot_file = Path(staging) / ROBOT_FILE
+        shutil.copyfile(robot_path(robot), robot_file)
         digest = _digest(Path(staging))
-        for name in names or COMPONENTS:
+        for name in names or MODELS[described["model"]]:
             source = COMPONENTS[name]
             entry = Path(staging) / f"cdpr_cosim_{name}_{digest}.py"
             entry.write_text(ENTRY_PROLOGUE.format(model=name, source=source.relative_to(FMUS_DIR.parent))
                              + source.read_text() + ENTRY_EPILOGUE)
-            built[name] = Path(FmuBuilder.build_FMU(entry, dest=out_dir / f"{name}.fmu",
-                                                    project_files=packages, canGetAndSetFMUstate=True,
+            stem = fmu_name(described["name"], name)
+            built[stem] = Path(FmuBuilder.build_FMU(entry, dest=out_dir / f"{stem}.fmu",
+                                                    project_files=[*packages, robot_file], canGetAndSetFMUstate=True,
                                                     canSerializeFMUstate=True))
             entry.unlink()
             _forget(entry.stem)

@@ -12,7 +12,6 @@ from cdpr import native
 from cdpr.control import distributed_torques
 from cdpr.native import point_mass as kernels
 from cdpr.point_mass import PointMassModel
-from cdpr.robot import load_robot
 from fmus.base import Component
 from fmus.errors import InputError
 
@@ -27,7 +26,7 @@ def declare_point_mass_parameters(component, what=""):
     ``what`` prefixes the descriptions (``"nominal"`` in a controller's own model). Returns the
     robot description the start values came from.
     """
-    robot = load_robot(component.resource("cdpr", "robots", "paperA.toml"))
+    robot = component.robot()
 
     def described(text):
         return f"{what.capitalize()} {text[0].lower()}{text[1:]}" if what else text

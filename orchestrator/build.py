@@ -9,7 +9,7 @@ from pathlib import Path
 from fmpy import read_model_description
 from lxml import etree
 
-from fmus.build import COMPONENTS, build_fmus
+from fmus.build import COMPONENTS, build_fmus, built_for, split_fmu_name
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
 from orchestrator.ssp import NS, SSPError
 from orchestrator.stepping import simulate
@@ -50,6 +50,23 @@ def shipped_resources() -> dict[str, list[str]]:
     return resources
 
 
+def _fmu_sources(ssd_path):
+    return [component.get("source") for component in etree.parse(str(ssd_path)).getroot().iterfind(".//ssd:Component", NS)]
+
+
+def shipped_robots() -> list[str]:
+    """The bundled robots whose FMUs the shipped systems use (their sources ``resources/<robot>_<model>.fmu``)."""
+    robots = set()
+    for name in ssp_names():
+        for source in _fmu_sources(SSP_SOURCES / f"{name}.ssd"):
+            split = split_fmu_name(Path(source).stem)
+            if split is None:
+                raise SSPError(f"{SSP_SOURCES / name}.ssd: component source {source} is not <robot>_<model>.fmu "
+                               f"for a model of {', '.join(COMPONENTS)}")
+            robots.add(split[0])
+    return sorted(robots)
+
+
 def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, Path]]:
     """Build all FMUs into ``out_dir/fmus`` and all SSPs into ``out_dir/ssp``, each FMU with its
     ``documentation/`` (equations, variable table, a reference plot from the first shipped system
@@ -61,7 +78,9 @@ def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, 
         ``{"fmus": {model name: path}, "ssps": {system name: path}}``.
     """
     out_dir = Path(out_dir)
-    fmus = build_fmus(out_dir / "fmus")
+    fmus = {}
+    for robot in shipped_robots():
+        fmus |= build_fmus(out_dir / "fmus", robot)
     (out_dir / "ssp").mkdir(parents=True, exist_ok=True)
 
     resources = shipped_resources()
@@ -80,25 +99,25 @@ def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, 
 
 
 def _document(fmus, ssps):
-    reference = {}                    # model -> (system, component) of its reference run
+    reference = {}                    # FMU -> (system, component) of its reference run
     for system in ssp_names():
         root = etree.parse(str(SSP_SOURCES / f"{system}.ssd")).getroot()
         for component in root.iterfind(".//ssd:Component", NS):
             reference.setdefault(Path(component.get("source")).stem, (system, component.get("name")))
     runs = {}
-    for model, path in fmus.items():
+    for stem, path in fmus.items():
         files = {}
-        if model in reference:
-            system, component = reference[model]
+        if stem in reference:
+            system, component = reference[stem]
             if system not in runs:
                 runs[system] = simulate(ssps[system])
             result, info = runs[system]
             files["reference.png"] = reference_plot_png(result, info["units"], component)
-        source = COMPONENTS[model]
+        source = COMPONENTS[split_fmu_name(stem)[1]]
         equations = ast.get_docstring(ast.parse(source.read_text())) or ""
         md = read_model_description(str(path))
         files["index.html"] = fmu_index_html(md, equations, "reference.png" if files else None,
-                                             reference.get(model, (None,))[0])
+                                             reference.get(stem, (None,))[0], built_for(split_fmu_name(stem)[0]))
         add_documentation(path, files)
 
 

@@ -77,7 +77,7 @@ def paper_b_run(built):
 @pytest.fixture(scope="session")
 def computed_in_initialization_mode(built, tmp_path_factory):
     """:func:`outputs_in_initialization_mode` of the built FMUs."""
-    return outputs_in_initialization_mode(built["fmus"]["CircleTrajectory"], tmp_path_factory.mktemp("probe"))
+    return outputs_in_initialization_mode(built["fmus"]["paperA_CircleTrajectory"], tmp_path_factory.mktemp("probe"))
 
 
 _EXIT_STATUS = []

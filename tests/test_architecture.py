@@ -12,11 +12,11 @@ PACKAGES = ("cdpr", "fmus", "ssp", "orchestrator")
 ALLOWED = {
     "cdpr": {"cdpr"},
     "fmus": {"fmus", "cdpr"},
-    "fmus.build": {"fmus"},          # the packager: the one part of fmus/ the engine may import
+    "fmus.build": {"fmus", "cdpr"},  # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
     "ssp": set(),
     "engine": {"engine", "ssp", "fmus.build"},
     "analyses": {"analyses", "engine", "cdpr"},
-    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "ssp"},
+    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.build", "ssp"},
     "cli": {"engine", "analyses", "studies", "cdpr"},
 }
 

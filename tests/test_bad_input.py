@@ -54,13 +54,13 @@ def test_connection_to_a_missing_connector_names_it(ssp_folder, tmp_path):
     line = _line_of(ssd, 'endConnector="vxx"')
     run = cli("run", ssp_folder, "--out", tmp_path / "out")
     assert run.returncode == 1
-    assert f"{ssd}:{line}: connection to controller.vxx: NCGPC.fmu has no variable 'vxx'" in run.stderr
+    assert f"{ssd}:{line}: connection to controller.vxx: paperA_NCGPC.fmu has no variable 'vxx'" in run.stderr
     assert not (tmp_path / "out").exists()   # nothing was stepped
 
 
 def test_connector_the_fmu_does_not_have_is_refused(ssp_folder, no_fmu_stepped):
     _edit_ssd(ssp_folder, '<ssd:Connector name="ax_ref" kind="output">', '<ssd:Connector name="jerk_ref" kind="output">')
-    with pytest.raises(SSPError, match="component 'trajectory': connector 'jerk_ref' is not a variable of CircleTrajectory.fmu"):
+    with pytest.raises(SSPError, match="component 'trajectory': connector 'jerk_ref' is not a variable of paperA_CircleTrajectory.fmu"):
         simulate(ssp_folder)
 
 
@@ -98,8 +98,8 @@ def test_algebraic_loop_is_refused_by_the_master_and_the_export_alike_naming_its
 
 
 def test_missing_source_in_the_archive_is_named(ssp_folder, no_fmu_stepped):
-    (ssp_folder / "resources" / "NCGPC.fmu").unlink()
-    with pytest.raises(SSPError, match=r"component 'controller': source 'resources/NCGPC.fmu' is not in the SSP"):
+    (ssp_folder / "resources" / "paperA_NCGPC.fmu").unlink()
+    with pytest.raises(SSPError, match=r"component 'controller': source 'resources/paperA_NCGPC.fmu' is not in the SSP"):
         simulate(ssp_folder)
 
 
@@ -111,10 +111,10 @@ MEANING = {
         "controller.tau[1] is not a parameter (its causality is output)"),
     "inline binding to no variable": (
         '<ssv:Parameter name="horizon">', '<ssv:Parameter name="horizon_s">', 'name="horizon_s"', "SystemStructure.ssd",
-        "controller.horizon_s is not a variable of NCGPC.fmu"),
+        "controller.horizon_s is not a variable of paperA_NCGPC.fmu"),
     "bound .ssv naming no variable": (
         '<ssv:Parameter name="m">', '<ssv:Parameter name="mass">', 'name="mass"', "resources/paperA_plant_nominal.ssv",
-        "plant.mass is not a variable of PointMassCDPR.fmu"),
+        "plant.mass is not a variable of paperA_PointMassCDPR.fmu"),
     "value of another type": (
         '<ssv:Real value="0.01" unit="s"/>', '<ssv:String value="0.01"/>', "ssv:String", "SystemStructure.ssd",
         "controller.horizon is a Real, the value given is a String"),
@@ -134,7 +134,7 @@ MEANING = {
         '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m"/>', "SystemStructure.ssd",
         "connector plant.vx is declared in m but the FMU has it in m/s"),
     "source outside the SSP": (
-        'source="resources/CircleTrajectory.fmu"', 'source="../CircleTrajectory.fmu"', "../CircleTrajectory.fmu",
+        'source="resources/paperA_CircleTrajectory.fmu"', 'source="../CircleTrajectory.fmu"', "../CircleTrajectory.fmu",
         "SystemStructure.ssd", "component 'trajectory': source '../CircleTrajectory.fmu' is not in the SSP"),
     "parameter set outside the SSP": (
         'source="resources/paperA_plant_nominal.ssv"', 'source="../paperA_plant_nominal.ssv"', "../paperA_plant_nominal",
@@ -172,7 +172,7 @@ def test_meaningless_system_is_refused_before_any_fmu_exists(ssp_folder, case, n
     old, new, fragment, name, message = MEANING[case]
     path = ssp_folder / name
     # the outside copies exist, so that only their place is refused
-    shutil.copy(ssp_folder / "resources" / "CircleTrajectory.fmu", ssp_folder.parent)
+    shutil.copy(ssp_folder / "resources" / "paperA_CircleTrajectory.fmu", ssp_folder.parent)
     shutil.copy(ssp_folder / "resources" / "paperA_plant_nominal.ssv", ssp_folder.parent)
     text = path.read_text()
     assert old in text
@@ -215,8 +215,8 @@ def test_unconnected_input_is_a_warning_naming_its_start_value(ssp_folder, tmp_p
 
 
 @pytest.mark.parametrize("setting, reason", [
-    ("plant.m=-1", "plant (PointMassCDPR.fmu): initialization refused: parameter m = -1 kg must be > 0"),
-    ("controller.horizon=0", "controller (NCGPC.fmu): initialization refused: parameter horizon = 0 s must be > 0"),
+    ("plant.m=-1", "plant (paperA_PointMassCDPR.fmu): initialization refused: parameter m = -1 kg must be > 0"),
+    ("controller.horizon=0", "controller (paperA_NCGPC.fmu): initialization refused: parameter horizon = 0 s must be > 0"),
     ("plant.J[2]=0", "parameter J[2] = 0 kg.m2 must be > 0"),
     ("controller.tau_max=0", "tau_min = 0.01 N.m must be below tau_max = 0 N.m"),
     ("controller.rho=3", "rho = 3 is not the relative degree of the point-mass plant"),
@@ -229,7 +229,7 @@ def test_unphysical_parameter_is_refused_by_the_fmu_with_its_reason(ncgpc_ssp, t
 
 
 @pytest.mark.parametrize("setting, message", [
-    ("plant.mass=1", "plant.mass is not a variable of PointMassCDPR.fmu"),
+    ("plant.mass=1", "plant.mass is not a variable of paperA_PointMassCDPR.fmu"),
     ("plant.x=1", "plant.x is not a parameter (its causality is output)"),
     ("robot.m=1", "'robot.m' does not name a component of system 'paperA_ncgpc_circle'"),
     ("plant.m", "--set 'plant.m': expected COMPONENT.VARIABLE=NUMBER"),
@@ -250,7 +250,7 @@ def test_overflowing_reference_stops_the_run_and_keeps_every_step(ncgpc_ssp, tmp
               "--no-plots", "--out", out)
     assert run.returncode == 1
     # refused where the controller reads it, or (with the base's proposed input check) where it is set
-    match = re.search(r"controller \(NCGPC.fmu\): (?:outputs|setReal) at t = ([0-9.e-]+) s (?:could not be "
+    match = re.search(r"controller \(paperA_NCGPC.fmu\): (?:outputs|setReal) at t = ([0-9.e-]+) s (?:could not be "
                       r"evaluated|refused): input ax_ref = inf is not finite", run.stderr)
     assert match, run.stderr
     kept = read_csv(out / "results.csv")
@@ -263,7 +263,7 @@ def test_non_finite_output_stops_the_run_naming_variable_and_time(built, tmp_pat
     # a system of the trajectory alone, whose x_ref overflows to inf once sin(a) > 0.76
     folder = tmp_path / "alone"
     (folder / "resources").mkdir(parents=True)
-    shutil.copy(built["fmus"]["CircleTrajectory"], folder / "resources")
+    shutil.copy(built["fmus"]["paperA_CircleTrajectory"], folder / "resources")
     (folder / "SystemStructure.ssd").write_text("""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription version="1.0" name="alone"
     xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -271,7 +271,7 @@ def test_non_finite_output_stops_the_run_naming_variable_and_time(built, tmp_pat
     xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
   <ssd:System name="alone">
     <ssd:Elements>
-      <ssd:Component name="trajectory" source="resources/CircleTrajectory.fmu"/>
+      <ssd:Component name="trajectory" source="resources/paperA_CircleTrajectory.fmu"/>
     </ssd:Elements>
   </ssd:System>
   <ssd:DefaultExperiment startTime="0" stopTime="1"/>

@@ -3,26 +3,36 @@ cycle's modes, the parameter checks the base does, the step refused on a state t
 the hook through which a component refreshes its outputs, and the one version number."""
 import importlib.metadata
 import math
+import shutil
 from collections import Counter
-from pathlib import Path
 
 import pytest
 
 import cdpr
 from cdpr import native
-from fmus.base import Component, Mode
+from cdpr.robot import robot_path
+from fmus.base import ROBOT_FILE, Component, Mode
+from fmus.build import MODELS
 from fmus.controllers.ncgpc import NCGPC
 from fmus.controllers.pid_offset import PIDOffset
 from fmus.errors import ComponentError, ParameterError
-from fmus.plant import carriage_cdpr, carriage_dynamics, point_mass_cdpr
+from fmus.plant import carriage_dynamics, point_mass_cdpr, rigid_body_cdpr
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
 
-RESOURCES = str(Path(__file__).resolve().parents[1])    # holds cdpr/robots/, as an FMU's resources do
+RESOURCES = {}          # model -> a folder holding its robot as an FMU's resources do, set by _resources
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _resources(tmp_path_factory):
+    for model, robot in (("point_mass", "paperA"), ("carriage", "paperB")):
+        folder = tmp_path_factory.mktemp(robot)
+        shutil.copyfile(robot_path(robot), folder / ROBOT_FILE)
+        RESOURCES.update({name: str(folder) for name in MODELS[model]})
 H = 1e-3
 
 
 def _instance(cls, parameters=None):
-    component = cls(instance_name="unit", resources=RESOURCES)
+    component = cls(instance_name="unit", resources=RESOURCES[cls.__name__])
     component.setup_experiment(0.0, None, None)
     component.enter_initialization_mode()
     for name, value in (parameters or {}).items():
@@ -40,7 +50,7 @@ def _messages(component):
 
 
 def test_modes_follow_the_fmi_calls_and_outputs_in_initialization_come_from_the_parameters_set():
-    plant = point_mass_cdpr.PointMassCDPR(instance_name="unit", resources=RESOURCES)
+    plant = point_mass_cdpr.PointMassCDPR(instance_name="unit", resources=RESOURCES["PointMassCDPR"])
     assert plant._mode is Mode.INSTANTIATED
     assert plant.do_step(0.0, H) is False
     assert _messages(plant) == ["unit: doStep at t = 0 s refused: called before initialization"]
@@ -75,7 +85,7 @@ def test_refused_initialization_leaves_the_instance_unable_to_step():
     ({"cable_model": "stiff"}, "parameter cable_model = 'stiff' must be one of 'elastic', 'rigid'"),
 ])
 def test_a_choice_outside_its_list_is_refused_at_initialization_naming_the_choices(parameters, reason):
-    plant = _instance(carriage_cdpr.CarriageCDPR, parameters)
+    plant = _instance(rigid_body_cdpr.RigidBodyCDPR, parameters)
     with pytest.raises(ComponentError, match=reason):
         plant.exit_initialization_mode()
     assert _messages(plant) == [f"unit: initialization refused: {reason}"]
@@ -95,7 +105,7 @@ def test_bounds_out_of_order_are_refused_naming_both(cls, parameters, reason):
 
 @pytest.mark.parametrize("module, cls, integrator, broken, shown", [
     (point_mass_cdpr, "PointMassCDPR", "step_state", lambda s: (s[0], s[1], math.inf, s[3]), "vx = inf m/s"),
-    (carriage_cdpr, "CarriageCDPR", "_plant_step", lambda s: (*s[:8], math.nan, *s[9:]), "alpha[3] = nan rad"),
+    (rigid_body_cdpr, "RigidBodyCDPR", "_plant_step", lambda s: (*s[:8], math.nan, *s[9:]), "alpha[3] = nan rad"),
     (carriage_dynamics, "CarriageDynamics", "carriage_step", lambda s: (s[0], -math.inf, s[2]), "v_lc = -inf m/s"),
 ])
 def test_a_step_to_a_state_that_is_not_finite_is_discarded_naming_variable_and_time(
@@ -159,7 +169,7 @@ def test_an_input_set_evaluates_again_only_the_outputs_that_depend_on_it():
 
 @pytest.mark.parametrize("reads", [True, False])
 def test_the_carriage_plant_computes_its_cables_once_per_step_whether_or_not_the_host_reads_them(reads):
-    plant = _instance(carriage_cdpr.CarriageCDPR)
+    plant = _instance(rigid_body_cdpr.RigidBodyCDPR)
     plant.exit_initialization_mode()
     calls = _counted(plant, "_cable_state", "_force_rates")
     inputs = [_vr(plant, n) for n in ("tau[1]", "x_lc", "t_c")]

@@ -42,7 +42,7 @@ def altered_trajectory(tmp_path_factory, monkeypatch_module):
     source.write_text(text.replace("    angle = 0.5 * angular_acceleration * t * t\n",
                                    "    angle = 0.5 * angular_acceleration * t * t\n    radius = 2.0 * radius\n"))
     monkeypatch_module.setattr(fmus.build, "CDPR_DIR", root / "cdpr")
-    return fmus.build.build_fmus(root / "fmus", ["CircleTrajectory"])["CircleTrajectory"]
+    return fmus.build.build_fmus(root / "fmus", "paperA", ["CircleTrajectory"])["paperA_CircleTrajectory"]
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +54,7 @@ def monkeypatch_module():
 
 def test_two_builds_of_one_fmu_run_their_own_code_side_by_side(built, altered_trajectory):
     host_module = sys.modules["cdpr.trajectory"]
-    original, refs = _instance(built["fmus"]["CircleTrajectory"], "original")
+    original, refs = _instance(built["fmus"]["paperA_CircleTrajectory"], "original")
     altered, _ = _instance(altered_trajectory, "altered")
     for k in range(50):
         for slave in (original, altered):
@@ -71,7 +71,7 @@ def test_two_builds_of_one_fmu_run_their_own_code_side_by_side(built, altered_tr
 
 
 def test_instances_of_one_fmu_keep_their_own_state(built):
-    path = built["fmus"]["PointMassCDPR"]
+    path = built["fmus"]["paperA_PointMassCDPR"]
 
     def run(instances):
         slaves = [_instance(path, name, [("m", mass), ("vx0", 0.1)]) for name, mass in instances]
@@ -92,7 +92,7 @@ def test_instances_of_one_fmu_keep_their_own_state(built):
 
 
 def test_fmu_modules_live_under_a_name_of_their_own(built):
-    slave, _ = _instance(built["fmus"]["NCGPC"], "named")
+    slave, _ = _instance(built["fmus"]["paperA_NCGPC"], "named")
     private = [name for name in sys.modules
                if name.startswith("cdpr_cosim_NCGPC_") and name.endswith(".cdpr.tension_distribution")]
     assert len(private) == 1

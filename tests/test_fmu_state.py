@@ -5,6 +5,8 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from tests.helpers.paper_fmus import paper_fmu
+
 H = 1e-3
 
 
@@ -48,7 +50,7 @@ def test_every_fmu_declares_state_capabilities(built):
 
 @pytest.mark.parametrize("name", ["PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC"])
 def test_state_restores_exactly_and_survives_serialization(built, name):
-    slave, md = _start(built["fmus"][name], "original")
+    slave, md = _start(built["fmus"][paper_fmu(name)], "original")
     _drive(slave, md, 0, 300)
     state = slave.getFMUstate()
     first = _drive(slave, md, 300, 600)
@@ -60,7 +62,7 @@ def test_state_restores_exactly_and_survives_serialization(built, name):
     slave.setFMUstate(state)
     serialized = slave.serializeFMUstate(state)
     slave.freeFMUstate(state)
-    other, _ = _start(built["fmus"][name], "restored")
+    other, _ = _start(built["fmus"][paper_fmu(name)], "restored")
     _drive(other, md, 0, 17)                # a different history, overwritten by the state
     restored = other.deSerializeFMUstate(serialized)
     other.setFMUstate(restored)
@@ -73,7 +75,7 @@ def test_state_restores_exactly_and_survives_serialization(built, name):
 def test_controller_warm_start_is_part_of_the_state(built):
     # the active set is internal, not an FMI variable: restoring must bring it back, or the saturated
     # regime's results (found through it) could differ in the last bits
-    slave, md = _start(built["fmus"]["NCGPC"], "warm")
+    slave, md = _start(built["fmus"]["paperA_NCGPC"], "warm")
     _drive(slave, md, 0, 50)
     serialized = slave.serializeFMUstate(slave.getFMUstate())
     assert b"active_set" in serialized and b"__tuple__" in serialized

@@ -10,13 +10,15 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 import cdpr
+from fmus.build import COMPONENTS, split_fmu_name
 from helpers.commands import cli
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
+from tests.helpers.paper_fmus import paper_fmu
 
 
 def test_every_fmu_passes_fmpy_validation(built):
-    assert set(built["fmus"]) >= {"PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC"}
+    assert set(built["fmus"]) >= {paper_fmu(model) for model in COMPONENTS}
     for name, path in built["fmus"].items():
         assert validate_fmu(str(path)) == [], name
 
@@ -38,24 +40,24 @@ def _dependencies(path):
 
 
 def test_output_dependencies_state_the_real_feedthrough(built):
-    plant = _dependencies(built["fmus"]["PointMassCDPR"])
+    plant = _dependencies(built["fmus"]["paperA_PointMassCDPR"])
     assert plant["x"] == [] and plant["L[3]"] == []
     assert plant["T[1]"] == ["tau[1]", "tau[2]", "tau[3]", "tau[4]"]
-    controller = _dependencies(built["fmus"]["NCGPC"])
+    controller = _dependencies(built["fmus"]["paperA_NCGPC"])
     assert controller["tau[1]"] == sorted(["x", "y", "vx", "vy", "x_ref", "y_ref", "vx_ref", "vy_ref",
                                            "ax_ref", "ay_ref"])
-    assert all(deps == [] for deps in _dependencies(built["fmus"]["CircleTrajectory"]).values())
+    assert all(deps == [] for deps in _dependencies(built["fmus"]["paperA_CircleTrajectory"]).values())
 
 
 def test_ncgpc_and_ctc_share_one_port_list(built):
     def ports(path):
         return [(v.name, v.causality, v.unit) for v in read_model_description(str(path)).modelVariables
                 if v.causality in ("input", "output")]
-    assert ports(built["fmus"]["NCGPC"]) == ports(built["fmus"]["CTC"])
+    assert ports(built["fmus"]["paperA_NCGPC"]) == ports(built["fmus"]["paperA_CTC"])
 
 
 def test_parameter_bounds_are_declared(built):
-    md = read_model_description(str(built["fmus"]["PointMassCDPR"]))
+    md = read_model_description(str(built["fmus"]["paperA_PointMassCDPR"]))
     m = next(v for v in md.modelVariables if v.name == "m")
     assert (m.causality, m.variability, float(m.min), m.unit) == ("parameter", "fixed", 0.0, "kg")
 
@@ -70,7 +72,7 @@ def test_validate_command_accepts_everything_built(built):
 def test_validate_command_fails_on_a_broken_file(built, tmp_path):
     broken = tmp_path / "broken.ssp"
     broken.write_text("not an archive")
-    run = cli("validate", built["fmus"]["NCGPC"], broken)
+    run = cli("validate", built["fmus"]["paperA_NCGPC"], broken)
     assert run.returncode == 1
     assert f"INVALID  {broken}" in run.stdout and "not a zip archive" in run.stdout
 
@@ -134,13 +136,16 @@ def test_every_fmu_carries_its_documentation(built):
             page = fmu.read("documentation/index.html").decode()
             plot = fmu.read("documentation/reference.png")
         md = read_model_description(str(path))
-        assert f"<h1>{name}</h1>" in page and plot.startswith(b"\x89PNG")
+        robot, model = split_fmu_name(name)
+        assert f"<h1>{model}</h1>" in page and plot.startswith(b"\x89PNG")
+        cables = {"paperA": 4, "paperB": 4}[robot]
+        assert f"Built for the robot {robot} (" in page and f"{cables} cables" in page
         for v in md.modelVariables:
             assert f"<code>{v.name}</code>" in page, (name, v.name)
 
 
 def test_readme_catalogue_is_the_generated_one(built):
     readme = (Path(__file__).parent.parent / "README.md").read_text()
-    generated = (Path(built["fmus"]["NCGPC"]).parent.parent / "catalogue.md").read_text()
+    generated = (Path(built["fmus"]["paperA_NCGPC"]).parent.parent / "catalogue.md").read_text()
     assert update_catalogue(readme, generated) == readme, \
         "README catalogue is stale: run `cdpr-cosim catalogue --update README.md`"

@@ -51,8 +51,8 @@ def test_ssp_entry_leaving_its_folder_is_refused_by_name_and_nothing_is_written(
 
 @pytest.mark.parametrize("name", LEAVING[:3])
 def test_fmu_entry_leaving_its_folder_is_refused_by_name(built, ssp_folder, tmp_path, name):
-    fmu = ssp_folder / "resources" / "NCGPC.fmu"
-    _with_fmu_entries(built["fmus"]["NCGPC"], fmu, [(name, b"x")])
+    fmu = ssp_folder / "resources" / "paperA_NCGPC.fmu"
+    _with_fmu_entries(built["fmus"]["paperA_NCGPC"], fmu, [(name, b"x")])
     with pytest.raises(SSPError, match=re.escape(f"{fmu}: entry {name!r} would leave the archive folder")):
         check_ssp(ssp_folder)
     assert not list(tmp_path.rglob("outside.txt")) and not (loading._extraction_root() / "outside.txt").exists()
@@ -66,7 +66,7 @@ def test_link_entries_are_refused(built, ssp_folder, tmp_path, private_tmp, wher
         target = archive
     else:
         archive = ssp_folder
-        target = _with_fmu_entries(built["fmus"]["NCGPC"], ssp_folder / "resources" / "NCGPC.fmu",
+        target = _with_fmu_entries(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu",
                                    [_link("resources/data", "/etc")])
     with pytest.raises(SSPError, match=rf"{re.escape(str(target))}: entry 'resources/(x.fmu|data)' is a link, refused"):
         check_ssp(archive)
@@ -146,16 +146,16 @@ def test_damaged_ssp_is_refused_clearly(ncgpc_ssp, tmp_path, private_tmp, damage
 
 
 def test_truncated_fmu_inside_an_ssp_is_named(built, ssp_folder):
-    fmu = ssp_folder / "resources" / "NCGPC.fmu"
-    fmu.write_bytes(built["fmus"]["NCGPC"].read_bytes()[:100_000])
+    fmu = ssp_folder / "resources" / "paperA_NCGPC.fmu"
+    fmu.write_bytes(built["fmus"]["paperA_NCGPC"].read_bytes()[:100_000])
     with pytest.raises(SSPError, match=rf"^{re.escape(str(fmu))}: not a zip archive, or a damaged one"):
         check_ssp(ssp_folder)
 
 
 def test_messages_name_files_inside_an_archive_by_the_archive_path(ssp_folder, tmp_path):
-    (ssp_folder / "resources" / "NCGPC.fmu").write_bytes(b"not a zip")
+    (ssp_folder / "resources" / "paperA_NCGPC.fmu").write_bytes(b"not a zip")
     archive = pack(ssp_folder, tmp_path / "repacked.ssp")
-    with pytest.raises(SSPError, match=rf"^{re.escape(str(archive))}/resources/NCGPC.fmu: not a zip archive"):
+    with pytest.raises(SSPError, match=rf"^{re.escape(str(archive))}/resources/paperA_NCGPC.fmu: not a zip archive"):
         check_ssp(archive)
 
 
@@ -196,12 +196,12 @@ def test_command_line_leaves_no_temporary_files(ncgpc_ssp, tmp_path):
 
 
 def test_validate_refuses_a_hostile_fmu_by_entry_and_leaves_nothing(built, tmp_path):
-    evil = _with_fmu_entries(built["fmus"]["NCGPC"], tmp_path / "evil.fmu", [("../../outside.txt", b"x")])
+    evil = _with_fmu_entries(built["fmus"]["paperA_NCGPC"], tmp_path / "evil.fmu", [("../../outside.txt", b"x")])
     temp, env = _isolated_env(tmp_path)
-    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "validate", str(built["fmus"]["CTC"]), str(evil)],
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "validate", str(built["fmus"]["paperA_CTC"]), str(evil)],
                          env=env, capture_output=True, text=True)
     assert run.returncode == 1
-    assert f"valid    {built['fmus']['CTC']}" in run.stdout
+    assert f"valid    {built['fmus']['paperA_CTC']}" in run.stdout
     assert f"INVALID  {evil}" in run.stdout and "entry '../../outside.txt' would leave the archive folder" in run.stdout
     assert files_below(temp) == [] and not list(tmp_path.rglob("outside.txt"))
 
@@ -215,7 +215,7 @@ def test_command_line_names_a_hostile_archive(tmp_path):
 
 
 def test_export_refuses_an_ssp_whose_fmu_is_hostile(built, ssp_folder, tmp_path):
-    fmu = _with_fmu_entries(built["fmus"]["NCGPC"], ssp_folder / "resources" / "NCGPC.fmu", [("../../x", b"x")])
+    fmu = _with_fmu_entries(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu", [("../../x", b"x")])
     run = cli("export", ssp_folder, "--out", tmp_path / "loop.fmu")
     assert run.returncode == 1 and "Traceback" not in run.stderr
     assert f"error: {fmu}: entry '../../x' would leave the archive folder, refused" in run.stderr

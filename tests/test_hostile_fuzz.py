@@ -91,7 +91,7 @@ TOKENS = [b"<", b">", b"/>", b'"', b"'", b"&", b"&amp;", b"&#0;", b"&#x110000;",
           b"-INF", b"1e309", b"-1", b"0", b"", b"..", b"/etc/passwd", b"resources/", b"tau[1]", b"plant",
           b"controller", b"\x00", b"\xff", b"\xef\xbb\xbf", b"\n" * 3, b" " * 40, b"<!DOCTYPE x>", b"&e;"]
 NAMES = ["plant", "controller", "trajectory", "x", "vx", "tau[1]", "T[1]", "saturated", "horizon", "m", "x0",
-         "resources/NCGPC.fmu", "resources/CTC.fmu", "resources/paperA_plant_nominal.ssv", "SystemStructure.ssd",
+         "resources/paperA_NCGPC.fmu", "resources/paperA_CTC.fmu", "resources/paperA_plant_nominal.ssv", "SystemStructure.ssd",
          "resources", "../x", "/etc/passwd", "file:///etc/passwd", "", " ", "NaN", "INF", "-1", "0", "1e-300",
          "1e300", "true", "input", "output", "parameter", "inout", "m/s", "N.m", "kg", "unknown", "ordered"]
 ATTRIBUTES = ["name", "kind", "source", "startElement", "startConnector", "endElement", "endConnector", "unit",
@@ -224,12 +224,12 @@ def test_fmu_with_mutated_bytes(system, built, tmp_path_factory, monkeypatch, ed
     monkeypatch.setattr(loading, "_extraction_root", lambda: root)
     monkeypatch.setattr(loading, "_EXTRACTED", {})
     _write_case(system)
-    fmu = system["folder"] / "resources" / "NCGPC.fmu"
+    fmu = system["folder"] / "resources" / "paperA_NCGPC.fmu"
     try:
-        fmu.write_bytes(_edit_bytes(built["fmus"]["NCGPC"].read_bytes(), edits))
+        fmu.write_bytes(_edit_bytes(built["fmus"]["paperA_NCGPC"].read_bytes(), edits))
         _outcome("FMU bytes", lambda: check_ssp(system["folder"]))
     finally:
-        shutil.copy(built["fmus"]["NCGPC"], fmu)
+        shutil.copy(built["fmus"]["paperA_NCGPC"], fmu)
 
 
 entry_names = st.one_of(

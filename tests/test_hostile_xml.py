@@ -75,9 +75,9 @@ def test_ssv_bound_in_the_ssd_with_an_entity_payload_is_refused(ssp_folder, secr
 @pytest.mark.parametrize("payload", PAYLOADS)
 def test_model_description_with_an_entity_payload_is_refused(built, ssp_folder, tmp_path, secret, payload,
                                                              no_fmu_stepped):
-    fmu = ssp_folder / "resources" / "NCGPC.fmu"
+    fmu = ssp_folder / "resources" / "paperA_NCGPC.fmu"
     with LoopbackServer() as server:
-        _poisoned_fmu(built["fmus"]["NCGPC"], fmu, tmp_path, payload, secret, server.port)
+        _poisoned_fmu(built["fmus"]["paperA_NCGPC"], fmu, tmp_path, payload, secret, server.port)
         _refused_quietly(lambda: check_ssp(ssp_folder),
                          rf"^{re.escape(str(fmu))}/modelDescription.xml: a DOCTYPE declaration is not allowed", server)
 
@@ -95,7 +95,7 @@ def _poisoned_fmu(fmu, destination, tmp_path, payload, secret, port):
 
 def test_fmpy_alone_would_expand_an_internal_entity_of_a_model_description(built, tmp_path, secret):
     # why the model description is read by our parser before fmpy's: fmpy substitutes entities
-    folder = unpack(_poisoned_fmu(built["fmus"]["NCGPC"], tmp_path / "x.fmu", tmp_path, "internal entity",
+    folder = unpack(_poisoned_fmu(built["fmus"]["paperA_NCGPC"], tmp_path / "x.fmu", tmp_path, "internal entity",
                                   secret, 9), tmp_path / "x")
     assert read_model_description(str(folder), validate=False).description.startswith("EXPANDED")
     with pytest.raises(SSPError, match="a DOCTYPE declaration is not allowed"):
@@ -103,7 +103,7 @@ def test_fmpy_alone_would_expand_an_internal_entity_of_a_model_description(built
 
 
 def test_validate_command_refuses_a_poisoned_fmu(built, tmp_path, secret):
-    evil = _poisoned_fmu(built["fmus"]["NCGPC"], tmp_path / "evil.fmu", tmp_path, "xxe file", secret, 9)
+    evil = _poisoned_fmu(built["fmus"]["paperA_NCGPC"], tmp_path / "evil.fmu", tmp_path, "xxe file", secret, 9)
     run = cli("validate", evil)
     assert run.returncode == 1 and f"INVALID  {evil}" in run.stdout
     assert f"{evil}/modelDescription.xml: a DOCTYPE declaration is not allowed" in run.stdout
@@ -150,7 +150,7 @@ def test_schema_location_and_xinclude_stay_inert(ssp_folder, secret):
 
 
 def test_export_refuses_an_ssp_whose_model_description_is_poisoned(built, ssp_folder, tmp_path, secret):
-    fmu = _poisoned_fmu(built["fmus"]["NCGPC"], ssp_folder / "resources" / "NCGPC.fmu", tmp_path, "internal entity",
+    fmu = _poisoned_fmu(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu", tmp_path, "internal entity",
                         secret, 9)
     run = cli("export", ssp_folder, "--out", tmp_path / "loop.fmu")
     assert run.returncode == 1 and "Traceback" not in run.stderr

@@ -17,6 +17,7 @@ from fmpy import extract, read_model_description
 
 from helpers.interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu
 from orchestrator import simulate
+from tests.helpers.paper_fmus import paper_fmu
 
 HERE = Path(__file__).parent
 HOST_SOURCE = HERE / "helpers" / "c_host" / "host.c"
@@ -33,7 +34,7 @@ HELD = {
     "CTC": {"Kp[1]": 500.0, "x": -0.02, "y": 0.23, "vy": 0.03, "ay_ref": -4.0},
     "BezierTrajectory": {},                                   # Case I, 5 s: the first second of it
     "PIDOffset": {"alpha_ref[1]": 0.1, "alpha[1]": 0.05, "alpha_dot[2]": -0.2, "T_ref[3]": 60.0},
-    "CarriageCDPR": {"x0": -0.195},                           # 5 mm off its static equilibrium
+    "RigidBodyCDPR": {"x0": -0.195},                           # 5 mm off its static equilibrium
     "CarriageDynamics": {"F_lc": 0.3, "dF_lc": 0.1, "F_uc": -0.2},
 }
 
@@ -103,7 +104,7 @@ def run_host(host, fmu, tmp_path, start_values=(), outputs=(), libpython=True, c
 
 
 def test_without_libpython_the_binary_does_not_load(host, built, tmp_path):
-    done, _ = run_host(host, built["fmus"]["CircleTrajectory"], tmp_path, outputs=["x_ref"], libpython=False)
+    done, _ = run_host(host, built["fmus"]["paperA_CircleTrajectory"], tmp_path, outputs=["x_ref"], libpython=False)
     assert done.returncode == 1
     assert "cannot load the FMU" in done.stderr and "undefined symbol: _Py" in done.stderr
 
@@ -125,7 +126,7 @@ def life_cycles(host, built, standard_library_only, tmp_path_factory):
 
     def run(model):
         if model not in cache:
-            fmu = built["fmus"][model]
+            fmu = built["fmus"][paper_fmu(model)]
             outputs = real_outputs(fmu)
             done, rows = run_host(host, fmu, tmp, HELD[model], outputs, cycles=CYCLES, env=standard_library_only)
             python = subprocess.run([sys.executable, str(PYTHON_HOST), str(CYCLES),
@@ -165,7 +166,7 @@ def test_a_host_without_numpy_gives_bit_identical_outputs(life_cycles, model):
 
 def test_c_host_trajectory_matches_the_orchestrator(host, built, tmp_path):
     names = ["x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref"]
-    done, rows = run_host(host, built["fmus"]["CircleTrajectory"], tmp_path, outputs=names)
+    done, rows = run_host(host, built["fmus"]["paperA_CircleTrajectory"], tmp_path, outputs=names)
     assert done.returncode == 0, done.stderr
     ours, _ = simulate(built["ssps"]["paperA_ncgpc_circle"], stop_time=STOP_TIME, scheme="jacobi")
     assert rows.shape == (STEPS + 1, 2 + len(names))
@@ -175,7 +176,7 @@ def test_c_host_trajectory_matches_the_orchestrator(host, built, tmp_path):
 
 
 def test_c_host_plant_with_constant_torques_matches_python(host, built, tmp_path):
-    fmu = built["fmus"]["PointMassCDPR"]
+    fmu = built["fmus"]["paperA_PointMassCDPR"]
     python, _ = run_fmu(sys.executable, fmu, SPECS["PointMassCDPR"], tmp_path)
     names = list(python.dtype.names[1:])
     done, rows = run_host(host, fmu, tmp_path, SPECS["PointMassCDPR"]["start_values"], names)
@@ -207,7 +208,7 @@ def test_under_valgrind_the_only_invalid_access_is_pythonfmus_exit_handler(host,
     (README). CPython's "uninitialised value" reports (it shows them for ``python -c pass`` too) are
     not counted."""
     model = "BezierTrajectory"
-    fmu = built["fmus"][model]
+    fmu = built["fmus"][paper_fmu(model)]
     done = subprocess.run(["valgrind", str(host), "--libpython", str(LIBPYTHON),
                            *host_arguments(fmu, tmp_path, HELD[model], real_outputs(fmu)[:1], steps=VALGRIND_STEPS)],
                           capture_output=True, text=True, timeout=600,

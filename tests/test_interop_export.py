@@ -25,6 +25,7 @@ from helpers.interop import (
 from orchestrator import simulate
 from orchestrator.build import ssp_names
 from orchestrator.export import export_fmu
+from tests.helpers.paper_fmus import paper_fmu
 
 pytestmark = pytest.mark.interop
 
@@ -55,9 +56,9 @@ def test_exported_fmu_holds_the_container_and_its_components_only(exported, buil
     _, fmu = exported("paperB_case1")
     expected = {"modelDescription.xml", "resources/container.json", "binaries/linux64/container_fmu.so",
                 "binaries/win64/container_fmu.dll"}
-    for model in ("BezierTrajectory", "PIDOffset", "CarriageCDPR", "CarriageDynamics"):
-        with zipfile.ZipFile(built["fmus"][model]) as component:
-            expected |= {f"resources/{model}/{name}" for name in component.namelist() if not name.endswith("/")}
+    for model in ("BezierTrajectory", "PIDOffset", "RigidBodyCDPR", "CarriageDynamics"):
+        with zipfile.ZipFile(built["fmus"][paper_fmu(model)]) as component:
+            expected |= {f"resources/{paper_fmu(model)}/{name}" for name in component.namelist() if not name.endswith("/")}
     with zipfile.ZipFile(fmu) as archive:
         assert archive.testzip() is None
         assert set(archive.namelist()) == expected

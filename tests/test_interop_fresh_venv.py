@@ -7,6 +7,7 @@ import pytest
 
 from helpers.interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu, runtime_environment
 from orchestrator import simulate
+from tests.helpers.paper_fmus import paper_fmu
 
 pytestmark = pytest.mark.interop
 
@@ -18,7 +19,7 @@ def runtime():
 
 @pytest.mark.parametrize("model", sorted(SPECS))
 def test_fmu_outside_the_project_gives_the_same_outputs(built, runtime, model, tmp_path):
-    fmu = built["fmus"][model]
+    fmu = built["fmus"][paper_fmu(model)]
     outside, visible = run_fmu(runtime, fmu, SPECS[model], tmp_path, env=clean_environment())
     assert visible == []                      # neither this project nor pythonfmu is installed there
     inside, _ = run_fmu(sys.executable, fmu, SPECS[model], tmp_path)
@@ -31,7 +32,7 @@ def test_fmu_outside_the_project_gives_the_same_outputs(built, runtime, model, t
 
 
 def test_trajectory_outside_the_project_matches_the_orchestrator(built, runtime, tmp_path):
-    outside, _ = run_fmu(runtime, built["fmus"]["CircleTrajectory"], SPECS["CircleTrajectory"], tmp_path,
+    outside, _ = run_fmu(runtime, built["fmus"]["paperA_CircleTrajectory"], SPECS["CircleTrajectory"], tmp_path,
                          env=clean_environment())
     ours, _ = simulate(built["ssps"]["paperA_ncgpc_circle"], stop_time=STOP_TIME, scheme="jacobi")
     for name in outside.dtype.names[1:]:

@@ -26,6 +26,7 @@ from orchestrator import loading, simulate
 from orchestrator.build import pack_ssp
 from orchestrator.stepping import SCHEMES
 from ssp import SOURCES as SSP_SOURCES
+from tests.helpers.paper_fmus import paper_fmu
 
 RANDOM_CASES = 3000
 PAPER_A_SYSTEMS = ("paperA_ncgpc_circle", "paperA_ctc_circle")
@@ -221,7 +222,7 @@ def plain_build(tmp_path_factory):
         patch.setenv("CC", "/bin/false")
         fmus.build.LOG.addHandler(log)
         try:
-            built = fmus.build.build_fmus(out / "fmus", PAPER_A_FMUS)
+            built = fmus.build.build_fmus(out / "fmus", "paperA", PAPER_A_FMUS)
         finally:
             fmus.build.LOG.removeHandler(log)
     ssps = {name: pack_ssp(SSP_SOURCES / f"{name}.ssd", built, out / f"{name}.ssp") for name in PAPER_A_SYSTEMS}
@@ -246,8 +247,8 @@ def _logged(ssp, scheme):
 def test_fmus_bundle_the_kernel_library_and_a_build_without_compiler_bundles_none(built, plain_build):
     library = f"resources/cdpr/native/{native.library_name()}"
     for name in PAPER_A_FMUS:
-        assert library in zipfile.ZipFile(built["fmus"][name]).namelist()
-        assert library not in zipfile.ZipFile(plain_build[0][name]).namelist()
+        assert library in zipfile.ZipFile(built["fmus"][paper_fmu(name)]).namelist()
+        assert library not in zipfile.ZipFile(plain_build[0][paper_fmu(name)]).namelist()
     assert plain_build[2] == ["FMUs built without native kernels, they run the plain-float code: /bin/false -O2 "
                               "-fPIC -shared -std=c99 -ffp-contract=off failed (exit status 1): no output"]
 

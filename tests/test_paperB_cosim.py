@@ -172,7 +172,7 @@ def test_without_the_offset_the_cables_go_slack_and_runs_report_it(paper_b_run, 
 
 def test_carriage_driven_past_its_guide_limit_stops_the_run_naming_it(built):
     # Case I takes the lower carriage from -0.2 m to 0.2 m: a guide ending at 0.1 m stops it
-    with pytest.raises(SimulationError, match=r"carriages \(CarriageDynamics.fmu\): doStep from t = 2.56 s to "
+    with pytest.raises(SimulationError, match=r"carriages \(paperB_CarriageDynamics.fmu\): doStep from t = 2.56 s to "
                                               r"2.561 s failed: the lower carriage at x = 0.100141 m is past its "
                                               r"guide limit x_max\[1\] = 0.1 m at t = 2.561 s") as info:
         simulate(built["ssps"]["paperB_case1"], overrides={"carriages.x_max[1]": 0.1})
@@ -185,7 +185,7 @@ def test_waypoint_outside_the_workspace_refuses_initialization(built):
     completed = cli("run", built["ssps"]["paperB_case1"], "--set", "trajectory.waypoint_y[2]=0.7", "--no-plots",
                     "--out", built["ssps"]["paperB_case1"].parent / "refused")
     assert completed.returncode == 1
-    assert ("trajectory (BezierTrajectory.fmu): initialization refused: waypoint 2 (x, y, delta) = (0.2 m, 0.7 m, "
+    assert ("trajectory (paperB_BezierTrajectory.fmu): initialization refused: waypoint 2 (x, y, delta) = (0.2 m, 0.7 m, "
             "0 rad) is outside the workspace: T_3 = 168.3" in completed.stderr)
 
 

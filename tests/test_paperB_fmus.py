@@ -6,8 +6,9 @@ from test_fmu_state import test_state_restores_exactly_and_survives_serializatio
 
 from orchestrator.studies.paper_b import rendered, sources
 from ssp import SOURCES
+from tests.helpers.paper_fmus import paper_fmu
 
-PAPER_B_FMUS = ("CarriageCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset")
+PAPER_B_FMUS = ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset")
 
 
 def test_ssp_sources_are_what_paperB_cases_writes():
@@ -22,7 +23,7 @@ def test_ssp_sources_are_what_paperB_cases_writes():
 
 @pytest.mark.parametrize("name", PAPER_B_FMUS)
 def test_every_variable_has_a_unit_and_a_description(built, name):
-    md = read_model_description(str(built["fmus"][name]))
+    md = read_model_description(str(built["fmus"][paper_fmu(name)]))
     for variable in md.modelVariables:
         assert variable.description, variable.name
         if variable.type == "Real":
@@ -34,10 +35,10 @@ def test_direct_feedthrough_is_declared_where_it_is(built):
     on to the plant's time), their rates and the tensions on the torques too; the PID's torque on
     every input; the carriages' and the trajectory's outputs on none."""
     def dependencies(name):
-        md = read_model_description(str(built["fmus"][name]))
+        md = read_model_description(str(built["fmus"][paper_fmu(name)]))
         return {u.variable.name: {d.name.split("[")[0] for d in u.dependencies} for u in md.outputs}
 
-    plant = dependencies("CarriageCDPR")
+    plant = dependencies("RigidBodyCDPR")
     carriages = {"x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c"}
     assert all(not plant[n] for n in ("x", "delta", "omega", "alpha[2]", "alpha_dot[4]"))
     assert plant["F_lc"] == carriages and plant["dF_uc"] == plant["T[3]"] == carriages | {"tau"}

@@ -78,7 +78,7 @@ def test_a_feedforward_that_is_no_reading_is_refused_at_initialization(built, va
     with pytest.raises(SimulationError) as refused:
         simulate(built["ssps"]["paperB_case1"], overrides={"controller.feedforward": value}, stop_time=0.01)
     assert str(refused.value) == (
-        f"controller (PIDOffset.fmu): initialization refused: parameter feedforward = {value} is not a reading of the "
+        f"controller (paperB_PIDOffset.fmu): initialization refused: parameter feedforward = {value} is not a reading of the "
         f"offset: 0 for r_w T_o* on every motor, eq. 19 as printed; 1 for r_w T_i*(t) per motor, the static tensions "
         f"of the trajectory generator; 2 for r_w T_i*(t) + J alpha_i*'' + b_m alpha_i*' per motor, reading 1 plus the "
         f"motor model along the joint reference")

@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from fmus.build import COMPONENTS
+from tests.helpers.paper_fmus import paper_fmu
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
 REFUSE_NON_FINITE_INPUTS = {"NCGPC", "CTC"}    # whose evaluate() checks its inputs
@@ -35,7 +36,7 @@ def _expected_failure(names, what):
 def calls(built):
     """For every FMU: the host's report after the bad calls, and its ``good`` outputs with none."""
     def host(name, mode):
-        run = subprocess.run([sys.executable, str(HOST), str(built["fmus"][name]), mode], capture_output=True,
+        run = subprocess.run([sys.executable, str(HOST), str(built["fmus"][paper_fmu(name)]), mode], capture_output=True,
                              text=True, timeout=120)
         assert run.returncode == 0, f"{name} {mode}: the host did not survive (exit {run.returncode}): {run.stderr}"
         return json.loads(run.stdout)
@@ -46,7 +47,7 @@ def calls(built):
 
 
 def test_every_built_fmu_is_called(built):
-    assert set(COMPONENTS) == set(built["fmus"])
+    assert {paper_fmu(model) for model in COMPONENTS} == set(built["fmus"])
 
 
 @pytest.mark.parametrize("name", sorted(COMPONENTS))

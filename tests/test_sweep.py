@@ -148,7 +148,7 @@ def test_grid_sweep_from_the_command_line(tmp_path, built):
 
 @pytest.mark.parametrize("body, message", [
     ('[[parameters]]\nname = "dm"\nrelative = ["plant.mass"]\nvalues = [0.1]\n',
-     "parameter 'dm': plant.mass is not a variable of PointMassCDPR.fmu"),
+     "parameter 'dm': plant.mass is not a variable of paperA_PointMassCDPR.fmu"),
     ('[[parameters]]\nname = "dm"\nrelative = ["plnat.m"]\nvalues = [0.1]\n',
      "parameter 'dm': plnat.m names no component of system 'paperA_ncgpc_circle' (trajectory, controller, plant)"),
     ('[[parameters]]\nname = "x"\nset = ["plant.x"]\nvalues = [0.1]\n',

@@ -20,7 +20,6 @@ at the start time through the preload, and at every sample under readings 1 and 
 acceleration under reading 2); the integral and the filter advance in ``step``.
 """
 from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
-from cdpr.robot import load_robot
 from fmus.base import Component
 from fmus.carriage_robot import GAINS, MOTOR, declare
 from fmus.errors import ParameterError
@@ -37,7 +36,7 @@ class PIDOffset(Component):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        robot = load_robot(self.resource("cdpr", "robots", "paperB.toml"))
+        robot = self.robot()
         offset = robot["controller"]["tension_offset"]
         declare(self, GAINS, robot)
         declare(self, MOTOR, robot)

@@ -11,7 +11,6 @@ naming the carriage, its position, the limit and the time (an end stop is a hard
 does not describe; a flag would let the run continue with a meaningless state).
 """
 from cdpr.carriage_split import carriage_coefficients, carriage_step
-from cdpr.robot import load_robot
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGE, CARRIAGES, declare
 from fmus.errors import ParameterError, StateError
@@ -26,7 +25,7 @@ class CarriageDynamics(Component):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        robot = load_robot(self.resource("cdpr", "robots", "paperB.toml"))
+        robot = self.robot()
         x0 = robot["end_effector"]["initial_pose"][0]
         declare(self, CARRIAGE, robot)
         self.parameter("x_lc0", x0, "m", "Initial lower carriage position (at rest)")

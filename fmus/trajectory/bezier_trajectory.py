@@ -10,7 +10,6 @@ interpolates. A waypoint or path outside the workspace refuses initialization, n
 from cdpr import trajectory_generation
 from cdpr.native import implementation
 from cdpr.native import trajectory as kernels
-from cdpr.robot import load_robot
 from cdpr.trajectory_generation import joint_accelerations, plan_trajectory
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGES, LIMITS, declare, declare_robot, robot_model
@@ -26,7 +25,7 @@ class BezierTrajectory(Component):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        robot = load_robot(self.resource("cdpr", "robots", "paperB.toml"))
+        robot = self.robot()
         declare_robot(self, robot)
         declare(self, LIMITS, robot)
         self.parameter("T_offset", robot["controller"]["tension_offset"], "N",

@@ -26,6 +26,7 @@ from cdpr.pid_offset import FEEDFORWARD
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
 from fmus.base import UNITS
+from fmus.build import fmu_name
 from fmus.carriage_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, MOTOR, values
 from ssp import SOURCES
 
@@ -146,8 +147,9 @@ CONNECTIONS_LOOP = ([("trajectory", f"{n}[{i}]", "controller", f"{n}[{i}]")
                     + [("controller", f"tau[{i}]", "plant", f"tau[{i}]") for i in range(1, 5)])
 SETTING = "T_offset"                  # T_o*: one setting of the system, mapped onto the components
 SET_BY_SETTING = ("trajectory", "controller", "plant")
-SOURCES_OF = {"trajectory": "BezierTrajectory", "controller": "PIDOffset", "plant": "CarriageCDPR",
+SOURCES_OF = {"trajectory": "BezierTrajectory", "controller": "PIDOffset", "plant": "RigidBodyCDPR",
               "carriages": "CarriageDynamics"}
+ROBOT = "paperB"                      # the FMUs are built for paper B's robot, other robots bind their values
 CONNECTOR_UNITS = {"alpha_ref": "rad", "alpha_dot_ref": "rad/s", "alpha_ddot_ref": "rad/s2", "T_ref": "N", "alpha": "rad", "alpha_dot": "rad/s",
                    "tau": "N.m", "x_lc": "m", "x_uc": "m", "v_lc": "m/s", "v_uc": "m/s", "a_lc": "m/s2", "a_uc": "m/s2",
                    "F_lc": "N", "F_uc": "N", "dF_lc": "N/s", "dF_uc": "N/s", "t_c": "s"}
@@ -198,7 +200,7 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
     for component in components:
         element = etree.SubElement(elements, f"{SSD}Component", name=component,
                                    type="application/x-fmu-sharedlibrary",
-                                   source=f"resources/{SOURCES_OF[component]}.fmu")
+                                   source=f"resources/{fmu_name(ROBOT, SOURCES_OF[component])}.fmu")
         _connectors(element, component, connections)
         reals, others = inline.get(component, ({}, []))
         reals = dict(reals)

@@ -1,4 +1,4 @@
-"""CarriageCDPR: paper B's end-effector and winches, on four cables over the pulleys of passive
+"""RigidBodyCDPR: paper B's end-effector and winches, on four cables over the pulleys of passive
 carriages (whose motion comes in from the CarriageDynamics component) or from fixed anchors (the
 conventional scheme).
 
@@ -31,7 +31,6 @@ from cdpr.carriage_split import split_plant
 from cdpr.integrators import rk4_step
 from cdpr.native import carriage as kernels
 from cdpr.native import implementation
-from cdpr.robot import load_robot
 from cdpr.statics import static_equilibrium
 from fmus.base import Component
 from fmus.carriage_robot import CARRIAGES, DYNAMICS, declare, declare_robot, robot_model
@@ -45,14 +44,14 @@ RIGID_STATE = ("x", "y", "delta", "vx", "vy", "omega")
 ELASTIC_STATE = RIGID_STATE + tuple(f"alpha[{i}]" for i in range(1, 5)) + tuple(f"alpha_dot[{i}]" for i in range(1, 5))
 
 
-class CarriageCDPR(Component):
+class RigidBodyCDPR(Component):
     description = ("Paper B planar CDPR: end-effector and winches on four cables over passive carriages "
                    "(carriage motion as inputs) or from fixed anchors; elastic or rigid cables; RK4")
     state_attributes = ("state",)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        robot = load_robot(self.resource("cdpr", "robots", "paperB.toml"))
+        robot = self.robot()
         declare_robot(self, robot)
         declare(self, DYNAMICS, robot)
         # start values: the static equilibrium at the robot file's initial pose, T_1 = T_o*
