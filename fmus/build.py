@@ -103,6 +103,12 @@ def split_fmu_name(stem):
     return (robot_name, model) if robot_name and model in COMPONENTS else None
 
 
+def robot_names(robots):
+    """The names of robot descriptions (bundled names or files), every one loaded and checked first:
+    a description that cannot work raises :class:`cdpr.robot.RobotError` before anything is built."""
+    return [load_robot(robot)["name"] for robot in robots]
+
+
 def built_for(robot):
     """One sentence for an FMU's documentation: the robot it was built for and what that fixes."""
     described = load_robot(robot)

@@ -119,6 +119,13 @@ def _check_connectors(system, units):
                                f"{spec.unit} but the FMU has it in {variable.unit}")
 
 
+def _unit(system, component, name, variable):
+    """The unit of a connected variable: the FMU's, else the one its SSD connector declares (an FMU
+    from a tool that writes no units, such as plain pythonfmu, takes the SSD's)."""
+    connector = system.components[component].connectors.get(name)
+    return variable.unit or (connector.unit if connector is not None else None)
+
+
 def _check_connections(system, units):
     """Returns ``{(component, input): "component.output"}`` of every connected input."""
     path = system.file
@@ -132,9 +139,10 @@ def _check_connections(system, units):
         if source.type != target.type:
             raise SSPError(f"{path}:{c.line}: connection {a}.{y} -> {b}.{u} joins a {source.type} "
                            f"to a {target.type}")
-        if (source.unit or "") != (target.unit or ""):
+        source_unit, target_unit = _unit(system, a, y, source), _unit(system, b, u, target)
+        if (source_unit or "") != (target_unit or ""):
             raise SSPError(f"{path}:{c.line}: connection {a}.{y} -> {b}.{u} joins unit "
-                           f"{source.unit!r} to unit {target.unit!r}")
+                           f"{source_unit!r} to unit {target_unit!r}")
         if (b, u) in driven:
             raise SSPError(f"{path}:{c.line}: input {b}.{u} is driven twice ({driven[(b, u)]} "
                            f"and {a}.{y})")

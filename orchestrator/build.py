@@ -9,10 +9,11 @@ from pathlib import Path
 from fmpy import read_model_description
 from lxml import etree
 
-from fmus.build import COMPONENTS, build_fmus, built_for, split_fmu_name
+from fmus.build import COMPONENTS, build_fmus, built_for, robot_names, split_fmu_name
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
 from orchestrator.ssp import NS, SSPError
 from orchestrator.stepping import simulate
+from orchestrator.systems import WiringError, fmu_units, parameter_set, rendered, start_values, system_ssd, wiring
 from ssp import SOURCES as SSP_SOURCES
 
 BUILD_DIR = Path("build")   # where a shipped system named on the command line is built
@@ -138,3 +139,79 @@ def pack_ssp(ssd_path: str | os.PathLike[str], fmus: Mapping[str, str | os.PathL
         for name, path in sorted(sets.items()):
             archive.write(path, f"resources/{name}")
     return destination
+
+
+# the loops a robot's FMUs make: every controller on every trajectory, short names for the systems
+CONTROLLERS = {"NCGPC": "ncgpc", "CTC": "ctc", "PIDOffset": "pid"}
+TRAJECTORIES = {"CircleTrajectory": "circle", "BezierTrajectory": "bezier"}
+PLANTS = ("PointMassCDPR", "RigidBodyCDPR")
+
+
+def robot_loops(robot_name: str, fmus: Mapping[str, Path]) -> tuple[dict[str, dict[str, str]], dict[str, str]]:
+    """Every loop (controller x trajectory) the FMUs built for ``robot_name`` make, wired by the port contract.
+
+    Returns
+    -------
+    (dict, dict)
+        ``{system name: {component: FMU stem}}`` of the loops that wire, and ``{system name: reason}``
+        of those that do not (the controller needs a signal no component gives).
+    """
+    built = {split_fmu_name(stem)[1]: stem for stem in fmus if split_fmu_name(stem)[0] == robot_name}
+    plant = next(built[m] for m in PLANTS if m in built)
+    loops, refused = {}, {}
+    for controller, c in CONTROLLERS.items():
+        for trajectory, t in TRAJECTORIES.items():
+            if controller not in built or trajectory not in built:
+                continue
+            name = f"{robot_name}_{c}_{t}"
+            components = {"trajectory": built[trajectory], "controller": built[controller], "plant": plant}
+            if "CarriageDynamics" in built:
+                components["carriages"] = built["CarriageDynamics"]
+            try:
+                wiring({role: fmus[stem] for role, stem in components.items()})
+            except WiringError as exc:
+                refused[name] = str(exc)
+                continue
+            loops[name] = components
+    return loops, refused
+
+
+def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str]) -> dict[str, dict]:
+    """``cdpr-cosim build --robot FILE ...``: each robot's FMUs and a runnable SSP per loop they make.
+
+    Every robot description is checked before anything is built. Writes ``out_dir/fmus/<robot>_<model>.fmu``,
+    ``out_dir/ssd/<system>.ssd`` with ``out_dir/ssd/parameters/<robot>_plant.ssv`` (the robot's plant
+    parameters, bound on the plant: the file to edit for a variant of the robot) and
+    ``out_dir/ssp/<system>.ssp``, systems named ``<robot>_<controller>_<trajectory>``.
+
+    Returns
+    -------
+    dict
+        ``{"fmus": {stem: path}, "ssps": {system: path}, "refused": {system: reason}}``.
+    """
+    robots = list(robots)
+    names = robot_names(robots)
+    out_dir = Path(out_dir)
+    fmus, ssps, refused = {}, {}, {}
+    for robot, robot_name in zip(robots, names):
+        fmus |= build_fmus(out_dir / "fmus", robot)
+        loops, refused_here = robot_loops(robot_name, fmus)
+        refused |= refused_here
+        sets = out_dir / "ssd" / "parameters"
+        sets.mkdir(parents=True, exist_ok=True)
+        for system, components in loops.items():
+            paths = {role: fmus[stem] for role, stem in components.items()}
+            plant_set = f"{robot_name}_plant.ssv"
+            (sets / plant_set).write_bytes(rendered(parameter_set(
+                None, f"{robot_name}_plant", start_values(paths["plant"]), fmu_units(paths["plant"])),
+                f"The plant of {robot_name}: its parameters as built (written by cdpr-cosim build, option robot)"))
+            ssd = out_dir / "ssd" / f"{system}.ssd"
+            stop = float(read_model_description(str(paths["trajectory"])).defaultExperiment.stopTime)
+            ssd.write_bytes(system_ssd(
+                system, f"{robot_name}: {split_fmu_name(components['controller'])[1]} on "
+                f"{split_fmu_name(components['trajectory'])[1]} (written by cdpr-cosim build, option robot)",
+                {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, wiring(paths),
+                stop, bindings={"plant": f"resources/{plant_set}"}))
+            (out_dir / "ssp").mkdir(exist_ok=True)
+            ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
+    return {"fmus": fmus, "ssps": ssps, "refused": refused}

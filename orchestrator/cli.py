@@ -9,7 +9,7 @@ from cdpr.errors import CDPRError
 from orchestrator.analyses.tune_pid import COMMAND as TUNE_PID
 from orchestrator.analyses.workspace import COMMAND as WORKSPACE
 from orchestrator.binding import check_ssp
-from orchestrator.build import BUILD_DIR, build_all, ssp_names
+from orchestrator.build import BUILD_DIR, build_all, build_robots, ssp_names
 from orchestrator.docs import update_catalogue
 from orchestrator.errors import OrchestratorError, SSPError
 from orchestrator.export import COMMAND as EXPORT
@@ -24,6 +24,9 @@ from orchestrator.sweep import COMMAND as SWEEP
 
 def _build_arguments(parser):
     parser.add_argument("--out", type=Path, default=BUILD_DIR, help="destination folder (default: build)")
+    parser.add_argument("--robot", action="append", default=[], metavar="FILE",
+                        help="build this robot's FMUs and a system per controller and trajectory (repeatable; "
+                             "a robot file or a bundled robot name) instead of the shipped systems")
 
 
 def _run_arguments(parser):
@@ -82,10 +85,12 @@ def main(argv=None):
 
 
 def _build(args):
-    built = build_all(args.out)
-    for kind, paths in built.items():
-        for name, path in paths.items():
+    built = build_robots(args.robot, args.out) if args.robot else build_all(args.out)
+    for kind in ("fmus", "ssps"):
+        for name, path in built[kind].items():
             print(f"{kind[:-1]:4} {name:24} {path}")
+    for name, reason in built.get("refused", {}).items():
+        print(f"refused {name}: {reason}")
     return 0
 
 

@@ -1,0 +1,236 @@
+"""Systems from components: the connections the port contract implies, and the SSD that holds them.
+
+Every component of the library names its ports by one contract (README, "Port contract"): an input
+is fed by the one output of the same name in another component of the system. :func:`wiring` reads
+those connections off the FMUs' model descriptions and refuses, before anything runs, a system in
+which an input has no source, saying what the input means; :func:`system_ssd` writes the SSD.
+A user's FMU that names its ports by the contract is wired the same way.
+"""
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from fmpy import read_model_description
+from lxml import etree
+
+from orchestrator.errors import OrchestratorError
+from orchestrator.ssp import NS
+
+SSD, SSC, SSV, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "osp"))
+# the order of the connections: the carriages' first, so that the ordered scheme sets the plant's
+# carriage inputs before it reads the plant's outputs for the controller; then the loop
+ROLES = ("carriages", "trajectory", "plant", "controller")
+# what an input means, by its name before the index: the refusal says what the system lacks
+MEANING = {
+    "alpha_ref": "joint references", "alpha_dot_ref": "joint references", "alpha_ddot_ref": "joint references",
+    "T_ref": "the reference's static tensions", "x_c_ref": "carriage references",
+    "delta_ref": "an orientation reference", "omega_ref": "an orientation reference",
+    "omega_dot_ref": "an orientation reference", "ax_ref": "the reference's acceleration",
+    "ay_ref": "the reference's acceleration", "x_c": "carriage positions", "v_c": "carriage motion",
+    "a_c": "carriage motion", "t_c": "carriage motion", "F_c": "cable forces on carriages",
+    "dF_c": "cable forces on carriages", "delta": "a measured orientation", "omega": "a measured orientation",
+    "alpha": "measured motor angles", "alpha_dot": "measured motor angles", "tau": "motor torques",
+}
+
+Connection = tuple[str, str, str, str]      # (start component, output, end component, input)
+
+
+class WiringError(OrchestratorError, ValueError):
+    """A system's components cannot be connected by the port contract; the message says why."""
+
+
+def _families(names):
+    """``alpha_ref[1..4], T_ref[1..4], x_ref`` for a list of variable names."""
+    counts = {}
+    for name in names:
+        base, bracket, _ = name.partition("[")
+        counts[base] = counts.get(base, 0) + bool(bracket)
+    return [f"{base}[1..{n}]" if n else base for base, n in counts.items()]
+
+
+def wiring(fmus: Mapping[str, str | os.PathLike[str]]) -> list[Connection]:
+    """The connections of a system: each input fed by the output of the same name elsewhere.
+
+    Parameters
+    ----------
+    fmus : dict
+        Component name (one of :data:`ROLES`, or any other) -> ``.fmu`` path.
+
+    Returns
+    -------
+    list of (str, str, str, str)
+        ``(start component, output, end component, input)``, the carriages' first (:data:`ROLES`).
+
+    Raises
+    ------
+    WiringError
+        When an input has no source, or two components give it; the message names the component,
+        its FMU, the inputs and what they mean (for example: the PID needs joint references and the
+        trajectory gives none).
+    """
+    variables = {name: read_model_description(str(path)).modelVariables for name, path in fmus.items()}
+    sources = {}
+    for name, listed in variables.items():
+        for v in listed:
+            if v.causality == "output":
+                sources.setdefault(v.name, []).append(name)
+    connections, missing = [], {}
+    for name, listed in variables.items():
+        for v in listed:
+            if v.causality != "input":
+                continue
+            given = [s for s in sources.get(v.name, []) if s != name]
+            if len(given) > 1:
+                raise WiringError(f"{name} ({Path(fmus[name]).name}) input {v.name}: given by {' and '.join(given)}; "
+                                  f"the port contract needs one source")
+            if given:
+                connections.append((given[0], v.name, name, v.name))
+            else:
+                missing.setdefault(name, []).append(v.name)
+    if missing:
+        name, inputs = next(iter(missing.items()))
+        needs = sorted({MEANING.get(n.partition("[")[0], n.partition("[")[0]) for n in inputs})
+        others = ", ".join(f"{n} ({Path(p).name})" for n, p in fmus.items() if n != name)
+        raise WiringError(f"{name} ({Path(fmus[name]).name}) needs {' and '.join(needs)} "
+                          f"({', '.join(_families(inputs))}) and no component of the system gives them: {others}")
+    rank = {role: k for k, role in enumerate(ROLES)}
+
+    def order(connection):
+        start, _, end, _ = connection
+        return (0 if "carriages" in (start, end) else 1, rank.get(start, len(ROLES)))
+
+    return sorted(connections, key=order)
+
+
+def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str, tuple],
+                  units: Mapping[str, Mapping[str, float]]) -> etree._Element:
+    """An ``ssv:ParameterSet`` under ``parent`` (a document root when None).
+
+    Parameters
+    ----------
+    values : dict
+        ``{variable: (value, unit)}`` for Real values (a list expands to ``variable[1]``, ...; unit
+        ``"1"`` or ``""`` writes none) and ``{variable: (value, "Integer" | "Boolean" | "String")}``.
+    units : dict
+        ``{unit: {base unit: exponent, ...}}`` for every unit used.
+    """
+    attributes = {"version": "1.0", "name": name}
+    element = (etree.Element(f"{SSV}ParameterSet", attributes, nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
+               if parent is None else etree.SubElement(parent, f"{SSV}ParameterSet", attributes))
+    parameters = etree.SubElement(element, f"{SSV}Parameters")
+    used = set()
+    for variable, (value, kind) in values.items():
+        if kind in ("Integer", "Boolean", "String"):
+            text = str(value).lower() if kind == "Boolean" else str(value)
+            etree.SubElement(etree.SubElement(parameters, f"{SSV}Parameter", name=variable), f"{SSV}{kind}", value=text)
+            continue
+        entries = [(f"{variable}[{i + 1}]", v) for i, v in enumerate(value)] if isinstance(value, list) else [(variable, value)]
+        for entry, v in entries:
+            real = etree.SubElement(etree.SubElement(parameters, f"{SSV}Parameter", name=entry), f"{SSV}Real",
+                                    value=repr(float(v)))
+            if kind not in ("1", ""):
+                real.set("unit", kind)
+                used.add(kind)
+    if used:
+        listed = etree.SubElement(element, f"{SSV}Units")
+        for unit in sorted(used):
+            etree.SubElement(etree.SubElement(listed, f"{SSC}Unit", name=unit), f"{SSC}BaseUnit",
+                             {k: str(v) for k, v in units[unit].items()})
+    return element
+
+
+def fmu_units(path: str | os.PathLike[str]) -> dict[str, dict[str, float]]:
+    """``{unit: {base unit: exponent}}`` of the unit definitions in an FMU's model description."""
+    units = {}
+    for unit in read_model_description(str(path)).unitDefinitions:
+        base = unit.baseUnit
+        exponents = {k: getattr(base, k) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if getattr(base, k)}
+        if base.factor != 1.0:
+            exponents["factor"] = base.factor
+        if base.offset != 0.0:
+            exponents["offset"] = base.offset
+        units[unit.name] = exponents
+    return units
+
+
+def start_values(path: str | os.PathLike[str]) -> dict[str, tuple]:
+    """``{parameter: (start value, unit or type)}`` of an FMU's parameters, for :func:`parameter_set`."""
+    values = {}
+    for v in read_model_description(str(path)).modelVariables:
+        if v.causality == "parameter":
+            values[v.name] = (float(v.start), v.unit or "1") if v.type == "Real" else (v.start, v.type)
+    return values
+
+
+def rendered(root: etree._Element, comment: str | None = None) -> bytes:
+    """The bytes of an SSD or SSV file: XML declaration, an optional comment, the document indented."""
+    if comment:
+        root.addprevious(etree.Comment(f" {comment} "))
+    tree = etree.ElementTree(root)
+    etree.indent(tree, space="  ")
+    return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Mapping[str, str | os.PathLike[str]],
+               connections: Sequence[Connection], stop_time: float,
+               parameters: Mapping[str, Mapping[str, tuple]] | None = None, bindings: Mapping[str, str] | None = None,
+               step_size: float = 1e-3) -> bytes:
+    """The SSD of a system, as the bytes of the file.
+
+    Parameters
+    ----------
+    name, description : str
+    sources : dict
+        Component name -> its ``source`` in the SSP (``resources/<file>.fmu``).
+    fmus : dict
+        Component name -> ``.fmu`` path (for the connectors' types and units).
+    connections : list
+        From :func:`wiring`.
+    stop_time : float
+        Of the default experiment (s).
+    parameters : dict, optional
+        Component name -> ``{variable: (value, unit or type)}``, bound on the component
+        (:func:`parameter_set`); one binding per component, which is what libcosim applies.
+    bindings : dict, optional
+        Component name -> the ``source`` of a parameter set in the SSP (``resources/<file>.ssv``) bound
+        on it, for a component without inline ``parameters``.
+    step_size : float
+        The fixed communication step (s), as the OSP annotation.
+    """
+    variables = {c: {v.name: v for v in read_model_description(str(fmus[c])).modelVariables} for c in sources}
+    root = etree.Element(f"{SSD}SystemStructureDescription", nsmap={k: NS[k] for k in ("ssd", "ssc", "ssv", "osp")},
+                         version="1.0", name=name)
+    system = etree.SubElement(root, f"{SSD}System", name=name, description=description)
+    elements = etree.SubElement(system, f"{SSD}Elements")
+    for component, source in sources.items():
+        element = etree.SubElement(elements, f"{SSD}Component", name=component,
+                                   type="application/x-fmu-sharedlibrary", source=source)
+        connectors = etree.SubElement(element, f"{SSD}Connectors")
+        for start, output, end, input_ in connections:
+            for owner, variable, kind in ((start, output, "output"), (end, input_, "input")):
+                if owner == component:
+                    v = variables[component][variable]
+                    connector = etree.SubElement(connectors, f"{SSD}Connector", name=variable, kind=kind)
+                    typed = etree.SubElement(connector, f"{SSC}{v.type}")
+                    if v.type == "Real" and v.unit:
+                        typed.set("unit", v.unit)
+        values, bound = (parameters or {}).get(component), (bindings or {}).get(component)
+        if values and bound:
+            raise ValueError(f"{component}: inline parameters and the binding {bound}: libcosim applies only one")
+        if values or bound:
+            binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
+            if bound:
+                binding.set("source", bound)
+            else:
+                parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_{component}", values,
+                              fmu_units(fmus[component]))
+    listed = etree.SubElement(system, f"{SSD}Connections")
+    for start, output, end, input_ in connections:
+        etree.SubElement(listed, f"{SSD}Connection", startElement=start, startConnector=output, endElement=end,
+                         endConnector=input_)
+    experiment = etree.SubElement(root, f"{SSD}DefaultExperiment", startTime="0", stopTime=f"{stop_time:g}")
+    annotation = etree.SubElement(etree.SubElement(experiment, f"{SSD}Annotations"), f"{SSC}Annotation",
+                                  type="com.opensimulationplatform")
+    etree.SubElement(etree.SubElement(annotation, f"{OSP}Algorithm"), f"{OSP}FixedStepAlgorithm",
+                     baseStepSize=f"{step_size:g}")
+    return rendered(root)
