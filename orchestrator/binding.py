@@ -56,6 +56,27 @@ def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: Para
     return values
 
 
+# a value as the FMU declares its type: the model description gives start values as text
+TYPED = {"Real": float, "Integer": lambda v: int(float(v)), "Enumeration": lambda v: int(float(v)),
+         "Boolean": lambda v: str(v).lower() in ("true", "1"), "String": str}
+
+
+def parameter_values(units: Mapping[str, Unit], parameters: Mapping[str, Mapping[str, ParameterValue]]
+                     ) -> dict[str, dict[str, float | int | bool | str | None]]:
+    """``{component: {variable: value}}`` of every parameter of every FMU as a run sets it: the
+    value bound by :func:`bound_parameters` (SSD, parameter sets, ``--set``), else the FMU's start
+    value; typed as the FMU declares the variable (None where it gives no start value)."""
+    values = {}
+    for name, unit in units.items():
+        bound = parameters[name]
+        values[name] = {}
+        for variable in unit.variables.values():
+            if variable.causality == "parameter":
+                value = bound[variable.name].value if variable.name in bound else variable.start
+                values[name][variable.name] = None if value is None else TYPED[variable.type](value)
+    return values
+
+
 def _find_file(path, folder):
     for candidate in (Path(path), Path(folder) / path):
         if candidate.is_file():

@@ -8,6 +8,8 @@ from pathlib import Path
 from cdpr.errors import CDPRError
 from orchestrator.analyses.tune_pid import COMMAND as TUNE_PID
 from orchestrator.analyses.workspace import COMMAND as WORKSPACE
+from orchestrator.animation import COMMAND as ANIMATE
+from orchestrator.animation import animate, describe
 from orchestrator.binding import check_ssp
 from orchestrator.build import BUILD_DIR, build_all, ssp_names
 from orchestrator.docs import update_catalogue
@@ -38,7 +40,8 @@ def _run_arguments(parser):
     parser.add_argument("--out", type=Path, help="results folder (default: results/<system>-<scheme>)")
     parser.add_argument("--window", action="append", default=[], metavar="START:STOP",
                         help="also give the error statistics over this time window (s)")
-    parser.add_argument("--no-plots", action="store_true", help="write results.csv and metrics.json only")
+    parser.add_argument("--no-plots", action="store_true", help="no PNG plots: results.csv, metrics.json and parameters.json only")
+    parser.add_argument("--animate", action="store_true", help="also draw the run into animation.gif (real time)")
 
 
 def _validate_arguments(parser):
@@ -145,6 +148,8 @@ def _run(args):
               f"orientation {pose['orientation_mean_abs']:.3e} rad)")
     if summary.get("first_saturation_time") is not None:
         print(f"  torque saturation from t = {summary['first_saturation_time']:.3f} s")
+    if args.animate:
+        print(describe(animate(out)))
     return 0
 
 
@@ -181,6 +186,7 @@ COMMANDS = {
                   _catalogue_arguments, _catalogue),
     "tune-pid": TUNE_PID,
     "export": EXPORT,
+    "animate": ANIMATE,
     "sweep": SWEEP,
     "workspace": WORKSPACE,
     "reproduce": REPRODUCE,

@@ -24,3 +24,7 @@ class SimulationError(OrchestratorError, RuntimeError):
 
 class SweepError(OrchestratorError, ValueError):
     """A sweep file, its parameters or its cluster are unusable; the message names the culprit."""
+
+
+class ResultsError(OrchestratorError, ValueError):
+    """A results folder that cannot be read or drawn; the message names the folder and what is missing."""

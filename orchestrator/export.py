@@ -42,7 +42,7 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
-from orchestrator.binding import bound_parameters, check_ssp
+from orchestrator.binding import TYPED, bound_parameters, check_ssp
 from orchestrator.build import resolve_ssp
 from orchestrator.exchange import direct_feedthrough, feedthrough_levels
 from orchestrator.ssp import read_ssd, unpacked
@@ -142,10 +142,8 @@ def _outer_variable(inner, name, bound):
     outer = copy(inner)
     outer.name, outer.valueReference, outer.declaredType = name, None, None
     if inner.causality != "output":
-        value = inner.start if bound is None else bound.value
-        outer.start = {"Real": lambda x: repr(float(x)), "Integer": lambda x: str(int(float(x))),
-                       "Boolean": lambda x: "true" if str(x).lower() in ("true", "1") else "false",
-                       "String": str}[inner.type](value)
+        value = TYPED[inner.type](inner.start if bound is None else bound.value)
+        outer.start = {"Real": repr, "Boolean": lambda b: "true" if b else "false"}.get(inner.type, str)(value)
     return outer
 
 

@@ -1,4 +1,4 @@
-"""What a run leaves behind: ``results.csv``, ``metrics.json`` and PNG plots.
+"""What a run leaves behind: ``results.csv``, ``metrics.json``, ``parameters.json`` and PNG plots.
 
 Columns follow one convention: references are ``<component>.<q>_ref`` and the measured quantity is
 ``plant.<q>`` (the SSDs name the robot component ``plant``); torques are ``*.tau[i]`` of the
@@ -42,9 +42,11 @@ class ResultWriter:
 
     :meth:`write` appends rows to ``results.csv`` as they are computed (give it as the master's
     ``on_rows``), each block in one unbuffered write: a run stopped or killed at any moment leaves
-    a CSV of whole rows. When it starts the CSV it removes a ``metrics.json`` an earlier run left,
-    which would describe other rows. :meth:`finish` writes the rows not yet written, then
-    ``metrics.json`` and the plots.
+    a CSV of whole rows. When it starts the CSV it removes the ``metrics.json`` and
+    ``parameters.json`` an earlier run left, which would describe other rows. :meth:`finish` writes
+    the rows not yet written, then ``metrics.json``, ``parameters.json`` (``{"components":
+    {component: {parameter: value}}}``, every parameter as the run set it: what
+    :mod:`orchestrator.animation` draws the robot from) and the plots.
     """
 
     def __init__(self, out_dir: str | os.PathLike[str], windows: Iterable[tuple[float, float]] = ()) -> None:
@@ -58,23 +60,24 @@ class ResultWriter:
         header = self._file is None
         if header:
             self.out_dir.mkdir(parents=True, exist_ok=True)
-            (self.out_dir / "metrics.json").unlink(missing_ok=True)
+            for stale in ("metrics.json", "parameters.json"):
+                (self.out_dir / stale).unlink(missing_ok=True)
             self._file = open(self.out_dir / "results.csv", "wb", buffering=0)
         _write_rows(self._file, rows, header)
         self.rows += len(rows)
 
     def finish(self, result: np.ndarray, info: dict[str, Any], plots: bool = True) -> dict[str, Any]:
         """Complete ``results.csv`` with the rows of ``result`` not yet written, close it, and write
-        ``metrics.json`` and (if ``plots``) the PNG plots. Returns the metrics dictionary."""
+        ``metrics.json``, ``parameters.json`` (when ``info`` has the run's ``parameters``) and (if
+        ``plots``) the PNG plots. Returns the metrics dictionary."""
         try:
             self.write(result[self.rows:])
         finally:
             self.close()
         summary = metrics(result, info, self.windows)
-        # written aside and renamed: a process killed meanwhile leaves no half-written JSON
-        partial = self.out_dir / "metrics.json.partial"
-        partial.write_text(json.dumps(summary, indent=2, default=_json_default) + "\n")
-        os.replace(partial, self.out_dir / "metrics.json")
+        if "parameters" in info:
+            write_json(self.out_dir / "parameters.json", {"components": info["parameters"]})
+        write_json(self.out_dir / "metrics.json", summary)
         if plots and len(result) > 1:
             plot_run(self.out_dir, result)
         return summary
@@ -84,6 +87,14 @@ class ResultWriter:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+def write_json(path: str | os.PathLike[str], data: Any) -> None:
+    """Write ``data`` as indented JSON, aside and renamed: a process killed meanwhile leaves no
+    half-written file."""
+    partial = Path(f"{path}.partial")
+    partial.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
+    os.replace(partial, path)
 
 
 def read_csv(path: str | os.PathLike[str]) -> np.ndarray:

@@ -27,7 +27,7 @@ from contextlib import contextmanager
 import numpy as np
 from fmpy.fmi1 import FMICallException
 
-from orchestrator.binding import ParameterSets, bound_parameters, check_system
+from orchestrator.binding import ParameterSets, bound_parameters, check_system, parameter_values
 from orchestrator.errors import SimulationError, SSPError
 from orchestrator.exchange import (
     Exchange,
@@ -85,7 +85,8 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
     info : dict
         ``scheme``, ``step``, ``wall_time`` and ``cpu_time`` (s, stepping only: the process's CPU
         time, which other load on the machine does not inflate), ``start_time``, ``stop_time``,
-        ``warnings``, ``units`` (per column), ``system`` (its name).
+        ``warnings``, ``units`` (per column), ``system`` (its name), ``parameters`` (every
+        parameter's value as the run set it, :func:`orchestrator.binding.parameter_values`).
 
     Raises
     ------
@@ -145,7 +146,7 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
     for unit in units.values():
         unit.instantiate()
     info = {"scheme": scheme, "step": h, "start_time": t0, "stop_time": t_end, "warnings": warnings,
-            "units": units_of, "system": system.name}
+            "units": units_of, "system": system.name, "parameters": parameter_values(units, parameters)}
     data = np.full((n_steps + 1, len(columns)), np.nan)
     for name, unit in units.items():
         _initialize(unit, parameters[name], t0, t_end)

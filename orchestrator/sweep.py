@@ -23,7 +23,7 @@ A sweep file (TOML) names the systems, the run settings and the swept parameters
 
 Every run gets a folder ``runs/<system>/<index>`` with ``results.csv`` and ``metrics.json``
 (:func:`orchestrator.results.write_outputs`, written by this process as each run finishes) and
-``parameters.json``. A run whose ``metrics.json`` says ``completed`` is not run again, so an
+``parameters.json`` (every parameter of the run, and the sweep's ``sample`` and ``overrides``). A run whose ``metrics.json`` says ``completed`` is not run again, so an
 interrupted sweep resumes where it stopped; ``plan.json`` keeps the sweep's runs so that another
 sweep is not resumed into the same folder. At the end: ``summary.csv`` (one row per run),
 ``statistics.json`` (median and 95th percentile of each error per system) and ``summary.png``.
@@ -48,7 +48,7 @@ from orchestrator.binding import bound_parameters, check_system
 from orchestrator.build import resolve_ssp
 from orchestrator.errors import SimulationError, SSPError, SweepError
 from orchestrator.loading import load_units
-from orchestrator.results import write_outputs
+from orchestrator.results import write_json, write_outputs
 from orchestrator.ssp import ParameterValue, read_ssd, unpacked
 from orchestrator.stepping import SCHEMES, simulate
 
@@ -353,8 +353,8 @@ def run_many(runs, out, workers=None, scheduler=None, description="runs", starte
     runs : list of dict
         ``id`` (the folder under ``out``), ``ssp`` (path), ``options`` for
         :func:`orchestrator.stepping.simulate`, and optionally ``windows`` (time windows of the error
-        statistics, s, see :func:`orchestrator.results.metrics`) and ``files``: ``{name: JSON data}``
-        written beside the outputs.
+        statistics, s, see :func:`orchestrator.results.metrics`) and ``files``: ``{name: JSON object}``
+        written beside the outputs, merged into the one they wrote under that name (``parameters.json``).
     out : path-like
     workers, scheduler
         As :func:`engine`.
@@ -386,7 +386,8 @@ def run_many(runs, out, workers=None, scheduler=None, description="runs", starte
             run = by_id[task[-1]]
             write_outputs(out / run["id"], result, info, plots=False, windows=run.get("windows", ()))
             for name, data in run.get("files", {}).items():
-                (out / run["id"] / name).write_text(json.dumps(data, indent=1) + "\n")
+                path = out / run["id"] / name
+                write_json(path, {**(json.loads(path.read_text()) if path.is_file() else {}), **data})
     return len(pending)
 
 

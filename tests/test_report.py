@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from helpers.commands import cli
 from orchestrator.results import read_csv
@@ -74,9 +75,17 @@ def test_html_report_carries_the_tables_and_figures(report):
     page = (report / "report.html").read_text()
     markdown = (report / "report.md").read_text()
     figures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", markdown)
-    assert len(figures) == 5
+    assert len(figures) == 6
     for figure in figures:
         assert f'<img src="{figure}"' in page
-        assert (report / figure).read_bytes().startswith(b"\x89PNG")
+        assert (report / figure).read_bytes().startswith(b"GIF89a" if figure.endswith(".gif") else b"\x89PNG")
     assert page.count("<tr>") == markdown.count("\n| ")     # header and body rows
     assert "Paper B" not in markdown        # --paper A only
+
+
+def test_the_circle_is_animated_from_its_run_at_the_stated_speed_up(report):
+    markdown = (report / "report.md").read_text()
+    assert ("*NCGPC (T = 0.01 s) on the accelerating circle, drawn from runs/A/ncgpc: t = 0-1 s at 0.25x real "
+            "time, 101 frames at 25 fps; cables coloured by tension*") in markdown
+    gif = Image.open(report / "paperA_circle.gif")
+    assert gif.n_frames == 101 and gif.info["duration"] == 40 and gif.size[0] == 360     # 1 s / (0.25 / 25 fps)

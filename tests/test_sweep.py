@@ -79,6 +79,12 @@ def test_a_sweep_run_is_the_direct_run_with_its_overrides(montecarlo, built):
     _, out, rows = montecarlo
     run = rows[3]
     applied = json.loads((out / "runs" / run["run"] / "parameters.json").read_text())
+    # the file holds every parameter as the run set it (the overrides among them) and the sweep's sample
+    for name, value in applied["overrides"].items():
+        component, _, variable = name.partition(".")
+        assert applied["components"][component][variable] == value, name
+    assert applied["components"]["controller"]["m"] == 0.01      # the controller keeps the nominal model
+    assert set(applied["sample"]) == {"dr", "dJ", "dLb", "dC", "dm"}
     direct, _ = simulate(built["ssps"][run["system"]], stop_time=0.3, scheme="ordered",
                          overrides=applied["overrides"])
     swept = read_csv(out / "runs" / run["run"] / "results.csv")

@@ -24,7 +24,9 @@ from cdpr.robot import load_robot
 from cdpr.stiffness import x_stiffness_map
 from cdpr.workspace import grid_axes, workspace_bounds
 from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace, plot_workspaces
+from orchestrator.animation import animate
 from orchestrator.build import build_all
+from orchestrator.errors import ResultsError
 from orchestrator.results import read_csv
 from orchestrator.studies.paper_b_readings import (
     case_entries,
@@ -60,6 +62,7 @@ HORIZONS = (0.005, 0.01, 0.02, 0.05)     # s, NCGPC prediction horizons of the F
 TABLE_4 = ("Lb-5", "Lb+10")
 PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
 WORKSPACE_RESOLUTION = 0.025   # m
+ANIMATION_DPI = 60             # 360 pixels wide: the report's animations are small
 STIFFNESS_RESOLUTION = 0.025   # m
 
 
@@ -206,6 +209,8 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
     report.numbers(rows)
     report.figure(_plot_paper_a_horizons(folder), "Figures 5-6 re-made: NCGPC tracking error for several horizons")
     report.figure(_plot_paper_a_loop(folder), "Figures 7-8 re-made: NCGPC (T = 0.01 s) path, torques and tensions")
+    _animation(report, "runs/A/ncgpc", "paperA_circle.gif", 0.25, 25,
+               "NCGPC (T = 0.01 s) on the accelerating circle, drawn from runs/A/ncgpc")
 
     rows = []
     for (axis, window), (paper_ncgpc, paper_ctc) in PAPER_A_RMS_CM.items():
@@ -285,6 +290,18 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
                              f"montecarlo/statistics.json: {system}/{column}/{quantile} x 100", ""))
     report.numbers(rows)
     report.figure("montecarlo/summary.png", "Monte Carlo: distributions of the errors (empirical CDF)")
+
+
+def _animation(report, run, name, speed_up, fps, caption):
+    """Embed the animation of the run in ``report.folder / run`` as ``name``; or say why it is not drawn
+    (a folder of runs written before parameters.json existed)."""
+    try:
+        done = animate(report.folder / run, report.folder / name, speed_up, fps, dpi=ANIMATION_DPI)
+    except ResultsError as exc:
+        report.paragraph(f"Animation {name} not drawn: {exc}")
+        return
+    report.figure(name, f"{caption}: t = {done['start']:g}-{done['stop']:g} s at {speed_up:g}x real time, "
+                  f"{done['frames']} frames at {fps} fps; cables coloured by tension")
 
 
 def _resolver(ssps):
@@ -460,6 +477,9 @@ def paper_b_section(report, workers, scheduler):
                      [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['frequency']:.2f}", f"{r['amplitude'] * 1e3:.3f}",
                        f"{r['max_x_error'] * 1e3:.2f}", r["source"]) for r in vibration])
     report.figure(_plot_paper_b_cases(folder, entries), "Cases I-VI: pose error |Q* - Q| per reading of the offset")
+    case_iv = next(e for e in entries if e["system"] == "paperB_case4" and e["feedforward"] == 2)
+    _animation(report, case_iv["folder"], "paperB_case4.gif", 4.0, 20,
+               f"Case IV under reading 2 of the offset, drawn from {case_iv['folder']}")
     found = closeness(rows)
     printed, best = found[0], min(found.values(), key=lambda f: abs(math.log(f[0])))
     report.paragraph("What we cannot reproduce, and why. (1) The cases' average errors e_a: with the offset as eq. 19 "
