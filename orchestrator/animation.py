@@ -38,7 +38,7 @@ from orchestrator.results import read_csv
 # a GIF's frame delay is a whole number of 1/100 s, and browsers stretch delays under 2/100 s: rates
 # whose delay is exact and at least that
 FRAME_RATES = (1, 2, 4, 5, 10, 20, 25, 50)
-MAX_FRAMES = 3000          # frames are held in memory until the GIF is written (about 0.35 MB each at 80 dpi)
+MAX_FRAMES = 1500          # frames are held in memory until the GIF is written (about 0.4 MB each at 80 dpi)
 FIGURE_SIZE = (6.0, 4.5)   # in: the width, and the largest height (the height follows the drawing's)
 DPI = 80                   # pixels per inch: 480 pixels wide
 MARGIN = 0.06              # of the drawing's larger span, around it
@@ -182,7 +182,7 @@ def frame_rows(time, speed_up=1.0, fps=25, stop_time=None):
     if interval < step * (1 - 1e-9):
         raise ResultsError(f"--speed-up {speed_up:g} at --fps {fps} draws a frame every {interval:g} s of simulated "
                            f"time, less than the results' step of {step:g} s: raise the speed-up or lower the rate")
-    end = time[-1] if stop_time is None else min(stop_time, time[-1])
+    end = time[-1] if stop_time is None else min(max(stop_time, time[0]), time[-1])
     count = math.floor((end - time[0]) / interval + 1e-9) + 1
     if count > MAX_FRAMES:
         raise ResultsError(f"{end - time[0]:g} s at --speed-up {speed_up:g} and --fps {fps} is {count} frames, more "
@@ -314,6 +314,14 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
     return fig, ax, show
 
 
+def title(folder):
+    """The animation's title: the system's name in the run's ``metrics.json``, else the folder's name."""
+    try:
+        return json.loads((Path(folder) / "metrics.json").read_text())["system"] or Path(folder).name
+    except (OSError, ValueError, KeyError, TypeError):
+        return Path(folder).name
+
+
 def _writer(fps):
     """matplotlib's Pillow writer, taking each frame from the canvas as :func:`figure`'s ``show`` drew
     it (not redrawn by ``savefig``), kept as the palette image the GIF stores: what Pillow converts it
@@ -362,7 +370,7 @@ def animate(folder, out=None, speed_up=1.0, fps=25, stop_time=None, dpi=DPI):
     except ResultsError as exc:     # its message starts with the file's name
         raise ResultsError(f"{folder}/{exc}") from None
     rows = frame_rows(result["time"], speed_up, fps, stop_time)
-    fig, _, show = figure(drawn, result, rows, speed_up, title=folder.name, dpi=dpi)
+    fig, _, show = figure(drawn, result, rows, speed_up, title=title(folder), dpi=dpi)
     writer = _writer(fps)
     with writer.saving(fig, out, dpi):
         for j in range(len(rows)):

@@ -10,7 +10,16 @@ from matplotlib import colormaps
 from PIL import Image
 
 from helpers.commands import cli
-from orchestrator.animation import END_EFFECTOR_COLOUR, TENSION_COLOURS, figure, frame_rows, geometry, load_run, scene
+from orchestrator.animation import (
+    END_EFFECTOR_COLOUR,
+    TENSION_COLOURS,
+    figure,
+    frame_rows,
+    geometry,
+    load_run,
+    scene,
+    title,
+)
 from orchestrator.results import read_csv
 
 RED = np.array([int(END_EFFECTOR_COLOUR[k:k + 2], 16) for k in (1, 3, 5)])
@@ -62,7 +71,7 @@ def _drawn_figure(folder, speed_up, fps):
     result, parameters = load_run(folder)
     drawn = scene(result, parameters)
     rows = frame_rows(result["time"], speed_up, fps)
-    fig, ax, show = figure(drawn, result, rows, speed_up, title=folder.name)
+    fig, ax, show = figure(drawn, result, rows, speed_up, title=title(folder))
     return result, drawn, rows, fig, ax, show
 
 
@@ -73,6 +82,7 @@ def test_run_animate_draws_the_point_mass_in_real_time_where_the_results_put_it(
     assert len(frames) == 13 and delays == [40] * 13
     assert f"animation {out / 'animation.gif'}: 13 frames at 25 fps, t = 0-0.48 s at real time" in stdout
     result = read_csv(out / "results.csv")
+    assert title(out) == "paperA_ncgpc_circle"          # the system's name, from metrics.json
     _, _, rows, fig, ax, _ = _drawn_figure(out, 1.0, 25)
     assert list(result["time"][rows]) == pytest.approx([0.04 * j for j in range(13)], abs=1e-12)
     height = frames[0].shape[0]
