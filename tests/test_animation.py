@@ -21,6 +21,7 @@ from orchestrator.animation import (
     title,
 )
 from orchestrator.results import read_csv
+from orchestrator.ssp import read_ssd, unpacked
 
 RED = np.array([int(END_EFFECTOR_COLOUR[k:k + 2], 16) for k in (1, 3, 5)])
 
@@ -105,13 +106,16 @@ def test_run_animate_draws_the_point_mass_in_real_time_where_the_results_put_it(
         assert np.abs(ink - 255 * np.array(colormaps[TENSION_COLOURS](share)[:3])).max() < 30, cable
 
 
-def test_parameters_json_holds_every_parameter_as_the_run_set_it(paper_a_run, built):
+def test_parameters_json_holds_every_parameter_as_the_run_set_it(paper_a_run, ncgpc_ssp):
     out, _ = paper_a_run
     components = json.loads((out / "parameters.json").read_text())["components"]
-    for component, fmu in (("plant", "PointMassCDPR"), ("controller", "NCGPC"), ("trajectory", "CircleTrajectory")):
-        declared = {v.name: v.start for v in read_model_description(str(built["fmus"][fmu])).modelVariables
-                    if v.causality == "parameter"}
-        assert set(components[component]) == set(declared), component
+    with unpacked(ncgpc_ssp) as folder:
+        system = read_ssd(folder)
+        declared = {name: {v.name for v in read_model_description(str(c.source)).modelVariables
+                           if v.causality == "parameter"} for name, c in system.components.items()}
+    assert set(components) == set(declared) == {"plant", "controller", "trajectory"}
+    for component, names in declared.items():
+        assert set(components[component]) == names, component
     assert components["controller"]["horizon"] == 0.02          # --set
     assert components["controller"]["rho"] == 2.0               # the FMU's start value
     assert components["plant"]["anchor_x[3]"] == 0.325
