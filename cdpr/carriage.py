@@ -75,11 +75,12 @@ distal anchor ``distal_x, distal_y`` (m, end-effector frame). Per winch: ``inert
 
 
 def carriage_model(robot):
-    """Build the :class:`CarriageModel` of a ``model = "carriage"`` robot from :func:`cdpr.robot.load_robot`."""
+    """Build the :class:`CarriageModel` of a ``model = "rigid_body"`` robot from :func:`cdpr.robot.load_robot`
+    (passive carriages when its ``carriages`` list is not empty, fixed anchors otherwise)."""
     ee, carriages, cables, winches = (robot[key] for key in ("end_effector", "carriages", "cables", "winches"))
     gx, gy = robot["gravity"]
     n = len(cables["distal_anchors"])
-    if robot["scheme"] == "passive_carriages":
+    if carriages:
         coordinate = tuple(3 + k for k in cables["carriage"])
         pulley_x = tuple(v[0] for v in cables["pulley_offsets"])
         pulley_y = tuple(carriages[k]["guide_y"] + v[1]

@@ -1,8 +1,10 @@
 """Paper A's control laws: NCGPC (eq. 26-33) and computed-torque control (eq. 34-36).
 
 Both produce the virtual force ``F_V = M_eq(X) [K_P e + K_D e' + X_r''] + N(X, X')`` with
-``e = X_r - X``; NCGPC takes its gains from the prediction horizon (eq. 28), CTC from the user. With
-``K_P = 10/(3T^2)`` and ``K_D = 10/(4T)`` the two are the same controller.
+``e = X_r - X`` and ``N`` the drift of :func:`cdpr.point_mass.mass_matrix_and_drift`, which holds the
+nominal model's weight (``- r m g``, zero on paper A's horizontal plane); NCGPC takes its gains
+from the prediction horizon (eq. 28), CTC from the user. With ``K_P = 10/(3T^2)`` and
+``K_D = 10/(4T)`` the two are the same controller.
 """
 import math
 from collections.abc import Sequence
@@ -46,7 +48,8 @@ def error_dynamics_poles(gains: Sequence[float]) -> list[complex]:
 def computed_torque_force(state: Sequence[float], reference: Sequence[float], kp: Sequence[float],
                           kd: Sequence[float], model: PointMassModel
                           ) -> tuple[tuple[float, float], list[float], list[float]]:
-    """Virtual force of the computed-torque law ``F_V = M_eq [Kp e + Kd e' + X_r''] + N``.
+    """Virtual force of the computed-torque law ``F_V = M_eq [Kp e + Kd e' + X_r''] + N``, where
+    ``N = S (J dS^T/dt + C S^T) X' / r - r m g`` compensates the nominal model's weight too.
 
     Parameters
     ----------

@@ -21,8 +21,6 @@ end-effector, 0.45 kg, gives ``K_p = 1.93``). At 40 rad/s and 60 deg the gains n
 import cmath
 import math
 
-from scipy.optimize import brentq
-
 
 def motor_response(inertia: float, damping: float, omega: float) -> complex:
     """``G(j omega) = 1 / (J (j omega)^2 + b j omega)`` (rad/(N m)) of a winch motor."""
@@ -61,6 +59,8 @@ def open_loop_margins(kp: float, ki: float, kd: float, inertia: float, damping: 
     gain (double integrator with integral action) to zero (``K_d / (J w)``), found by bisection on a
     bracket from 1e-6 to 1e6 rad/s; the margin is ``pi + arg(R G)`` there.
     """
+    from scipy.optimize import brentq  # analysis only: the robot loader (run in FMUs) imports this module
+
     def loop(omega):
         return (kp + ki / (1j * omega) + kd * 1j * omega) * motor_response(inertia, damping, omega)
 

@@ -1,11 +1,14 @@
 """Paper A's robot: a point mass in the plane driven by cables from fixed anchors through winches.
 
 With ``q = X = (x, y)`` the cable lengths are ``L_i = |A_i - X|``, their Jacobian ``J_L = -S^T`` where
-``S = [u_1 ... u_n]`` is the structure matrix of unit vectors ``u_i = (A_i - X)/L_i``. Eliminating the
-tensions of rigid cables between the mass and winches ``J alpha'' + C alpha' = tau - r T`` gives
-paper A's eq. (1)-(4)::
+``S = [u_1 ... u_n]`` is the structure matrix of unit vectors ``u_i = (A_i - X)/L_i``. The motor angles
+of rigid cables are ``alpha_i = -L_i / r`` (positive winding in), so ``alpha_i' = u_i . X' / r``.
+Eliminating the tensions of rigid cables between the mass ``m X'' = S T + m g`` and the winches
+``J alpha'' + C alpha' = tau - r T`` gives paper A's eq. (1)-(4), with the weight added (paper A's
+plane is horizontal, ``g = 0``)::
 
-    M_eq X'' + N = F_V,   M_eq = r m I + S J S^T / r,   N = S (J dS^T/dt + C S^T) X' / r,   F_V = S tau
+    M_eq X'' + N = F_V,   M_eq = r m I + S J S^T / r,   N = S (J dS^T/dt + C S^T) X' / r - r m g,
+    F_V = S tau
 
 Everything here runs once per integrator stage, so it is written on plain floats: numpy on 2x4
 arrays costs an order of magnitude more in call overhead than the arithmetic.
@@ -18,9 +21,10 @@ from cdpr.errors import CDPRError
 from cdpr.integrators import rk4_step
 from cdpr.robot import Robot
 
-PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping")
+PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping gravity")
 PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
-coordinates (m), winch inertias J_i (kg m^2) and viscous damping C_i (N m s), one per cable."""
+coordinates (m), winch inertias J_i (kg m^2) and viscous damping C_i (N m s), one per cable, and the
+gravity ``(g_x, g_y)`` (m/s^2)."""
 
 
 class DomainError(CDPRError, ArithmeticError):
@@ -32,7 +36,7 @@ def point_mass_model(robot: Robot) -> PointMassModel:
     return PointMassModel(
         robot["mass"], robot["drum_radius"],
         tuple(a[0] for a in robot["anchors"]), tuple(a[1] for a in robot["anchors"]),
-        tuple(robot["inertia"]), tuple(robot["damping"]))
+        tuple(robot["inertia"]), tuple(robot["damping"]), tuple(robot["gravity"]))
 
 
 def structure_matrix(x: float, y: float, anchors_x: Sequence[float], anchors_y: Sequence[float]
@@ -90,11 +94,11 @@ def mass_matrix_and_drift(x: float, y: float, vx: float, vy: float, model: Point
     (m11, m12, m22) : tuple of float
         The symmetric 2x2 matrix ``M_eq = r m I + S J S^T / r`` (kg m).
     (n1, n2) : tuple of float
-        ``N = S (J dS^T/dt + C S^T) X' / r`` (N m, like ``F_V = S tau``).
+        ``N = S (J dS^T/dt + C S^T) X' / r - r m g`` (N m, like ``F_V = S tau``).
     structure : (ux, uy, lengths)
         As :func:`structure_matrix` returns them, for the caller's ``F_V = S tau``.
     """
-    m, r, anchors_x, anchors_y, inertia, damping = model
+    m, r, anchors_x, anchors_y, inertia, damping, (gx, gy) = model
     structure = ux, uy, lengths = structure_matrix(x, y, anchors_x, anchors_y)
     m11 = m22 = r * m
     m12 = n1 = n2 = 0.0
@@ -109,7 +113,8 @@ def mass_matrix_and_drift(x: float, y: float, vx: float, vy: float, model: Point
         coefficient = (j * turning + c * along) / r
         n1 += uxi * coefficient
         n2 += uyi * coefficient
-    return (m11, m12, m22), (n1, n2), structure
+    # the weight last and subtracted: a zero weight (+0.0) leaves every bit of N, its sign of zero too
+    return (m11, m12, m22), (n1 - r * m * gx, n2 - r * m * gy), structure
 
 
 def solve2(matrix: tuple[float, float, float], b1: float, b2: float) -> tuple[float, float]:
@@ -170,3 +175,28 @@ def cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[float
         alpha_acc = (uxi * ax + uyi * ay + turning) / r
         tensions.append((t - j * alpha_acc - c * alpha_rate) / r)
     return tensions
+
+
+def motor_angles(x: float, y: float, vx: float, vy: float, model: PointMassModel
+                 ) -> tuple[list[float], list[float]]:
+    """Motor angles and rates of rigid cables at the state ``(X, X')``.
+
+    Parameters
+    ----------
+    x, y : float
+        Position (m).
+    vx, vy : float
+        Velocity (m/s).
+    model : PointMassModel
+
+    Returns
+    -------
+    alpha : list of float
+        ``alpha_i = -L_i / r`` (rad, positive winding in; 0 for a cable of zero length).
+    alpha_dot : list of float
+        ``alpha_i' = -L_i' / r = u_i . X' / r`` (rad/s).
+    """
+    r = model.drum_radius
+    ux, uy, lengths = structure_matrix(x, y, model.anchors_x, model.anchors_y)
+    return ([-length / r for length in lengths],
+            [(uxi * vx + uyi * vy) / r for uxi, uyi in zip(ux, uy)])

@@ -1,10 +1,20 @@
 """Robot descriptions: TOML files loaded into plain dictionaries, checked field by field.
 
 A robot is data. The bundled files live in ``cdpr/robots/``; a user's robot is another file of the
-same shape. :func:`load_robot` takes a bundled name (``"paperA"``) or a path. Two models exist:
-``robot.model = "point_mass"`` (paper A) and ``robot.model = "carriage"`` (paper B: a rectangular
-end-effector on cables over passive carriages, or from fixed anchors for the conventional scheme).
+same shape (every key: ``docs/robot_files.md``). :func:`load_robot` takes a bundled name
+(``"paperA"``) or a path. One description covers every planar robot of the library, in two models:
+
+- ``robot.model = "point_mass"`` (2-DOF, paper A): a point end-effector on 3 to 8 rigid cables from
+  fixed anchors;
+- ``robot.model = "rigid_body"`` (3-DOF, paper B): a rectangular end-effector on 4 to 8 rigid or
+  elastic cables, either from fixed anchors (``cables.anchors``) or over pulleys on passive carriages
+  (``[[carriages]]`` and ``cables.carriage``).
+
+At least DOF + 1 cables hold an end-effector; the components are built for at most :data:`MAX_CABLES`.
+A file that cannot work is refused with one :class:`RobotError` naming the file, the key and why,
+unknown keys included.
 """
+import difflib
 import math
 import os
 import tomllib
@@ -12,8 +22,16 @@ from pathlib import Path
 from typing import Any
 
 from cdpr.errors import CDPRError
+from cdpr.pid_tuning import pid_gains
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
+MODELS = {"point_mass": 2, "rigid_body": 3}   # robot.model -> degrees of freedom of its end-effector
+MAX_CABLES = 8                                # the components are built for at most this many cables
+SCHEMES = ("passive_carriages", "conventional")
+# a robot file without [controller]: paper B's specification (Table 1), the integral zero a decade below it
+DERIVED_CROSSOVER = 40.0                      # rad/s, omega_c
+DERIVED_PHASE_MARGIN = math.pi / 3            # rad, phi_m = 60 deg
+INTEGRAL_DECADE = 10.0                        # K_i = K_p omega_c / INTEGRAL_DECADE
 
 Robot = dict[str, Any]   # a checked robot description, as load_robot returns it
 
@@ -53,16 +71,21 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
     Returns
     -------
     dict
-        For ``robot.model = "point_mass"``: ``name``, ``description``, ``model``, ``mass`` (kg),
-        ``anchors`` (list of ``[x, y]`` in m), ``inertia`` (kg m², per winch), ``damping``
-        (N m s, per winch), ``drum_radius`` (m), ``torque_min`` and ``torque_max`` (N m),
-        ``gravity`` (m/s²), ``initial_position`` (m).
-        For ``robot.model = "carriage"``: the dictionary described in :func:`_carriage_robot`.
+        For ``robot.model = "point_mass"``: ``name``, ``description``, ``model``, ``gravity`` (m/s²),
+        ``mass`` (kg), ``initial_position`` (m), ``inertia`` (kg m², per winch), ``damping`` (N m s,
+        per winch), ``drum_radius`` (m), ``torque_min`` and ``torque_max`` (N m), ``tension_min``
+        and ``tension_max`` (N), ``anchors`` (list of ``[x, y]`` in m), ``controller`` (as
+        :func:`_rigid_body_robot` describes it).
+        For ``robot.model = "rigid_body"``: the dictionary described in :func:`_rigid_body_robot`.
+
+        A bound the file leaves out is no bound: ``-inf`` for a minimum, ``+inf`` for a maximum. The
+        point mass needs its torque bounds, the rigid body its tension bounds; the other pair is
+        optional. ``winches.drum_radius`` is one radius (m) even where the file lists one per cable.
 
     Raises
     ------
     RobotError
-        When a field is missing, mistyped or unphysical; the message names the file and field.
+        When a field is missing, mistyped, unphysical or unknown; the message names the file and field.
     """
     path = robot_path(name_or_path)
     try:
@@ -70,74 +93,152 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RobotError(f"{path}: not valid TOML: {exc}") from None
     field = _FieldReader(path, data)
-    model = field.text("robot.model")
-    if model == "carriage":
-        return _carriage_robot(path, field)
-    if model != "point_mass":
-        raise RobotError(f"{path}: robot.model = {model!r} is not supported here "
-                         f"(expected 'point_mass' or 'carriage')")
-    anchors = field.points("cables.anchors")
+    model = field.choice("robot.model", tuple(MODELS))
+    if model == "point_mass":
+        robot, kind = _point_mass_robot(path, field), "a point_mass robot"
+    else:
+        robot = _rigid_body_robot(path, field)
+        kind = f"a rigid_body robot with {'carriages' if robot['carriages'] else 'fixed anchors'}"
+    field.refuse_unread(kind)
+    return robot
+
+
+def tension_range(robot: Robot) -> tuple[float, float]:
+    """``(T_min, T_max)`` (N): the tensions a cable may hold at rest, its bounds within those the torque
+    bounds give through the drum (``T = tau / r`` at rest); infinite where neither pair bounds it."""
+    cables, winches = (robot, robot) if robot["model"] == "point_mass" else (robot["cables"], robot["winches"])
+    r = winches["drum_radius"]
+    return (max(cables["tension_min"], winches["torque_min"] / r),
+            min(cables["tension_max"], winches["torque_max"] / r))
+
+
+def _point_mass_robot(path, field):
+    for key in ("cables.axial_stiffness", "cables.axial_damping"):
+        if field.has(key):
+            field.refuse(key, "a point_mass robot's cables are rigid (its dynamics, paper A eq. 1-4, eliminate "
+                              "the tensions of inextensible cables): elastic cables need robot.model = 'rigid_body'")
+    anchors = _cable_points(field, "cables.anchors", "point_mass")
     n = len(anchors)
     robot = {
         "name": field.text("robot.name"),
         "description": field.text("robot.description"),
-        "model": model,
+        "model": "point_mass",
         "gravity": field.vector("robot.gravity", 2),
         "mass": field.positive("end_effector.mass"),
         "initial_position": field.vector("end_effector.initial_position", 2),
         "inertia": field.positive_list("winches.inertia", n),
         "damping": field.nonnegative_list("winches.damping", n),
-        "drum_radius": field.positive("winches.drum_radius"),
-        "torque_min": field.number("winches.torque_min"),
-        "torque_max": field.number("winches.torque_max"),
+        "drum_radius": field.drum_radius("winches.drum_radius", n),
+        **_bounds(field, "winches.torque", field.number, field.number, required=True),
+        **_bounds(field, "cables.tension", field.nonnegative, field.positive, required=False),
         "anchors": anchors,
     }
-    if not robot["torque_min"] < robot["torque_max"]:
-        raise RobotError(f"{path}: winches.torque_min = {robot['torque_min']} must be below "
-                         f"winches.torque_max = {robot['torque_max']}")
-    _check_anchors_span_plane(path, anchors)
+    _check_span_plane(path, anchors, "cables.anchors")
+    robot["controller"] = _controller(field, robot)
     return robot
 
 
-def _check_anchors_span_plane(path, anchors, what="cables.anchors"):
-    if len(anchors) < 3:
-        raise RobotError(f"{path}: cables.anchors has {len(anchors)} anchors; a planar point mass needs at least 3")
-    (x0, y0) = anchors[0]
-    size = max(math.hypot(x - x0, y - y0) for x, y in anchors)
+def _cable_points(field, dotted, model):
+    """The points of ``dotted``, one per cable, checked to be DOF + 1 to :data:`MAX_CABLES` of them."""
+    points = field.points(dotted)
+    fewest = MODELS[model] + 1
+    if not fewest <= len(points) <= MAX_CABLES:
+        field.refuse(dotted, f"{len(points)} points, one per cable: a {model} robot needs {fewest} to {MAX_CABLES} "
+                             f"cables (at least DOF + 1 = {fewest} to hold it; the components take at most "
+                             f"{MAX_CABLES})")
+    return points
+
+
+def _bounds(field, prefix, read_min, read_max, required):
+    """``{name_min, name_max}`` of ``prefix`` (``"winches.torque"``): read, or +-inf where optional and absent."""
+    low_key, high_key = f"{prefix}_min", f"{prefix}_max"
+    low = read_min(low_key) if required or field.has(low_key) else -math.inf
+    high = read_max(high_key) if required or field.has(high_key) else math.inf
+    if not low < high:
+        raise RobotError(f"{field.path}: {low_key} = {low} must be below {high_key} = {high}")
+    name = prefix.rpartition(".")[2]
+    return {f"{name}_min": low, f"{name}_max": high}
+
+
+def _check_span_plane(path, points, what):
+    (x0, y0) = points[0]
+    size = max(math.hypot(x - x0, y - y0) for x, y in points)
     area2 = max(abs((x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0))
-                for x1, y1 in anchors for x2, y2 in anchors)
+                for x1, y1 in points for x2, y2 in points)
     if size == 0.0 or area2 <= 1e-9 * size * size:
-        raise RobotError(f"{path}: {what} {anchors} are collinear and do not span the plane")
+        raise RobotError(f"{path}: {what} = {points} are collinear and do not span the plane")
 
 
-SCHEMES = ("passive_carriages", "conventional")
+def _controller(field, robot):
+    """The ``controller`` of a robot: the file's ``[controller]``, or without one the values derived from
+    the robot as :func:`_rigid_body_robot` states; the tension offset is checked within :func:`tension_range`."""
+    low, high = tension_range(robot)
+    if not low < high:
+        raise RobotError(f"{field.path}: cables.tension_min/max and winches.torque_min/max over "
+                         f"winches.drum_radius leave no tension at rest (within both: [{low}, {high}] N)")
+    if field.has("controller"):
+        controller = {
+            "tension_offset": field.positive("controller.tension_offset"),
+            "crossover_frequency": field.positive("controller.crossover_frequency"),
+            "phase_margin": field.positive("controller.phase_margin"),
+            "kp": field.nonnegative("controller.kp"),
+            "ki": field.nonnegative("controller.ki"),
+            "kd": field.nonnegative("controller.kd"),
+        }
+    else:
+        winches = robot if robot["model"] == "point_mass" else robot["winches"]
+        inertia, damping = winches["inertia"], winches["damping"]
+        if len(set(inertia)) > 1 or len(set(damping)) > 1:
+            raise RobotError(f"{field.path}: missing section [controller]: its gains are derived for one motor "
+                             f"(eq. 21) and winches.inertia = {inertia}, winches.damping = {damping} differ "
+                             f"between cables")
+        kp, _ = pid_gains(inertia[0], damping[0], DERIVED_CROSSOVER, DERIVED_PHASE_MARGIN, 0.0)
+        ki = kp * DERIVED_CROSSOVER / INTEGRAL_DECADE
+        controller = {
+            "tension_offset": 0.5 * (low + high),
+            "crossover_frequency": DERIVED_CROSSOVER,
+            "phase_margin": DERIVED_PHASE_MARGIN,
+            "kp": kp,
+            "ki": ki,
+            "kd": pid_gains(inertia[0], damping[0], DERIVED_CROSSOVER, DERIVED_PHASE_MARGIN, ki)[1],
+        }
+    if not low <= controller["tension_offset"] <= high:
+        field._fail("controller.tension_offset", controller["tension_offset"],
+                    f"within the tensions at rest [{low}, {high}] N (cables.tension_min/max within "
+                    f"winches.torque_min/max over winches.drum_radius)")
+    if not controller["phase_margin"] < math.pi:
+        field._fail("controller.phase_margin", controller["phase_margin"], "below pi (radians)")
+    return controller
 
 
-def _carriage_robot(path, field):
-    """Check a ``robot.model = "carriage"`` description (paper B) and return it as a dict.
+def _rigid_body_robot(path, field):
+    """Check a ``robot.model = "rigid_body"`` description (paper B's robots) and return it as a dict.
 
     The sections mirror the TOML file (SI units throughout):
 
-    - ``name``, ``description``, ``model`` (``"carriage"``), ``scheme`` (one of :data:`SCHEMES`),
-      ``gravity`` (m/s²);
+    - ``name``, ``description``, ``model`` (``"rigid_body"``), ``scheme`` (one of :data:`SCHEMES`,
+      derived: ``"passive_carriages"`` when the file has ``[[carriages]]``, ``"conventional"`` when
+      it has ``cables.anchors``), ``gravity`` (m/s²);
     - ``frame``: ``width`` W and ``height`` H (m); the origin is the middle of the lower edge;
     - ``end_effector``: ``mass`` (kg), ``inertia`` (kg m²), ``width``, ``height`` (m),
       ``initial_pose`` ``[x, y, delta]`` (m, m, rad);
     - ``carriages``: one dict per ``[[carriages]]`` table, in the order of their coordinates in ``q``:
       ``name``, ``guide_y`` (m), ``mass`` (kg), ``damping`` (N s/m), ``travel`` ``[min, max]`` (m,
-      limits of the carriage position); empty for the conventional scheme;
+      limits of the carriage position); empty for fixed anchors;
     - ``cables``: ``distal_anchors`` b_i (m, end-effector frame), ``tension_min`` and ``tension_max``
       (N), ``axial_stiffness`` EA (N) and ``axial_damping`` (N s/m), both None when the file gives no
-      elastic cable; for passive carriages also ``carriage`` (index into ``carriages``), ``winches``
+      elastic cable; with carriages also ``carriage`` (index into ``carriages``), ``winches``
       A_i (m), ``pulley_offsets`` v_ci (m, from the carriage point ``(x_c, guide_y)`` to the pulley
-      centre) and ``pulley_radius`` r_p (m); for the conventional scheme ``anchors`` (m, fixed);
-    - ``winches``: ``inertia`` J (kg m²) and ``damping`` b_m (N m s) per winch, ``drum_radius`` r_w (m);
+      centre) and ``pulley_radius`` r_p (m); with fixed anchors ``anchors`` (m);
+    - ``winches``: ``inertia`` J (kg m²) and ``damping`` b_m (N m s) per winch, ``drum_radius`` r_w
+      (m), ``torque_min`` and ``torque_max`` (N m; -inf and +inf when the file gives none);
     - ``controller``: ``tension_offset`` T_o* (N), ``crossover_frequency`` omega_c (rad/s),
       ``phase_margin`` phi_m (rad), ``kp`` (N m/rad), ``ki`` (N m/(rad s)), ``kd`` (N m s/rad).
+      Without ``[controller]`` in the file: T_o* the middle of :func:`tension_range`, omega_c =
+      :data:`DERIVED_CROSSOVER`, phi_m = :data:`DERIVED_PHASE_MARGIN` (paper B's specification),
+      ``ki = kp omega_c /`` :data:`INTEGRAL_DECADE`, ``kp`` and ``kd`` by eq. 21
+      (:func:`cdpr.pid_tuning.pid_gains`) for the motor, which must then be the same on every cable.
     """
-    scheme = field.text("robot.scheme")
-    if scheme not in SCHEMES:
-        field._fail("robot.scheme", scheme, f"one of {', '.join(SCHEMES)}")
     frame = {"width": field.positive("frame.width"), "height": field.positive("frame.height")}
     end_effector = {
         "mass": field.positive("end_effector.mass"),
@@ -146,11 +247,8 @@ def _carriage_robot(path, field):
         "height": field.positive("end_effector.height"),
         "initial_pose": field.vector("end_effector.initial_pose", 3),
     }
-    distal_anchors = field.points("cables.distal_anchors")
+    distal_anchors = _cable_points(field, "cables.distal_anchors", "rigid_body")
     n = len(distal_anchors)
-    if n < 4:
-        raise RobotError(f"{path}: cables.distal_anchors has {n} anchors; a planar rigid body needs "
-                         f"at least 4 cables to be fully constrained")
     half_width, half_height = 0.5 * end_effector["width"], 0.5 * end_effector["height"]
     for i, (bx, by) in enumerate(distal_anchors):
         if abs(bx) > half_width * (1 + 1e-9) or abs(by) > half_height * (1 + 1e-9):
@@ -158,63 +256,53 @@ def _carriage_robot(path, field):
                         "on the end-effector (|x| <= end_effector.width/2, |y| <= end_effector.height/2)")
     cables = {
         "distal_anchors": distal_anchors,
-        "tension_min": field.nonnegative("cables.tension_min"),
-        "tension_max": field.positive("cables.tension_max"),
+        **_bounds(field, "cables.tension", field.nonnegative, field.positive, required=True),
         "axial_stiffness": None,
         "axial_damping": None,
     }
-    if not cables["tension_min"] < cables["tension_max"]:
-        raise RobotError(f"{path}: cables.tension_min = {cables['tension_min']} must be below "
-                         f"cables.tension_max = {cables['tension_max']}")
     if field.has("cables.axial_stiffness") or field.has("cables.axial_damping"):
         cables["axial_stiffness"] = field.positive("cables.axial_stiffness")
         cables["axial_damping"] = field.nonnegative("cables.axial_damping")
-    if scheme == "passive_carriages":
+    fixed, carried = field.has("cables.anchors"), field.has("carriages") or field.has("cables.carriage")
+    if fixed and carried:
+        raise RobotError(f"{path}: cables.anchors and [[carriages]] are both given: a rigid_body robot's cables "
+                         f"leave fixed anchors (cables.anchors) or pulleys on passive carriages ([[carriages]], "
+                         f"cables.carriage), not both")
+    if not (fixed or carried):
+        raise RobotError(f"{path}: missing field cables.anchors (fixed anchors), or [[carriages]] with "
+                         f"cables.carriage (cables over passive carriages)")
+    if carried:
         carriages = [_carriage(reader, frame) for reader in field.tables("carriages")]
         cables.update(_carriage_cables(path, field, carriages, frame, end_effector, distal_anchors))
         # the cables leave the pulleys: with every guide at one height they all pull along one line
-        _check_anchors_span_plane(path, [[0.5 * sum(carriages[k]["travel"]) + vx, carriages[k]["guide_y"] + vy]
-                                         for k, (vx, vy) in zip(cables["carriage"], cables["pulley_offsets"])],
-                                  "the pulley centres (carriages[].guide_y + cables.pulley_offsets, carriages "
-                                  "at mid-travel)")
+        _check_span_plane(path, [[0.5 * sum(carriages[k]["travel"]) + vx, carriages[k]["guide_y"] + vy]
+                                 for k, (vx, vy) in zip(cables["carriage"], cables["pulley_offsets"])],
+                          "the pulley centres (carriages[].guide_y + cables.pulley_offsets, carriages "
+                          "at mid-travel)")
     else:
-        if field.has("carriages"):
-            raise RobotError(f"{path}: carriages are given but robot.scheme = 'conventional' "
-                             f"has fixed anchors (use 'passive_carriages')")
         carriages = []
         cables["anchors"] = _points_in_frame(field, "cables.anchors", n, frame)
-        _check_anchors_span_plane(path, cables["anchors"])
-    controller = {
-        "tension_offset": field.positive("controller.tension_offset"),
-        "crossover_frequency": field.positive("controller.crossover_frequency"),
-        "phase_margin": field.positive("controller.phase_margin"),
-        "kp": field.nonnegative("controller.kp"),
-        "ki": field.nonnegative("controller.ki"),
-        "kd": field.nonnegative("controller.kd"),
+        _check_span_plane(path, cables["anchors"], "cables.anchors")
+    winches = {
+        "inertia": field.positive_list("winches.inertia", n),
+        "damping": field.nonnegative_list("winches.damping", n),
+        "drum_radius": field.drum_radius("winches.drum_radius", n),
+        **_bounds(field, "winches.torque", field.number, field.number, required=False),
     }
-    if not cables["tension_min"] <= controller["tension_offset"] <= cables["tension_max"]:
-        field._fail("controller.tension_offset", controller["tension_offset"],
-                    f"within [cables.tension_min, cables.tension_max] = "
-                    f"[{cables['tension_min']}, {cables['tension_max']}]")
-    if not controller["phase_margin"] < math.pi:
-        field._fail("controller.phase_margin", controller["phase_margin"], "below pi (radians)")
-    return {
+    robot = {
         "name": field.text("robot.name"),
         "description": field.text("robot.description"),
-        "model": "carriage",
-        "scheme": scheme,
+        "model": "rigid_body",
+        "scheme": SCHEMES[0] if carried else SCHEMES[1],
         "gravity": field.vector("robot.gravity", 2),
         "frame": frame,
         "end_effector": end_effector,
         "carriages": carriages,
         "cables": cables,
-        "winches": {
-            "inertia": field.positive_list("winches.inertia", n),
-            "damping": field.nonnegative_list("winches.damping", n),
-            "drum_radius": field.positive("winches.drum_radius"),
-        },
-        "controller": controller,
+        "winches": winches,
     }
+    robot["controller"] = _controller(field, robot)
+    return robot
 
 
 def _carriage(field, frame):
@@ -241,7 +329,7 @@ def _carriage_cables(path, field, carriages, frame, end_effector, distal_anchors
     _, y0, delta0 = end_effector["initial_pose"]
     names = [c["name"] for c in carriages]
     if len(set(names)) != len(names):
-        raise RobotError(f"{path}: carriages have repeated names {names}")
+        raise RobotError(f"{path}: carriages[].name = {names!r} must be distinct names")
     carriage_names = field.texts("cables.carriage", n)
     for i, name in enumerate(carriage_names):
         if name not in names:
@@ -249,8 +337,8 @@ def _carriage_cables(path, field, carriages, frame, end_effector, distal_anchors
     carriage = [names.index(name) for name in carriage_names]
     for k, name in enumerate(names):
         if carriage.count(k) < 2:
-            raise RobotError(f"{path}: carriage {name!r} carries {carriage.count(k)} cable(s) in "
-                             f"cables.carriage; it needs at least 2 to be held along its guide")
+            raise RobotError(f"{path}: cables.carriage = {carriage_names!r}: carriage {name!r} carries "
+                             f"{carriage.count(k)} cable(s); it needs at least 2 to be held along its guide")
     winches = _points_in_frame(field, "cables.winches", n, frame)
     offsets = field.points("cables.pulley_offsets")
     if len(offsets) != n:
@@ -294,35 +382,66 @@ class _FieldReader:
     """Reads dotted fields from parsed TOML, raising :class:`RobotError` that names the field.
 
     ``prefix`` names the table ``data`` sits in (``"carriages[1]."`` for an array-of-tables entry).
+    Every key read, and each table above it, is recorded in ``read`` (shared with the readers of
+    :meth:`tables`), so that :meth:`refuse_unread` finds the keys no field asked for.
     """
 
-    def __init__(self, path, data, prefix=""):
+    def __init__(self, path, data, prefix="", read=None):
         self.path, self.data, self.prefix = path, data, prefix
+        self.read = set() if read is None else read
 
-    def _get(self, dotted):
+    def _lookup(self, dotted):
+        """The value at ``dotted``, or None where the file has no such key (TOML has no null)."""
         node = self.data
         for key in dotted.split("."):
             if not isinstance(node, dict) or key not in node:
-                raise RobotError(f"{self.path}: missing field {self.prefix}{dotted}")
+                return None
             node = node[key]
         return node
+
+    def _get(self, dotted):
+        value = self._lookup(dotted)
+        if value is None:
+            raise RobotError(f"{self.path}: missing field {self.prefix}{dotted}{self._misspelt(dotted)}")
+        keys = f"{self.prefix}{dotted}".split(".")
+        self.read.update(".".join(keys[:k]) for k in range(1, len(keys) + 1))
+        return value
+
+    def _misspelt(self, dotted):
+        """`` (is X a misspelling?)`` when the table of a missing key holds a key of nearly its name."""
+        table, _, key = dotted.rpartition(".")
+        node = self._lookup(table) if table else self.data
+        close = difflib.get_close_matches(key, list(node), n=1, cutoff=0.8) if isinstance(node, dict) else []
+        return f" (is {self.prefix}{table + '.' if table else ''}{close[0]} a misspelling?)" if close else ""
 
     def _fail(self, dotted, value, expected):
         raise RobotError(f"{self.path}: {self.prefix}{dotted} = {value!r} must be {expected}")
 
+    def refuse(self, dotted, why):
+        """Refuse the value the file gives at ``dotted``: ``<file>: <key> = <value>: <why>``."""
+        raise RobotError(f"{self.path}: {self.prefix}{dotted} = {self._lookup(dotted)!r}: {why}")
+
+    def refuse_unread(self, kind):
+        """Refuse the first key of the file, in file order, that no field read: it is not one of ``kind``'s."""
+        key = _first_unread(self.data, "", self.read)
+        if key is not None:
+            raise RobotError(f"{self.path}: unknown key {key} (not a field of {kind})")
+
     def has(self, dotted):
-        try:
-            self._get(dotted)
-        except RobotError:
-            return False
-        return True
+        return self._lookup(dotted) is not None
 
     def tables(self, dotted):
         """Readers for the entries of an array of tables (``[[dotted]]``), in file order."""
         value = self._get(dotted)
         if not isinstance(value, list) or not value or not all(isinstance(t, dict) for t in value):
             self._fail(dotted, value, "an array of tables [[...]]")
-        return [_FieldReader(self.path, t, f"{self.prefix}{dotted}[{i}].") for i, t in enumerate(value)]
+        return [_FieldReader(self.path, t, f"{self.prefix}{dotted}[{i}].", self.read) for i, t in enumerate(value)]
+
+    def choice(self, dotted, options):
+        value = self.text(dotted)
+        if value not in options:
+            self._fail(dotted, value, f"one of {', '.join(map(repr, options))}")
+        return value
 
     def texts(self, dotted, length):
         value = self._get(dotted)
@@ -361,6 +480,15 @@ class _FieldReader:
             self._fail(dotted, value, "> 0")
         return value
 
+    def drum_radius(self, dotted, length):
+        """One radius (m, > 0), given once or once per cable: the models have one drum radius."""
+        if not isinstance(self._get(dotted), list):
+            return self.positive(dotted)
+        radii = self.positive_list(dotted, length)
+        if len(set(radii)) > 1:
+            self._fail(dotted, radii, "the same for every cable (the models use one drum radius r)")
+        return radii[0]
+
     def vector(self, dotted, length):
         value = self._get(dotted)
         if not isinstance(value, list) or len(value) != length:
@@ -389,3 +517,22 @@ class _FieldReader:
         if not isinstance(point, list) or len(point) != 2:
             self._fail(f"{dotted}[{index}]", point, "an [x, y] point")
         return [self.number(f"{dotted}[{index}]", v) for v in point]
+
+
+def _first_unread(node, prefix, read):
+    """The first key under the table ``node`` (named by ``prefix``) that is not in ``read``, or None."""
+    for key, value in node.items():
+        dotted = f"{prefix}{key}"
+        if dotted not in read:
+            return dotted
+        if isinstance(value, dict):
+            entries = [(f"{dotted}.", value)]
+        elif isinstance(value, list) and value and all(isinstance(t, dict) for t in value):
+            entries = [(f"{dotted}[{i}].", t) for i, t in enumerate(value)]
+        else:
+            continue
+        for entry_prefix, table in entries:
+            unread = _first_unread(table, entry_prefix, read)
+            if unread is not None:
+                return unread
+    return None

@@ -180,7 +180,7 @@ def x_stiffness_map(robot: Robot, xs: Sequence[float], ys: Sequence[float], tens
     Parameters
     ----------
     robot : dict
-        A ``model = "carriage"`` robot from :func:`cdpr.robot.load_robot`, with elastic cables.
+        A ``model = "rigid_body"`` robot from :func:`cdpr.robot.load_robot`, with elastic cables.
     xs, ys : sequence of float
         Grid of end-effector positions (m).
     tension_min, tension_max : float

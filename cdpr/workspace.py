@@ -33,7 +33,7 @@ import numpy as np
 
 from cdpr.carriage import carriage_model, length_hessians, length_jacobian, structure_matrices
 from cdpr.point_mass import DomainError, point_mass_model, structure_matrix
-from cdpr.robot import Robot
+from cdpr.robot import Robot, tension_range
 from cdpr.statics import net_force
 from cdpr.tension_solvers import solve_tensions
 
@@ -55,18 +55,16 @@ residual : float
 
 
 def default_tension_bounds(robot: Robot) -> tuple[float, float]:
-    """The tension range ``(T_min, T_max)`` (N) of a robot: its cables' for paper B's robots; for a
-    point mass, its torque range over the drum radius (the static tension a torque holds)."""
-    if robot["model"] == "carriage":
-        return robot["cables"]["tension_min"], robot["cables"]["tension_max"]
-    return robot["torque_min"] / robot["drum_radius"], robot["torque_max"] / robot["drum_radius"]
+    """The tension range ``(T_min, T_max)`` (N) of a robot at rest, :func:`cdpr.robot.tension_range`:
+    its cables' bounds within its torque bounds over the drum radius (the static tension a torque holds)."""
+    return tension_range(robot)
 
 
 def workspace_bounds(robot: Robot) -> tuple[float, float, float, float]:
     """The rectangle ``(x_min, x_max, y_min, y_max)`` (m) swept for the end-effector's reference point:
-    the frame of a carriage robot (origin at the middle of its lower edge), the anchors' bounding box
+    the frame of a rigid body (origin at the middle of its lower edge), the anchors' bounding box
     of a point mass."""
-    if robot["model"] == "carriage":
+    if robot["model"] == "rigid_body":
         half = 0.5 * robot["frame"]["width"]
         return -half, half, 0.0, robot["frame"]["height"]
     xs, ys = zip(*robot["anchors"])
@@ -101,7 +99,7 @@ def wrench_feasible(robot: Robot, pose: Sequence[float], tension_min: float, ten
     robot : dict
         From :func:`cdpr.robot.load_robot`.
     pose : sequence of float
-        ``(x, y)`` (m) for a point mass, ``(x, y, delta)`` (m, m, rad) for a carriage robot.
+        ``(x, y)`` (m) for a point mass, ``(x, y, delta)`` (m, m, rad) for a rigid body.
     tension_min, tension_max : float
         Tension bounds (N), ``tension_min < tension_max``.
 
@@ -125,7 +123,7 @@ def wrench_feasible_grid(robot: Robot, xs: Sequence[float], ys: Sequence[float],
     tension_min, tension_max : float
         Tension bounds (N).
     orientation : float
-        End-effector orientation delta (rad) of a carriage robot; must be 0 for a point mass.
+        End-effector orientation delta (rad) of a rigid body; must be 0 for a point mass.
 
     Returns
     -------
@@ -133,12 +131,12 @@ def wrench_feasible_grid(robot: Robot, xs: Sequence[float], ys: Sequence[float],
         ``feasible[j][i]`` for the point ``(xs[i], ys[j])``. A rigid end-effector whose corners leave the
         frame is not feasible there.
     """
-    if robot["model"] != "carriage" and orientation != 0.0:
+    if robot["model"] == "point_mass" and orientation != 0.0:
         raise ValueError(f"orientation {orientation} rad given for robot {robot['name']!r}, a point "
                          f"mass, which has none")
     decide = _feasibility_function(robot, tension_min, tension_max)
     inside = inside_frame(robot, orientation)
-    return [[inside(x, y) and decide((x, y, orientation) if robot["model"] == "carriage" else (x, y)).feasible
+    return [[inside(x, y) and decide((x, y, orientation) if robot["model"] == "rigid_body" else (x, y)).feasible
              for x in xs] for y in ys]
 
 
@@ -158,7 +156,7 @@ def _checked_bounds(tension_min, tension_max):
 def _feasibility_function(robot, tension_min, tension_max):
     """``pose -> Feasibility`` for ``robot`` and the bounds, with the model built once."""
     tension_min, tension_max = _checked_bounds(tension_min, tension_max)
-    if robot["model"] != "carriage":
+    if robot["model"] == "point_mass":
         model = point_mass_model(robot)
         weight = np.asarray(robot["gravity"]) * robot["mass"]
 
@@ -212,7 +210,7 @@ def _carriage_pairs(model):
 
 def inside_frame(robot: Robot, orientation: float) -> Callable[[float, float], bool]:
     """``(x, y) -> bool``: every corner of a rigid end-effector within the frame (always True for a point)."""
-    if robot["model"] != "carriage":
+    if robot["model"] == "point_mass":
         return lambda x, y: True
     x_min, x_max, y_min, y_max = workspace_bounds(robot)
     c, s = math.cos(orientation), math.sin(orientation)

@@ -46,8 +46,9 @@ def declare_point_mass_parameters(component, what=""):
 
 def point_mass_model_of(component):
     """The :class:`cdpr.point_mass.PointMassModel` of the parameters declared above."""
+    # gravity (0, 0): paper A's horizontal plane, until these FMUs take g_x, g_y (issue 10's port contract)
     return PointMassModel(component.m, component.r, tuple(component.anchor_x), tuple(component.anchor_y),
-                          tuple(component.J), tuple(component.C))
+                          tuple(component.J), tuple(component.C), (0.0, 0.0))
 
 
 class PointMassController(Component):

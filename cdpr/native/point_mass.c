@@ -4,7 +4,7 @@
  *
  * Each line follows the plain-float code operation for operation, in its order, so that both round
  * alike: the Python code is the reference, this is its typed copy. A model is the array
- * (m, r, A_x[n], A_y[n], J[n], C[n]) in the units of cdpr.point_mass.PointMassModel. A function
+ * (m, r, A_x[n], A_y[n], J[n], C[n], g_x, g_y) in the units of cdpr.point_mass.PointMassModel. A function
  * returns DOMAIN_ERROR where the plain-float code raises, which the wrapper then reports by running it.
  */
 #include <math.h>
@@ -32,12 +32,13 @@ static int structure(int n, const double *model, double x, double y, double *ux,
     return 0;
 }
 
-/* mass_matrix_and_drift(): M_eq = (m11, m12, m22) and N = (n1, n2) at the state (x, y, vx, vy). */
+/* mass_matrix_and_drift(): M_eq = (m11, m12, m22) and N = (n1, n2), the weight -r m g in it, at the
+ * state (x, y, vx, vy). */
 static int mass_matrix_and_drift(int n, const double *model, const double *state, double *matrix, double *drift,
                                  double *ux, double *uy, double *lengths)
 {
     double m = model[0], r = model[1], vx = state[2], vy = state[3];
-    const double *inertia = model + 2 + 2 * n, *damping = model + 2 + 3 * n;
+    const double *inertia = model + 2 + 2 * n, *damping = model + 2 + 3 * n, *gravity = model + 2 + 4 * n;
     if (structure(n, model, state[0], state[1], ux, uy, lengths))
         return DOMAIN_ERROR;
     double m11 = r * m, m22 = r * m, m12 = 0.0, n1 = 0.0, n2 = 0.0;
@@ -53,7 +54,7 @@ static int mass_matrix_and_drift(int n, const double *model, const double *state
         n2 += uy[i] * coefficient;
     }
     matrix[0] = m11, matrix[1] = m12, matrix[2] = m22;
-    drift[0] = n1, drift[1] = n2;
+    drift[0] = n1 - r * m * gravity[0], drift[1] = n2 - r * m * gravity[1];
     return 0;
 }
 

@@ -22,7 +22,7 @@ class _Kernels:
     converts those fastest (a pointer type costs about 0.25 us per argument and call)."""
 
     def __init__(self, lib, n):
-        self.model, self.step_inputs = ctypes.c_double * (2 + 4 * n), ctypes.c_double * (5 + n)
+        self.model, self.step_inputs = ctypes.c_double * (4 + 4 * n), ctypes.c_double * (5 + n)
         self.tension_inputs, self.torque_inputs = ctypes.c_double * (4 + n), ctypes.c_double * (14 + 2 * n)
         self.state, self.tensions, self.torque_outputs = ctypes.c_double * 4, ctypes.c_double * n, ctypes.c_double * (2 + n)
         self.pattern, sets = ctypes.c_byte * n, active_sets(n)
@@ -47,14 +47,15 @@ class _Arrays:
 
     def __init__(self, model):
         n = len(model.anchors_x)
-        if {len(model.anchors_y), len(model.inertia), len(model.damping)} != {n}:
+        if {len(model.anchors_y), len(model.inertia), len(model.damping)} != {n} or len(model.gravity) != 2:
             raise ValueError(f"point-mass model with {n} anchors x, {len(model.anchors_y)} anchors y, "
-                             f"{len(model.inertia)} inertias, {len(model.damping)} dampings: one per cable")
+                             f"{len(model.inertia)} inertias, {len(model.damping)} dampings (one per cable) "
+                             f"and gravity {model.gravity} (g_x, g_y)")
         k = self.kernels = _kernels(n)
         self.model = model                # held, so that its id stays this model's
         self.n = n
         self.parameters = k.model(model.mass, model.drum_radius, *model.anchors_x, *model.anchors_y,
-                                  *model.inertia, *model.damping)
+                                  *model.inertia, *model.damping, *model.gravity)
         self.step_inputs, self.next = k.step_inputs(), k.state()
         self.tension_inputs, self.tensions = k.tension_inputs(), k.tensions()
         self.torque_inputs, self.torque_outputs = k.torque_inputs(), k.torque_outputs()

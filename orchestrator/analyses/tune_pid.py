@@ -30,8 +30,8 @@ def run(args: argparse.Namespace) -> int:
         raise RobotError(f"--omega-c {args.omega_c:g} must be > 0, --phase-margin {args.phase_margin:g} within "
                          f"(0, 180) deg, --ki {args.ki:g} >= 0")
     robot = load_robot(args.robot)
-    if robot["model"] != "carriage":
-        raise RobotError(f"{args.robot}: tune-pid needs a paper B robot (model = 'carriage')")
+    if robot["model"] != "rigid_body":
+        raise RobotError(f"{args.robot}: tune-pid needs a rigid_body robot (model = 'rigid_body'), as paper B's")
     inertia, damping = robot["winches"]["inertia"][0], robot["winches"]["damping"][0]
     margin = math.radians(args.phase_margin)
     kp, kd = pid_gains(inertia, damping, args.omega_c, margin, args.ki)

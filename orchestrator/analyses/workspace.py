@@ -31,7 +31,7 @@ def checked_request(robot: Robot, orientations: Sequence[float] | None, tension_
         raise RobotError(f"--tension-min {tension_min:g} N must be below --tension-max {tension_max:g} N")
     if not (math.isfinite(resolution) and resolution > 0.0):
         raise RobotError(f"--resolution {resolution:g} m must be > 0")
-    if robot["model"] != "carriage":
+    if robot["model"] == "point_mass":
         if any(orientations or ()):
             raise RobotError(f"--orientation: robot {robot['name']!r} is a point mass, which has no orientation")
         orientations = [0.0]
