@@ -1,9 +1,13 @@
+import importlib
 import os
+import shutil
 import sys
 import tempfile
 
 import pytest
 
+import cdpr.native.point_mass
+from cdpr import native
 from cdpr.point_mass import point_mass_model
 from cdpr.robot import load_robot
 from helpers.hostile import unpack
@@ -32,6 +36,24 @@ def ctc_ssp(built):
 @pytest.fixture(scope="session")
 def paper_a_model():
     return point_mass_model(load_robot("paperA"))
+
+
+@pytest.fixture(scope="module")
+def kernels(tmp_path_factory):
+    """:mod:`cdpr.native.point_mass` on a kernel library compiled beside a copy of the kernel
+    sources, as an FMU's copy of ``cdpr/native`` holds them."""
+    folder = tmp_path_factory.mktemp("native")
+    for source in native.FOLDER.glob("*.c"):
+        shutil.copy(source, folder)
+    saved = native.FOLDER, native._loaded
+    native.FOLDER, native._loaded = folder, None
+    try:
+        assert native.compile_library(folder) is not None, native.compile_library.failure
+        assert native.implementation() == f"native kernels {native.library_name()}"
+        yield importlib.reload(cdpr.native.point_mass)
+    finally:
+        native.FOLDER, native._loaded = saved
+        importlib.reload(cdpr.native.point_mass)
 
 
 @pytest.fixture

@@ -1,13 +1,11 @@
 """The native kernels (cdpr/native) give the plain-float code's results to 1e-12 relative: on random
 states of random robots with 3 to 8 cables, and in every shipped paper A system, both schemes, as
 FMUs built with kernels, the same FMUs told CDPR_NATIVE=0, and FMUs built without a C compiler."""
-import importlib
 import json
 import logging
 import math
 import os
 import random
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -16,8 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import cdpr.native
-import cdpr.native.point_mass
 import fmus.build
 from cdpr import control, native, point_mass
 from cdpr.point_mass import DomainError, PointMassModel
@@ -42,33 +38,16 @@ os._exit(0)
 """
 
 
-@pytest.fixture(scope="module")
-def kernels(tmp_path_factory):
-    """:mod:`cdpr.native.point_mass` on a kernel library compiled beside a copy of the kernel
-    sources, as an FMU's copy of ``cdpr/native`` holds them."""
-    folder = tmp_path_factory.mktemp("native")
-    for source in native.FOLDER.glob("*.c"):
-        shutil.copy(source, folder)
-    saved = native.FOLDER, native._loaded
-    native.FOLDER, native._loaded = folder, None
-    try:
-        assert native.compile_library(folder) is not None, native.compile_library.failure
-        assert native.implementation() == f"native kernels {native.library_name()}"
-        yield importlib.reload(cdpr.native.point_mass)
-    finally:
-        native.FOLDER, native._loaded = saved
-        importlib.reload(cdpr.native.point_mass)
-
-
 def _random_model(rng):
-    """A robot with 3 to 8 anchors around the origin, at random angles and distances."""
+    """A robot with 3 to 8 anchors around the origin, at random angles and distances, in a random gravity."""
     n = rng.randint(3, 8)
     angles = sorted(rng.uniform(0.0, 2.0 * math.pi) for _ in range(n))
     radii = [rng.uniform(0.2, 0.6) for _ in range(n)]
     return PointMassModel(rng.uniform(0.005, 0.05), rng.uniform(0.005, 0.02),
                           tuple(r * math.cos(a) for r, a in zip(radii, angles)),
                           tuple(r * math.sin(a) for r, a in zip(radii, angles)),
-                          tuple(rng.uniform(0.0, 2e-3) for _ in range(n)), tuple(rng.uniform(0.0, 0.05) for _ in range(n)))
+                          tuple(rng.uniform(0.0, 2e-3) for _ in range(n)), tuple(rng.uniform(0.0, 0.05) for _ in range(n)),
+                          (rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)))
 
 
 def _random_state(rng, model):

@@ -70,7 +70,7 @@ def test_internal_torques_give_tension_and_no_motion(paper_a_model):
 def test_energy_balance_with_motors_off(paper_a_model):
     # kinetic energy 1/2 m v^2 + 1/2 sum J alpha'^2 is lost at the rate sum C alpha'^2: an
     # independent check of M_eq and N (eq. 2) against first principles
-    m, r, ax, ay, j, c = paper_a_model
+    m, r, ax, ay, j, c, _ = paper_a_model
 
     def energy_and_loss(state):
         x, y, vx, vy = state

@@ -113,7 +113,7 @@ def test_bundled_paper_b_robots_carry_their_table_values(robot_b):
 @pytest.mark.parametrize("edit, message", [
     (("mass = 3.0 ", "mass = -3.0 "), r"carriages\[0\].mass = -3.0 must be > 0"),
     (("inertia = 2.0e-3 ", "inertai = 2.0e-3 "), r"missing field end_effector.inertia"),
-    (('scheme = "passive_carriages"', 'scheme = "magic"'), r"robot.scheme = 'magic' must be one of"),
+    (('model = "rigid_body"', 'model = "carriage"'), r"robot.model = 'carriage' must be one of 'point_mass', 'rigid_body'"),
     (("tension_offset = 50.0", "tension_offset = 150.0"), r"controller.tension_offset = 150.0 must be within"),
     (("[[-0.6, 0.0], [0.6, 0.0], [0.6, 0.8], [-0.6, 0.8]]", "[[-0.6, 0.02], [0.6, 0.0], [0.6, 0.8], [-0.6, 0.8]]"),
      r"cables.winches\[0\] at y = 0.02 m runs onto its pulley .* on the end-effector's side"),
@@ -132,9 +132,9 @@ def test_carriage_robot_loader_names_the_bad_field(tmp_path, edit, message):
     _assert_rejected(tmp_path, "paperB", *edit, message)
 
 
-def test_conventional_scheme_rejects_carriages(tmp_path):
+def test_fixed_anchors_and_carriages_together_are_refused(tmp_path):
     _assert_rejected(tmp_path, "paperB_conventional", "[winches]", '[[carriages]]\nname = "lower"\n\n[winches]',
-                     "carriages are given but robot.scheme = 'conventional'")
+                     r"cables.anchors and \[\[carriages\]\] are both given")
 
 
 def _assert_rejected(tmp_path, name, old, new, message):
