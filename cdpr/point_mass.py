@@ -192,9 +192,14 @@ def motor_angles(x: float, y: float, vx: float, vy: float, model: PointMassModel
     Returns
     -------
     alpha : list of float
-        ``alpha_i = -L_i / r`` (rad, positive winding in; 0 for a cable of zero length).
+        ``alpha_i = -L_i / r`` (rad, positive winding in: 0 is a cable of zero length).
     alpha_dot : list of float
         ``alpha_i' = -L_i' / r = u_i . X' / r`` (rad/s).
+
+    Raises
+    ------
+    DomainError
+        As :func:`structure_matrix`.
     """
     r = model.drum_radius
     ux, uy, lengths = structure_matrix(x, y, model.anchors_x, model.anchors_y)
