@@ -24,7 +24,7 @@ RESOURCES = {}          # model -> a folder holding its robot as an FMU's resour
 
 @pytest.fixture(scope="module", autouse=True)
 def _resources(tmp_path_factory):
-    for model, robot in (("point_mass", "paperA"), ("carriage", "paperB")):
+    for model, robot in (("point_mass", "paperA"), ("rigid_body", "paperB")):
         folder = tmp_path_factory.mktemp(robot)
         shutil.copyfile(robot_path(robot), folder / ROBOT_FILE)
         RESOURCES.update({name: str(folder) for name in MODELS[model]})

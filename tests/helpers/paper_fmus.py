@@ -1,7 +1,7 @@
 """The FMU a shipped system runs each model as: built for paper A's robot (point-mass models) or paper B's."""
 from fmus.build import MODELS, fmu_name
 
-PAPER_ROBOT = {"point_mass": "paperA", "carriage": "paperB"}
+PAPER_ROBOT = {"point_mass": "paperA", "rigid_body": "paperB"}
 
 
 def paper_fmu(model):
