@@ -259,18 +259,25 @@ def solve_spd(matrix, rhs):
     return z
 
 
-def _rigid_acceleration(q, qd, tau, model):
-    """``q''`` of the rigid-cable equation, with per cable the Jacobian entries, ``dL/dt`` and ``J_L' q'``."""
-    n_q = len(q)
-    r = model.drum_radius
-    matrix = [[0.0] * n_q for _ in range(n_q)]
-    rhs = [w - c * v for w, c, v in zip(model.gravity, model.damping, qd)]
-    for p in range(n_q):
-        matrix[p][p] = model.mass[p]
+def cable_motion(q, qd, model):
+    """Per cable the Jacobian row, the length rate and the convective term of the length acceleration.
+
+    Parameters
+    ----------
+    q, qd : sequence of float
+        Generalized coordinates ``(x, y, delta, x_c...)`` (m, m, rad, m) and their rates (m/s, rad/s).
+    model : CarriageModel
+
+    Returns
+    -------
+    list of tuple
+        Per cable ``(entries, rate, convective)``: the non-zero entries ``(coordinate, dL_i/dq)`` of its
+        row of ``J_L``, ``L_i' = J_L q'`` (m/s) and ``q'^T H_i q' = J_L' q'`` (m/s^2, ``H_i`` as
+        :func:`length_hessians`), so that ``L_i'' = J_L q'' + q'^T H_i q'``.
+    """
     omega = qd[2]
-    jacobian, rates, convective = [], [], []
-    for g, k, sd, j, b, t in zip(cable_geometry(q, model), model.coordinate, model.run_direction,
-                                  model.inertia, model.motor_damping, tau):
+    motion = []
+    for g, k, sd in zip(cable_geometry(q, model), model.coordinate, model.run_direction):
         entries = _jacobian_entries(g, k, sd)
         _, ux, uy, rbx, rby, tangent = g
         rate = 0.0
@@ -280,7 +287,20 @@ def _rigid_acceleration(q, qd, tau, model):
         vx = qd[0] - omega * rby - (qd[k] if k >= 0 else 0.0)
         vy = qd[1] + omega * rbx
         transverse = ux * vy - uy * vx
-        conv = transverse * transverse / tangent - (ux * rbx + uy * rby) * omega * omega
+        motion.append((entries, rate, transverse * transverse / tangent - (ux * rbx + uy * rby) * omega * omega))
+    return motion
+
+
+def _rigid_acceleration(q, qd, tau, model):
+    """``q''`` of the rigid-cable equation, with per cable the Jacobian entries, ``dL/dt`` and ``J_L' q'``."""
+    n_q = len(q)
+    r = model.drum_radius
+    matrix = [[0.0] * n_q for _ in range(n_q)]
+    rhs = [w - c * v for w, c, v in zip(model.gravity, model.damping, qd)]
+    for p in range(n_q):
+        matrix[p][p] = model.mass[p]
+    jacobian, rates, convective = [], [], []
+    for (entries, rate, conv), j, b, t in zip(cable_motion(q, qd, model), model.inertia, model.motor_damping, tau):
         reflected = j / (r * r)
         for p, a in entries:
             scaled = reflected * a
