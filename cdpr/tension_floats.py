@@ -87,7 +87,7 @@ def _closed_form(A, w, t_min, t_max, tol, improve=False):
             t[i] = m + step
         free_t = [t[i] for i in free]
         if max(abs(dot(row, free_t) - r) for row, r in zip(columns, remaining)) > tol_w:
-            # the free columns lost rank when the last cable was held (or A has none to lose)
+            # the free columns do not span the wrenches: holding the last cable lost rank, or A lacks it
             return _clipped(t, t_min, t_max), False
         worst, excess, bound = None, -math.inf, None
         for i in free:
