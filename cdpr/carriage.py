@@ -3,8 +3,8 @@ each cable either over a pulley on a passive carriage (the novel scheme, Figure 
 fixed anchor (the conventional scheme, Figure 1a).
 
 Generalized coordinates ``q = (x, y, delta, x_c1, ...)``: the end-effector pose, then the position of
-each carriage along its horizontal guide (``x_lc, x_uc`` for paper B, none for the conventional
-scheme). A cable enters the model only through its length ``L_i(q)`` and the Jacobian ``J_L = dL/dq``:
+each carriage along its horizontal guide (the FMUs' ``x_c[1..k]``: lower, upper for paper B; none for
+the conventional scheme). A cable enters the model only through its length ``L_i(q)`` and the Jacobian ``J_L = dL/dq``:
 the cable forces on the mechanism are ``-J_L^T T``, whose end-effector rows are the structure matrix
 ``A_e^T`` of eq. (12) and whose carriage rows are ``A_c`` of eq. (15).
 

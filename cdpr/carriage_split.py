@@ -200,6 +200,8 @@ def cable_state(state, carriages, plant, lag=0.0):
     -------
     tensions : list of float
         Cable tensions (N), 0 for a slack cable (not stretched, or its damper would push).
+    lengths : list of float
+        Cable lengths ``L_i`` (m), the carriages moved on by ``lag``.
     forces : list of float
         Horizontal cable force on each carriage, ``F_c = A_c T`` (N).
     detail : tuple
@@ -211,7 +213,13 @@ def cable_state(state, carriages, plant, lag=0.0):
     for tension, ux, _, _, k, sd, *_ in details:
         if k >= 0:
             forces[k] += (ux - sd) * tension      # A_c: the cable's pull on its carriage along the guide
-    return [d[0] for d in details], forces, (details, ax, ay, angular)
+    return [d[0] for d in details], lengths_of(details), forces, (details, ax, ay, angular)
+
+
+def lengths_of(details):
+    """Cable lengths (m) of :func:`_evaluate`'s details: stretch + unstretched length, exactly the length
+    (the stretch ``L - l`` is exact while ``l/2 <= L <= 2 l``, Sterbenz)."""
+    return [d[9] + d[10] for d in details]
 
 
 def force_rates(detail, state, tau, carriages, plant):

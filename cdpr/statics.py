@@ -7,9 +7,15 @@ At an end-effector pose ``Q_e`` the tensions ``T`` and the carriage positions ``
 
 whose end-effector rows are eq. (1)/(10) at rest and whose carriage rows are eq. (14) at rest. With
 four cables and two carriages that is 5 equations in 6 unknowns; fixing ``T_1 = T_o*`` (Section 4.2 b)
-leaves ``T_2, T_3, T_4, x_lc, x_uc``, which Newton's method finds (the carriages enter
-non-linearly). Without carriages (the conventional scheme) the 3 equations are linear in
+leaves ``T_2, T_3, T_4`` and the carriage positions ``x_c``, which Newton's method finds (the carriages
+enter non-linearly). Without carriages (the conventional scheme) the 3 equations are linear in
 ``T_2, T_3, T_4``. The joint references then follow from :func:`cdpr.carriage.joint_angles`.
+
+More than four cables leave more than one tension free (redundancy ``n - 3``): without carriages the
+statics take the tensions nearest ``T_o*`` on every cable (:func:`rest_tensions`, the minimum-norm
+distribution about ``T_o*``). With carriages the carriage
+positions are free as well; that tension distribution is not solved here (:func:`static_equilibrium`
+refuses it).
 
 On plain floats: the trajectory generator solves these inside the FMUs, which carry only the standard
 library. ``tests/test_float_statics.py`` checks the solutions against scipy's Levenberg-Marquardt.
@@ -55,9 +61,10 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
     pose : sequence of 3 float
         End-effector pose ``(x, y, delta)`` (m, m, rad).
     model : cdpr.carriage.CarriageModel
-        Four cables, with or without carriages.
+        Four cables, with or without carriages; or more cables from fixed anchors.
     tension_fixed : float
-        ``T_1 = T_o*`` (N).
+        ``T_1 = T_o*`` (N); on more than four cables, the tension every cable is held nearest to
+        (:func:`rest_tensions`).
     guess : Equilibrium, optional
         A nearby solution (the previous sample of a trajectory) to start from; by default the
         carriages start under the end-effector and every tension at ``tension_fixed``.
@@ -75,11 +82,16 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
     """
     pose = [float(v) for v in pose]
     n_q, n = len(model.mass), len(model.inertia)
-    if n != 4:
-        raise ValueError(f"{n} cables: the statics with T_1 fixed is a square system for 4 cables only")
+    if n > 4 and n_q > 3:
+        raise ValueError(f"{n} cables over {n_q - 3} carriages: the statics leave the carriage positions free "
+                         f"besides {n - 3} tensions; they are solved for 4 cables over carriages (T_1 = T_o*) and "
+                         f"for more from fixed anchors: a tension distribution that also places the carriages "
+                         f"is not implemented")
     scale = math.hypot(*model.gravity) + model.tension_max
     try:
-        if n_q == 3:
+        if n > 4:
+            q, tensions = pose, rest_tensions(pose, model, tension_fixed)
+        elif n_q == 3:
             tensions = [tension_fixed, *_conventional_tensions(pose, model, tension_fixed)]
             q = pose
         else:
@@ -95,6 +107,39 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
                            f"with a force residual of {residual:.3g} N)")
     _check_limits(pose, q, tensions, model)
     return Equilibrium(tuple(float(v) for v in q), tensions, residual)
+
+
+def rest_tensions(q, model, tension_offset):
+    """The tensions nearest ``tension_offset`` on every cable that hold every coordinate of ``q`` at rest.
+
+    ``T = T_o 1 + J_L (J_L^T J_L)^-1 (W - J_L^T T_o 1)``: the minimum-norm solution of the statics
+    ``J_L^T T = W`` about ``T_o``, bounds not imposed. For fixed anchors, where ``J_L^T`` has full rank
+    wherever the cables hold the end-effector (with carriages it loses rank at symmetric poses).
+
+    Parameters
+    ----------
+    q : sequence of float
+        Pose and carriage positions (m, m, rad, m...).
+    model : cdpr.carriage.CarriageModel
+        At least as many cables as coordinates.
+    tension_offset : float
+        ``T_o`` (N).
+
+    Returns
+    -------
+    list of float
+        Tensions (N), one per cable.
+
+    Raises
+    ------
+    cdpr.linear_algebra.SingularMatrixError
+        When the cables cannot balance every coordinate (``A`` loses rank).
+    """
+    rows = length_jacobian(q, model)
+    residual = net_force(q, [tension_offset] * len(rows), model)
+    gram = [[sum(row[p] * row[c] for row in rows) for c in range(len(q))] for p in range(len(q))]
+    multipliers = solve(gram, residual)
+    return [tension_offset + sum(a * y for a, y in zip(row, multipliers)) for row in rows]
 
 
 def _conventional_tensions(pose, model, tension_fixed):

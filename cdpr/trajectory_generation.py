@@ -6,8 +6,10 @@ are the two waypoints, each three times: ``Q*(t) = Q_k + (Q_{k+1} - Q_k) sigma(t
 ``sigma = 10 tau^3 - 15 tau^4 + 6 tau^5``, ``tau`` the fraction of the segment's duration. Velocity and
 acceleration are zero at every waypoint.
 
-(b)-(c) At every reference pose, ``T_1 = T_o*`` and the static equilibrium of the end-effector and both
-carriages gives ``T_2, T_3, T_4, x_lc*, x_uc*`` (Newton's method, :func:`cdpr.statics.static_equilibrium`).
+(b)-(c) At every reference pose, ``T_1 = T_o*`` and the static equilibrium of the end-effector and the
+carriages gives ``T_2, T_3, T_4`` and the carriage references ``x_c*`` (Newton's method,
+:func:`cdpr.statics.static_equilibrium`; on more than four cables from fixed anchors, the tensions
+nearest ``T_o*``).
 A segment is a straight line in pose space, so its statics are functions of ``sigma`` alone: they are
 solved once, at initialization, on a grid of ``sigma`` (each solve warm-started from the previous one)
 and interpolated by not-a-knot cubic splines in ``sigma`` (:mod:`cdpr.cubic_spline`); the time rates
@@ -154,7 +156,7 @@ def reference(plan, t):
     pose, pose_rate : list of 3 float
         ``Q*`` (m, m, rad) and its rate (m/s, m/s, rad/s).
     carriages : list of float
-        ``x_lc*, x_uc*`` (m); empty without carriages.
+        ``x_c*`` (m), one per carriage; empty without carriages.
     tensions : list of float
         Static tensions ``T*`` (N), ``T_1 = T_o*``.
     alpha, alpha_rate : list of float
@@ -170,9 +172,19 @@ def reference(plan, t):
             values[n_c + n_cables:], slopes)
 
 
-def joint_accelerations(plan, t):
-    """``alpha*''`` (rad/s2) at time ``t`` (s): ``alpha_sigma sigma'' + alpha_sigma_sigma sigma'^2`` along
-    the splines of :func:`reference`, zero at every waypoint (the quintic blend rests there)."""
+def accelerations(plan, t):
+    """The accelerations of the references at time ``t`` (s), zero at every waypoint (the quintic blend
+    rests there).
+
+    Returns
+    -------
+    pose_acceleration : list of 3 float
+        ``Q*'' = (Q_{k+1} - Q_k) sigma''`` (m/s2, m/s2, rad/s2), exact (the segment is straight in pose).
+    alpha_acceleration : list of float
+        ``alpha*'' = alpha_sigma sigma'' + alpha_sigma_sigma sigma'^2`` (rad/s2) along the splines of
+        :func:`reference`.
+    """
     segment, _, rate, acceleration, j, u = _sample(plan, t)
-    return [acceleration * ((3.0 * c3 * u + 2.0 * c2) * u + c1) + rate * rate * (6.0 * c3 * u + 2.0 * c2)
-            for c3, c2, c1, _ in segment.coefficients[j][plan.n_carriages + plan.n_cables:]]
+    return ([acceleration * d for d in segment.delta_pose],
+            [acceleration * ((3.0 * c3 * u + 2.0 * c2) * u + c1) + rate * rate * (6.0 * c3 * u + 2.0 * c2)
+             for c3, c2, c1, _ in segment.coefficients[j][plan.n_carriages + plan.n_cables:]])

@@ -34,9 +34,9 @@ COMPONENTS = {
     "BezierTrajectory": FMUS_DIR / "trajectory" / "bezier_trajectory.py",
     "PIDOffset": FMUS_DIR / "controllers" / "pid_offset.py",
 }
-# the components built for a robot of each model
+# the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
-    "point_mass": ("PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC"),
+    "point_mass": ("PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC", "PIDOffset"),
     "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset"),
 }
 
@@ -109,6 +109,13 @@ def robot_names(robots):
     return [load_robot(robot)["name"] for robot in robots]
 
 
+def models_for(robot):
+    """The model names :func:`build_fmus` builds for a robot description by default: :data:`MODELS` of its
+    model, CarriageDynamics only for a robot with carriages."""
+    carried = bool(robot.get("carriages"))
+    return tuple(name for name in MODELS[robot["model"]] if carried or name != "CarriageDynamics")
+
+
 def built_for(robot):
     """One sentence for an FMU's documentation: the robot it was built for and what that fixes."""
     described = load_robot(robot)
@@ -134,7 +141,7 @@ def build_fmus(out_dir, robot, names=None):
     robot : str or path-like
         A bundled robot name or a robot file (:func:`cdpr.robot.load_robot`).
     names : iterable of str, optional
-        Model names from :data:`COMPONENTS`; by default every one :data:`MODELS` lists for the robot.
+        Model names from :data:`COMPONENTS`; by default :func:`models_for` the robot.
 
     Returns
     -------
@@ -153,7 +160,7 @@ def build_fmus(out_dir, robot, names=None):
         robot_file = Path(staging) / ROBOT_FILE
         shutil.copyfile(robot_path(robot), robot_file)
         digest = _digest(Path(staging))
-        for name in names or MODELS[described["model"]]:
+        for name in names or models_for(described):
             source = COMPONENTS[name]
             entry = Path(staging) / f"cdpr_cosim_{name}_{digest}.py"
             entry.write_text(ENTRY_PROLOGUE.format(model=name, source=source.relative_to(FMUS_DIR.parent))

@@ -11,9 +11,9 @@ Nothing is known of either paper; the robot is found by its ports and parameter 
   anchor_y[i]`` on point-mass FMUs built before issue 10;
 - the FMUs carry no frame size: the frame is drawn as the proximal anchors' bounding box (the bundled
   robots have them at the frame's corners);
-- carriages are there when a component outputs their positions ``x_c[1..k]`` (``x_lc``, ``x_uc`` for
-  k = 1, 2 before issue 10): carriage k runs on the guide at the plant's ``guide_y[k]``; cable i runs
-  over the carriage whose guide is nearest its winch, and is drawn from the winch along the guide to
+- carriages are there when a component outputs their positions ``x_c[1..k]``: carriage k runs on the
+  guide at the plant's ``guide_y[k]``; cable i runs over the carriage whose guide is nearest its
+  winch, and is drawn from the winch along the guide to
   its pulley's centre (x_c + ``v_x[i]``, guide_y + ``v_y[i]``, radius ``r_p``), then straight to the
   distal anchor: the wrap around the pulley is not drawn;
 - cables are coloured by tension on one scale over the whole run (colour bar in N); the end-effector
@@ -45,7 +45,6 @@ MARGIN = 0.06              # of the drawing's larger span, around it
 END_EFFECTOR_COLOUR = "#d62728"   # a red the tension colour map (viridis) does not contain
 TENSION_COLOURS = "viridis"
 CARRIAGE = re.compile(r"x_c\[(\d+)\]")
-OLD_CARRIAGES = {"x_lc": 1, "x_uc": 2}      # carriage outputs before issue 10: lower, upper
 ANCHORS = (("A_x", "A_y"), ("anchor_x", "anchor_y"))   # proximal anchor parameters, the contract's first
 
 
@@ -151,9 +150,8 @@ def _carriages(outputs, values, plant):
     for component, names in outputs.items():
         for name in names:
             match = CARRIAGE.fullmatch(name)
-            k = int(match.group(1)) if match else OLD_CARRIAGES.get(name)
-            if k is not None:
-                found.setdefault(k, f"{component}.{name}")
+            if match:
+                found.setdefault(int(match.group(1)), f"{component}.{name}")
     missing = [f"guide_y[{k}]" for k in sorted(found) if f"guide_y[{k}]" not in values]
     if missing:
         raise ResultsError(f"parameters.json: the plant {plant!r} has no {', '.join(missing)} for the carriages "

@@ -141,8 +141,7 @@ def test_animate_draws_the_rigid_body_its_carriages_and_their_cables(paper_b_run
         assert np.abs(_red_centroid(frames[j]) - _pixel(ax, centre, height)).max() < 1.0, j
     # cable i: from its winch A_i, over its pulley (carriage x + v_x, guide y + v_y), to its distal anchor
     names = result.dtype.names
-    carriages = [next((n for n in names if n.endswith((f".x_c[{k}]", old))), None)
-                 for k, old in ((1, ".x_lc"), (2, ".x_uc"))]
+    carriages = [next((n for n in names if n.endswith(f".x_c[{k}]")), None) for k in (1, 2)]
     moved = geometry(drawn, result[rows])
     k = rows[40]
     x, y, delta = (result[f"plant.{q}"][k] for q in ("x", "y", "delta"))

@@ -80,7 +80,6 @@ def test_refused_initialization_leaves_the_instance_unable_to_step():
 
 
 @pytest.mark.parametrize("parameters, reason", [
-    ({"scheme": "magic"}, "parameter scheme = 'magic' must be one of 'passive_carriages', 'conventional'"),
     # before the base checked choices, the plant took any other cable model for 'rigid' and said so
     ({"cable_model": "stiff"}, "parameter cable_model = 'stiff' must be one of 'elastic', 'rigid'"),
 ])
@@ -106,7 +105,7 @@ def test_bounds_out_of_order_are_refused_naming_both(cls, parameters, reason):
 @pytest.mark.parametrize("module, cls, integrator, broken, shown", [
     (point_mass_cdpr, "PointMassCDPR", "step_state", lambda s: (s[0], s[1], math.inf, s[3]), "vx = inf m/s"),
     (rigid_body_cdpr, "RigidBodyCDPR", "_plant_step", lambda s: (*s[:8], math.nan, *s[9:]), "alpha[3] = nan rad"),
-    (carriage_dynamics, "CarriageDynamics", "carriage_step", lambda s: (s[0], -math.inf, s[2]), "v_lc = -inf m/s"),
+    (carriage_dynamics, "CarriageDynamics", "carriage_step", lambda s: (s[0], -math.inf, s[2]), "v_c[1] = -inf m/s"),
 ])
 def test_a_step_to_a_state_that_is_not_finite_is_discarded_naming_variable_and_time(
         monkeypatch, module, cls, integrator, broken, shown):
@@ -172,13 +171,13 @@ def test_the_carriage_plant_computes_its_cables_once_per_step_whether_or_not_the
     plant = _instance(rigid_body_cdpr.RigidBodyCDPR)
     plant.exit_initialization_mode()
     calls = _counted(plant, "_cable_state", "_force_rates")
-    inputs = [_vr(plant, n) for n in ("tau[1]", "x_lc", "t_c")]
-    tau, x_lc, _ = plant.get_real(inputs)
+    inputs = [_vr(plant, n) for n in ("tau[1]", "x_c[1]", "t_c")]
+    tau, x_c, _ = plant.get_real(inputs)
     for k in range(3):
         plant.get_real([_vr(plant, n) for n in ("alpha[1]", "x")])       # the state, before the inputs are set
-        plant.set_real(inputs, [tau + 0.01 * k, x_lc, k * H])
+        plant.set_real(inputs, [tau + 0.01 * k, x_c, k * H])
         if reads:
-            plant.get_real([_vr(plant, n) for n in ("T[1]", "F_lc", "dF_lc", "dF_uc")])
+            plant.get_real([_vr(plant, n) for n in ("T[1]", "L[2]", "F_c[1]", "dF_c[1]", "dF_c[2]")])
             plant.get_boolean([_vr(plant, "slack[1]")])
         assert plant.do_step(k * H, H)
     assert calls == {"_cable_state": 3, "_force_rates": 3}

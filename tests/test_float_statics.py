@@ -85,7 +85,7 @@ def test_references_at_every_sample_and_millisecond_equal_scipys(robot, case, of
     assert worst <= TOLERANCE
 
 
-OUTPUTS = (["x_ref", "y_ref", "delta_ref"], ["vx_ref", "vy_ref", "omega_ref"], ["x_lc_ref", "x_uc_ref"],
+OUTPUTS = (["x_ref", "y_ref", "delta_ref"], ["vx_ref", "vy_ref", "omega_ref"], ["x_c_ref[1]", "x_c_ref[2]"],
            [f"T_ref[{i}]" for i in range(1, 5)], [f"alpha_ref[{i}]" for i in range(1, 5)],
            [f"alpha_dot_ref[{i}]" for i in range(1, 5)])
 

@@ -134,11 +134,13 @@ def test_every_fmu_carries_its_documentation(built):
     for name, path in built["fmus"].items():
         with zipfile.ZipFile(path) as fmu:
             page = fmu.read("documentation/index.html").decode()
-            plot = fmu.read("documentation/reference.png")
+            # the reference plot comes from a shipped system; none runs the PID on paper A's circle
+            if name != "paperA_PIDOffset":
+                assert fmu.read("documentation/reference.png").startswith(b"\x89PNG"), name
         md = read_model_description(str(path))
         robot, model = split_fmu_name(name)
-        assert f"<h1>{model}</h1>" in page and plot.startswith(b"\x89PNG")
-        cables = {"paperA": 4, "paperB": 4}[robot]
+        assert f"<h1>{model}</h1>" in page
+        cables = {"paperA": 4, "paperB": 4, "paperB_conventional": 4}[robot]
         assert f"Built for the robot {robot} (" in page and f"{cables} cables" in page
         for v in md.modelVariables:
             assert f"<code>{v.name}</code>" in page, (name, v.name)

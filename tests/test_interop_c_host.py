@@ -35,7 +35,7 @@ HELD = {
     "BezierTrajectory": {},                                   # Case I, 5 s: the first second of it
     "PIDOffset": {"alpha_ref[1]": 0.1, "alpha[1]": 0.05, "alpha_dot[2]": -0.2, "T_ref[3]": 60.0},
     "RigidBodyCDPR": {"x0": -0.195},                           # 5 mm off its static equilibrium
-    "CarriageDynamics": {"F_lc": 0.3, "dF_lc": 0.1, "F_uc": -0.2},
+    "CarriageDynamics": {"F_c[1]": 0.3, "dF_c[1]": 0.1, "F_c[2]": -0.2},
 }
 
 pytestmark = [

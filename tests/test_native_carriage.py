@@ -126,11 +126,11 @@ def test_plant_kernels_are_the_plain_float_code_on_random_robots_and_states(nati
             continue
         evaluated += 1
         tensions.extend(plain[0])
-        assert_matches(ours[:2], plain[:2], f"cable_state, {what}")
-        assert_matches(native.force_rates(ours[2], state, tau, carriages, plant),
-                       carriage_split.force_rates(plain[2], state, tau, carriages, plant), f"force_rates, {what}")
-        step = carriage_split.plant_step(state, tau, carriages, H, plant, plain[2], lag)
-        assert_matches(native.plant_step(state, tau, carriages, H, plant, ours[2], lag), step,
+        assert_matches(ours[:3], plain[:3], f"cable_state, {what}")
+        assert_matches(native.force_rates(ours[3], state, tau, carriages, plant),
+                       carriage_split.force_rates(plain[3], state, tau, carriages, plant), f"force_rates, {what}")
+        step = carriage_split.plant_step(state, tau, carriages, H, plant, plain[3], lag)
+        assert_matches(native.plant_step(state, tau, carriages, H, plant, ours[3], lag), step,
                        f"plant_step from the cable state, {what}")
         assert_matches(native.plant_step(state, tau, carriages, H, plant, None, lag), step, f"plant_step, {what}")
     slack = tensions.count(0.0) / len(tensions)

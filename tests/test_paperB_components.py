@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from cdpr.carriage import carriage_model, elastic_derivative, pretensioned_joint_angles
+from cdpr.carriage import cable_lengths, carriage_model, elastic_derivative, pretensioned_joint_angles
 from cdpr.carriage_split import (
     cable_state,
     carriage_coefficients,
@@ -54,24 +54,25 @@ def test_split_plant_is_the_monolithic_elastic_model_with_the_carriages_given(mo
     derivative = plant_derivative((*plant_state, 0.0), TAU, carriages, plant)
     assert derivative[:6] == monolithic[0:3] + monolithic[5:8]        # end-effector, to the bit
     assert derivative[6:14] == monolithic[10:18]                      # motors
-    tensions, forces, _ = cable_state(plant_state, carriages, plant)
+    tensions, lengths, forces, _ = cable_state(plant_state, carriages, plant)
     # the carriage rows: m_c x'' + b_c x' = F
     assert forces == pytest.approx([3.0 * monolithic[8] + 0.2 * full[8], 3.0 * monolithic[9] + 0.2 * full[9]],
                                    rel=1e-13)
     assert tensions[1] == 0.0 and min(tensions[0], tensions[2], tensions[3]) > 0.0    # one slack cable
+    assert lengths == pytest.approx(cable_lengths(full[:5], model), rel=1e-15, abs=0.0)   # the geometry's
 
 
 def test_force_rate_is_the_time_derivative_along_the_motion(model, moving):
     _, plant_state, carriages = moving
     plant = split_plant(model, ZEROS)
-    _, forces, detail = cable_state(plant_state, carriages, plant)
+    _, _, forces, detail = cable_state(plant_state, carriages, plant)
     rates = force_rates(detail, plant_state, TAU, carriages, plant)
     derivative = plant_derivative((*plant_state, 0.0), TAU, carriages, plant)
     eps = 1e-7
     later_plant = [s + eps * d for s, d in zip(plant_state, derivative)]
     x, v, a = carriages[:2], carriages[2:4], carriages[4:]
     later_carriages = (*[xi + eps * vi for xi, vi in zip(x, v)], *[vi + eps * ai for vi, ai in zip(v, a)], *a)
-    numeric = [(f1 - f0) / eps for f1, f0 in zip(cable_state(later_plant, later_carriages, plant)[1], forces)]
+    numeric = [(f1 - f0) / eps for f1, f0 in zip(cable_state(later_plant, later_carriages, plant)[2], forces)]
     assert rates == pytest.approx(numeric, rel=2e-6)
     assert abs(rates[0]) > 1e3                   # the damper's share: not a vanishing quantity
 
@@ -79,7 +80,7 @@ def test_force_rate_is_the_time_derivative_along_the_motion(model, moving):
 def test_plant_step_reuses_the_first_stage_without_changing_a_bit(model, moving):
     _, plant_state, carriages = moving
     plant = split_plant(model, ZEROS)
-    detail = cable_state(plant_state, carriages, plant)[2]
+    detail = cable_state(plant_state, carriages, plant)[3]
     assert plant_step(plant_state, TAU, carriages, 1e-3, plant, detail) == plant_step(
         plant_state, TAU, carriages, 1e-3, plant)
 

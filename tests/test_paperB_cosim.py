@@ -30,8 +30,8 @@ from orchestrator.studies.published import PAPER_B_CASES_EA
 # orchestrator/studies/paper_b.py (recorded in docs/paperB_results.md)
 OURS_EA = {"case1": 2.887e-3, "case2": 6.419e-3, "case3": 6.574e-3, "case4": 5.864e-3, "case5": 6.149e-3,
            "case6": 6.589e-3}
-SPLIT_TOLERANCE = {"plant.x": 1e-6, "plant.y": 1e-6, "plant.delta": 1e-5, "carriages.x_lc": 1e-6,
-                   "carriages.x_uc": 1e-6}      # m, m, rad, m, m: co-simulation against one integrator
+SPLIT_TOLERANCE = {"plant.x": 1e-6, "plant.y": 1e-6, "plant.delta": 1e-5, "carriages.x_c[1]": 1e-6,
+                   "carriages.x_c[2]": 1e-6}      # m, m, rad, m, m: co-simulation against one integrator
 
 
 @pytest.fixture(scope="module")
@@ -61,10 +61,10 @@ def test_carriage_split_matches_the_monolithic_loop_and_stays_stable(paper_b_run
         assert differences[name] < SPLIT_TOLERANCE[name], name
     assert np.max(np.abs(result["controller.tau[3]"] - reference["tau"][:, 2])) < 1e-4
     # the split is not trivially exact: the carriages really move, and the difference is there
-    assert np.ptp(result["carriages.x_lc"]) > 0.39 and differences["plant.delta"] > 1e-8
+    assert np.ptp(result["carriages.x_c[1]"]) > 0.39 and differences["plant.delta"] > 1e-8
     # stable: at rest, the carriages' speed decays and the difference to the monolithic loop too
     rest = result["time"] > 4.0
-    speed = np.abs(result["carriages.v_lc"][rest])
+    speed = np.abs(result["carriages.v_c[1]"][rest])
     assert speed[-1000:].max() < 0.1 * speed[:1000].max()
     late = np.abs(result["plant.delta"][-1000:] - reference["state"][-1000:, 2]).max()
     assert late < 0.5 * differences["plant.delta"]
@@ -109,11 +109,15 @@ def test_conventional_scheme_runs_case_ii_and_refuses_case_i(paper_b_run, tmp_pa
     _, _, summary = paper_b_run("paperB_conventional_case2")
     assert summary["pose_error"]["mean_norm"] == pytest.approx(1.455e-2, rel=0.01)
     assert 10.0 <= summary["tension"]["min"] and summary["tension"]["max"] <= 100.0
-    # Case I on fixed anchors: with T_1 = 50 N the end pose needs T_3 = 105 N
-    conventional = write_ssv(tmp_path / "conventional.ssv", {"trajectory.scheme": "conventional"})
-    with pytest.raises(SimulationError, match=r"trajectory .*initialization refused: waypoint 2 \(x, y, delta\) = "
-                                              r"\(0.2 m, 0.5 m, 0 rad\) is outside the workspace: T_3 = 105.132 N"):
-        paper_b_run("paperB_case1", ssv=(str(conventional),))
+    # Case I on fixed anchors (the conventional system's FMUs): with T_1 = 50 N the end pose needs T_3 = 105 N
+    (x0, y0, _), (x1, y1, _) = CASES["case1"].waypoints
+    case_i = write_ssv(tmp_path / "case1.ssv", {"trajectory.waypoint_x[1]": x0, "trajectory.waypoint_y[1]": y0,
+                                                "trajectory.waypoint_x[2]": x1, "trajectory.waypoint_y[2]": y1,
+                                                "trajectory.waypoint_delta[2]": 0.0})
+    with pytest.raises(SimulationError, match=r"trajectory \(paperB_conventional_BezierTrajectory.fmu\): initialization "
+                                              r"refused: waypoint 2 \(x, y, delta\) = \(0.2 m, 0.5 m, 0 rad\) is "
+                                              r"outside the workspace: T_3 = 105.132 N"):
+        paper_b_run("paperB_conventional_case2", ssv=(str(case_i),))
 
 
 @pytest.mark.slow
@@ -178,7 +182,7 @@ def test_carriage_driven_past_its_guide_limit_stops_the_run_naming_it(built):
         simulate(built["ssps"]["paperB_case1"], overrides={"carriages.x_max[1]": 0.1})
     kept = info.value.result                        # the communication points before the failing step
     assert len(kept) == 2560 and kept["time"][-1] == pytest.approx(2.559)
-    assert 0.0995 < kept["carriages.x_lc"][-1] < 0.1
+    assert 0.0995 < kept["carriages.x_c[1]"][-1] < 0.1
 
 
 def test_waypoint_outside_the_workspace_refuses_initialization(built):

@@ -39,9 +39,10 @@ def test_direct_feedthrough_is_declared_where_it_is(built):
         return {u.variable.name: {d.name.split("[")[0] for d in u.dependencies} for u in md.outputs}
 
     plant = dependencies("RigidBodyCDPR")
-    carriages = {"x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c"}
+    carriages = {"x_c", "v_c", "a_c", "t_c"}
     assert all(not plant[n] for n in ("x", "delta", "omega", "alpha[2]", "alpha_dot[4]"))
-    assert plant["F_lc"] == carriages and plant["dF_uc"] == plant["T[3]"] == carriages | {"tau"}
+    assert plant["F_c[1]"] == plant["L[4]"] == carriages
+    assert plant["dF_c[2]"] == plant["T[3]"] == carriages | {"tau"}
     assert dependencies("PIDOffset")["tau[1]"] == {"alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha", "alpha_dot",
                                                    "T_ref"}
     assert not any(dependencies("CarriageDynamics").values()) and not any(dependencies("BezierTrajectory").values())

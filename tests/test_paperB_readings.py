@@ -100,7 +100,7 @@ def test_t_offset_is_one_setting_of_generator_controller_and_start(built, tmp_pa
                                                                   abs=1e-12)
         assert result[f"plant.T[{i}]"][0] == pytest.approx(result[f"trajectory.T_ref[{i}]"][0], abs=1e-6)
     full, _ = simulate(ssp, ssv=["resources/paperB_prototype_T85.ssv"])
-    for name in ("plant.x", "plant.y", "plant.delta", "plant.T[3]", "carriages.x_lc"):
+    for name in ("plant.x", "plant.y", "plant.delta", "plant.T[3]", "carriages.x_c[1]"):
         assert abs(result[name] - full[name]).max() < 1e-9, name
     metrics = json.loads((tmp_path / "one" / "metrics.json").read_text())
     assert metrics["pose_error"]["position_max_norm"] == pytest.approx(7.44e-3, rel=0.01)
@@ -123,9 +123,9 @@ def test_carriages_left_at_another_equilibrium_are_named_before_the_first_step(b
     warnings = []
     simulate(built["ssps"]["paperB_case6"], overrides={"T_offset": 55.0}, stop_time=0.01, warn=warnings.append)
     assert warnings == [
-        "plant: the lower carriage starts at x_lc0 = -0.402340409 m, but the start equilibrium with T_1 = T_offset = "
+        "plant: the lower carriage starts at x_c0[1] = -0.402340409 m, but the start equilibrium with T_1 = T_offset = "
         "55 N has it at -0.402372845 m: the carriages start off balance",
-        "plant: the upper carriage starts at x_uc0 = -0.415225263 m, but the start equilibrium with T_1 = T_offset = "
+        "plant: the upper carriage starts at x_c0[2] = -0.415225263 m, but the start equilibrium with T_1 = T_offset = "
         "55 N has it at -0.415097906 m: the carriages start off balance"]
     # at delta = 0 the carriages rest under the end-effector whatever T* is
     assert not simulate(built["ssps"]["paperB_case1"], overrides={"T_offset": 85.0}, stop_time=0.01)[1]["warnings"]

@@ -60,7 +60,10 @@ def kernels(lib):
         if p.cable_state(p.array, p.cable_inputs.of(lag, *state, *carriages), detail):
             return carriage_split.cable_state(state, carriages, plant, lag)
         n_c = p.n_c
-        return detail[3 + n_c::DETAIL], detail[3:3 + n_c], detail
+        details = 3 + n_c
+        # stretch + unstretched length, as carriage_split.lengths_of
+        lengths = [s + u for s, u in zip(detail[details + 9::DETAIL], detail[details + 10::DETAIL])]
+        return detail[details::DETAIL], lengths, detail[3:details], detail
 
     def force_rates(detail, state, tau, carriages, plant):
         """:func:`cdpr.carriage_split.force_rates`, native, of this module's :func:`cable_state` detail."""

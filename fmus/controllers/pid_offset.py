@@ -2,6 +2,10 @@
 as a 1 ms digital controller (:mod:`cdpr.pid_offset`): derivative on the measured motor rate,
 optional first-order derivative filter, conditional integration while the torque is clamped, and an
 optional preloaded integral so that the loop starts in the trajectory generator's static equilibrium.
+It reads joint signals only, so it drives any robot: ``n`` motors (fixed when the FMU is built), the
+start values of its gains, ``T_offset`` and motor model from the robot file's ``[controller]`` and
+winches (:mod:`cdpr.robot` derives the gains where a file has no ``[controller]``), its torque
+bounds from ``winches.torque_min/max`` (+-10 N m where the file gives none).
 
 The offset ``tau_o`` of eq. 18 (``tau = Delta tau + tau_o``) in one of three readings, the Integer
 parameter ``feedforward``:
@@ -21,14 +25,14 @@ acceleration under reading 2); the integral and the filter advance in ``step``.
 """
 from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
 from fmus.base import Component
-from fmus.carriage_robot import GAINS, MOTOR, declare
 from fmus.errors import ParameterError
+from fmus.rigid_body_robot import GAINS, MOTOR, TORQUES, cable_count, declare
 
 INPUTS = ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha", "alpha_dot", "T_ref")
 
 
 class PIDOffset(Component):
-    description = ("Paper B joint PID per motor plus the offset of eq. 18, anti-windup, optional derivative "
+    description = ("Joint PID per motor plus the offset of eq. 18 (paper B), anti-windup, optional derivative "
                    "filter; feedforward 0: r_w T_o* on every motor (eq. 19 as printed, 'in a first "
                    "approach'), 1: r_w T_i*(t) of the generator's statics (Section 4.2), 2: 1 plus "
                    "J alpha*'' + b_m alpha*' (motor dynamics, eq. 13)")
@@ -37,6 +41,7 @@ class PIDOffset(Component):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
+        n = cable_count(robot)
         offset = robot["controller"]["tension_offset"]
         declare(self, GAINS, robot)
         declare(self, MOTOR, robot)
@@ -45,18 +50,17 @@ class PIDOffset(Component):
             f"{k}: {what} ('{sentence}')" for k, (what, sentence) in FEEDFORWARD.items()))
         self.parameter("T_f", 0.0, "s", "Derivative filter time constant (0: the measured rate, unfiltered)",
                        minimum=0.0)
-        self.parameter("tau_min", -10.0, "N.m", "Lowest motor torque (anti-windup clamps to it)")
-        self.parameter("tau_max", 10.0, "N.m", "Highest motor torque (anti-windup clamps to it)")
+        declare(self, TORQUES, robot)
         self.boolean_parameter("preload", True, "Start with the integral that holds the static torques r_w T_ref "
                                "at rest, instead of 0")
-        self.input("alpha_ref", [0.0] * 4, "rad", "Joint reference alpha_i*")
-        self.input("alpha_dot_ref", [0.0] * 4, "rad/s", "Rate of the joint reference")
-        self.input("alpha_ddot_ref", [0.0] * 4, "rad/s2", "Acceleration of the joint reference (feedforward 2)")
-        self.input("alpha", [0.0] * 4, "rad", "Measured motor angle alpha_i")
-        self.input("alpha_dot", [0.0] * 4, "rad/s", "Measured motor angular velocity")
-        self.input("T_ref", [offset] * 4, "N", "Static cable tension of the reference (at the start time "
+        self.input("alpha_ref", [0.0] * n, "rad", "Joint reference alpha_i*")
+        self.input("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference")
+        self.input("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (feedforward 2)")
+        self.input("alpha", [0.0] * n, "rad", "Measured motor angle alpha_i")
+        self.input("alpha_dot", [0.0] * n, "rad/s", "Measured motor angular velocity")
+        self.input("T_ref", [offset] * n, "N", "Static cable tension of the reference (at the start time "
                    "for the preload; at every sample under feedforward 1 and 2)")
-        self.output("tau", [0.0] * 4, "N.m", "Motor torque command", depends_on=INPUTS)
+        self.output("tau", [0.0] * n, "N.m", "Motor torque command", depends_on=INPUTS)
         self.flag("saturated", False, "True when a torque is clamped to [tau_min, tau_max]", depends_on=INPUTS)
 
     def initialize(self):
@@ -72,8 +76,8 @@ class PIDOffset(Component):
     def evaluate(self):
         integrals = self.integrals
         if integrals is None:
-            held = [self.T_offset] * 4 if self.feedforward == 0 else self.T_ref
-            integrals = preloaded_integrals(self.T_ref, held, self.r_w, self.Ki) if self.preload else [0.0] * 4
+            held = [self.T_offset] * len(self.T_ref) if self.feedforward == 0 else self.T_ref
+            integrals = preloaded_integrals(self.T_ref, held, self.r_w, self.Ki) if self.preload else [0.0] * len(self.T_ref)
         errors = [r - a for r, a in zip(self.alpha_ref, self.alpha)]
         rates = [r - a for r, a in zip(self.alpha_dot_ref, self.alpha_dot)]
         derivative = self.filtered if self.T_f > 0.0 and self.filtered is not None else rates

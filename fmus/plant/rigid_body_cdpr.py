@@ -1,18 +1,24 @@
-"""RigidBodyCDPR: paper B's end-effector and winches, on four cables over the pulleys of passive
-carriages (whose motion comes in from the CarriageDynamics component) or from fixed anchors (the
-conventional scheme).
+"""RigidBodyCDPR: a planar rigid end-effector (3-DOF) and its winches on ``n`` cables (4 to 8), over
+the pulleys of ``k`` passive carriages (whose motion comes in from the CarriageDynamics component) or
+from fixed anchors (``k = 0``): paper B's robot and any other rigid_body robot file. ``n``, ``k`` and
+which carriage each cable runs over are fixed when the FMU is built (FMI variables are).
 
-Elastic cables (the default, and the only model that splits from the carriages, see
-:mod:`cdpr.carriage_split`): state ``(pose, rates, alpha, alpha')``, RK4 over each communication step
-with the torques held and the carriages moving along ``x_c + v_c s + a_c s^2 / 2``. Rigid cables
-(conventional scheme): state ``(pose, rates)``, :func:`cdpr.carriage.rigid_derivative`. Motor angles
-``alpha_i = -l_i / r_w`` for a free (unstretched) cable length ``l_i``: the encoder zero of
-:mod:`cdpr.trajectory_generation`. The plant starts at rest at ``(x0, y0, delta0)`` with the carriages at
-``x_lc0, x_uc0`` and the elastic cables stretched to carry ``T0``. With ``start_at_rest`` the start is
-derived at initialization instead: the static equilibrium of ``(x0, y0, delta0)`` with ``T_1 = T_offset``
-(the trajectory generator's statics) gives the tensions and the carriages' positions, so that ``T_offset``
-alone sets the start; ``T0`` is then not read, and ``x_lc0, x_uc0`` (where the carriages component starts
-them) are checked against that equilibrium: a difference is logged as a warning naming both.
+Elastic cables (the default where the robot gives ``cables.axial_stiffness``, and the only model that
+splits from the carriages, see :mod:`cdpr.carriage_split`): state ``(pose, rates, alpha, alpha')``, RK4
+over each communication step with the torques held and the carriages moving along
+``x_c + v_c s + a_c s^2 / 2``. Rigid cables (fixed anchors only): state ``(pose, rates)``,
+:func:`cdpr.carriage.rigid_derivative`. Motor angles ``alpha_i = -l_i / r_w`` for a free (unstretched)
+cable length ``l_i``: the encoder zero of :mod:`cdpr.trajectory_generation`; ``L_i`` is the cable's
+length. The plant starts at rest at ``(x0, y0, delta0)`` with the carriages at ``x_c0[1..k]`` and the
+elastic cables stretched to carry ``T0``; the start values are the static equilibrium of the robot
+file's initial pose. With ``start_at_rest`` the start is derived at initialization instead: the static
+equilibrium of ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (the trajectory generator's statics; on more
+than four cables from fixed anchors, the tensions nearest ``T_offset``) gives the tensions and the
+carriages' positions, so that ``T_offset`` alone sets the start; ``T0`` is then not read, and ``x_c0``
+(where the carriages component starts them) is checked against that equilibrium: a difference is
+logged as a warning naming both. On more than four cables over carriages the statics are not solved
+(:func:`cdpr.statics.static_equilibrium` refuses them, and ``start_at_rest`` with them): ``T0`` starts
+at ``T_offset`` on every cable and ``x_c0`` under the end-effector, not an equilibrium; set both.
 """
 import math
 
@@ -20,8 +26,8 @@ from pythonfmu.enums import Fmi2Status
 
 from cdpr import carriage_split
 from cdpr.carriage import (
+    cable_lengths,
     carriage_model,
-    joint_angles,
     length_jacobian,
     pretensioned_joint_angles,
     rigid_derivative,
@@ -33,74 +39,81 @@ from cdpr.native import carriage as kernels
 from cdpr.native import implementation
 from cdpr.statics import static_equilibrium
 from fmus.base import Component
-from fmus.carriage_robot import CARRIAGES, DYNAMICS, declare, declare_robot, robot_model
 from fmus.errors import ParameterError
+from fmus.rigid_body_robot import DYNAMICS, cable_count, carriage_count, declare, declare_robot, robot_model
 
-CARRIAGE_INPUTS = ("x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c")
+CARRIAGE_INPUTS = ("x_c", "v_c", "a_c", "t_c")
 START_TENSION_MAX = 1e4     # N: the start needs only T >= 0; this bound scales the statics' residual check
 START_TOLERANCE = 1e-9      # m: carriage start positions farther from the start equilibrium are reported
-# the published variable of each value of the state, rigid cables and elastic ones
-RIGID_STATE = ("x", "y", "delta", "vx", "vy", "omega")
-ELASTIC_STATE = RIGID_STATE + tuple(f"alpha[{i}]" for i in range(1, 5)) + tuple(f"alpha_dot[{i}]" for i in range(1, 5))
+RIGID_STATE = ("x", "y", "delta", "vx", "vy", "omega")   # the published variable of each value of the state
 
 
 class RigidBodyCDPR(Component):
-    description = ("Paper B planar CDPR: end-effector and winches on four cables over passive carriages "
-                   "(carriage motion as inputs) or from fixed anchors; elastic or rigid cables; RK4")
+    description = ("Planar CDPR: rigid end-effector and winches on n cables over passive carriages (carriage "
+                   "motion as inputs) or from fixed anchors; elastic or rigid cables; RK4")
     state_attributes = ("state",)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
+        n, k = cable_count(robot), carriage_count(robot)
         declare_robot(self, robot)
         declare(self, DYNAMICS, robot)
-        # start values: the static equilibrium at the robot file's initial pose, T_1 = T_o*
-        pose = robot["end_effector"]["initial_pose"]
-        start = static_equilibrium(pose, carriage_model(robot), robot["controller"]["tension_offset"])
+        # start values: the rest at the robot file's initial pose (T_1 = T_o* on four cables)
+        pose, offset = robot["end_effector"]["initial_pose"], robot["controller"]["tension_offset"]
+        model = carriage_model(robot)
+        if k and n > 4:            # the statics are not solved there: T_o* on every cable, carriages under it
+            q0 = (*pose, *(min(max(pose[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]))
+            tensions = [offset] * n
+        else:
+            q0, tensions = static_equilibrium(pose, model, offset)[:2]
         self.parameter("x0", pose[0], "m", "Initial end-effector position, x")
         self.parameter("y0", pose[1], "m", "Initial end-effector position, y")
         self.parameter("delta0", pose[2], "rad", "Initial end-effector orientation")
-        self.parameter("x_lc0", start.q[3], "m", "Initial lower carriage position (passive carriages)")
-        self.parameter("x_uc0", start.q[4], "m", "Initial upper carriage position (passive carriages)")
-        self.parameter("T0", list(start.tensions), "N", "Initial cable tension (elastic cables start "
+        if k:
+            self.parameter("x_c0", list(q0[3:]), "m", "Initial position of carriage k")
+        self.parameter("T0", list(tensions), "N", "Initial cable tension (elastic cables start "
                        "stretched to carry it; not read with start_at_rest)", minimum=0.0)
-        self.parameter("T_offset", robot["controller"]["tension_offset"], "N", "T_o*: T_1 of the start "
-                       "equilibrium (start_at_rest)", minimum=0.0)
+        self.parameter("T_offset", offset, "N", "T_o*: T_1 of the start "
+                       "equilibrium on four cables, the tension the others are held nearest to (start_at_rest)",
+                       minimum=0.0)
         self.boolean_parameter("start_at_rest", False, "Start in the static equilibrium of (x0, y0, delta0) "
                                "with T_1 = T_offset, derived at initialization (T0 not read)")
-        self.input("tau", [self.r_w * t for t in start.tensions], "N.m", "Motor torque, positive winding the "
+        self.input("tau", [self.r_w * t for t in tensions], "N.m", "Motor torque, positive winding the "
                    "cable in (start: the static torques r_w T0)")
-        for carriage, x in zip(CARRIAGES, start.q[3:]):
-            c = carriage[0]
-            self.input(f"x_{c}c", x, "m", f"Position of the {carriage} carriage (passive carriages)")
-            self.input(f"v_{c}c", 0.0, "m/s", f"Velocity of the {carriage} carriage")
-            self.input(f"a_{c}c", 0.0, "m/s2", f"Acceleration of the {carriage} carriage, predicted for "
-                       f"the step's start")
-        self.input("t_c", 0.0, "s", "Time the carriage inputs hold at: the plant moves the carriages on from "
-                   "there to its own time (passive carriages; connect it)")
+        if k:
+            self.input("x_c", list(q0[3:]), "m", "Position of carriage k")
+            self.input("v_c", [0.0] * k, "m/s", "Velocity of carriage k")
+            self.input("a_c", [0.0] * k, "m/s2", "Acceleration of carriage k, predicted for the step's start")
+            self.input("t_c", 0.0, "s", "Time the carriage inputs hold at: the plant moves the carriages on from "
+                       "there to its own time (connect it)")
         self.output("x", self.x0, "m", "End-effector position, x")
         self.output("y", self.y0, "m", "End-effector position, y")
         self.output("delta", self.delta0, "rad", "End-effector orientation")
         self.output("vx", 0.0, "m/s", "End-effector velocity, x")
         self.output("vy", 0.0, "m/s", "End-effector velocity, y")
         self.output("omega", 0.0, "rad/s", "End-effector angular velocity")
-        self.output("alpha", [0.0] * 4, "rad", "Motor angle alpha_i = -l_i / r_w (l_i: free cable length), "
+        self.output("alpha", [0.0] * n, "rad", "Motor angle alpha_i = -l_i / r_w (l_i: free cable length), "
                     "positive winding in")
-        self.output("alpha_dot", [0.0] * 4, "rad/s", "Motor angular velocity")
-        every_input = ("tau",) + CARRIAGE_INPUTS
+        self.output("alpha_dot", [0.0] * n, "rad/s", "Motor angular velocity")
+        carriage_inputs = CARRIAGE_INPUTS if k else ()
+        every_input = ("tau",) + carriage_inputs
         cables = self.cable_outputs
-        self.output("T", list(start.tensions), "N", "Cable tension (elastic: 0 when slack; rigid: negative "
+        self.output("T", list(tensions), "N", "Cable tension (elastic: 0 when slack; rigid: negative "
                     "when the model needs a push)", depends_on=every_input, on_demand=cables)
-        self.output("F_lc", 0.0, "N", "Horizontal cable force on the lower carriage (A_c T)", depends_on=CARRIAGE_INPUTS,
-                    on_demand=cables)
-        self.output("F_uc", 0.0, "N", "Horizontal cable force on the upper carriage (A_c T)", depends_on=CARRIAGE_INPUTS,
-                    on_demand=cables)
-        self.output("dF_lc", 0.0, "N/s", "Rate of F_lc along the present motion (first-order hold)",
-                    depends_on=every_input, on_demand=cables)
-        self.output("dF_uc", 0.0, "N/s", "Rate of F_uc along the present motion (first-order hold)",
-                    depends_on=every_input, on_demand=cables)
-        self.flag("slack", [False] * 4, "True when the cable carries no tension (elastic) or would have to push "
+        self.output("L", cable_lengths(q0, model), "m", "Cable length L_i (the geometric path, "
+                    "stretch included)", depends_on=carriage_inputs, on_demand=cables)
+        if k:
+            self.output("F_c", [0.0] * k, "N", "Horizontal cable force on carriage k (A_c T)",
+                        depends_on=carriage_inputs, on_demand=cables)
+            self.output("dF_c", [0.0] * k, "N/s", "Rate of F_c along the present motion (first-order hold)",
+                        depends_on=every_input, on_demand=cables)
+        self.flag("slack", [False] * n, "True when the cable carries no tension (elastic) or would have to push "
                   "(rigid)", depends_on=every_input, on_demand=cables)
+        self.passive = k > 0
+        self.carriage_names = tuple(c["name"] for c in robot["carriages"])
+        self._elastic_state = RIGID_STATE + tuple(f"{name}[{i}]" for name in ("alpha", "alpha_dot")
+                                                  for i in range(1, n + 1))
         self._cable_state = kernels.cable_state or carriage_split.cable_state
         self._force_rates = kernels.force_rates or carriage_split.force_rates
         self._plant_step = kernels.plant_step or carriage_split.plant_step
@@ -110,39 +123,40 @@ class RigidBodyCDPR(Component):
     def initialize(self):
         self._detail = None                            # the cable state's detail, for the step (elastic cables)
         self.elastic = self.cable_model == "elastic"
-        self.passive = self.scheme == "passive_carriages"
         if self.passive and not self.elastic:
             raise ParameterError("cable_model = 'rigid' cannot be split from the carriages: the carriage "
                                  "acceleration enters rigid-cable tensions (an algebraic loop through the "
-                                 "carriage mass); use cable_model = 'elastic' with scheme = 'passive_carriages'")
-        carriages = (self.x_lc0, self.x_uc0) if self.passive else ()
+                                 "carriage mass); use cable_model = 'elastic' (a robot with carriages needs "
+                                 "cables.axial_stiffness)")
+        carriages = tuple(self.x_c0) if self.passive else ()
         self.model = robot_model(self, [(x, x) for x in carriages], (0.0, math.inf),
-                                 {name: getattr(self, name) for name, *_ in DYNAMICS})
+                                 {name: getattr(self, name, None) for name, *_ in DYNAMICS})
         q0, tensions = (self.x0, self.y0, self.delta0, *carriages), self.T0
         if self.start_at_rest:
             q0, tensions = self.start_equilibrium()
-        zeros = [0.0] * 4
+        zeros = [0.0] * len(self.alpha)
         if self.elastic:
             self.plant = split_plant(self.model, zeros)
             alpha = pretensioned_joint_angles(q0, tensions, zeros, self.model)
             self.state = (*q0[:3], 0.0, 0.0, 0.0, *alpha, *zeros)
         else:
-            joint_angles(q0, zeros, self.model)        # in the geometric domain
+            cable_lengths(q0, self.model)              # in the geometric domain
             self.state = (*q0, 0.0, 0.0, 0.0)
 
     def start_equilibrium(self):
-        """``(q0, tensions)`` at rest in ``(x0, y0, delta0)`` with ``T_1 = T_offset``; a carriage start
-        ``x_lc0, x_uc0`` elsewhere is logged as a warning naming both positions."""
+        """``(q0, tensions)`` at rest in ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (on more than four cables
+        from fixed anchors, the tensions nearest it); a carriage start ``x_c0`` elsewhere is logged as a
+        warning naming both positions."""
         pose = (self.x0, self.y0, self.delta0)
         unbounded = ((-math.inf, math.inf),) * len(self.model.travel)
         statics = self.model._replace(tension_max=START_TENSION_MAX, travel=unbounded)
         equilibrium = static_equilibrium(pose, statics, self.T_offset)
-        for carriage, name, given, found in zip(CARRIAGES, ("x_lc0", "x_uc0"), (self.x_lc0, self.x_uc0),
-                                                equilibrium.q[3:]):
-            if abs(given - found) > START_TOLERANCE:
-                self.log(f"{self.instance_name}: the {carriage} carriage starts at {name} = {given:.9g} m, but "
-                         f"the start equilibrium with T_1 = T_offset = {self.T_offset:g} N has it at "
-                         f"{found:.9g} m: the carriages start off balance", Fmi2Status.warning)
+        given = self.x_c0 if self.passive else ()
+        for k, (name, x, found) in enumerate(zip(self.carriage_names, given, equilibrium.q[3:]), start=1):
+            if abs(x - found) > START_TOLERANCE:
+                self.log(f"{self.instance_name}: the {name} carriage starts at x_c0[{k}] = {x:.9g} m, but the "
+                         f"start equilibrium with T_1 = T_offset = {self.T_offset:g} N has it at {found:.9g} m: "
+                         f"the carriages start off balance", Fmi2Status.warning)
         return equilibrium.q, equilibrium.tensions
 
     # -- outputs -------------------------------------------------------------------------------
@@ -150,28 +164,30 @@ class RigidBodyCDPR(Component):
         s = self.state
         self.x, self.y, self.delta, self.vx, self.vy, self.omega = s[:6]
         if self.elastic:
-            self.alpha[:], self.alpha_dot[:] = s[6:10], s[10:14]
+            n = len(self.alpha)
+            self.alpha[:], self.alpha_dot[:] = s[6:6 + n], s[6 + n:6 + 2 * n]
         else:
             rows = length_jacobian(s[:3], self.model)
             r = self.model.drum_radius
-            self.alpha[:] = joint_angles(s[:3], [0.0] * 4, self.model)
+            self.alpha[:] = [-length / r for length in cable_lengths(s[:3], self.model)]
             self.alpha_dot[:] = [-sum(a * v for a, v in zip(row, s[3:6])) / r for row in rows]
 
     def cable_outputs(self):
-        """The outputs that depend on the inputs (on demand): tensions, slack flags and, with passive
+        """The outputs that depend on the inputs (on demand): tensions, lengths, slack flags and, with
         carriages, the cable forces on the carriages and their rates; for elastic cables also the
         cable state's detail the step starts from."""
         s = self.state
         if self.elastic:
             carriages = self.carriage_motion()
-            tensions, forces, self._detail = self._cable_state(s, carriages, self.plant, self.lag())
+            tensions, self.L[:], forces, self._detail = self._cable_state(s, carriages, self.plant, self.lag())
             self.T[:] = tensions
             self.slack[:] = [t == 0.0 for t in tensions]
             if self.passive:
-                self.F_lc, self.F_uc = forces
-                self.dF_lc, self.dF_uc = self._force_rates(self._detail, s, self.tau, carriages, self.plant)
+                self.F_c[:] = forces
+                self.dF_c[:] = self._force_rates(self._detail, s, self.tau, carriages, self.plant)
         else:
             self.T[:] = rigid_tensions(s, self.tau, self.model)
+            self.L[:] = cable_lengths(s[:3], self.model)
             self.slack[:] = [t < 0.0 for t in self.T]
 
     def lag(self):
@@ -181,9 +197,7 @@ class RigidBodyCDPR(Component):
 
     def carriage_motion(self):
         """``x_c..., v_c..., a_c...`` of the carriages (empty for fixed anchors)."""
-        if not self.passive:
-            return ()
-        return (self.x_lc, self.x_uc, self.v_lc, self.v_uc, self.a_lc, self.a_uc)
+        return (*self.x_c, *self.v_c, *self.a_c) if self.passive else ()
 
     # -- stepping ------------------------------------------------------------------------------
     def step(self, t, h):
@@ -194,4 +208,4 @@ class RigidBodyCDPR(Component):
                                      self.lag())
         else:
             state = rk4_step(rigid_derivative, self.state, h, tau, self.model)
-        self.state = self.finite_state(state, ELASTIC_STATE if self.elastic else RIGID_STATE)
+        self.state = self.finite_state(state, self._elastic_state if self.elastic else RIGID_STATE)

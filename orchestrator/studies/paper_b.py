@@ -5,7 +5,9 @@ horizontal move (Section 6.2); the fast horizontal move of the ``T_o*`` sweep (F
 ``python -m orchestrator.studies.paper_b`` writes ``ssp/paperB_*.ssd`` and ``ssp/parameters/paperB_*.ssv``;
 the tests check that the shipped files are what it writes. Every system starts at rest in the
 static equilibrium of its first waypoint (plant, carriages and the PID's preloaded integral), which
-:func:`start_parameters` computes with the same statics as the trajectory generator.
+:func:`start_parameters` computes with the same statics as the trajectory generator. The conventional
+systems run the FMUs built for ``paperB_conventional`` (fixed anchors: no carriages component, no
+carriage ports); the others those built for ``paperB``, the prototype binding its own values.
 
 Waypoints of Cases IV-VI: the paper gives them only in its Figure 13. Ours lie 2-5 cm inside the
 limits of the workspace the trajectory generator finds feasible with ``T_1 = 50 N`` (its statics on a
@@ -27,7 +29,17 @@ from cdpr.robot import load_robot
 from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
 from fmus.base import UNITS
 from fmus.build import fmu_name
-from fmus.carriage_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, MOTOR, values
+from fmus.rigid_body_robot import (
+    CARRIAGE,
+    DYNAMICS,
+    GAINS,
+    GEOMETRY,
+    LIMITS,
+    MOTOR,
+    cable_count,
+    carriage_count,
+    values,
+)
 from ssp import SOURCES
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -91,8 +103,8 @@ def start_parameters(robot, case, tension_offset, tension_max=None):
     the carriages start. The plant derives its start tensions from them (``start_at_rest``)."""
     q0, _ = start_equilibrium(robot, case, tension_offset, tension_max)
     start = {SETTING: tension_offset, "plant.x0": q0[0], "plant.y0": q0[1], "plant.delta0": q0[2]}
-    for name, x in zip(("x_lc0", "x_uc0"), q0[3:]):
-        start[f"plant.{name}"] = start[f"carriages.{name}"] = x
+    for k, x in enumerate(q0[3:], start=1):
+        start[f"plant.x_c0[{k}]"] = start[f"carriages.x_c0[{k}]"] = x
     return start
 
 
@@ -123,36 +135,44 @@ def _parameter_set(parent, name, reals, others=()):
 
 def _units_of(name):
     """Unit of a start parameter (``component.variable``) or setting, by name."""
-    return {"x0": "m", "y0": "m", "delta0": "rad", "x_lc0": "m", "x_uc0": "m", SETTING: "N"}[
-        name.partition(".")[2] or name]
+    return {"x0": "m", "y0": "m", "delta0": "rad", "x_c0": "m", SETTING: "N"}[
+        (name.partition(".")[2] or name).partition("[")[0]]
 
 
-def robot_parameters(robot, scheme=None):
-    """``{"component.variable": (value, unit)}`` that set the four components to ``robot``."""
+def robot_parameters(robot):
+    """``{"component.variable": (value, unit)}`` that set the components to ``robot`` (FMUs built for a
+    robot of the same numbers of cables and carriages)."""
     entries = {}
     for component, tables in (("plant", (GEOMETRY, DYNAMICS)), ("trajectory", (GEOMETRY, LIMITS)),
-                              ("carriages", (CARRIAGE,)), ("controller", (GAINS, MOTOR))):
+                              ("carriages", (CARRIAGE,) if carriage_count(robot) else ()),
+                              ("controller", (GAINS, MOTOR))):
         for table in tables:
             for name, value in values(table, robot).items():
                 entries[f"{component}.{name}"] = value
     return entries
 
 
-CONNECTIONS_CARRIAGES = ([("carriages", n, "plant", n) for n in ("x_lc", "x_uc", "v_lc", "v_uc", "a_lc", "a_uc", "t_c")]
-                         + [("plant", n, "carriages", n) for n in ("F_lc", "F_uc", "dF_lc", "dF_uc")])
-CONNECTIONS_LOOP = ([("trajectory", f"{n}[{i}]", "controller", f"{n}[{i}]")
-                     for n in ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref") for i in range(1, 5)]
-                    + [("plant", f"{n}[{i}]", "controller", f"{n}[{i}]") for n in ("alpha", "alpha_dot")
-                       for i in range(1, 5)]
-                    + [("controller", f"tau[{i}]", "plant", f"tau[{i}]") for i in range(1, 5)])
+def connections(cables, carriages):
+    """``[(component, output, component, input)]`` of a system: the carriages' exchange with the plant
+    first (none for fixed anchors), then the loop of generator, PID and plant."""
+    indices, carried = range(1, cables + 1), range(1, carriages + 1)
+    exchange = ([("carriages", f"{n}[{k}]", "plant", f"{n}[{k}]") for n in ("x_c", "v_c", "a_c") for k in carried]
+                + ([("carriages", "t_c", "plant", "t_c")] if carriages else [])
+                + [("plant", f"{n}[{k}]", "carriages", f"{n}[{k}]") for n in ("F_c", "dF_c") for k in carried])
+    return (exchange
+            + [("trajectory", f"{n}[{i}]", "controller", f"{n}[{i}]")
+               for n in ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref") for i in indices]
+            + [("plant", f"{n}[{i}]", "controller", f"{n}[{i}]") for n in ("alpha", "alpha_dot") for i in indices]
+            + [("controller", f"tau[{i}]", "plant", f"tau[{i}]") for i in indices])
+
+
 SETTING = "T_offset"                  # T_o*: one setting of the system, mapped onto the components
 SET_BY_SETTING = ("trajectory", "controller", "plant")
 SOURCES_OF = {"trajectory": "BezierTrajectory", "controller": "PIDOffset", "plant": "RigidBodyCDPR",
               "carriages": "CarriageDynamics"}
-ROBOT = "paperB"                      # the FMUs are built for paper B's robot, other robots bind their values
-CONNECTOR_UNITS = {"alpha_ref": "rad", "alpha_dot_ref": "rad/s", "alpha_ddot_ref": "rad/s2", "T_ref": "N", "alpha": "rad", "alpha_dot": "rad/s",
-                   "tau": "N.m", "x_lc": "m", "x_uc": "m", "v_lc": "m/s", "v_uc": "m/s", "a_lc": "m/s2", "a_uc": "m/s2",
-                   "F_lc": "N", "F_uc": "N", "dF_lc": "N/s", "dF_uc": "N/s", "t_c": "s"}
+CONNECTOR_UNITS = {"alpha_ref": "rad", "alpha_dot_ref": "rad/s", "alpha_ddot_ref": "rad/s2", "T_ref": "N", "alpha": "rad",
+                   "alpha_dot": "rad/s", "tau": "N.m", "x_c": "m", "v_c": "m/s", "a_c": "m/s2", "F_c": "N",
+                   "dF_c": "N/s", "t_c": "s"}
 
 
 def _connectors(element, component, connections):
@@ -165,8 +185,10 @@ def _connectors(element, component, connections):
                 etree.SubElement(connector, f"{SSC}Real", unit=CONNECTOR_UNITS[name.split("[")[0]])
 
 
-def system_ssd(name, description, case, start, passive=True, tension_max=None):
-    """The SSD of one system (an ``lxml`` root element).
+def system_ssd(name, description, case, start, robot, tension_max=None):
+    """The SSD of one system (an ``lxml`` root element) on the FMUs built for ``robot`` (a robot
+    description: its FMU names, its numbers of cables and carriages; no carriages component on fixed
+    anchors).
 
     ``start`` holds ``{"component.variable": value or (value, unit)}``, bound inline on each
     component, one binding per component: libcosim applies only a component's first binding, and
@@ -186,7 +208,8 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
     for component in SET_BY_SETTING:
         etree.SubElement(mapping, f"{SSM}MappingEntry", source=SETTING, target=f"{component}.{SETTING}")
     elements = etree.SubElement(system, f"{SSD}Elements")
-    components = ["trajectory", "controller", "plant"] + (["carriages"] if passive else [])
+    carriages = carriage_count(robot)
+    components = ["trajectory", "controller", "plant"] + (["carriages"] if carriages else [])
     waypoints = radians(case)
     inline = {
         "trajectory": ({"waypoint_x": ([w[0] for w in waypoints], "m"), "waypoint_y": ([w[1] for w in waypoints], "m"),
@@ -195,13 +218,12 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
                         **({"T_max": (tension_max, "N")} if tension_max else {})},
                        [("waypoint_count", "Integer", len(waypoints))]),
     }
-    scheme = [] if passive else [("scheme", "String", "conventional")]
-    connections = (CONNECTIONS_CARRIAGES if passive else []) + CONNECTIONS_LOOP
+    wiring = connections(cable_count(robot), carriages)
     for component in components:
         element = etree.SubElement(elements, f"{SSD}Component", name=component,
                                    type="application/x-fmu-sharedlibrary",
-                                   source=f"resources/{fmu_name(ROBOT, SOURCES_OF[component])}.fmu")
-        _connectors(element, component, connections)
+                                   source=f"resources/{fmu_name(robot['name'], SOURCES_OF[component])}.fmu")
+        _connectors(element, component, wiring)
         reals, others = inline.get(component, ({}, []))
         reals = dict(reals)
         if component in SET_BY_SETTING:
@@ -210,7 +232,6 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
             owner, _, variable = key.partition(".")
             if owner == component:
                 reals[variable] = value if isinstance(value, tuple) else (value, _units_of(key))
-        others = others + (scheme if component in ("trajectory", "plant") else [])
         others = others + ([("start_at_rest", "Boolean", "true")] if component == "plant" else [])
         if reals or others:
             binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"),
@@ -218,7 +239,7 @@ def system_ssd(name, description, case, start, passive=True, tension_max=None):
             _parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_{component}",
                            reals, others)
     listed = etree.SubElement(system, f"{SSD}Connections")
-    for a, y, b, u in connections:
+    for a, y, b, u in wiring:
         etree.SubElement(listed, f"{SSD}Connection", startElement=a, startConnector=y, endElement=b, endConnector=u)
     stop = sum(case.durations) + case.hold
     experiment = etree.SubElement(root, f"{SSD}DefaultExperiment", startTime="0", stopTime=f"{stop:g}")
@@ -246,7 +267,7 @@ def sources(folder=SOURCES):
     for key, case in CASES.items():
         files[f"paperB_{key}.ssd"] = (system_ssd(f"paperB_{key}", f"Paper B {case.title}, novel scheme, "
                                                  f"Table 1, T_o* = {offset:g} N", case,
-                                                 start_parameters(table1, case, offset)),
+                                                 start_parameters(table1, case, offset), table1),
                                       f"Paper B {case.title}: novel scheme")
         try:
             start = start_parameters(conventional, case, offset)
@@ -256,12 +277,12 @@ def sources(folder=SOURCES):
             continue
         files[f"paperB_conventional_{key}.ssd"] = (
             system_ssd(f"paperB_conventional_{key}", f"Paper B {case.title}, conventional scheme, Table 1, "
-                       f"T_o* = {offset:g} N", case, start, passive=False),
+                       f"T_o* = {offset:g} N", case, start, conventional),
             f"Paper B {case.title}: conventional scheme (fixed corner anchors)")
     whole_robot = robot_parameters(prototype)
     files["parameters/paperB_robot_prototype.ssv"] = (
         _parameter_set(None, "paperB_robot_prototype", whole_robot),
-        "Paper B prototype, Table 2 and Section 6.1, for all four components")
+        "Paper B prototype, Table 2 and Section 6.1, for the four components built for paperB")
     for t in PROTOTYPE_OFFSETS:
         start = start_parameters(prototype, PROTOTYPE_MOVE, t)
         files[f"parameters/paperB_prototype_T{t:g}.ssv"] = (
@@ -274,12 +295,12 @@ def sources(folder=SOURCES):
     files["paperB_prototype_horizontal.ssd"] = (
         system_ssd("paperB_prototype_horizontal", "Paper B prototype (Table 2): 0.5 m horizontal move, "
                    f"T* = {PROTOTYPE_OFFSETS[0]:g} N (paperB_prototype_T85.ssv for 85 N)", PROTOTYPE_MOVE,
-                   {**whole_robot, **start_parameters(prototype, PROTOTYPE_MOVE, PROTOTYPE_OFFSETS[0])}),
+                   {**whole_robot, **start_parameters(prototype, PROTOTYPE_MOVE, PROTOTYPE_OFFSETS[0])}, table1),
         "Paper B prototype, horizontal move (Section 6.2)")
     files["paperB_vibration.ssd"] = (
         system_ssd("paperB_vibration", f"Paper B fast horizontal move for the T_o* sweep, Table 1, tensions "
                    f"up to {VIBRATION_TENSION_MAX:g} N", VIBRATION_MOVE,
-                   start_parameters(table1, VIBRATION_MOVE, offset), tension_max=VIBRATION_TENSION_MAX),
+                   start_parameters(table1, VIBRATION_MOVE, offset), table1, tension_max=VIBRATION_TENSION_MAX),
         "Paper B fast horizontal move, T_o* sweep of Figure 8")
     return files, infeasible
 

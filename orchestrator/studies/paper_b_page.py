@@ -88,8 +88,8 @@ def split_figures(ssps, robot, zoh):
                   "tau_min": -10.0, "tau_max": 10.0, "preload": True}
     plan = plan_trajectory(radians(case), case.durations, carriage_model(robot), 50.0)
     monolithic = carriage_loop(carriage_model(robot), plan, controller, start, 1e-3, 10000)["state"]
-    names = ("plant.x", "plant.y", "plant.delta", "carriages.x_lc", "carriages.x_uc")
-    rows = [_row(["run (Case I, 10 s, 1 ms)", "x (m)", "y (m)", "delta (rad)", "x_lc (m)", "x_uc (m)"]),
+    names = ("plant.x", "plant.y", "plant.delta", "carriages.x_c[1]", "carriages.x_c[2]")
+    rows = [_row(["run (Case I, 10 s, 1 ms)", "x (m)", "y (m)", "delta (rad)", "x_c[1] (m)", "x_c[2] (m)"]),
             _row(["---"] * 6)]
     for label, options in (("ordered, first-order hold", {}), ("Jacobi, first-order hold", {"scheme": "jacobi"}),
                            ("ordered, zero-order hold", {"ssv": [zoh]})):

@@ -5,5 +5,6 @@ PAPER_ROBOT = {"point_mass": "paperA", "rigid_body": "paperB"}
 
 
 def paper_fmu(model):
-    """``<robot>_<model>``: the key of ``model``'s FMU in a build's ``fmus``."""
-    return next(fmu_name(PAPER_ROBOT[kind], model) for kind, models in MODELS.items() if model in models)
+    """``<robot>_<model>``: the key of ``model``'s FMU in a build's ``fmus`` (PIDOffset, built for every
+    robot: paper B's, which the shipped paper B systems run)."""
+    return [fmu_name(PAPER_ROBOT[kind], model) for kind, models in MODELS.items() if model in models][-1]
