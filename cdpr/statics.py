@@ -11,11 +11,11 @@ leaves ``T_2, T_3, T_4`` and the carriage positions ``x_c``, which Newton's meth
 enter non-linearly). Without carriages (the conventional scheme) the 3 equations are linear in
 ``T_2, T_3, T_4``. The joint references then follow from :func:`cdpr.carriage.joint_angles`.
 
-More than four cables leave more than one tension free (redundancy ``n - 3``): without carriages the
-statics take the tensions nearest ``T_o*`` on every cable (:func:`rest_tensions`, the minimum-norm
-distribution about ``T_o*``). With carriages the carriage
-positions are free as well; that tension distribution is not solved here (:func:`static_equilibrium`
-refuses it).
+More than four cables leave more than one tension free (redundancy ``n - 3``): the statics take the
+tensions nearest ``T_o*`` on every cable (:func:`rest_tensions`, the minimum-norm distribution about
+``T_o*``). With carriages the carriage positions are free as well: :func:`static_equilibrium` holds them
+where the caller says, and refuses to place them (a distribution that also places the carriages is
+not implemented).
 
 On plain floats: the trajectory generator solves these inside the FMUs, which carry only the standard
 library. ``tests/test_float_statics.py`` checks the solutions against scipy's Levenberg-Marquardt.
@@ -25,7 +25,7 @@ from collections import namedtuple
 
 from cdpr.carriage import length_hessians, length_jacobian
 from cdpr.errors import CDPRError
-from cdpr.linear_algebra import SingularMatrixError, solve
+from cdpr.linear_algebra import SingularMatrixError, least_norm, solve
 from cdpr.point_mass import DomainError
 
 # Newton steps: the shipped trajectories' solves take 1-10 (the last finding no decrease)
@@ -53,7 +53,7 @@ def net_force(q, tensions, model):
     return [w - sum(row[p] * t for row, t in zip(rows, tensions)) for p, w in enumerate(model.gravity)]
 
 
-def static_equilibrium(pose, model, tension_fixed, guess=None):
+def static_equilibrium(pose, model, tension_fixed, guess=None, carriages=None):
     """Tensions and carriage positions that hold the end-effector at rest at ``pose``, with ``T_1`` fixed.
 
     Parameters
@@ -61,13 +61,16 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
     pose : sequence of 3 float
         End-effector pose ``(x, y, delta)`` (m, m, rad).
     model : cdpr.carriage.CarriageModel
-        Four cables, with or without carriages; or more cables from fixed anchors.
+        Four cables or more, with or without carriages.
     tension_fixed : float
         ``T_1 = T_o*`` (N); on more than four cables, the tension every cable is held nearest to
         (:func:`rest_tensions`).
     guess : Equilibrium, optional
         A nearby solution (the previous sample of a trajectory) to start from; by default the
         carriages start under the end-effector and every tension at ``tension_fixed``.
+    carriages : sequence of float, optional
+        On more than four cables over carriages, where the carriages are held (m), which the statics
+        do not fix there: without it that equilibrium is refused (ValueError). Not read otherwise.
 
     Returns
     -------
@@ -82,15 +85,16 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
     """
     pose = [float(v) for v in pose]
     n_q, n = len(model.mass), len(model.inertia)
-    if n > 4 and n_q > 3:
+    if n > 4 and n_q > 3 and carriages is None:
         raise ValueError(f"{n} cables over {n_q - 3} carriages: the statics leave the carriage positions free "
-                         f"besides {n - 3} tensions; they are solved for 4 cables over carriages (T_1 = T_o*) and "
-                         f"for more from fixed anchors: a tension distribution that also places the carriages "
-                         f"is not implemented")
+                         f"besides {n - 3} tensions; they are solved for 4 cables over carriages (T_1 = T_o*), for "
+                         f"more from fixed anchors, and with the carriages held where given: a tension "
+                         f"distribution that also places the carriages is not implemented")
     scale = math.hypot(*model.gravity) + model.tension_max
     try:
         if n > 4:
-            q, tensions = pose, rest_tensions(pose, model, tension_fixed)
+            q = pose + [float(x) for x in (carriages or ())]
+            tensions = rest_tensions(q, model, tension_fixed)
         elif n_q == 3:
             tensions = [tension_fixed, *_conventional_tensions(pose, model, tension_fixed)]
             q = pose
@@ -112,9 +116,10 @@ def static_equilibrium(pose, model, tension_fixed, guess=None):
 def rest_tensions(q, model, tension_offset):
     """The tensions nearest ``tension_offset`` on every cable that hold every coordinate of ``q`` at rest.
 
-    ``T = T_o 1 + J_L (J_L^T J_L)^-1 (W - J_L^T T_o 1)``: the minimum-norm solution of the statics
-    ``J_L^T T = W`` about ``T_o``, bounds not imposed. For fixed anchors, where ``J_L^T`` has full rank
-    wherever the cables hold the end-effector (with carriages it loses rank at symmetric poses).
+    ``T = T_o 1 + (J_L^T)^+ (W - J_L^T T_o 1)``: the minimum-norm solution of the statics ``J_L^T T = W``
+    (every coordinate's row, the carriages' too) about ``T_o``, bounds not imposed; at any rank
+    (:func:`cdpr.linear_algebra.least_norm`: with carriages ``J_L^T`` loses rank at symmetric poses).
+    Where no tensions balance ``q``, the least-squares ones: the caller checks the residual.
 
     Parameters
     ----------
@@ -129,17 +134,11 @@ def rest_tensions(q, model, tension_offset):
     -------
     list of float
         Tensions (N), one per cable.
-
-    Raises
-    ------
-    cdpr.linear_algebra.SingularMatrixError
-        When the cables cannot balance every coordinate (``A`` loses rank).
     """
     rows = length_jacobian(q, model)
     residual = net_force(q, [tension_offset] * len(rows), model)
-    gram = [[sum(row[p] * row[c] for row in rows) for c in range(len(q))] for p in range(len(q))]
-    multipliers = solve(gram, residual)
-    return [tension_offset + sum(a * y for a, y in zip(row, multipliers)) for row in rows]
+    change, _, _ = least_norm([[row[p] for row in rows] for p in range(len(q))], residual)
+    return [tension_offset + c for c in change]
 
 
 def _conventional_tensions(pose, model, tension_fixed):

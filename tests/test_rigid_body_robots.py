@@ -102,6 +102,11 @@ def _ports(fmu, causality):
     return dict(counts)
 
 
+def _start(fmu, name):
+    """The start values of the array parameter ``name[1..]`` of an FMU."""
+    return [float(v.start) for v in read_model_description(str(fmu)).modelVariables if v.name.startswith(f"{name}[")]
+
+
 def _min_norm_tensions(robot, q):
     """numpy's tensions nearest T_o* holding every coordinate of ``q`` at rest: ``J_L^T T = W``."""
     model = carriage_model(robot)
@@ -163,19 +168,23 @@ def test_the_plant_at_rest_in_its_static_equilibrium_stays_put(robots, name, tmp
         assert np.abs(result[f"F_c[{k}]"]).max() < 1e-6
 
 
-def test_more_than_four_cables_from_fixed_anchors_take_the_tensions_nearest_the_offset(robots):
+def test_more_than_four_cables_take_the_tensions_nearest_the_offset(robots):
     """The statics the plant's start values and the generator's references rest on: numpy's minimum-norm
-    solution about T_o*; more than four cables over carriages are refused, saying why."""
+    solution about T_o*; over carriages, with the carriages held where given, else refused saying why."""
     octagon, six = (load_robot(robots[name][0]) for name in ("octagon", "six"))
     pose = octagon["end_effector"]["initial_pose"]
     equilibrium = static_equilibrium(pose, carriage_model(octagon), octagon["controller"]["tension_offset"])
     assert equilibrium.tensions == pytest.approx(_min_norm_tensions(octagon, pose), abs=1e-10)
-    start = [v.start for v in read_model_description(str(robots["octagon"][1]["RigidBodyCDPR"])).modelVariables
-             if v.name.startswith("T0[")]
-    assert [float(s) for s in start] == pytest.approx(equilibrium.tensions, abs=1e-12)
+    assert _start(robots["octagon"][1]["RigidBodyCDPR"], "T0") == pytest.approx(equilibrium.tensions, abs=1e-12)
+    # over carriages (a symmetric pose: the statics lose rank) they hold the carriages where they are put
+    pose = six["end_effector"]["initial_pose"]
     with pytest.raises(ValueError, match="6 cables over 3 carriages: the statics leave the carriage positions free "
                                          "besides 3 tensions"):
-        static_equilibrium(six["end_effector"]["initial_pose"], carriage_model(six), 50.0)
+        static_equilibrium(pose, carriage_model(six), 50.0)
+    held = static_equilibrium(pose, carriage_model(six), six["controller"]["tension_offset"], carriages=[0.0] * 3)
+    assert held.tensions == pytest.approx(_min_norm_tensions(six, [*pose, 0.0, 0.0, 0.0]), abs=1e-10)
+    plant = robots["six"][1]["RigidBodyCDPR"]
+    assert _start(plant, "T0") == pytest.approx(held.tensions, abs=1e-12) and _start(plant, "x_c0") == [0.0] * 3
 
 
 def _trajectory(robot_file, tmp_path, **parameters):

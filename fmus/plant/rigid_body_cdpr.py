@@ -12,13 +12,12 @@ cable length ``l_i``: the encoder zero of :mod:`cdpr.trajectory_generation`; ``L
 length. The plant starts at rest at ``(x0, y0, delta0)`` with the carriages at ``x_c0[1..k]`` and the
 elastic cables stretched to carry ``T0``; the start values are the static equilibrium of the robot
 file's initial pose. With ``start_at_rest`` the start is derived at initialization instead: the static
-equilibrium of ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (the trajectory generator's statics; on more
-than four cables from fixed anchors, the tensions nearest ``T_offset``) gives the tensions and the
-carriages' positions, so that ``T_offset`` alone sets the start; ``T0`` is then not read, and ``x_c0``
-(where the carriages component starts them) is checked against that equilibrium: a difference is
-logged as a warning naming both. On more than four cables over carriages the statics are not solved
-(:func:`cdpr.statics.static_equilibrium` refuses them, and ``start_at_rest`` with them): ``T0`` starts
-at ``T_offset`` on every cable and ``x_c0`` under the end-effector, not an equilibrium; set both.
+equilibrium of ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (the trajectory generator's statics) gives
+the tensions and the carriages' positions, so that ``T_offset`` alone sets the start; ``T0`` is then
+not read, and ``x_c0`` (where the carriages component starts them) is checked against that
+equilibrium: a difference is logged as a warning naming both. On more than four cables the statics
+take the tensions nearest ``T_offset`` (:func:`cdpr.statics.rest_tensions`), which leave the carriages'
+positions free: they are held at ``x_c0`` (by default under the end-effector).
 """
 import math
 
@@ -62,11 +61,8 @@ class RigidBodyCDPR(Component):
         # start values: the rest at the robot file's initial pose (T_1 = T_o* on four cables)
         pose, offset = robot["end_effector"]["initial_pose"], robot["controller"]["tension_offset"]
         model = carriage_model(robot)
-        if k and n > 4:            # the statics are not solved there: T_o* on every cable, carriages under it
-            q0 = (*pose, *(min(max(pose[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]))
-            tensions = [offset] * n
-        else:
-            q0, tensions = static_equilibrium(pose, model, offset)[:2]
+        under = [min(max(pose[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]]
+        q0, tensions = static_equilibrium(pose, model, offset, carriages=under)[:2]
         self.parameter("x0", pose[0], "m", "Initial end-effector position, x")
         self.parameter("y0", pose[1], "m", "Initial end-effector position, y")
         self.parameter("delta0", pose[2], "rad", "Initial end-effector orientation")
@@ -144,14 +140,14 @@ class RigidBodyCDPR(Component):
             self.state = (*q0, 0.0, 0.0, 0.0)
 
     def start_equilibrium(self):
-        """``(q0, tensions)`` at rest in ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (on more than four cables
-        from fixed anchors, the tensions nearest it); a carriage start ``x_c0`` elsewhere is logged as a
-        warning naming both positions."""
+        """``(q0, tensions)`` at rest in ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (on more than four cables,
+        the tensions nearest it, the carriages held at ``x_c0``); a carriage start ``x_c0`` elsewhere is
+        logged as a warning naming both positions."""
         pose = (self.x0, self.y0, self.delta0)
         unbounded = ((-math.inf, math.inf),) * len(self.model.travel)
         statics = self.model._replace(tension_max=START_TENSION_MAX, travel=unbounded)
-        equilibrium = static_equilibrium(pose, statics, self.T_offset)
-        given = self.x_c0 if self.passive else ()
+        given = list(self.x_c0) if self.passive else []
+        equilibrium = static_equilibrium(pose, statics, self.T_offset, carriages=given)
         for k, (name, x, found) in enumerate(zip(self.carriage_names, given, equilibrium.q[3:]), start=1):
             if abs(x - found) > START_TOLERANCE:
                 self.log(f"{self.instance_name}: the {name} carriage starts at x_c0[{k}] = {x:.9g} m, but the "

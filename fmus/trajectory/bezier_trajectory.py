@@ -12,8 +12,8 @@ interpolates. A waypoint or path outside the workspace refuses initialization, n
 The statics: on four cables ``T_1 = T_offset`` (paper B's); on more cables from fixed anchors the
 tensions nearest ``T_offset`` on every cable (the minimum-norm distribution about it,
 :func:`cdpr.statics.rest_tensions`); more than four cables over carriages are refused at
-initialization (the carriage references would need a tension distribution that also places the
-carriages). The pose accelerations ``ax_ref, ay_ref, omega_dot_ref`` are the quintic's, exact.
+initialization: the carriage references would need a tension distribution that also places the
+carriages, which the tension solvers (:mod:`cdpr.tension_floats`, for a given structure matrix) do not. The pose accelerations ``ax_ref, ay_ref, omega_dot_ref`` are the quintic's, exact.
 """
 from cdpr import trajectory_generation
 from cdpr.native import implementation
