@@ -82,7 +82,7 @@ def _evaluate(state, tau, s, carriages, plant, details=None):
 
     ``details``, a list, receives per cable ``(tension, u_x, u_y, moment arm, carriage, run
     direction, transverse speed, tangent length, R b_i . u_i, stretch, unstretched length, stretch
-    rate)`` for :func:`force_rates`.
+    rate, length)`` for :func:`force_rates` and :func:`cable_state`.
     """
     x, y, delta, vx, vy, omega = state[:6]
     n = len(plant.cables)
@@ -144,7 +144,7 @@ def _evaluate(state, tau, s, carriages, plant, details=None):
         motor.append((t - b * alpha_rate - r * tension) / j)
         if details is not None:
             details.append((tension, ux, uy, arm, k, sd, ux * ddy - uy * ddx, tangent, ux * rbx + uy * rby,
-                            stretch, unstretched, stretch_rate))
+                            stretch, unstretched, stretch_rate, length))
     return fx / plant.mass, fy / plant.mass, moment / plant.inertia, motor
 
 
@@ -213,13 +213,7 @@ def cable_state(state, carriages, plant, lag=0.0):
     for tension, ux, _, _, k, sd, *_ in details:
         if k >= 0:
             forces[k] += (ux - sd) * tension      # A_c: the cable's pull on its carriage along the guide
-    return [d[0] for d in details], lengths_of(details), forces, (details, ax, ay, angular)
-
-
-def lengths_of(details):
-    """Cable lengths (m) of :func:`_evaluate`'s details: stretch + unstretched length, exactly the length
-    (the stretch ``L - l`` is exact while ``l/2 <= L <= 2 l``, Sterbenz)."""
-    return [d[9] + d[10] for d in details]
+    return [d[0] for d in details], [d[12] for d in details], forces, (details, ax, ay, angular)
 
 
 def force_rates(detail, state, tau, carriages, plant):
@@ -230,7 +224,7 @@ def force_rates(detail, state, tau, carriages, plant):
     omega, r = state[5], plant.drum_radius
     stiffness, damping = plant.axial_stiffness, plant.axial_damping
     rates = [0.0] * n_c
-    for (tension, ux, uy, arm, k, sd, transverse, tangent, along, stretch, unstretched, stretch_rate), \
+    for (tension, ux, uy, arm, k, sd, transverse, tangent, along, stretch, unstretched, stretch_rate, _), \
             (*_, j, b), t, alpha_rate in zip(details, plant.cables, tau, state[6 + n:6 + 2 * n]):
         if k < 0:
             continue

@@ -129,6 +129,9 @@ class Mode(enum.Enum):
 INSTANTIATED, INITIALIZATION, PROVISIONAL, STEPPING = Mode
 BUILT = frozenset({PROVISIONAL, STEPPING})     # the modes in which initialize() has built the state
 COMPILED = 64          # compiled readers (or writers) kept per instance; a host reading ever new lists
+# array elements in a row read and written one by one up to this many, as one slice beyond (measured:
+# a slice costs ~90 ns, an element ~7 ns)
+SLICED = 12
 
 
 class Component(Fmi2Slave):
@@ -599,8 +602,8 @@ def _compiled_writer(elements):
 
 
 def _places(elements):
-    """``(place, count)``: where the values of ``elements`` live, consecutive elements of one array
-    as one slice: ``("s.x", 1)``, ``("s.T[0:4]", 4)``, ``("s.L[2]", 1)``."""
+    """``(place, count)``: where the values of ``elements`` live, more than :data:`SLICED` consecutive
+    elements of one array as one slice: ``("s.x", 1)``, ``("s.T[1]", 1)``, ``("s.W[0:16]", 16)``."""
     runs = []                          # [name, first index or None, count]
     for name, index in elements:
         if index is not None and runs and runs[-1][0] == name and runs[-1][1] is not None \
@@ -608,8 +611,15 @@ def _places(elements):
             runs[-1][2] += 1
         else:
             runs.append([name, index, 1])
-    return [(f"s.{name}" if first is None else f"s.{name}[{first}]" if count == 1 else
-             f"s.{name}[{first}:{first + count}]", count) for name, first, count in runs]
+    places = []
+    for name, first, count in runs:
+        if first is None:
+            places.append((f"s.{name}", 1))
+        elif count > SLICED:
+            places.append((f"s.{name}[{first}:{first + count}]", count))
+        else:
+            places.extend((f"s.{name}[{i}]", 1) for i in range(first, first + count))
+    return places
 
 
 def _compiled(source, name, **namespace):

@@ -39,8 +39,9 @@ def native(tmp_path_factory):
     assert path is not None, compile_library.failure
     lib = ctypes.PyDLL(str(path))
     cable_state, force_rates, plant_step = carriage.kernels(lib)
+    reference, accelerations = trajectory.kernels(lib)
     return SimpleNamespace(cable_state=cable_state, force_rates=force_rates, plant_step=plant_step,
-                           reference=trajectory.kernel(lib))
+                           reference=reference, accelerations=accelerations)
 
 
 def _floats(value):
@@ -169,17 +170,20 @@ def _random_plan(rng):
     return Plan(segments, [s.start for s in segments], start, n_c, n, intervals)
 
 
-def test_reference_kernel_is_the_plain_float_code_on_random_plans_and_times(native):
+@pytest.mark.parametrize("name", ["reference", "accelerations"])
+def test_trajectory_kernels_are_the_plain_float_code_on_random_plans_and_times(native, name):
     rng = random.Random(17)
+    ours, plain = getattr(native, name), getattr(trajectory_generation, name)
     for case in range(CASES // 10):
         plan = _random_plan(rng)
         edges = [*plan.starts, plan.end_time]
         times = [*edges, *(rng.uniform(edges[0] - 1.0, edges[-1] + 1.0) for _ in range(10))]
         for t in times:
-            assert_matches(native.reference(plan, t), trajectory_generation.reference(plan, t),
-                           f"plan {case} at t = {t!r}")
-    plain = _outcome(trajectory_generation.reference, plan, math.nan)
-    assert plain[0] is ValueError and _outcome(native.reference, plan, math.nan) == plain
+            assert_matches(ours(plan, t), plain(plan, t), f"plan {case} at t = {t!r}")
+            if name == "accelerations":        # the published alpha_ddot_ref: to the bit
+                assert ours(plan, t) == plain(plan, t), f"plan {case} at t = {t!r}"
+    refused = _outcome(plain, plan, math.nan)
+    assert refused[0] is ValueError and _outcome(ours, plan, math.nan) == refused
 
 
 # runs every shipped paper B system with the FMUs' plain-float code, writing one .npy per run

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from fmus.build import COMPONENTS
+from fmus.build import COMPONENTS, split_fmu_name
 from tests.helpers.paper_fmus import paper_fmu
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
@@ -47,7 +47,9 @@ def calls(built):
 
 
 def test_every_built_fmu_is_called(built):
-    assert {paper_fmu(model) for model in COMPONENTS} == set(built["fmus"])
+    """Each model, in the FMU a shipped system runs it as; another robot's FMU of a model is the same code."""
+    assert {paper_fmu(model) for model in COMPONENTS} <= set(built["fmus"])
+    assert {split_fmu_name(stem)[1] for stem in built["fmus"]} == set(COMPONENTS)
 
 
 @pytest.mark.parametrize("name", sorted(COMPONENTS))

@@ -7,7 +7,7 @@
  * A plant is one flat array, packed by cdpr/native/carriage.py:
  *   [n_cables, n_carriages, mass, inertia, gravity_x, gravity_y, pulley_radius, drum_radius,
  *    axial_stiffness, axial_damping, then per cable the 11 fields of SplitPlant.cables]
- * A cable state ("detail") is [ax, ay, angular, forces[n_carriages], then per cable the 12 values
+ * A cable state ("detail") is [ax, ay, angular, forces[n_carriages], then per cable the 13 values
  * of carriage_split._evaluate's details]. Each kernel takes its inputs in one array (one copy from
  * Python), laid out as its comment says; a state is (pose, rates, alpha, alpha'), carriages are
  * (x_c..., v_c..., a_c...).
@@ -18,10 +18,10 @@
 
 #define HEADER 10
 #define CABLE 11
-#define DETAIL 12
+#define DETAIL 13
 
 /* accelerations of the end-effector (acc[0..2]) and motors (acc[3..3+n]) at `state` (pose, rates,
- * alpha, alpha'), s seconds into a step; details (12 per cable) when not NULL */
+ * alpha, alpha'), s seconds into a step; details (13 per cable) when not NULL */
 static int evaluate(const double *plant, const double *state, const double *tau, double s,
                     const double *carriages, double *acc, double *details)
 {
@@ -95,7 +95,7 @@ static int evaluate(const double *plant, const double *state, const double *tau,
             double *d = details + DETAIL * i;
             d[0] = tension; d[1] = ux; d[2] = uy; d[3] = arm; d[4] = k; d[5] = sd;
             d[6] = ux * ddy - uy * ddx; d[7] = tangent; d[8] = ux * rbx + uy * rby;
-            d[9] = stretch; d[10] = unstretched; d[11] = stretch_rate;
+            d[9] = stretch; d[10] = unstretched; d[11] = stretch_rate; d[12] = length;
         }
     }
     acc[0] = fx / mass;

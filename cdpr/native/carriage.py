@@ -16,7 +16,7 @@ from cdpr import carriage_split
 from cdpr.native import library
 from cdpr.native.packing import Doubles, PackedCache, function
 
-DETAIL = 12                             # doubles of the cable state per cable (carriage.c)
+DETAIL = 13                             # doubles of the cable state per cable (carriage.c)
 
 
 class _Plant:
@@ -61,9 +61,7 @@ def kernels(lib):
             return carriage_split.cable_state(state, carriages, plant, lag)
         n_c = p.n_c
         details = 3 + n_c
-        # stretch + unstretched length, as carriage_split.lengths_of
-        lengths = [s + u for s, u in zip(detail[details + 9::DETAIL], detail[details + 10::DETAIL])]
-        return detail[details::DETAIL], lengths, detail[3:details], detail
+        return detail[details::DETAIL], detail[details + 12::DETAIL], detail[3:details], detail
 
     def force_rates(detail, state, tau, carriages, plant):
         """:func:`cdpr.carriage_split.force_rates`, native, of this module's :func:`cable_state` detail."""

@@ -1,5 +1,6 @@
-"""Native kernel of :func:`cdpr.trajectory_generation.reference` (``trajectory.c``), with its signature
-and return values, or None where :func:`cdpr.native.library` is None.
+"""Native kernels of :func:`cdpr.trajectory_generation.reference` and
+:func:`~cdpr.trajectory_generation.accelerations` (``trajectory.c``), with their signatures and return
+values, or None where :func:`cdpr.native.library` is None.
 
 Each :class:`cdpr.trajectory_generation.Plan` is packed the first time the kernel sees it.
 """
@@ -30,10 +31,13 @@ class _Plan:
         self.out = ctypes.c_double * (6 + n_c + 3 * n)
         self.ends = 6 + n_c, 6 + n_c + n, 6 + n_c + 2 * n
         self.reference = function(lib, "cdpr_reference", ctypes.c_int, array.type, ctypes.c_double, self.out)
+        self.accelerations_out = ctypes.c_double * (3 + n)
+        self.accelerations = function(lib, "cdpr_accelerations", ctypes.c_int, array.type, ctypes.c_double,
+                                      self.accelerations_out)
 
 
-def kernel(lib):
-    """``reference`` on ``lib``, a loaded kernel library."""
+def kernels(lib):
+    """``reference, accelerations`` on ``lib``, a loaded kernel library."""
     packed = PackedCache(lambda plan: _Plan(plan, lib))
 
     def reference(plan, t):
@@ -45,8 +49,16 @@ def kernel(lib):
         carriages, tensions, alpha = p.ends
         return out[0:3], out[3:6], out[6:carriages], out[carriages:tensions], out[tensions:alpha], out[alpha:]
 
-    return reference
+    def accelerations(plan, t):
+        """:func:`cdpr.trajectory_generation.accelerations`, native."""
+        p = packed(plan)
+        out = p.accelerations_out()
+        if p.accelerations(p.array, t, out):
+            return trajectory_generation.accelerations(plan, t)
+        return out[0:3], out[3:]
+
+    return reference, accelerations
 
 
 _lib = library()
-reference = None if _lib is None else kernel(_lib)
+reference, accelerations = (None, None) if _lib is None else kernels(_lib)

@@ -39,37 +39,40 @@ class CarriageDynamics(Component):
         self.output("v_c", [0.0] * k, "m/s", "Velocity of carriage k")
         self.output("a_c", [0.0] * k, "m/s2", "Acceleration of carriage k, predicted by the force's first-order hold")
         self.output("t_c", 0.0, "s", "Time the carriage outputs hold at")
-        # the published variable of each value of the state, per carriage (x, v, a)
-        self._state_names = tuple(f"{quantity}_c[{i}]" for i in range(1, k + 1) for quantity in ("x", "v", "a"))
+        # the published variable of each value of the state: positions, velocities, accelerations
+        self._state_names = tuple(f"{quantity}_c[{i}]" for quantity in ("x", "v", "a") for i in range(1, k + 1))
 
     def initialize(self):
         for k, name in enumerate(self.names):
             if not self.x_min[k] < self.x_max[k]:
                 raise ParameterError(f"guide limits of the {name} carriage: x_min[{k + 1}] = {self.x_min[k]:g} m "
                                      f"must be below x_max[{k + 1}] = {self.x_max[k]:g} m")
-        self.state = [(x, 0.0, 0.0) for x in self.x_c0]
-        self._coefficients = {}                 # (step, carriage) -> carriage_coefficients
+        zeros = [0.0] * len(self.x_c0)
+        self.state = (list(self.x_c0), zeros, zeros)   # positions, velocities, accelerations
+        self._coefficients = {}                 # step -> carriage_coefficients per carriage
         self._check_limits()
 
     def evaluate(self):
-        self.x_c[:], self.v_c[:], self.a_c[:] = zip(*self.state)
+        self.x_c[:], self.v_c[:], self.a_c[:] = self.state
         self.t_c = self.time
 
     def step(self, t, h):
         hold = self.first_order_hold
-        state = []
-        for k, ((x, v, _), force, rate) in enumerate(zip(self.state, self.F_c, self.dF_c)):
-            key = (h, k)
-            if key not in self._coefficients:
-                self._coefficients[key] = carriage_coefficients(h, self.m_c[k], self.b_c[k])
-            x, v, a = carriage_step(x, v, force, rate if hold else 0.0, self._coefficients[key])
-            state.append((x, v, a if hold else 0.0))
-        self.finite_state([value for carriage in state for value in carriage], self._state_names)
-        self.state = state
+        coefficients = self._coefficients.get(h)
+        if coefficients is None:
+            coefficients = self._coefficients[h] = [carriage_coefficients(h, m, b) for m, b in zip(self.m_c, self.b_c)]
+        positions, velocities, accelerations = [], [], []
+        for x, v, force, rate, c in zip(self.state[0], self.state[1], self.F_c, self.dF_c, coefficients):
+            x, v, a = carriage_step(x, v, force, rate if hold else 0.0, c)
+            positions.append(x)
+            velocities.append(v)
+            accelerations.append(a if hold else 0.0)
+        self.finite_state(positions + velocities + accelerations, self._state_names)
+        self.state = positions, velocities, accelerations
         self._check_limits(t + h)
 
     def _check_limits(self, t=None):
-        for k, (name, (x, _, _)) in enumerate(zip(self.names, self.state)):
+        for k, (name, x) in enumerate(zip(self.names, self.state[0])):
             for limit, bound, beyond in (("x_min", self.x_min[k], x < self.x_min[k]),
                                          ("x_max", self.x_max[k], x > self.x_max[k])):
                 if beyond:

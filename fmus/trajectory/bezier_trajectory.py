@@ -18,7 +18,7 @@ carriages, which the tension solvers (:mod:`cdpr.tension_floats`, for a given st
 from cdpr import trajectory_generation
 from cdpr.native import implementation
 from cdpr.native import trajectory as kernels
-from cdpr.trajectory_generation import accelerations, plan_trajectory
+from cdpr.trajectory_generation import plan_trajectory
 from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import LIMITS, cable_count, carriage_count, declare, declare_robot, robot_model
@@ -69,6 +69,7 @@ class BezierTrajectory(Component):
                     "controller's motor-model feed-forward)")
         self.output("T_ref", [robot["cables"]["tension_min"]] * n, "N", "Static cable tension at the reference pose")
         self._reference = kernels.reference or trajectory_generation.reference
+        self._accelerations = kernels.accelerations or trajectory_generation.accelerations
         self.log(implementation())
 
     def initialize(self):
@@ -92,4 +93,4 @@ class BezierTrajectory(Component):
         self.T_ref[:] = tensions
         self.alpha_ref[:] = alpha
         self.alpha_dot_ref[:] = alpha_rates
-        (self.ax_ref, self.ay_ref, self.omega_dot_ref), self.alpha_ddot_ref[:] = accelerations(self.plan, self.time)
+        (self.ax_ref, self.ay_ref, self.omega_dot_ref), self.alpha_ddot_ref[:] = self._accelerations(self.plan, self.time)
