@@ -583,7 +583,7 @@ class Component(Fmi2Slave):
 
 def _compiled_reader(elements, demands):
     """A function of a component returning the values of ``elements`` (``(base name, index or
-    None)`` each) as a list, in one expression (``[s.x, *s.T[0:4], s.L[2]]``), after the on-demand
+    None)`` each) as a list, in one expression (``[s.x, s.T[0], s.T[1], *s.W[0:16]]``), after the on-demand
     methods numbered in ``demands``."""
     values = ", ".join(place if count == 1 else f"*{place}" for place, count in _places(elements))
     demand = "    if s._pending and not DEMANDS.isdisjoint(s._pending):\n        s._demand(DEMANDS)\n"

@@ -222,3 +222,20 @@ def test_the_generator_refuses_more_than_four_cables_over_carriages_saying_why(r
         trajectory.exit_initialization_mode()
     assert trajectory.log_queue[-1].msg.startswith("unit: initialization refused: 6 cables over 3 carriages: the "
                                                    "statics leave the carriage positions free")
+
+
+def test_the_pid_is_built_for_a_point_mass_with_the_robot_files_motor_and_derived_gains(built):
+    """PIDOffset reads joint signals only: paper A's FMU has its 4 motors, paper A's drum, winches and
+    torque bounds, and the gains cdpr.robot derives for a file without [controller]."""
+    robot = load_robot("paperA")
+    pid = built["fmus"]["paperA_PIDOffset"]
+    assert _ports(pid, "input") == {n: 4 for n in ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha",
+                                                   "alpha_dot", "T_ref")}
+    starts = {v.name: float(v.start) for v in read_model_description(str(pid)).modelVariables
+              if v.causality == "parameter" and v.type == "Real"}
+    gains = robot["controller"]["kp"], robot["controller"]["kd"]
+    assert (starts["Kp[3]"], starts["Kd[1]"]) == pytest.approx(gains, rel=1e-15)      # 16 digits in the XML
+    assert (starts["r_w"], starts["J[2]"], starts["b_m[4]"]) == (robot["drum_radius"], robot["inertia"][1],
+                                                                 robot["damping"][3])
+    assert (starts["tau_min"], starts["tau_max"], starts["T_offset"]) == (
+        robot["torque_min"], robot["torque_max"], robot["controller"]["tension_offset"])

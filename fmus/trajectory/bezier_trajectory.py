@@ -24,7 +24,7 @@ from fmus.errors import ParameterError
 from fmus.rigid_body_robot import LIMITS, cable_count, carriage_count, declare, declare_robot, robot_model
 
 MAX_WAYPOINTS = 8
-CASE_I_END = (0.2, 0.5, 0.0)     # m, m, rad: the default path is Case I from the robot's initial pose
+CASE_I_MOVE = (0.4, 0.2, 0.0)    # m, m, rad: the default path, Case I's move from the robot's initial pose
 
 
 class BezierTrajectory(Component):
@@ -41,10 +41,11 @@ class BezierTrajectory(Component):
                        "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b); on more than four "
                        "cables, the tension every cable is held nearest to", minimum=0.0)
         start, rest = robot["end_effector"]["initial_pose"], [0.0] * (MAX_WAYPOINTS - 2)
+        end = [a + d for a, d in zip(start, CASE_I_MOVE)]
         self.integer_parameter("waypoint_count", 2, f"Number of waypoints (2 to {MAX_WAYPOINTS})")
-        self.parameter("waypoint_x", [start[0], CASE_I_END[0], *rest], "m", "Waypoint k, end-effector x")
-        self.parameter("waypoint_y", [start[1], CASE_I_END[1], *rest], "m", "Waypoint k, end-effector y")
-        self.parameter("waypoint_delta", [start[2], CASE_I_END[2], *rest], "rad", "Waypoint k, orientation")
+        self.parameter("waypoint_x", [start[0], end[0], *rest], "m", "Waypoint k, end-effector x")
+        self.parameter("waypoint_y", [start[1], end[1], *rest], "m", "Waypoint k, end-effector y")
+        self.parameter("waypoint_delta", [start[2], end[2], *rest], "rad", "Waypoint k, orientation")
         self.parameter("duration", [5.0] + [1.0] * (MAX_WAYPOINTS - 2), "s",
                        "Time from waypoint k to waypoint k + 1", minimum=0.0, strict=True)
         self.parameter("start_time", 0.0, "s", "When the motion from the first waypoint starts")
