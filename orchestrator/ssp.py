@@ -246,14 +246,19 @@ def _parameter_set(element, path, prefix):
             raise SSPError(f"{path}:{parameter.sourceline}: parameter {prefix + parameter.get('name')!r} has no value")
         kind = etree.QName(value).localname
         raw = value.get("value")
-        if kind == "Real":
-            converted = float(raw)
-        elif kind == "Integer":
-            converted = int(raw)
-        elif kind == "Boolean":
-            converted = raw.strip() in ("true", "1")
-        else:
-            converted = raw
+        try:
+            if kind == "Real":
+                converted = float(raw)
+            elif kind == "Integer":
+                converted = int(raw)
+            elif kind == "Boolean":
+                converted = raw.strip() in ("true", "1")
+            else:
+                converted = raw
+        except (TypeError, ValueError):
+            # an inline set in an SSD is not held to the SSV schema: its values are checked here
+            raise SSPError(f"{path}:{value.sourceline}: parameter {prefix + parameter.get('name')!r}: "
+                           f"{raw!r} is not a {kind} value") from None
         values[prefix + parameter.get("name")] = ParameterValue(kind, converted, value.get("unit"),
                                                                 f"{path}:{parameter.sourceline}")
     return values

@@ -48,6 +48,16 @@ def test_ssd_breaking_the_schema_names_file_and_line(ssp_folder, no_fmu_stepped)
         simulate(ssp_folder)
 
 
+def test_inline_parameter_value_that_is_not_a_number_names_file_and_line(ssp_folder, no_fmu_stepped):
+    ssd = ssp_folder / "SystemStructure.ssd"
+    text = ssd.read_text()
+    assert text.count('<ssv:Real value="0.01" unit="s"/>') == 1
+    ssd.write_text(text.replace('<ssv:Real value="0.01" unit="s"/>', '<ssv:Real value="0.>01" unit="s"/>'))
+    line = 1 + ssd.read_text()[:ssd.read_text().index("0.>01")].count("\n")
+    with pytest.raises(SSPError, match=rf"SystemStructure.ssd:{line}: parameter 'horizon': '0.>01' is not a Real value$"):
+        simulate(ssp_folder)
+
+
 def test_connection_to_a_missing_connector_names_it(ssp_folder, tmp_path):
     ssd = _edit_ssd(ssp_folder, 'endElement="controller" endConnector="vx"',
                     'endElement="controller" endConnector="vxx"')
