@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from cdpr.errors import CDPRError
 from cdpr.integrators import rk4_step
 from cdpr.robot import Robot
+from cdpr.tension_distribution import tension_distribution
 
 PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping gravity")
 PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
@@ -177,17 +178,20 @@ def cable_tensions(x: float, y: float, vx: float, vy: float, tau: Sequence[float
     return tensions
 
 
-def motor_angles(x: float, y: float, vx: float, vy: float, model: PointMassModel
-                 ) -> tuple[list[float], list[float]]:
-    """Motor angles and rates of rigid cables at the state ``(X, X')``.
+def joint_motion(structure: tuple[Sequence[float], Sequence[float], Sequence[float]], vx: float, vy: float,
+                 ax: float, ay: float, drum_radius: float) -> tuple[list[float], list[float], list[float]]:
+    """Motor angles, rates and accelerations of rigid cables along a motion ``(X, X', X'')``.
 
     Parameters
     ----------
-    x, y : float
-        Position (m).
+    structure : (ux, uy, lengths)
+        :func:`structure_matrix` at the position ``X``.
     vx, vy : float
-        Velocity (m/s).
-    model : PointMassModel
+        Velocity ``X'`` (m/s).
+    ax, ay : float
+        Acceleration ``X''`` (m/s²).
+    drum_radius : float
+        ``r`` (m).
 
     Returns
     -------
@@ -195,13 +199,98 @@ def motor_angles(x: float, y: float, vx: float, vy: float, model: PointMassModel
         ``alpha_i = -L_i / r`` (rad, positive winding in: 0 is a cable of zero length).
     alpha_dot : list of float
         ``alpha_i' = -L_i' / r = u_i . X' / r`` (rad/s).
+    alpha_ddot : list of float
+        ``alpha_i'' = (u_i . X'' + du_i/dt . X') / r`` (rad/s²), exact, with
+        ``du_i/dt . X' = -(|X'|^2 - (u_i . X')^2) / L_i``.
+    """
+    alpha, rates, accelerations = [], [], []
+    speed2 = vx * vx + vy * vy
+    for uxi, uyi, length in zip(*structure):
+        along = uxi * vx + uyi * vy
+        alpha.append(-length / drum_radius)
+        rates.append(along / drum_radius)
+        accelerations.append((uxi * ax + uyi * ay - (speed2 - along * along) / length) / drum_radius)
+    return alpha, rates, accelerations
+
+
+def cable_kinematics(x: float, y: float, vx: float, vy: float, model: PointMassModel
+                     ) -> tuple[list[float], list[float], list[float]]:
+    """Cable lengths and the motor encoders of rigid cables at the state ``(X, X')``.
+
+    Returns
+    -------
+    lengths : list of float
+        ``L_i`` (m), as :func:`structure_matrix` gives them.
+    alpha, alpha_dot : list of float
+        The first two lists of :func:`joint_motion` (rad, rad/s).
 
     Raises
     ------
     DomainError
         As :func:`structure_matrix`.
     """
-    r = model.drum_radius
-    ux, uy, lengths = structure_matrix(x, y, model.anchors_x, model.anchors_y)
-    return ([-length / r for length in lengths],
-            [(uxi * vx + uyi * vy) / r for uxi, uyi in zip(ux, uy)])
+    structure = structure_matrix(x, y, model.anchors_x, model.anchors_y)
+    alpha, rates, _ = joint_motion(structure, vx, vy, 0.0, 0.0, model.drum_radius)
+    return structure[2], alpha, rates
+
+
+def motor_angles(x: float, y: float, vx: float, vy: float, model: PointMassModel
+                 ) -> tuple[list[float], list[float]]:
+    """Motor angles and rates of rigid cables at the state ``(X, X')`` (rad, rad/s): what the encoders of
+    the point-mass plant read, :func:`cable_kinematics` less the lengths."""
+    return cable_kinematics(x, y, vx, vy, model)[1:]
+
+
+def joint_references(reference: Sequence[float], model: PointMassModel, lower: Sequence[float],
+                     upper: Sequence[float], hint: tuple[int, ...] | None = None
+                     ) -> tuple[list[float], list[float], list[float], list[float], bool, tuple[int, ...]]:
+    """Joint references of a point-mass reference motion and the cable tensions it needs.
+
+    The tensions solve ``S T = m (X'' - g)`` within bounds by the bounded minimum-norm distribution of
+    paper A's controllers (:func:`cdpr.tension_distribution.tension_distribution`): the end-effector's
+    need, the winches' inertia and damping left out (the model's ``inertia`` and ``damping`` are not used).
+
+    Parameters
+    ----------
+    reference : sequence of 6 float
+        ``(x, y, vx, vy, ax, ay)`` (m, m/s, m/s²).
+    model : PointMassModel
+        Its mass, drum radius, anchors and gravity.
+    lower, upper : sequence of float
+        Tension bounds per cable (N), finite.
+    hint : tuple, optional
+        The active set returned by the previous call.
+
+    Returns
+    -------
+    alpha, alpha_dot, alpha_ddot : list of float
+        :func:`joint_motion` at the reference (rad, rad/s, rad/s²).
+    tensions : list of float
+        N, within the bounds.
+    saturated : bool
+        True when no tensions within the bounds give that force (``tensions`` then the nearest).
+    active_set : tuple
+        To pass back as ``hint``.
+
+    Raises
+    ------
+    DomainError
+        As :func:`structure_matrix`, at the reference position.
+    """
+    x, y, vx, vy, ax, ay = reference
+    structure = ux, uy, _ = structure_matrix(x, y, model.anchors_x, model.anchors_y)
+    alpha, rates, accelerations = joint_motion(structure, vx, vy, ax, ay, model.drum_radius)
+    gx, gy = model.gravity
+    tensions, saturated, active_set = tension_distribution(ux, uy, model.mass * (ax - gx), model.mass * (ay - gy),
+                                                           lower, upper, hint)
+    return alpha, rates, accelerations, tensions, saturated, active_set
+
+
+def force_shortfall(reference: Sequence[float], tensions: Sequence[float], model: PointMassModel) -> float:
+    """``|m (X'' - g) - S T|`` (N): the part of the force a reference motion needs that the tensions
+    ``T`` (N) do not give, at the reference ``(x, y, vx, vy, ax, ay)`` (m, m/s, m/s²)."""
+    x, y, _, _, ax, ay = reference
+    ux, uy, _ = structure_matrix(x, y, model.anchors_x, model.anchors_y)
+    f1, f2 = virtual_force(ux, uy, tensions)
+    gx, gy = model.gravity
+    return math.hypot(model.mass * (ax - gx) - f1, model.mass * (ay - gy) - f2)

@@ -103,13 +103,35 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
     return robot
 
 
+def winches(robot: Robot) -> dict[str, Any]:
+    """The winches of a robot of either model: ``inertia`` J_i (kg m²) and ``damping`` (N m s) per cable,
+    ``drum_radius`` r (m), ``torque_min`` and ``torque_max`` (N m); a point mass's description holds
+    them at its top level, a rigid body's in ``winches``."""
+    return robot if robot["model"] == "point_mass" else robot["winches"]
+
+
+def proximal_anchors(robot: Robot) -> list[list[float]]:
+    """``[x, y]`` (m) per cable where it leaves the frame: the fixed anchors, or the winches of cables
+    over carriages (the contract's ``A_x[i], A_y[i]``)."""
+    if robot["model"] == "point_mass":
+        return robot["anchors"]
+    return robot["cables"]["winches"] if robot["carriages"] else robot["cables"]["anchors"]
+
+
+def initial_position(robot: Robot) -> list[float]:
+    """``[x, y]`` (m) where the end-effector starts, of either model."""
+    if robot["model"] == "point_mass":
+        return robot["initial_position"]
+    return robot["end_effector"]["initial_pose"][:2]
+
+
 def tension_range(robot: Robot) -> tuple[float, float]:
     """``(T_min, T_max)`` (N): the tensions a cable may hold at rest, its bounds within those the torque
     bounds give through the drum (``T = tau / r`` at rest); infinite where neither pair bounds it."""
-    cables, winches = (robot, robot) if robot["model"] == "point_mass" else (robot["cables"], robot["winches"])
-    r = winches["drum_radius"]
-    return (max(cables["tension_min"], winches["torque_min"] / r),
-            min(cables["tension_max"], winches["torque_max"] / r))
+    cables, motors = robot if robot["model"] == "point_mass" else robot["cables"], winches(robot)
+    r = motors["drum_radius"]
+    return (max(cables["tension_min"], motors["torque_min"] / r),
+            min(cables["tension_max"], motors["torque_max"] / r))
 
 
 def _point_mass_robot(path, field):
@@ -186,8 +208,7 @@ def _controller(field, robot):
             "kd": field.nonnegative("controller.kd"),
         }
     else:
-        winches = robot if robot["model"] == "point_mass" else robot["winches"]
-        inertia, damping = winches["inertia"], winches["damping"]
+        inertia, damping = winches(robot)["inertia"], winches(robot)["damping"]
         if len(set(inertia)) > 1 or len(set(damping)) > 1:
             raise RobotError(f"{field.path}: missing section [controller]: its gains are derived for one motor "
                              f"(eq. 21) and winches.inertia = {inertia}, winches.damping = {damping} differ "

@@ -37,7 +37,7 @@ COMPONENTS = {
 # the components built for a robot of each model
 MODELS = {
     "point_mass": ("PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC"),
-    "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset"),
+    "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset"),
 }
 
 # pythonfmu's binary finds the class by reading the ``class Name(Base):`` lines of the entry

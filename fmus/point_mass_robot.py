@@ -1,6 +1,7 @@
-"""Paper A's point-mass robot for its components: the robot as FMI parameters (the plant's, and each
-controller's nominal model) and :class:`PointMassController`, the port list and the law NCGPC and CTC
-share, so that they swap in an SSD.
+"""A point-mass robot (paper A's, or any ``robot.model = "point_mass"`` file) for its components: the robot
+as FMI parameters (the plant's, each controller's nominal model, the circle's inverse kinematics), start
+values from the robot the FMU is built for, and :class:`PointMassController`, the port list and the law
+NCGPC and CTC share, so that they swap in an SSD.
 
 Both controllers compute ``F_V = M_eq(X) [Kp e + Kd e' + X_r''] + N(X, X')`` on their own nominal
 model and distribute it over the motor torques within ``[tau_min, tau_max]``; only the gains differ.
@@ -20,34 +21,44 @@ REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 _STATE, _REFERENCE = attrgetter(*STATE), attrgetter(*REFERENCE)    # a tuple in one call, each step
 
 
-def declare_point_mass_parameters(component, what=""):
-    """Declare ``m``, ``r``, ``J[i]``, ``C[i]``, ``anchor_x[i]``, ``anchor_y[i]`` with paper A's values.
+def _described(what, text):
+    """``text`` as the description of a parameter of ``what`` model (``"nominal"``: ``Nominal end-...``)."""
+    return f"{what.capitalize()} {text[0].lower()}{text[1:]}" if what else text
+
+
+def declare_point_mass_geometry(component, what=""):
+    """Declare ``m``, ``r``, ``A_x[i]``, ``A_y[i]``, ``g_x``, ``g_y`` with the values of the robot the FMU is
+    built for: what the kinematics and the end-effector's dynamics take, the winch dynamics left out.
 
     ``what`` prefixes the descriptions (``"nominal"`` in a controller's own model). Returns the
     robot description the start values came from.
     """
     robot = component.robot()
-
-    def described(text):
-        return f"{what.capitalize()} {text[0].lower()}{text[1:]}" if what else text
-
-    component.parameter("m", robot["mass"], "kg", described("End-effector mass"), minimum=0.0, strict=True)
-    component.parameter("r", robot["drum_radius"], "m", described("Winch drum radius"),
+    component.parameter("m", robot["mass"], "kg", _described(what, "End-effector mass"), minimum=0.0, strict=True)
+    component.parameter("r", robot["drum_radius"], "m", _described(what, "Winch drum radius"),
                         minimum=0.0, strict=True)
-    component.parameter("J", robot["inertia"], "kg.m2", described("Winch rotor inertia J_i"),
+    component.parameter("A_x", [a[0] for a in robot["anchors"]], "m", _described(what, "Anchor A_i, x"))
+    component.parameter("A_y", [a[1] for a in robot["anchors"]], "m", _described(what, "Anchor A_i, y"))
+    component.parameter("g_x", robot["gravity"][0], "m/s2", _described(what, "Gravity acceleration, x"))
+    component.parameter("g_y", robot["gravity"][1], "m/s2",
+                        _described(what, "Gravity acceleration, y (vertical plane: -9.81)"))
+    return robot
+
+
+def declare_point_mass_parameters(component, what=""):
+    """Declare :func:`declare_point_mass_geometry`'s parameters and the winches' ``J[i]``, ``C[i]``.
+    Returns the robot description the start values came from."""
+    robot = declare_point_mass_geometry(component, what)
+    component.parameter("J", robot["inertia"], "kg.m2", _described(what, "Winch rotor inertia J_i"),
                         minimum=0.0, strict=True)
-    component.parameter("C", robot["damping"], "N.m.s", described("Winch viscous damping C_i"),
-                        minimum=0.0)
-    component.parameter("anchor_x", [a[0] for a in robot["anchors"]], "m", described("Anchor A_i, x"))
-    component.parameter("anchor_y", [a[1] for a in robot["anchors"]], "m", described("Anchor A_i, y"))
+    component.parameter("C", robot["damping"], "N.m.s", _described(what, "Winch viscous damping C_i"), minimum=0.0)
     return robot
 
 
 def point_mass_model_of(component):
     """The :class:`cdpr.point_mass.PointMassModel` of the parameters declared above."""
-    # gravity (0, 0): paper A's horizontal plane, until these FMUs take g_x, g_y (issue 10's port contract)
-    return PointMassModel(component.m, component.r, tuple(component.anchor_x), tuple(component.anchor_y),
-                          tuple(component.J), tuple(component.C), (0.0, 0.0))
+    return PointMassModel(component.m, component.r, tuple(component.A_x), tuple(component.A_y),
+                          tuple(component.J), tuple(component.C), (component.g_x, component.g_y))
 
 
 class PointMassController(Component):
@@ -58,17 +69,16 @@ class PointMassController(Component):
         super().__init__(**kwargs)
         robot = declare_point_mass_parameters(self, "nominal")
         n = len(robot["anchors"])
+        start = dict(zip(("x", "y"), robot["initial_position"]))     # the inputs' start values: at rest there
         self.parameter("tau_min", robot["torque_min"], "N.m", "Lowest motor torque")
         self.parameter("tau_max", robot["torque_max"], "N.m", "Highest motor torque")
         for name, unit, what in (("x", "m", "position, x"), ("y", "m", "position, y"),
                                  ("vx", "m/s", "velocity, x"), ("vy", "m/s", "velocity, y")):
-            self.input(name, robot["initial_position"][1] if name == "y" else 0.0, unit,
-                       f"Measured end-effector {what}")
+            self.input(name, start.get(name, 0.0), unit, f"Measured end-effector {what}")
         for name, unit, what in (("x_ref", "m", "position, x"), ("y_ref", "m", "position, y"),
                                  ("vx_ref", "m/s", "velocity, x"), ("vy_ref", "m/s", "velocity, y"),
                                  ("ax_ref", "m/s2", "acceleration, x"), ("ay_ref", "m/s2", "acceleration, y")):
-            self.input(name, robot["initial_position"][1] if name == "y_ref" else 0.0, unit,
-                       f"Reference {what}")
+            self.input(name, start.get(name.removesuffix("_ref"), 0.0), unit, f"Reference {what}")
         feedthrough = STATE + REFERENCE
         self.output("tau", [0.0] * n, "N.m", "Motor torque command", depends_on=feedthrough)
         self.output("Fv", [0.0, 0.0], "N.m", "Virtual force F_V = S tau demanded by the law",

@@ -7,8 +7,7 @@ Nothing is known of either paper; the robot is found by its ports and parameter 
 
 - the plant is the component with outputs ``x``, ``y`` and ``T[1..n]`` (n cables): a rigid body when
   it also has ``delta`` and distal anchors ``b_x[i], b_y[i]`` (end-effector frame), else a point mass;
-- its proximal anchors (winches or fixed anchors) are ``A_x[i], A_y[i]``, or ``anchor_x[i],
-  anchor_y[i]`` on point-mass FMUs built before issue 10;
+- its proximal anchors (winches or fixed anchors) are ``A_x[i], A_y[i]``;
 - the FMUs carry no frame size: the frame is drawn as the proximal anchors' bounding box (the bundled
   robots have them at the frame's corners);
 - carriages are there when a component outputs their positions ``x_c[1..k]`` (``x_lc``, ``x_uc`` for
@@ -46,7 +45,6 @@ END_EFFECTOR_COLOUR = "#d62728"   # a red the tension colour map (viridis) does 
 TENSION_COLOURS = "viridis"
 CARRIAGE = re.compile(r"x_c\[(\d+)\]")
 OLD_CARRIAGES = {"x_lc": 1, "x_uc": 2}      # carriage outputs before issue 10: lower, upper
-ANCHORS = (("A_x", "A_y"), ("anchor_x", "anchor_y"))   # proximal anchor parameters, the contract's first
 
 
 def load_run(folder):
@@ -112,10 +110,7 @@ def scene(result, parameters):
     if plant not in parameters:
         raise ResultsError(f"parameters.json: no parameters of the plant {plant!r}")
     values = parameters[plant]
-    anchors = next((_pairs(values, plant, names, n) for names in ANCHORS if f"{names[0]}[1]" in values), None)
-    if anchors is None:
-        raise ResultsError(f"parameters.json: the plant {plant!r} has no proximal anchors "
-                           f"({' or '.join(f'{x}[i], {y}[i]' for x, y in ANCHORS)})")
+    anchors = _pairs(values, plant, ("A_x", "A_y"), n)
     rigid = "delta" in outputs[plant] and "b_x[1]" in values
     distal = _pairs(values, plant, ("b_x", "b_y"), n) if rigid else np.zeros((n, 2))
     carriages = _carriages(outputs, values, plant)

@@ -97,7 +97,7 @@ def test_run_animate_draws_the_point_mass_in_real_time_where_the_results_put_it(
     tensions = np.concatenate([result[f"plant.T[{i}]"] for i in range(1, 5)])
     parameters = json.loads((out / "parameters.json").read_text())["components"]["plant"]
     for cable in (2, 3):
-        anchor = np.array([parameters[f"anchor_x[{cable}]"], parameters[f"anchor_y[{cable}]"]])
+        anchor = np.array([parameters[f"A_x[{cable}]"], parameters[f"A_y[{cable}]"]])
         middle = (anchor + (result["plant.x"][k], result["plant.y"][k])) / 2
         column, row = np.rint(_pixel(ax, middle, height)).astype(int)
         around = frames[12][row - 2:row + 3, column - 2:column + 3].reshape(-1, 3)
@@ -118,7 +118,7 @@ def test_parameters_json_holds_every_parameter_as_the_run_set_it(paper_a_run, nc
         assert set(components[component]) == names, component
     assert components["controller"]["horizon"] == 0.02          # --set
     assert components["controller"]["rho"] == 2.0               # the FMU's start value
-    assert components["plant"]["anchor_x[3]"] == 0.325
+    assert components["plant"]["A_x[3]"] == 0.325
 
 
 def test_animate_draws_the_rigid_body_its_carriages_and_their_cables(paper_b_run, tmp_path):

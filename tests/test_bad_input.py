@@ -1,5 +1,6 @@
 """Bad input gives one clear message naming the culprit, a non-zero exit, and keeps what was computed."""
 import json
+import math
 import re
 import shutil
 import zipfile
@@ -194,7 +195,7 @@ def test_meaningless_system_exits_non_zero_with_one_message_and_no_results(ssp_f
 @pytest.mark.parametrize("arguments, message", [
     (["--stop-time", "inf"], "stop time inf s after start time 0.0 s, all finite"),
     (["--step", "nan"], "step nan s must be > 0"),
-    (["--stop-time", "1e9"], "1000000000000 steps of 26 columns need 1.94e+05 GiB for the results, more than the "
+    (["--stop-time", "1e9"], "1000000000000 steps of 51 columns need 3.8e+05 GiB for the results, more than the "
                              "limit of 4 GiB"),
 ])
 def test_run_that_cannot_be_held_is_refused_before_it_starts(ncgpc_ssp, tmp_path, arguments, message):
@@ -260,10 +261,11 @@ def test_overflowing_reference_stops_the_run_and_keeps_every_step(ncgpc_ssp, tmp
 
 
 def test_non_finite_output_stops_the_run_naming_variable_and_time(built, tmp_path):
-    # a system of the trajectory alone, whose x_ref overflows to inf once sin(a) > 0.76
+    # a system of the trajectory alone, whose x_ref overflows to inf once sin(a) > 0.76; the rigid body's
+    # circle, which has no joint references (on a point mass alpha_ref = -L/r would overflow first, at t = 0)
     folder = tmp_path / "alone"
     (folder / "resources").mkdir(parents=True)
-    shutil.copy(built["fmus"]["paperA_CircleTrajectory"], folder / "resources")
+    shutil.copy(built["fmus"]["paperB_CircleTrajectory"], folder / "resources")
     (folder / "SystemStructure.ssd").write_text("""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription version="1.0" name="alone"
     xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -271,14 +273,15 @@ def test_non_finite_output_stops_the_run_naming_variable_and_time(built, tmp_pat
     xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
   <ssd:System name="alone">
     <ssd:Elements>
-      <ssd:Component name="trajectory" source="resources/paperA_CircleTrajectory.fmu"/>
+      <ssd:Component name="trajectory" source="resources/paperB_CircleTrajectory.fmu"/>
     </ssd:Elements>
   </ssd:System>
   <ssd:DefaultExperiment startTime="0" stopTime="1"/>
 </ssd:SystemStructureDescription>
 """)
     with pytest.raises(SimulationError, match=r"trajectory.x_ref = inf at t = 0.2\d+ s") as info:
-        simulate(folder, overrides={"trajectory.radius": 1e306, "trajectory.centre_x": 1.79e308})
+        simulate(folder, overrides={"trajectory.radius": 1e306, "trajectory.centre_x": 1.79e308,
+                                    "trajectory.start_angle": 0.0, "trajectory.angular_acceleration": 8 * math.pi})
     kept = info.value.result
     assert np.all(np.isfinite(kept["trajectory.x_ref"]))
     t_bad = float(re.search(r"at t = ([0-9.]+) s", str(info.value)).group(1))

@@ -38,9 +38,9 @@ def altered_trajectory(tmp_path_factory, monkeypatch_module):
     shutil.copytree(fmus.build.CDPR_DIR, root / "cdpr", ignore=shutil.ignore_patterns("__pycache__"))
     source = root / "cdpr" / "trajectory.py"
     text = source.read_text()
-    assert "    angle = 0.5 * angular_acceleration * t * t\n" in text
-    source.write_text(text.replace("    angle = 0.5 * angular_acceleration * t * t\n",
-                                   "    angle = 0.5 * angular_acceleration * t * t\n    radius = 2.0 * radius\n"))
+    assert "    angle = start_angle + 0.5 * angular_acceleration * t * t\n" in text
+    source.write_text(text.replace("    angle = start_angle + 0.5 * angular_acceleration * t * t\n",
+                                   "    angle = start_angle + 0.5 * angular_acceleration * t * t\n    radius = 2.0 * radius\n"))
     monkeypatch_module.setattr(fmus.build, "CDPR_DIR", root / "cdpr")
     return fmus.build.build_fmus(root / "fmus", "paperA", ["CircleTrajectory"])["paperA_CircleTrajectory"]
 

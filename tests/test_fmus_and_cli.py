@@ -131,13 +131,15 @@ def test_every_fmu_carries_the_package_version(built):
 
 
 def test_every_fmu_carries_its_documentation(built):
+    unused = {"paperB_CircleTrajectory"}      # built for the robot, in no shipped system: no reference run
     for name, path in built["fmus"].items():
         with zipfile.ZipFile(path) as fmu:
             page = fmu.read("documentation/index.html").decode()
-            plot = fmu.read("documentation/reference.png")
+            plot = b"" if name in unused else fmu.read("documentation/reference.png")
+            assert ("documentation/reference.png" in fmu.namelist()) == (name not in unused), name
         md = read_model_description(str(path))
         robot, model = split_fmu_name(name)
-        assert f"<h1>{model}</h1>" in page and plot.startswith(b"\x89PNG")
+        assert f"<h1>{model}</h1>" in page and (name in unused or plot.startswith(b"\x89PNG"))
         cables = {"paperA": 4, "paperB": 4}[robot]
         assert f"Built for the robot {robot} (" in page and f"{cables} cables" in page
         for v in md.modelVariables:

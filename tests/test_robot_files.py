@@ -14,29 +14,7 @@ from cdpr.point_mass import motor_angles, point_mass_model, structure_matrix
 from cdpr.robot import RobotError, load_robot, robot_path, tension_range
 from cdpr.workspace import wrench_feasible
 from helpers.commands import cli
-
-# a user's 3-cable point mass in a vertical plane
-TRIANGLE = """\
-[robot]
-name = "triangle"
-description = "3-cable point mass in a vertical plane"
-model = "point_mass"
-gravity = [0.0, -9.81]
-
-[end_effector]
-mass = 5.0
-initial_position = [0.0, 0.1]
-
-[winches]
-inertia = [1.0e-3, 1.0e-3, 1.0e-3]
-damping = [0.01, 0.01, 0.01]
-drum_radius = [0.05, 0.05, 0.05]
-torque_min = 0.0
-torque_max = 20.0
-
-[cables]
-anchors = [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]
-"""
+from helpers.robot_files import TRIANGLE
 
 # a user's 8-cable rigid body on fixed anchors at the frame's corners and edge midpoints, each cable led to
 # an end-effector corner off its line to the centre (else no cable would have a moment arm)

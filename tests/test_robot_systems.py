@@ -39,13 +39,13 @@ def test_the_contract_wires_the_shipped_systems_as_their_sources_do(built):
 
 def test_a_loop_that_cannot_wire_is_refused_naming_what_the_controller_needs(built):
     fmus = built["fmus"]
-    with pytest.raises(WiringError) as refused:
-        wiring({"trajectory": fmus["paperA_CircleTrajectory"], "controller": fmus["paperB_PIDOffset"],
+    with pytest.raises(WiringError) as refused:    # the circle gives a rigid body its pose references only
+        wiring({"trajectory": fmus["paperB_CircleTrajectory"], "controller": fmus["paperB_PIDOffset"],
                 "plant": fmus["paperB_RigidBodyCDPR"], "carriages": fmus["paperB_CarriageDynamics"]})
     assert str(refused.value) == (
         "controller (paperB_PIDOffset.fmu) needs joint references and the reference's static tensions "
         "(alpha_ref[1..4], alpha_dot_ref[1..4], alpha_ddot_ref[1..4], T_ref[1..4]) and no component of the "
-        "system gives them: trajectory (paperA_CircleTrajectory.fmu), plant (paperB_RigidBodyCDPR.fmu), "
+        "system gives them: trajectory (paperB_CircleTrajectory.fmu), plant (paperB_RigidBodyCDPR.fmu), "
         "carriages (paperB_CarriageDynamics.fmu)")
 
 
@@ -63,8 +63,9 @@ def test_build_robot_makes_the_paper_a_loops_and_they_run_as_the_shipped_ones(pa
     with zipfile.ZipFile(out / "ssp" / "paperA_ncgpc_circle.ssp") as archive:
         assert "resources/paperA_plant.ssv" in archive.namelist()     # the robot's parameter set, bound
     shipped = cli("run", "paperA_ncgpc_circle", "--stop-time", "0.3", "--out", tmp_path / "shipped", "--no-plots")
+    # the robot's circle is paper A's but for the angular acceleration, which the shipped SSD binds (eq. 37)
     made = cli("run", out / "ssp" / "paperA_ncgpc_circle.ssp", "--stop-time", "0.3", "--out", tmp_path / "made",
-               "--no-plots")
+               "--no-plots", "--set", f"trajectory.angular_acceleration={8 * math.pi!r}")
     assert shipped.returncode == made.returncode == 0, made.stderr
     assert (tmp_path / "made" / "results.csv").read_bytes() == (tmp_path / "shipped" / "results.csv").read_bytes()
 

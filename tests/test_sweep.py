@@ -52,7 +52,7 @@ def test_monte_carlo_runs_every_sample_on_both_controllers(montecarlo):
         # Table 4's relative changes applied to the plant's nominal values (paperA_plant_nominal.ssv)
         assert applied["overrides"]["plant.r"] == pytest.approx(0.01 * (1 + sample["dr"]), rel=1e-15)
         assert applied["overrides"]["plant.J[3]"] == pytest.approx(0.0008 * (1 + sample["dJ"]), rel=1e-15)
-        assert applied["overrides"]["plant.anchor_y[1]"] == pytest.approx(-0.325 * (1 + sample["dLb"]), rel=1e-15)
+        assert applied["overrides"]["plant.A_y[1]"] == pytest.approx(-0.325 * (1 + sample["dLb"]), rel=1e-15)
         assert applied["overrides"]["plant.m"] == pytest.approx(0.01 * (1 + sample["dm"]), rel=1e-15)
         by_system.setdefault(row["system"], []).append(sample)
     # paired: the same samples for both controllers

@@ -1,6 +1,7 @@
-/* Kernels of paper A's point-mass robot, for n cables: the RK4 step and the cable tensions
- * (cdpr/point_mass.py, cdpr/integrators.py) and the computed-torque force distributed within bounds
- * (cdpr/control.py, cdpr/tension_distribution.py).
+/* Kernels of the point-mass robot, for n cables: the RK4 step and the cable tensions
+ * (cdpr/point_mass.py, cdpr/integrators.py), the computed-torque force distributed within bounds
+ * (cdpr/control.py, cdpr/tension_distribution.py), the cable lengths and motor encoders of a state, and
+ * the joint references of a reference motion with the tensions it needs (cdpr/point_mass.py).
  *
  * Each line follows the plain-float code operation for operation, in its order, so that both round
  * alike: the Python code is the reference, this is its typed copy. A model is the array
@@ -123,6 +124,19 @@ int cdpr_point_mass_tensions(int n, const double *model, const double *inputs, d
         double alpha_rate = along / r;
         double alpha_acc = (ux[i] * acc[0] + uy[i] * acc[1] + turning) / r;
         tensions[i] = (tau[i] - inertia[i] * alpha_acc - damping[i] * alpha_rate) / r;
+    }
+    return 0;
+}
+
+/* cable_kinematics(): ``outputs`` = (L n, alpha n, alpha_dot n) of rigid cables at ``state`` = (x, y, vx, vy). */
+int cdpr_point_mass_kinematics(int n, const double *model, const double *state, double *outputs)
+{
+    double r = model[1], vx = state[2], vy = state[3], ux[n], uy[n];
+    if (structure(n, model, state[0], state[1], ux, uy, outputs))
+        return DOMAIN_ERROR;
+    for (int i = 0; i < n; i++) {
+        outputs[n + i] = -outputs[i] / r;
+        outputs[2 * n + i] = (ux[i] * vx + uy[i] * vy) / r;
     }
     return 0;
 }
@@ -312,4 +326,27 @@ int cdpr_point_mass_torques(int n, const double *model, const double *inputs, in
     force[1] = matrix[1] * a1 + matrix[2] * a2 + drift[1];
     Distribution d = {n, ux, uy, inputs + 14, inputs + 14 + n, force[0], force[1]};
     return distribute(&d, n_sets, sets, hint, outputs + 2, active_set);
+}
+
+/* joint_references(): the motor angles, rates and accelerations of rigid cables along the reference
+ * motion, and the tensions S T = m (X'' - g) distributed within [lower, upper], at ``inputs`` =
+ * (reference 6, lower n, upper n); ``outputs`` = (alpha n, alpha_dot n, alpha_ddot n, T n). Returns as
+ * distribute(), or DOMAIN_ERROR for a reference position out of the domain. */
+int cdpr_point_mass_references(int n, const double *model, const double *inputs, int n_sets, const signed char *sets,
+                               const signed char *hint, double *outputs, signed char *active_set)
+{
+    const double *reference = inputs, *gravity = model + 2 + 4 * n;
+    double m = model[0], r = model[1], vx = reference[2], vy = reference[3], ax = reference[4], ay = reference[5];
+    double ux[n], uy[n], lengths[n];
+    if (structure(n, model, reference[0], reference[1], ux, uy, lengths))
+        return DOMAIN_ERROR;
+    double speed2 = vx * vx + vy * vy;
+    for (int i = 0; i < n; i++) {
+        double along = ux[i] * vx + uy[i] * vy;
+        outputs[i] = -lengths[i] / r;
+        outputs[n + i] = along / r;
+        outputs[2 * n + i] = (ux[i] * ax + uy[i] * ay - (speed2 - along * along) / lengths[i]) / r;
+    }
+    Distribution d = {n, ux, uy, inputs + 6, inputs + 6 + n, m * (ax - gravity[0]), m * (ay - gravity[1])};
+    return distribute(&d, n_sets, sets, hint, outputs + 3 * n, active_set);
 }

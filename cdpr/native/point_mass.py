@@ -1,6 +1,7 @@
-"""Paper A's point-mass kernels (``point_mass.c``) with the signatures of the plain-float code they
-replace: :func:`step_state` and :func:`cable_tensions` of :mod:`cdpr.point_mass`,
-:func:`distributed_torques` of :mod:`cdpr.control`; each is None without the kernel library.
+"""The point-mass kernels (``point_mass.c``) with the signatures of the plain-float code they
+replace: :func:`step_state`, :func:`cable_tensions`, :func:`cable_kinematics` and
+:func:`joint_references` of :mod:`cdpr.point_mass`, :func:`distributed_torques` of
+:mod:`cdpr.control`; each is None without the kernel library.
 
 A model's parameters are packed into C arrays at its first call, beside the arrays its calls fill
 in: calls with one model object must not run at the same time in two threads (each FMU instance
@@ -25,6 +26,8 @@ class _Kernels:
         self.model, self.step_inputs = ctypes.c_double * (4 + 4 * n), ctypes.c_double * (5 + n)
         self.tension_inputs, self.torque_inputs = ctypes.c_double * (4 + n), ctypes.c_double * (14 + 2 * n)
         self.state, self.tensions, self.torque_outputs = ctypes.c_double * 4, ctypes.c_double * n, ctypes.c_double * (2 + n)
+        self.reference_inputs, self.reference_outputs = ctypes.c_double * (6 + 2 * n), ctypes.c_double * (4 * n)
+        self.kinematics_outputs = ctypes.c_double * (3 * n)
         self.pattern, sets = ctypes.c_byte * n, active_sets(n)
         self.n_sets, self.sets = len(sets), (ctypes.c_byte * (n * len(sets)))(*(s for p in sets for s in p))
         # PYFUNCTYPE: the GIL is kept over a call, shorter than releasing and taking it again
@@ -35,6 +38,11 @@ class _Kernels:
         self.torques = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.torque_inputs, ctypes.c_int,
                                          type(self.sets), ctypes.POINTER(ctypes.c_byte), self.torque_outputs,
                                          self.pattern)(("cdpr_point_mass_torques", lib))
+        self.kinematics = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.state,
+                                            self.kinematics_outputs)(("cdpr_point_mass_kinematics", lib))
+        self.references = ctypes.PYFUNCTYPE(ctypes.c_int, ctypes.c_int, self.model, self.reference_inputs, ctypes.c_int,
+                                            type(self.sets), ctypes.POINTER(ctypes.c_byte), self.reference_outputs,
+                                            self.pattern)(("cdpr_point_mass_references", lib))
 
 
 @lru_cache(maxsize=None)
@@ -59,6 +67,8 @@ class _Arrays:
         self.step_inputs, self.next = k.step_inputs(), k.state()
         self.tension_inputs, self.tensions = k.tension_inputs(), k.tensions()
         self.torque_inputs, self.torque_outputs = k.torque_inputs(), k.torque_outputs()
+        self.reference_inputs, self.reference_outputs = k.reference_inputs(), k.reference_outputs()
+        self.kinematics_inputs, self.kinematics_outputs = k.state(), k.kinematics_outputs()
         self.hint, self.active_set = k.pattern(), k.pattern()
 
 
@@ -112,7 +122,34 @@ def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=Non
     return (outputs[0], outputs[1]), outputs[2:], bool(found & 1), hint if found & 2 else tuple(a.active_set[:])
 
 
+def _cable_kinematics(x, y, vx, vy, model):
+    a = _arrays_of(model)
+    n = a.n
+    a.kinematics_inputs[:] = (x, y, vx, vy)
+    if a.kernels.kinematics(n, a.parameters, a.kinematics_inputs, a.kinematics_outputs):
+        _raise_as_plain(point_mass.cable_kinematics, x, y, vx, vy, model)
+    outputs = a.kinematics_outputs[:]
+    return outputs[:n], outputs[n:2 * n], outputs[2 * n:]
+
+
+def _joint_references(reference, model, lower, upper, hint=None):
+    a = _arrays_of(model)
+    k, n = a.kernels, a.n
+    a.reference_inputs[:] = (*reference, *lower, *upper)
+    if hint is not None:
+        a.hint[:] = hint
+    found = k.references(n, a.parameters, a.reference_inputs, k.n_sets, k.sets, None if hint is None else a.hint,
+                         a.reference_outputs, a.active_set)
+    if found < 0:
+        _raise_as_plain(point_mass.joint_references, reference, model, lower, upper, hint)
+    outputs = a.reference_outputs[:]
+    # found: bit 0 saturated, bit 1 the active set is the hint
+    return (outputs[:n], outputs[n:2 * n], outputs[2 * n:3 * n], outputs[3 * n:], bool(found & 1),
+            hint if found & 2 else tuple(a.active_set[:]))
+
+
 if library() is None:
-    step_state = cable_tensions = distributed_torques = None
+    step_state = cable_tensions = cable_kinematics = distributed_torques = joint_references = None
 else:
-    step_state, cable_tensions, distributed_torques = _step_state, _cable_tensions, _distributed_torques
+    step_state, cable_tensions, cable_kinematics, distributed_torques, joint_references = (
+        _step_state, _cable_tensions, _cable_kinematics, _distributed_torques, _joint_references)

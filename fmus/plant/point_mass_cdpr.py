@@ -1,17 +1,22 @@
-"""PointMassCDPR: paper A's robot, a point mass pulled by four cables from fixed anchors through winches.
+"""PointMassCDPR: a point mass pulled by n cables from fixed anchors through winches (paper A's robot,
+and any ``robot.model = "point_mass"`` robot file), in the plane of gravity ``(g_x, g_y)``.
 
-State ``(x, y, vx, vy)`` integrated by RK4 (ode4) over each communication step, torques held; the
-tensions follow from the rigid-cable model and depend directly on the torque inputs.
+The number of cables n (3 to 8) is the robot file's, fixed when the FMU is built (FMI variables are);
+the anchors ``A_x[i], A_y[i]``, mass, winches and gravity are parameters, their start values the
+robot file's. State ``(x, y, vx, vy)`` integrated by RK4 (ode4) over each communication step, torques
+held; the tensions follow from the rigid-cable model and depend directly on the torque inputs. The
+motor encoders of rigid cables read ``alpha_i = -L_i / r`` and ``alpha_i' = u_i . X' / r``
+(:func:`cdpr.point_mass.cable_kinematics`).
 """
 from cdpr import native
 from cdpr.native import point_mass as kernels
-from cdpr.point_mass import cable_tensions, step_state, structure_matrix
+from cdpr.point_mass import cable_kinematics, cable_tensions, step_state, structure_matrix
 from fmus.base import Component
 from fmus.point_mass_robot import STATE, declare_point_mass_parameters, point_mass_model_of
 
 
 class PointMassCDPR(Component):
-    description = "Paper A planar CDPR: point mass, four cables from fixed anchors, winch dynamics, RK4"
+    description = "Planar point mass on n cables from fixed anchors (n fixed at build), winch dynamics, gravity, RK4"
     state_attributes = ("state",)
 
     def __init__(self, **kwargs):
@@ -29,9 +34,13 @@ class PointMassCDPR(Component):
         self.output("vy", 0.0, "m/s", "End-effector velocity, y")
         self.output("T", [0.0] * n, "N", "Cable tension (negative: the rigid model needs a push)",
                     depends_on=("tau",), on_demand=self.tensions)
-        self.output("L", [0.0] * n, "m", "Cable length", on_demand=self.lengths)
+        self.output("L", [0.0] * n, "m", "Cable length", on_demand=self.kinematics)
+        self.output("alpha", [0.0] * n, "rad", "Motor angle alpha_i = -L_i / r (rigid cable, positive winding in)",
+                    on_demand=self.kinematics)
+        self.output("alpha_dot", [0.0] * n, "rad/s", "Motor angular velocity", on_demand=self.kinematics)
         self.step_state = kernels.step_state or step_state
         self.cable_tensions = kernels.cable_tensions or cable_tensions
+        self.cable_kinematics = kernels.cable_kinematics or cable_kinematics
         self.log(native.implementation())
 
     def initialize(self):
@@ -45,8 +54,8 @@ class PointMassCDPR(Component):
     def tensions(self):
         self.T[:] = self.cable_tensions(*self.state, self.tau, self.model)
 
-    def lengths(self):
-        self.L[:] = structure_matrix(self.x, self.y, self.model.anchors_x, self.model.anchors_y)[2]
+    def kinematics(self):
+        self.L[:], self.alpha[:], self.alpha_dot[:] = self.cable_kinematics(*self.state, self.model)
 
     def step(self, t, h):
         self.state = self.finite_state(self.step_state(self.state, self.tau, h, self.model), STATE)

@@ -1,26 +1,114 @@
-"""CircleTrajectory: paper A's reference (eq. 37), a circle run at constant angular acceleration."""
+"""CircleTrajectory: paper A's reference (eq. 37), a circle run at constant angular acceleration, for any
+robot: ``x = c_x + R sin(a)``, ``y = c_y + R cos(a)``, ``a = a_0 + a'' t^2 / 2``, derivatives exact.
+
+Start values from the robot file the FMU is built for (:func:`cdpr.trajectory.circle_through_start`):
+the centre ``c`` is the centroid of the proximal anchors (fixed anchors, or winches), the radius ``R``
+the distance from it to the robot's initial position, and ``a_0`` puts the circle's start there. Paper
+A's robot gets paper A's circle exactly (``c = (0, 0)``, ``R = 0.2165 m``, ``a_0 = 0``: straight above
+the centre). The angular acceleration ``a''`` defaults to :data:`ANGULAR_ACCELERATION`, one revolution
+over the 1 s default experiment; paper A's 8 pi rad/s² (two) is bound in paper A's SSDs.
+
+On a point-mass robot the circle also gives the joint references the PID with offset reads, by the
+robot's inverse kinematics with rigid cables (:func:`cdpr.point_mass.joint_references`, exact to the
+second derivative): ``alpha_ref[i] = -L_i / r`` and its two derivatives; and ``T_ref[i]``, the tensions
+the reference needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded
+minimum-norm solver of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia
+is not in them). ``shortfall`` (N) is the part of that force no tensions within the bounds give: 0
+unless the reference is infeasible there, where ``T_ref`` is the nearest. The number of cables is the
+robot's, fixed when the FMU is built.
+
+On a rigid-body robot it gives the pose references with the orientation held: ``delta_ref`` the
+parameter ``orientation`` (default the robot's initial one), ``omega_ref = omega_dot_ref = 0``. It
+gives no joint references there (they need the 3-DOF tension solvers), so a PID on a rigid body's
+circle is refused by the wiring, which says so.
+"""
 import math
 
-from cdpr.trajectory import circle_reference
+from cdpr.native import point_mass as kernels
+from cdpr.point_mass import PointMassModel, force_shortfall, joint_references, structure_matrix
+from cdpr.robot import initial_position, proximal_anchors, tension_range
+from cdpr.trajectory import circle_reference, circle_through_start
 from fmus.base import Component
+from fmus.point_mass_robot import declare_point_mass_geometry
+
+ANGULAR_ACCELERATION = 4 * math.pi   # rad/s²: a = 2 pi (one revolution) at t = 1 s
+# the pose references in the port contract's order: name, unit, what, only on a rigid body
+POSE = (("x_ref", "m", "position, x", False), ("y_ref", "m", "position, y", False),
+        ("delta_ref", "rad", "orientation (held)", True),
+        ("vx_ref", "m/s", "velocity, x", False), ("vy_ref", "m/s", "velocity, y", False),
+        ("omega_ref", "rad/s", "angular velocity (0: orientation held)", True),
+        ("ax_ref", "m/s2", "acceleration, x", False), ("ay_ref", "m/s2", "acceleration, y", False),
+        ("omega_dot_ref", "rad/s2", "angular acceleration (0)", True))
 
 
 class CircleTrajectory(Component):
-    description = "Paper A reference: x = xc + R sin(a), y = yc + R cos(a), a = a'' t^2 / 2, exact derivatives"
+    description = ("Circle at constant angular acceleration, x = xc + R sin(a), y = yc + R cos(a), "
+                   "a = a0 + a'' t^2 / 2, exact derivatives; joint references and tensions on a point mass")
+    state_attributes = ("active_set",)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("radius", 0.2165, "m", "Circle radius R", minimum=0.0)
-        self.parameter("angular_acceleration", 8 * math.pi, "rad/s2", "Angular acceleration a''")
-        self.parameter("centre_x", 0.0, "m", "Circle centre, x")
-        self.parameter("centre_y", 0.0, "m", "Circle centre, y")
-        self.output("x_ref", 0.0, "m", "Reference position, x")
-        self.output("y_ref", 0.2165, "m", "Reference position, y")
-        self.output("vx_ref", 0.0, "m/s", "Reference velocity, x")
-        self.output("vy_ref", 0.0, "m/s", "Reference velocity, y")
-        self.output("ax_ref", 0.0, "m/s2", "Reference acceleration, x")
-        self.output("ay_ref", 0.0, "m/s2", "Reference acceleration, y")
+        robot = self.robot()
+        radius, centre_x, centre_y, start_angle = circle_through_start(proximal_anchors(robot),
+                                                                       initial_position(robot))
+        self.parameter("radius", radius, "m", "Circle radius R (default: from the anchors' centroid to the "
+                       "initial position)", minimum=0.0)
+        self.parameter("angular_acceleration", ANGULAR_ACCELERATION, "rad/s2", "Angular acceleration a''")
+        self.parameter("centre_x", centre_x, "m", "Circle centre, x (default: the anchors' centroid)")
+        self.parameter("centre_y", centre_y, "m", "Circle centre, y (default: the anchors' centroid)")
+        self.parameter("start_angle", start_angle, "rad", "Angle a0 at t = 0, from straight above the centre "
+                       "towards +x (default: the initial position's)")
+        self.rigid = robot["model"] == "rigid_body"
+        start = dict(zip(("x_ref", "y_ref"), initial_position(robot)))
+        if self.rigid:
+            self.parameter("orientation", robot["end_effector"]["initial_pose"][2], "rad",
+                           "Orientation delta held along the circle")
+            start["delta_ref"] = self.orientation
+        for name, unit, what, rigid_only in POSE:
+            if self.rigid or not rigid_only:
+                self.output(name, start.get(name, 0.0), unit, f"Reference {what}")
+        if not self.rigid:
+            self._declare_joint_references(robot)
+            self.joint_references_of = kernels.joint_references or joint_references
+
+    def _declare_joint_references(self, robot):
+        declare_point_mass_geometry(self, "reference")
+        low, high = tension_range(robot)
+        self.parameter("T_min", low, "N", "Lowest cable tension of T_ref (default: the robot's tensions at rest)")
+        self.parameter("T_max", high, "N", "Highest cable tension of T_ref")
+        n = len(robot["anchors"])
+        self.output("alpha_ref", [0.0] * n, "rad", "Joint reference alpha_i* = -L_i / r (inverse kinematics, "
+                    "rigid cables)", on_demand=self.joint_references)
+        self.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference",
+                    on_demand=self.joint_references)
+        self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (exact)",
+                    on_demand=self.joint_references)
+        self.output("T_ref", [low] * n, "N", "Cable tensions the reference needs: S T = m (a_ref - g) within "
+                    "[T_min, T_max], minimum norm", on_demand=self.joint_references)
+        self.output("shortfall", 0.0, "N", "The part of m (a_ref - g) that no tensions within [T_min, T_max] give "
+                    "(0 when the reference is feasible; otherwise T_ref is the nearest)",
+                    on_demand=self.joint_references)
+
+    def initialize(self):
+        if not self.rigid:
+            self.require_below("T_min", "T_max")
+            n = len(self.T_ref)
+            self.lower, self.upper = [self.T_min] * n, [self.T_max] * n
+            # the winches are not in the reference's tensions: no inertia, no damping
+            self.model = PointMassModel(self.m, self.r, tuple(self.A_x), tuple(self.A_y), (0.0,) * n, (0.0,) * n,
+                                        (self.g_x, self.g_y))
+            structure_matrix(*circle_reference(0.0, self.radius, self.angular_acceleration, self.centre_x,
+                                               self.centre_y, self.start_angle)[:2], self.A_x, self.A_y)  # in the domain
+        self.active_set = None
 
     def evaluate(self):
         (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = circle_reference(
-            self.time, self.radius, self.angular_acceleration, self.centre_x, self.centre_y)
+            self.time, self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
+        if self.rigid:
+            self.delta_ref = self.orientation
+
+    def joint_references(self):
+        reference = (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
+        (self.alpha_ref[:], self.alpha_dot_ref[:], self.alpha_ddot_ref[:], self.T_ref[:], infeasible,
+         self.active_set) = self.joint_references_of(reference, self.model, self.lower, self.upper, self.active_set)
+        self.shortfall = force_shortfall(reference, self.T_ref, self.model) if infeasible else 0.0

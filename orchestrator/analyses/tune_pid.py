@@ -1,6 +1,8 @@
 """``cdpr-cosim tune-pid``: paper B's PID gains at one crossover frequency and phase margin (eq. 21-23).
 
-The joint is the motor ``G(s) = 1 / (J s^2 + b_m s)`` of a robot description. ``K_p`` comes from eq. (22);
+The joint is the motor ``G(s) = 1 / (J s^2 + b_m s)`` of a robot description of either model (paper A's
+``C_i`` is its ``b_m``), the same on every cable: a robot whose winches differ is refused, as one
+``[controller]`` holds one set of gains. ``K_p`` comes from eq. (22);
 ``K_d`` from eq. (21) exactly, ``(Im{-e^{j phi_m}/G(j omega_c)} + K_i / omega_c) / omega_c``, which is the
 one the command recommends; the printed eq. (23), with ``-K_i / omega_c``, is shown beside it with the
 crossover and margin each really gives. The robot file's own gains are checked the same way, and the
@@ -10,7 +12,7 @@ import argparse
 import math
 
 from cdpr.pid_tuning import motor_for_gains, open_loop_margins, pid_gains, printed_eq23_kd
-from cdpr.robot import RobotError, load_robot
+from cdpr.robot import RobotError, load_robot, winches
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,9 +32,11 @@ def run(args: argparse.Namespace) -> int:
         raise RobotError(f"--omega-c {args.omega_c:g} must be > 0, --phase-margin {args.phase_margin:g} within "
                          f"(0, 180) deg, --ki {args.ki:g} >= 0")
     robot = load_robot(args.robot)
-    if robot["model"] != "rigid_body":
-        raise RobotError(f"{args.robot}: tune-pid needs a rigid_body robot (model = 'rigid_body'), as paper B's")
-    inertia, damping = robot["winches"]["inertia"][0], robot["winches"]["damping"][0]
+    motors = winches(robot)
+    if len(set(motors["inertia"])) > 1 or len(set(motors["damping"])) > 1:
+        raise RobotError(f"{args.robot}: tune-pid tunes one motor and winches.inertia = {motors['inertia']}, "
+                         f"winches.damping = {motors['damping']} differ between cables")
+    inertia, damping = motors["inertia"][0], motors["damping"][0]
     margin = math.radians(args.phase_margin)
     kp, kd = pid_gains(inertia, damping, args.omega_c, margin, args.ki)
     kd_printed = printed_eq23_kd(inertia, damping, args.omega_c, margin, args.ki)
@@ -51,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"  eq. 21 gives them at this specification for J = {j:.4g} kg m^2, b_m = {b:.4g} N m s "
           f"({100 * (j / inertia - 1):+.0f} %, {100 * (b / damping - 1):+.0f} % of the robot file's motor)")
     # a load reflected through the drum adds r^2 m to J: the mass that matches K_p, and its K_d
-    r = robot["winches"]["drum_radius"]
+    r = motors["drum_radius"]
     w = args.omega_c
     mass = ((gains["kp"] - damping * w * math.sin(margin)) / (w * w * math.cos(margin)) - inertia) / r ** 2
     kd_mass = pid_gains(inertia + r * r * mass, damping, args.omega_c, margin, gains["ki"])[1]
