@@ -4,7 +4,6 @@ free, dlclose, and the same again after a fresh dlopen; then the process exits n
 binary needs the Python runtime loaded with RTLD_GLOBAL first. The interpreter it embeds is given
 only the standard library: a path entry first on ``sys.path`` whose ``numpy`` and ``scipy`` raise
 ImportError, and nothing of the project's environment."""
-import math
 import re
 import shutil
 import subprocess
@@ -29,7 +28,7 @@ CYCLES = 2
 BLOCKED = ("numpy", "scipy")
 # Start values per FMU (inputs are then held): each moves the outputs, or sets them away from the defaults
 HELD = {
-    "CircleTrajectory": {},
+    "CircleTrajectory": SPECS["CircleTrajectory"]["start_values"],
     "PointMassCDPR": SPECS["PointMassCDPR"]["start_values"],
     "NCGPC": {"horizon": 0.02, "x": 0.01, "y": 0.21, "vx": 0.02, "ax_ref": 5.0},
     "CTC": {"Kp[1]": 500.0, "x": -0.02, "y": 0.23, "vy": 0.03, "ay_ref": -4.0},
@@ -168,7 +167,7 @@ def test_a_host_without_numpy_gives_bit_identical_outputs(life_cycles, model):
 def test_c_host_trajectory_matches_the_orchestrator(host, built, tmp_path):
     names = ["x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref"]
     done, rows = run_host(host, built["fmus"]["paperA_CircleTrajectory"], tmp_path,
-                          {"angular_acceleration": 8 * math.pi}, names)          # as the shipped SSD binds it
+                          SPECS["CircleTrajectory"]["start_values"], names)     # as the shipped SSD binds it
     assert done.returncode == 0, done.stderr
     ours, _ = simulate(built["ssps"]["paperA_ncgpc_circle"], stop_time=STOP_TIME, scheme="jacobi")
     assert rows.shape == (STEPS + 1, 2 + len(names))

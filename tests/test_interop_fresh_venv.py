@@ -35,5 +35,6 @@ def test_trajectory_outside_the_project_matches_the_orchestrator(built, runtime,
     outside, _ = run_fmu(runtime, built["fmus"]["paperA_CircleTrajectory"], SPECS["CircleTrajectory"], tmp_path,
                          env=clean_environment())
     ours, _ = simulate(built["ssps"]["paperA_ncgpc_circle"], stop_time=STOP_TIME, scheme="jacobi")
-    for name in outside.dtype.names[1:]:
-        assert np.abs(outside[name] - ours[f"trajectory.{name}"]).max() <= 1e-12, name
+    for name in outside.dtype.names[1:]:       # the hosts' clocks differ in the last bit: 1e-12 of the value
+        scale = max(1.0, np.abs(ours[f"trajectory.{name}"]).max())
+        assert np.abs(outside[name] - ours[f"trajectory.{name}"]).max() <= 1e-12 * scale, name

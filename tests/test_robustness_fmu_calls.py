@@ -19,38 +19,39 @@ from pathlib import Path
 
 import pytest
 
-from fmus.build import COMPONENTS
-from tests.helpers.paper_fmus import paper_fmu
+from fmus.build import COMPONENTS, split_fmu_name
+from tests.helpers.paper_fmus import paper_fmu, paper_fmus
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
 REFUSE_NON_FINITE_INPUTS = {"NCGPC", "CTC"}    # whose evaluate() checks its inputs
+FMUS = paper_fmus()                             # every FMU of the shipped build, <robot>_<model>
 
 
 def _expected_failure(names, what):
     """Every FMU: the base refuses these calls for all of them (``names``, ``what`` say which
     components needed fmus/base.py's refusal, kept for the reader)."""
-    return sorted(COMPONENTS)
+    return FMUS
 
 
 @pytest.fixture(scope="module")
 def calls(built):
     """For every FMU: the host's report after the bad calls, and its ``good`` outputs with none."""
     def host(name, mode):
-        run = subprocess.run([sys.executable, str(HOST), str(built["fmus"][paper_fmu(name)]), mode], capture_output=True,
+        run = subprocess.run([sys.executable, str(HOST), str(built["fmus"][name]), mode], capture_output=True,
                              text=True, timeout=120)
         assert run.returncode == 0, f"{name} {mode}: the host did not survive (exit {run.returncode}): {run.stderr}"
         return json.loads(run.stdout)
-    jobs = [(name, mode) for name in sorted(COMPONENTS) for mode in ("clean", "hostile")]
+    jobs = [(name, mode) for name in FMUS for mode in ("clean", "hostile")]
     with ThreadPoolExecutor(2) as pool:
         reports = dict(zip(jobs, pool.map(lambda job: host(*job), jobs)))
-    return {name: (reports[name, "hostile"], reports[name, "clean"]["good"]) for name in COMPONENTS}
+    return {name: (reports[name, "hostile"], reports[name, "clean"]["good"]) for name in FMUS}
 
 
 def test_every_built_fmu_is_called(built):
-    assert {paper_fmu(model) for model in COMPONENTS} == set(built["fmus"])
+    assert set(FMUS) == set(built["fmus"]) >= {paper_fmu(model) for model in COMPONENTS}
 
 
-@pytest.mark.parametrize("name", sorted(COMPONENTS))
+@pytest.mark.parametrize("name", FMUS)
 def test_host_survives_and_other_instances_step_on_unaffected(calls, name):
     report, alone = calls[name]
     assert report["survived"] and len(report["calls"]) == 6
@@ -58,7 +59,7 @@ def test_host_survives_and_other_instances_step_on_unaffected(calls, name):
     assert all(v not in ("nan", "inf", "-inf") for v in alone)
 
 
-@pytest.mark.parametrize("name", sorted(COMPONENTS))
+@pytest.mark.parametrize("name", FMUS)
 @pytest.mark.parametrize("scenario, shown", [("parameter below its minimum", r"-1 \S+ must be >=? -?\d"),
                                              ("NaN parameter", r"nan( \S+)? is not finite")])
 def test_parameter_out_of_its_domain_is_fatal_with_its_reason(calls, name, scenario, shown):
@@ -68,8 +69,8 @@ def test_parameter_out_of_its_domain_is_fatal_with_its_reason(calls, name, scena
                         call["exitInitializationMode"]["reason"]), call
 
 
-@pytest.mark.parametrize("name", _expected_failure(set(COMPONENTS) - REFUSE_NON_FINITE_INPUTS,
-                                                   "set_real: refuse non-finite input values"))
+@pytest.mark.parametrize("name", _expected_failure(
+    {n for n in FMUS if split_fmu_name(n)[1] not in REFUSE_NON_FINITE_INPUTS}, "set_real: refuse non-finite input values"))
 @pytest.mark.parametrize("scenario", ["NaN input", "Inf input"])
 def test_non_finite_input_is_refused_naming_it_before_any_output_uses_it(calls, name, scenario):
     call = calls[name][0]["calls"][scenario]

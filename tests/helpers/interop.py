@@ -7,6 +7,7 @@ loaded again in the same process crashed.
 import functools
 import hashlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -26,7 +27,7 @@ CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "cdpr-c
 # Inputs and parameters per FMU for a 1 s run at 1 ms; each sets a parameter away from its default,
 # so that a start value that did not arrive would show
 SPECS = {
-    "CircleTrajectory": {"start_values": {}, "inputs": {}},
+    "CircleTrajectory": {"start_values": {"angular_acceleration": 8 * math.pi}, "inputs": {}},   # paper A's
     # constant torques as start values: fmpy's interpolation of a constant table is not exact
     "PointMassCDPR": {"start_values": {"m": 0.012, "x0": 0.01, "tau[1]": 0.6, "tau[2]": 0.4, "tau[3]": 0.45,
                                        "tau[4]": 0.55}, "inputs": {}},
