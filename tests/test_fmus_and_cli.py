@@ -131,15 +131,16 @@ def test_every_fmu_carries_the_package_version(built):
 
 
 def test_every_fmu_carries_its_documentation(built):
+    # built for the robot, in no shipped system: no reference run
+    unused = {"paperB_CircleTrajectory", "paperB_conventional_CircleTrajectory", "paperA_PIDOffset"}
     for name, path in built["fmus"].items():
         with zipfile.ZipFile(path) as fmu:
             page = fmu.read("documentation/index.html").decode()
-            # the reference plot comes from a shipped system; none runs the PID on paper A's circle
-            if name != "paperA_PIDOffset":
-                assert fmu.read("documentation/reference.png").startswith(b"\x89PNG"), name
+            plot = b"" if name in unused else fmu.read("documentation/reference.png")
+            assert ("documentation/reference.png" in fmu.namelist()) == (name not in unused), name
         md = read_model_description(str(path))
         robot, model = split_fmu_name(name)
-        assert f"<h1>{model}</h1>" in page
+        assert f"<h1>{model}</h1>" in page and (name in unused or plot.startswith(b"\x89PNG"))
         cables = {"paperA": 4, "paperB": 4, "paperB_conventional": 4}[robot]
         assert f"Built for the robot {robot} (" in page and f"{cables} cables" in page
         for v in md.modelVariables:

@@ -123,7 +123,8 @@ def test_fmus_of_a_robot_have_ports_sized_by_its_cables_and_carriages(robots):
     for name, n, k in (("octagon", 8, 0), ("six", 6, 3)):
         fmus = robots[name][1]
         carried = {"x_c": k, "v_c": k, "a_c": k, "t_c": 0} if k else {}
-        assert set(fmus) == {"RigidBodyCDPR", "BezierTrajectory", "PIDOffset"} | ({"CarriageDynamics"} if k else set())
+        assert set(fmus) == ({"RigidBodyCDPR", "BezierTrajectory", "CircleTrajectory", "PIDOffset"}
+                             | ({"CarriageDynamics"} if k else set()))
         assert _ports(fmus["RigidBodyCDPR"], "input") == {"tau": n, **carried}
         assert _ports(fmus["RigidBodyCDPR"], "output") == {
             **scalars, "alpha": n, "alpha_dot": n, "T": n, "L": n, **({"F_c": k, "dF_c": k} if k else {}), "slack": n}
