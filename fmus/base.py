@@ -192,9 +192,10 @@ class Component(Fmi2Slave):
         self._declare(name, start, unit, description, Fmi2Causality.input, Fmi2Variability.continuous)
         self._inputs.append(name)
 
-    def output(self, name: str, start: float | Sequence[float], unit: str, description: str,
+    def output(self, name: str, start: float | Sequence[float], unit: str | Sequence[str], description: str,
                depends_on: Sequence[str] = (), on_demand: Callable[[], None] | None = None) -> None:
-        """Declare a Real output; ``depends_on`` names the inputs it has direct feedthrough from.
+        """Declare a Real output; ``depends_on`` names the inputs it has direct feedthrough from. An
+        array may give a ``unit`` per element (a wrench: ``("N", "N", "N.m")``).
 
         ``on_demand``, a method that sets this output (and every other declared with the same
         method), runs when a host first reads one of them after ``evaluate()``, instead of
@@ -227,11 +228,13 @@ class Component(Fmi2Slave):
 
     def _declare(self, name, start, unit, description, causality, variability, minimum=None, maximum=None,
                  on_demand=None):
-        if unit not in UNITS:
-            raise KeyError(f"{name}: unit {unit!r} is not in fmus.base.UNITS")
         setattr(self, name, list(start) if isinstance(start, (list, tuple)) else float(start))
+        elements = self._elements(name)
+        units = [unit] * len(elements) if isinstance(unit, str) else list(unit)
+        if len(units) != len(elements) or not set(units) <= UNITS.keys():
+            raise KeyError(f"{name}: units {units} must be one per element ({len(elements)}), each in fmus.base.UNITS")
         self._demanded_by(name, on_demand)
-        for index, full_name in self._elements(name):
+        for (index, full_name), unit in zip(elements, units):
             self._meta[full_name] = (unit, minimum, maximum)
             getter, setter = self._accessors(name, index)
             vr = self._register(Real(full_name, causality=causality, variability=variability,

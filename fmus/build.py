@@ -37,7 +37,8 @@ COMPONENTS = {
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
     "point_mass": ("PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC", "PIDOffset"),
-    "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset"),
+    "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
+                   "CTC"),
 }
 
 # pythonfmu's binary finds the class by reading the ``class Name(Base):`` lines of the entry

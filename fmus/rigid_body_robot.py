@@ -96,6 +96,9 @@ MOTOR = (
     ("b_m", "N.m.s", "Motor viscous friction b_m,i, in the controller's motor model (feedforward 2)",
      lambda r: _winches(r)["damping"], NONNEGATIVE),
 )
+# the controller's nominal model (NCGPC, CTC): rigid cables, so neither EA nor the axial damping
+NOMINAL = tuple((name, unit, f"{description}, in the controller's nominal model", value, bounds)
+                for name, unit, description, value, bounds in GEOMETRY + DYNAMICS if name not in ("EA", "c_a"))
 LIMITS = (
     ("T_min", "N", "Lowest cable tension allowed (cables.tension_min, within winches.torque_min / r_w)",
      lambda r: tension_range(r)[0], NONNEGATIVE),
