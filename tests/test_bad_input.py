@@ -230,7 +230,7 @@ def test_unconnected_input_is_a_warning_naming_its_start_value(ssp_folder, tmp_p
     ("controller.horizon=0", "controller (paperA_NCGPC.fmu): initialization refused: parameter horizon = 0 s must be > 0"),
     ("plant.J[2]=0", "parameter J[2] = 0 kg.m2 must be > 0"),
     ("controller.tau_max=0", "tau_min = 0.01 N.m must be below tau_max = 0 N.m"),
-    ("controller.rho=3", "rho = 3 is not the relative degree of the point-mass plant"),
+    ("controller.rho=3", "rho = 3 is not the relative degree of the plant"),
 ])
 def test_unphysical_parameter_is_refused_by_the_fmu_with_its_reason(ncgpc_ssp, tmp_path, setting, reason):
     run = cli("run", ncgpc_ssp, "--set", setting, "--out", tmp_path / "out")

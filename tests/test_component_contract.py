@@ -12,27 +12,33 @@ import cdpr
 from cdpr import native
 from cdpr.robot import robot_path
 from fmus.base import ROBOT_FILE, Component, Mode
-from fmus.build import MODELS
+from fmus.build import split_fmu_name
 from fmus.controllers.ncgpc import NCGPC
 from fmus.controllers.pid_offset import PIDOffset
 from fmus.errors import ComponentError, ParameterError
 from fmus.plant import carriage_dynamics, point_mass_cdpr, rigid_body_cdpr
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
+from tests.helpers.paper_fmus import paper_fmu
 
-RESOURCES = {}          # model -> a folder holding its robot as an FMU's resources do, set by _resources
+RESOURCES = {}          # robot -> a folder holding it as an FMU's resources do, set by _resources
 
 
 @pytest.fixture(scope="module", autouse=True)
 def _resources(tmp_path_factory):
-    for model, robot in (("point_mass", "paperA"), ("rigid_body", "paperB")):
+    for robot in ("paperA", "paperB"):
         folder = tmp_path_factory.mktemp(robot)
         shutil.copyfile(robot_path(robot), folder / ROBOT_FILE)
-        RESOURCES.update({name: str(folder) for name in MODELS[model]})
+        RESOURCES[robot] = str(folder)
 H = 1e-3
 
 
-def _instance(cls, parameters=None):
-    component = cls(instance_name="unit", resources=RESOURCES[cls.__name__])
+def _resources_of(model):
+    """The folder of the robot the shipped systems run ``model`` on."""
+    return RESOURCES[split_fmu_name(paper_fmu(model))[0]]
+
+
+def _instance(cls, parameters=None, robot=None):
+    component = cls(instance_name="unit", resources=RESOURCES[robot] if robot else _resources_of(cls.__name__))
     component.setup_experiment(0.0, None, None)
     component.enter_initialization_mode()
     for name, value in (parameters or {}).items():
@@ -50,7 +56,7 @@ def _messages(component):
 
 
 def test_modes_follow_the_fmi_calls_and_outputs_in_initialization_come_from_the_parameters_set():
-    plant = point_mass_cdpr.PointMassCDPR(instance_name="unit", resources=RESOURCES["PointMassCDPR"])
+    plant = point_mass_cdpr.PointMassCDPR(instance_name="unit", resources=_resources_of("PointMassCDPR"))
     assert plant._mode is Mode.INSTANTIATED
     assert plant.do_step(0.0, H) is False
     assert _messages(plant) == ["unit: doStep at t = 0 s refused: called before initialization"]
@@ -90,13 +96,14 @@ def test_a_choice_outside_its_list_is_refused_at_initialization_naming_the_choic
     assert _messages(plant) == [f"unit: initialization refused: {reason}"]
 
 
-@pytest.mark.parametrize("cls, parameters, reason", [
-    (PIDOffset, {"tau_min": 2.0, "tau_max": 2.0}, "tau_min = 2 N.m must be below tau_max = 2 N.m"),
-    (NCGPC, {"tau_max": 0.0}, "tau_min = 0.01 N.m must be below tau_max = 0 N.m"),
-    (BezierTrajectory, {"T_min": 120.0}, "T_min = 120 N must be below T_max = 100 N"),
+@pytest.mark.parametrize("cls, robot, parameters, reason", [
+    (PIDOffset, None, {"tau_min": 2.0, "tau_max": 2.0}, "tau_min = 2 N.m must be below tau_max = 2 N.m"),
+    (NCGPC, "paperA", {"tau_max": 0.0}, "tau_min = 0.01 N.m must be below tau_max = 0 N.m"),
+    (NCGPC, "paperB", {"T_min": 120.0}, "T_min = 120 N must be below T_max = 100 N"),
+    (BezierTrajectory, None, {"T_min": 120.0}, "T_min = 120 N must be below T_max = 100 N"),
 ])
-def test_bounds_out_of_order_are_refused_naming_both(cls, parameters, reason):
-    component = _instance(cls, parameters)
+def test_bounds_out_of_order_are_refused_naming_both(cls, robot, parameters, reason):
+    component = _instance(cls, parameters, robot)
     with pytest.raises(ParameterError, match=reason):
         component.exit_initialization_mode()
     assert _messages(component) == [f"unit: initialization refused: {reason}"]

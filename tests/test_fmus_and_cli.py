@@ -132,7 +132,8 @@ def test_every_fmu_carries_the_package_version(built):
 
 def test_every_fmu_carries_its_documentation(built):
     # built for the robot, in no shipped system: no reference run
-    unused = {"paperB_CircleTrajectory", "paperB_conventional_CircleTrajectory", "paperA_PIDOffset"}
+    unused = {"paperB_CircleTrajectory", "paperB_conventional_CircleTrajectory", "paperA_PIDOffset",
+              *(f"{robot}_{law}" for robot in ("paperB", "paperB_conventional") for law in ("NCGPC", "CTC"))}
     for name, path in built["fmus"].items():
         with zipfile.ZipFile(path) as fmu:
             page = fmu.read("documentation/index.html").decode()

@@ -123,7 +123,7 @@ def test_fmus_of_a_robot_have_ports_sized_by_its_cables_and_carriages(robots):
     for name, n, k in (("octagon", 8, 0), ("six", 6, 3)):
         fmus = robots[name][1]
         carried = {"x_c": k, "v_c": k, "a_c": k, "t_c": 0} if k else {}
-        assert set(fmus) == ({"RigidBodyCDPR", "BezierTrajectory", "CircleTrajectory", "PIDOffset"}
+        assert set(fmus) == ({"RigidBodyCDPR", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC", "CTC"}
                              | ({"CarriageDynamics"} if k else set()))
         assert _ports(fmus["RigidBodyCDPR"], "input") == {"tau": n, **carried}
         assert _ports(fmus["RigidBodyCDPR"], "output") == {
@@ -134,6 +134,9 @@ def test_fmus_of_a_robot_have_ports_sized_by_its_cables_and_carriages(robots):
         joints = {"alpha_ref": n, "alpha_dot_ref": n, "alpha_ddot_ref": n, "alpha": n, "alpha_dot": n, "T_ref": n}
         assert _ports(fmus["PIDOffset"], "input") == joints
         assert _ports(fmus["PIDOffset"], "output") == {"tau": n, "saturated": 0}
+        for law in ("NCGPC", "CTC"):
+            assert _ports(fmus[law], "input") == {**scalars, **reference, **({"x_c": k} if k else {})}
+            assert _ports(fmus[law], "output") == {"tau": n, "Fv": 3, "T_set": n, "saturated": 0}
         parameters = _ports(fmus["RigidBodyCDPR"], "parameter")
         assert parameters["A_x"] == parameters["b_y"] == parameters["J"] == parameters["T0"] == n
         assert "scheme" not in parameters and parameters["g_x"] == parameters["g_y"] == 0

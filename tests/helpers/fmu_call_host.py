@@ -2,7 +2,7 @@
 
     python fmu_call_host.py FMU (clean | hostile)
 
-An instance ``good`` steps with its inputs held at fixed non-zero values, 10 steps at a time. In
+An instance ``good`` steps with its inputs held at fixed values off their start values, 10 steps at a time. In
 ``hostile`` mode, between those bursts, every scenario of :data:`SCENARIOS` makes its bad calls on
 a fresh instance of the same FMU (failed instances are left allocated, as the master leaves them);
 ``clean`` makes none. Prints one JSON object: per scenario the status and the reason the FMU logged
@@ -87,7 +87,9 @@ def main(fmu, mode):
     _initialized(good)
     inputs = _of(good, "input")
     if inputs:
-        good.slave.setReal([v.valueReference for v in inputs], [0.01 * (i + 1) for i in range(len(inputs))])
+        # about the start values, where each robot's geometry holds
+        good.slave.setReal([v.valueReference for v in inputs],
+                           [float(v.start) + 0.01 * (i + 1) for i, v in enumerate(inputs)])
     t = 0.0
     calls = {}
     for i, scenario in enumerate(SCENARIOS):

@@ -1,0 +1,263 @@
+"""NCGPC and CTC on every robot, through the built FMUs and SSPs: robot files of a user's (test_robot_files'
+3-cable point mass and 8-cable rigid body, both in a vertical plane) built by `cdpr-cosim build --robot`, their
+loops against the in-process reference loops of the same sample and hold to 1e-9, at rest on the static
+tensions; NCGPC of horizon T is CTC of Kp = 10/(3T^2), Kd = 10/(4T) on the 3-DOF robot; and on paper B's
+robot, with carriages and conventional, a short Case I keeps the tensions within their bounds whenever
+the controller does not flag saturation."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from cdpr import tension_solvers
+from cdpr.carriage import carriage_model, structure_matrices
+from cdpr.control import ncgpc_gains, rigid_body_torques
+from cdpr.point_mass import point_mass_model, structure_matrix
+from cdpr.robot import load_robot, tension_range
+from cdpr.trajectory import circle_reference
+from fmus.computed_torque import TENSION_SOLVER, TENSION_SOLVERS
+from fmus.controllers.ncgpc import HORIZON_POINT_MASS, HORIZON_RIGID_BODY
+from orchestrator import simulate
+from orchestrator.analyses.reference_loops import point_mass_loop, rigid_body_loop
+from orchestrator.build import pack_ssp
+from orchestrator.loading import Unit
+from orchestrator.systems import system_ssd, wiring
+from test_robot_files import BASES
+from tests.helpers.commands import cli
+
+STEPS = 1000                    # 1 s at 1 ms
+
+# a circle of 5 cm about (0, 0.05) m from the triangle's start above its centre, once round in 1 s
+POINT_MASS_CIRCLE = {"radius": 0.05, "angular_acceleration": 4 * math.pi, "centre_x": 0.0, "centre_y": 0.05}
+# 10 cm about (0, 0.9) m from the octagon's start, half round in 1 s
+RIGID_BODY_CIRCLE = {"radius": 0.1, "angular_acceleration": 2 * math.pi, "centre_x": 0.0, "centre_y": 0.9}
+
+
+def _build(tmp_path_factory, name):
+    """test_robot_files' robot ``name`` written as a user's file and built by `cdpr-cosim build --robot`."""
+    folder = tmp_path_factory.mktemp(name)
+    robot = folder / f"{name}.toml"
+    robot.write_text(BASES[name])
+    run = cli("build", "--robot", robot, "--out", folder / "out")
+    assert run.returncode == 0, run.stderr
+    return robot, folder / "out"
+
+
+@pytest.fixture(scope="module")
+def triangle(tmp_path_factory):
+    return _build(tmp_path_factory, "triangle")
+
+
+@pytest.fixture(scope="module")
+def octagon(tmp_path_factory):
+    return _build(tmp_path_factory, "octagon")
+
+
+def _gains(axes, horizon):
+    """NCGPC's gains of ``horizon`` on ``axes`` axes."""
+    k = ncgpc_gains(horizon, 2)
+    return (k[0],) * axes, (k[1],) * axes
+
+
+def _overrides(component, values):
+    return {f"{component}.{name}": value for name, value in values.items()}
+
+
+def _columns(result, name, n):
+    return np.column_stack([result[f"{name}[{i}]"] for i in range(1, n + 1)])
+
+
+# --- the point mass ---------------------------------------------------------------------------------
+
+def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
+    robot_file, out = triangle
+    robot = load_robot(robot_file)
+    model = point_mass_model(robot)
+    result, info = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
+                            overrides=_overrides("trajectory", POINT_MASS_CIRCLE))
+    circle = tuple(POINT_MASS_CIRCLE.values())
+    loop = point_mass_loop(model, model, *_gains(2, HORIZON_POINT_MASS), (robot["torque_min"], robot["torque_max"]),
+                           circle, (*robot["initial_position"], 0.0, 0.0), 1e-3, STEPS)
+    assert info["scheme"] == "ordered" and len(result) == STEPS + 1 and not loop["saturated"].any()
+    for i, name in enumerate(("x", "y", "vx", "vy")):
+        assert np.abs(result[f"plant.{name}"] - loop["state"][:, i]).max() <= 1e-9, name
+    np.testing.assert_allclose(_columns(result, "controller.tau", 3), loop["tau"], rtol=0, atol=1e-9)
+    # the loop did move the mass round the circle, under gravity, within 0.1 mm
+    path = np.array([circle_reference(t, *circle)[:2] for t in result["time"]])
+    assert np.ptp(result["plant.x"]) > 0.0999
+    assert np.abs(path - np.column_stack([result["plant.x"], result["plant.y"]])).max() < 1e-4
+
+
+def test_point_mass_at_rest_holds_the_static_tensions(triangle):
+    robot_file, out = triangle
+    robot = load_robot(robot_file)
+    x0, y0 = robot["initial_position"]
+    result, _ = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
+                         overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
+    assert np.abs(result["plant.x"] - x0).max() < 1e-13 and np.abs(result["plant.y"] - y0).max() < 1e-13
+    # the bounded minimum-norm tensions that hold the weight: S T = -m g
+    ux, uy, _ = structure_matrix(x0, y0, *zip(*robot["anchors"]))
+    n = len(ux)
+    weight = -robot["mass"] * np.array(robot["gravity"])
+    low, high = tension_range(robot)
+    static = tension_solvers.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
+    # the cable below on its lowest tension, the two above carrying the weight and it
+    assert static.solved and static.tensions[2] == low and static.tensions[:2].min() > 20.0
+    np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result), 1)),
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot["drum_radius"],
+                               np.tile(static.tensions, (len(result), 1)), rtol=0, atol=1e-9)
+    assert not result["controller.saturated"].any()
+
+
+# --- the rigid body ---------------------------------------------------------------------------------
+
+def _pose_circle(circle, delta):
+    """The circle as a pose reference at a constant orientation ``delta``."""
+    def reference(t):
+        x, y, vx, vy, ax, ay = circle_reference(t, *circle)
+        return (x, y, delta, vx, vy, 0.0, ax, ay, 0.0)
+    return reference
+
+
+def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
+    robot_file, out = octagon
+    robot = load_robot(robot_file)
+    model = carriage_model(robot)
+    pose = robot["end_effector"]["initial_pose"]
+    result, info = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
+                            overrides=_overrides("trajectory", RIGID_BODY_CIRCLE))
+    circle = tuple(RIGID_BODY_CIRCLE.values())
+    loop = rigid_body_loop(model, model, *_gains(3, HORIZON_RIGID_BODY), TENSION_SOLVER, _pose_circle(circle, pose[2]),
+                           (*pose, 0.0, 0.0, 0.0), 1e-3, STEPS)
+    assert info["scheme"] == "ordered" and len(result) == STEPS + 1 and not loop["saturated"].any()
+    for i, name in enumerate(("x", "y", "delta", "vx", "vy", "omega")):
+        assert np.abs(result[f"plant.{name}"] - loop["state"][:, i]).max() <= 1e-9, name
+    np.testing.assert_allclose(_columns(result, "controller.T_set", 8), loop["tensions"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_columns(result, "controller.Fv", 3), loop["wrench"], rtol=0, atol=1e-9)
+    path = np.array([circle_reference(t, *circle)[:2] for t in result["time"]])
+    assert np.ptp(result["plant.x"]) > 0.15
+    assert np.abs(path - np.column_stack([result["plant.x"], result["plant.y"]])).max() < 1e-4
+
+
+def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
+    robot_file, out = octagon
+    robot = load_robot(robot_file)
+    model = carriage_model(robot)
+    pose = robot["end_effector"]["initial_pose"]
+    result, _ = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
+                         overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
+    for name, value in zip(("x", "y", "delta"), pose):
+        assert np.abs(result[f"plant.{name}"] - value).max() < 1e-13, name
+    n = len(model.inertia)
+    static = tension_solvers.solve_tensions(np.array(structure_matrices(pose, model)[0]), -np.array(model.gravity),
+                                            np.full(n, model.tension_min), np.full(n, model.tension_max),
+                                            TENSION_SOLVER)
+    assert static.solved
+    for name in ("controller.T_set", "plant.T"):
+        np.testing.assert_allclose(_columns(result, name, n), np.tile(static.tensions, (len(result), 1)),
+                                   rtol=0, atol=1e-9, err_msg=name)
+    assert not result["controller.saturated"].any()
+
+
+@pytest.mark.parametrize("horizon", [0.01, 0.05])
+def test_ncgpc_is_ctc_with_matched_gains_on_the_rigid_body(octagon, horizon):
+    _, out = octagon
+    kp, kd = 10 / (3 * horizon ** 2), 10 / (4 * horizon)
+    trajectory = _overrides("trajectory", RIGID_BODY_CIRCLE)
+    ncgpc, _ = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.5,
+                        overrides={**trajectory, "controller.horizon": horizon})
+    ctc, _ = simulate(out / "ssp" / "octagon_ctc_circle.ssp", stop_time=0.5,
+                      overrides={**trajectory, **{f"controller.Kp[{i}]": kp for i in (1, 2, 3)},
+                                 **{f"controller.Kd[{i}]": kd for i in (1, 2, 3)}})
+    for name in ("controller.tau[1]", "controller.tau[5]", "controller.tau[8]", "controller.T_set[3]", "plant.x",
+                 "plant.delta"):
+        assert np.array_equal(ncgpc[name], ctc[name]), name
+    # and CTC's own gains make another controller
+    other, _ = simulate(out / "ssp" / "octagon_ctc_circle.ssp", stop_time=0.5, overrides=trajectory)
+    assert not np.array_equal(other["controller.tau[1]"], ncgpc["controller.tau[1]"])
+
+
+# --- paper B's robot ---------------------------------------------------------------------------------
+
+def test_paper_b_controller_fmus_evaluate_the_law_with_the_carriages_measured(built, tmp_path):
+    """paperB_NCGPC and paperB_CTC driven through FMI at poses about Case I's start, carriages within
+    5 cm of the end-effector, every tension solver: the outputs are :func:`cdpr.control.rigid_body_torques`
+    of the robot file's model, bit for bit, and a reference acceleration beyond the tensions is flagged."""
+    model = carriage_model(load_robot("paperB"))
+    rng = np.random.default_rng(12)
+    cases = []
+    for _ in range(10):
+        pose, rates = np.array([-0.2, 0.3, 0.0]) + rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.3, 0.3, 3)
+        # errors of 0.1 mm and 1 mm/s, and accelerations of 1 m/s^2: what the gains ask is within the tensions
+        cases.append([*pose, *rates, *(pose + rng.uniform(-1e-4, 1e-4, 3)), *(rates + rng.uniform(-1e-3, 1e-3, 3)),
+                      *rng.uniform(-1.0, 1.0, 3), *(pose[0] + rng.uniform(-0.05, 0.05, 2))])
+    cases.append([-0.2, 0.3, 0.0, 0.0, 0.0, 0.0, -0.2, 0.3, 0.0, 0.0, 0.0, 0.0, 200.0, 0.0, 0.0, -0.2, -0.2])
+    for name, kp, kd in (("paperB_NCGPC", *_gains(3, HORIZON_RIGID_BODY)), ("paperB_CTC", (1000.0,) * 3, (60.0,) * 3)):
+        unit = Unit("controller", built["fmus"][name])
+        names = [v.name for v in read_model_description(str(built["fmus"][name])).modelVariables]
+        inputs = [n for n in names if unit.variables[n].causality == "input"]
+        outputs = [n for n in names if unit.variables[n].causality == "output" and n != "saturated"]
+        assert inputs == ["x", "y", "delta", "vx", "vy", "omega", "x_ref", "y_ref", "delta_ref", "vx_ref", "vy_ref",
+                          "omega_ref", "ax_ref", "ay_ref", "omega_dot_ref", "x_c[1]", "x_c[2]"]
+        for method in TENSION_SOLVERS:
+            unit.instantiate()
+            slave = unit.slave
+            slave.setupExperiment(startTime=0.0)
+            slave.enterInitializationMode()
+            slave.setString([unit.variables["tension_solver"].valueReference], [method])
+            slave.exitInitializationMode()
+            flags = []
+            for case in cases:
+                slave.setReal([unit.variables[n].valueReference for n in inputs], case)
+                got = slave.getReal([unit.variables[n].valueReference for n in outputs])
+                [saturated] = slave.getBoolean([unit.variables["saturated"].valueReference])
+                wrench, tensions, tau, expected = rigid_body_torques(case[:6], case[15:], case[6:15], kp, kd, model,
+                                                                     method)
+                assert got == [*tau, *wrench, *tensions] and saturated == expected, (name, method, case)
+                flags.append(saturated)
+            assert flags[-1] and not any(flags[:-1]), (name, method, flags)
+            slave.terminate()
+
+
+def _system(built, robot, controller, folder):
+    """The loop of ``robot``'s BezierTrajectory, ``controller`` and plant (and carriages where it has them),
+    wired by the port contract from the built FMUs and packed as an SSP."""
+    fmus = built["fmus"]
+    models = ("BezierTrajectory", controller, "RigidBodyCDPR", "CarriageDynamics")
+    components = {role: f"{robot}_{model}" for role, model in zip(("trajectory", "controller", "plant", "carriages"),
+                                                                    models) if f"{robot}_{model}" in fmus}
+    paths = {role: fmus[stem] for role, stem in components.items()}
+    name = f"{robot}_{controller.lower()}_case1"
+    ssd = folder / f"{name}.ssd"
+    ssd.write_bytes(system_ssd(name, f"{controller} on {robot}, Case I", {role: f"resources/{stem}.fmu"
+                                                                         for role, stem in components.items()},
+                               paths, wiring(paths), 5.0))
+    return pack_ssp(ssd, fmus, folder / f"{name}.ssp")
+
+
+# Case I (-0.2, 0.3, 0) -> (0.2, 0.5, 0) m, m, rad in 4 s, the generator's default path; on the conventional
+# scheme with T_1 = 30 N in the generator's statics (T_1 = T_o* = 50 N leaves them at (0.2, 0.5, 0))
+CASE_I = {"paperB": {"trajectory.duration[1]": 4.0},
+          "paperB_conventional": {"trajectory.duration[1]": 4.0, "trajectory.T_offset": 30.0}}
+
+
+@pytest.mark.parametrize("robot", CASE_I)
+@pytest.mark.parametrize("controller", ["NCGPC", "CTC"])
+def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(built, tmp_path, robot, controller):
+    """Case I through the FMUs, each controller at its defaults (NCGPC's horizon 0.05 s on the rigid body),
+    the plant starting at rest in the generator's start equilibrium (T_1 = T_o* = 50 N)."""
+    result, _ = simulate(_system(built, robot, controller, tmp_path), overrides=CASE_I[robot])
+    model = load_robot(robot)["cables"]
+    tensions, commanded = _columns(result, "plant.T", 4), _columns(result, "controller.T_set", 4)
+    saturated = result["controller.saturated"] > 0.5
+    assert not saturated.any()
+    within = (tensions >= model["tension_min"]) & (tensions <= model["tension_max"])
+    assert within[~saturated].all()
+    assert commanded.min() >= model["tension_min"] and commanded.max() <= model["tension_max"]
+    # Pott's tensions about the middle of [10, 100] N: measured 49.3 to 60.2 N (carriages), 30.7 to 71.7 N
+    assert tensions.min() > 30.0 and tensions.max() < 72.0
+    error = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])
+    # measured: 0.55 mm (NCGPC) and 0.73 mm (CTC) over carriages, whose motion the law neglects; 0.024 mm
+    assert error.max() < (1e-3 if robot == "paperB" else 5e-5)
