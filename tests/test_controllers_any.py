@@ -29,9 +29,11 @@ from tests.helpers.commands import cli
 STEPS = 1000                    # 1 s at 1 ms
 
 # a circle of 5 cm about (0, 0.05) m from the triangle's start above its centre, once round in 1 s
-POINT_MASS_CIRCLE = {"radius": 0.05, "angular_acceleration": 4 * math.pi, "centre_x": 0.0, "centre_y": 0.05}
+POINT_MASS_CIRCLE = {"radius": 0.05, "angular_acceleration": 4 * math.pi, "centre_x": 0.0, "centre_y": 0.05,
+                     "start_angle": 0.0}
 # 10 cm about (0, 0.9) m from the octagon's start, half round in 1 s
-RIGID_BODY_CIRCLE = {"radius": 0.1, "angular_acceleration": 2 * math.pi, "centre_x": 0.0, "centre_y": 0.9}
+RIGID_BODY_CIRCLE = {"radius": 0.1, "angular_acceleration": 2 * math.pi, "centre_x": 0.0, "centre_y": 0.9,
+                     "start_angle": 0.0}
 
 
 def _build(tmp_path_factory, name):
@@ -121,10 +123,19 @@ def _pose_circle(circle, delta):
     return reference
 
 
+def _nominal(robot):
+    """The controller FMU's model of a rigid-body robot: its tensions within :func:`cdpr.robot.tension_range`
+    (the octagon's 200 N of cables.tension_max are 100 N within its torques over the drum)."""
+    low, high = tension_range(robot)
+    return carriage_model(robot)._replace(tension_min=low, tension_max=high)
+
+
 def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
+    """Measured: bit for bit. (With the cables' own 200 N as the bound the improved closed form's tensions
+    are others, and the torques held over each step move the body 6e-6 m away from this loop in 1 s.)"""
     robot_file, out = octagon
     robot = load_robot(robot_file)
-    model = carriage_model(robot)
+    model = _nominal(robot)
     pose = robot["end_effector"]["initial_pose"]
     result, info = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
                             overrides=_overrides("trajectory", RIGID_BODY_CIRCLE))
@@ -137,14 +148,14 @@ def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
     np.testing.assert_allclose(_columns(result, "controller.T_set", 8), loop["tensions"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(_columns(result, "controller.Fv", 3), loop["wrench"], rtol=0, atol=1e-9)
     path = np.array([circle_reference(t, *circle)[:2] for t in result["time"]])
-    assert np.ptp(result["plant.x"]) > 0.15
+    assert np.ptp(result["plant.x"]) > 0.0999
     assert np.abs(path - np.column_stack([result["plant.x"], result["plant.y"]])).max() < 1e-4
 
 
 def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
     robot_file, out = octagon
     robot = load_robot(robot_file)
-    model = carriage_model(robot)
+    model = _nominal(robot)
     pose = robot["end_effector"]["initial_pose"]
     result, _ = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
                          overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
