@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from fmpy import read_model_description
+from test_robot_files import BASES
 
 from cdpr import tension_solvers
 from cdpr.carriage import carriage_model, structure_matrices
@@ -23,7 +24,6 @@ from orchestrator.analyses.reference_loops import point_mass_loop, rigid_body_lo
 from orchestrator.build import pack_ssp
 from orchestrator.loading import Unit
 from orchestrator.systems import system_ssd, wiring
-from test_robot_files import BASES
 from tests.helpers.commands import cli
 
 STEPS = 1000                    # 1 s at 1 ms
@@ -70,6 +70,17 @@ def _columns(result, name, n):
     return np.column_stack([result[f"{name}[{i}]"] for i in range(1, n + 1)])
 
 
+def _same_loop_round_the_circle(result, info, loop, state, circle):
+    """The co-simulation is the in-process loop to 1e-9 in every ``state`` variable (measured: bit for bit),
+    unsaturated, and it went round the circle (its width in x) within 0.1 mm, under gravity."""
+    assert info["scheme"] == "ordered" and len(result) == STEPS + 1 and not loop["saturated"].any()
+    for i, name in enumerate(state):
+        assert np.abs(result[f"plant.{name}"] - loop["state"][:, i]).max() <= 1e-9, name
+    path = np.array([circle_reference(t, *circle)[:2] for t in result["time"]])
+    assert np.ptp(result["plant.x"]) > 0.0999
+    assert np.abs(path - np.column_stack([result["plant.x"], result["plant.y"]])).max() < 1e-4
+
+
 # --- the point mass ---------------------------------------------------------------------------------
 
 def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
@@ -81,14 +92,8 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
     circle = tuple(POINT_MASS_CIRCLE.values())
     loop = point_mass_loop(model, model, *_gains(2, HORIZON_POINT_MASS), (robot["torque_min"], robot["torque_max"]),
                            circle, (*robot["initial_position"], 0.0, 0.0), 1e-3, STEPS)
-    assert info["scheme"] == "ordered" and len(result) == STEPS + 1 and not loop["saturated"].any()
-    for i, name in enumerate(("x", "y", "vx", "vy")):
-        assert np.abs(result[f"plant.{name}"] - loop["state"][:, i]).max() <= 1e-9, name
+    _same_loop_round_the_circle(result, info, loop, ("x", "y", "vx", "vy"), circle)
     np.testing.assert_allclose(_columns(result, "controller.tau", 3), loop["tau"], rtol=0, atol=1e-9)
-    # the loop did move the mass round the circle, under gravity, within 0.1 mm
-    path = np.array([circle_reference(t, *circle)[:2] for t in result["time"]])
-    assert np.ptp(result["plant.x"]) > 0.0999
-    assert np.abs(path - np.column_stack([result["plant.x"], result["plant.y"]])).max() < 1e-4
 
 
 def test_point_mass_at_rest_holds_the_static_tensions(triangle):
@@ -142,14 +147,9 @@ def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
     circle = tuple(RIGID_BODY_CIRCLE.values())
     loop = rigid_body_loop(model, model, *_gains(3, HORIZON_RIGID_BODY), TENSION_SOLVER, _pose_circle(circle, pose[2]),
                            (*pose, 0.0, 0.0, 0.0), 1e-3, STEPS)
-    assert info["scheme"] == "ordered" and len(result) == STEPS + 1 and not loop["saturated"].any()
-    for i, name in enumerate(("x", "y", "delta", "vx", "vy", "omega")):
-        assert np.abs(result[f"plant.{name}"] - loop["state"][:, i]).max() <= 1e-9, name
+    _same_loop_round_the_circle(result, info, loop, ("x", "y", "delta", "vx", "vy", "omega"), circle)
     np.testing.assert_allclose(_columns(result, "controller.T_set", 8), loop["tensions"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(_columns(result, "controller.Fv", 3), loop["wrench"], rtol=0, atol=1e-9)
-    path = np.array([circle_reference(t, *circle)[:2] for t in result["time"]])
-    assert np.ptp(result["plant.x"]) > 0.0999
-    assert np.abs(path - np.column_stack([result["plant.x"], result["plant.y"]])).max() < 1e-4
 
 
 def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
