@@ -1,7 +1,10 @@
 """FMUs in one process share neither Python modules nor state (pythonfmu's module cache is a trap)."""
 import math
+import re
 import shutil
 import sys
+import zipfile
+from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
@@ -92,9 +95,13 @@ def test_instances_of_one_fmu_keep_their_own_state(built):
 
 
 def test_fmu_modules_live_under_a_name_of_their_own(built):
-    slave, _ = _instance(built["fmus"]["paperA_NCGPC"], "named")
+    fmu = built["fmus"]["paperA_NCGPC"]
+    slave, _ = _instance(fmu, "named")
+    # the FMU's entry module, named after its model and bundle (other robots' NCGPC FMUs may be loaded too)
+    with zipfile.ZipFile(fmu) as archive:
+        [entry] = [Path(n).stem for n in archive.namelist() if re.fullmatch(r"resources/cdpr_cosim_NCGPC_\w+\.py", n)]
     private = [name for name in sys.modules
-               if name.startswith("cdpr_cosim_NCGPC_") and name.endswith(".cdpr.tension_distribution")]
+               if name.startswith(f"{entry}.") and name.endswith(".cdpr.tension_distribution")]
     assert len(private) == 1
     assert "/resources/cdpr/" in sys.modules[private[0]].__file__
     assert sys.modules["cdpr.tension_distribution"] is cdpr.tension_distribution
