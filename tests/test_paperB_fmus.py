@@ -5,6 +5,7 @@ from fmpy import read_model_description
 from test_fmu_state import test_state_restores_exactly_and_survives_serialization as restores_exactly
 
 from orchestrator.studies.paper_b import rendered, sources
+from orchestrator.studies.swap_matrix import cell_name, cells
 from ssp import SOURCES
 from tests.helpers.paper_fmus import paper_fmu
 
@@ -16,8 +17,9 @@ def test_ssp_sources_are_what_paperB_cases_writes():
     for relative, (root, comment) in files.items():
         assert (SOURCES / relative).read_bytes() == rendered(root, comment), \
             f"{relative} is stale: run `python -m orchestrator.studies.paper_b`"
+    matrix = {f"{cell_name(*cell)}.ssd" for cell in cells()}     # written by orchestrator.studies.swap_matrix
     shipped = {p.relative_to(SOURCES).as_posix() for p in SOURCES.glob("**/paperB_*.ss?")}
-    assert shipped == set(files)
+    assert shipped - matrix == set(files) - matrix
     assert set(infeasible) == {"case1", "case3", "case4", "case5", "case6"}     # on the conventional scheme
 
 

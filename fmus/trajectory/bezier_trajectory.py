@@ -18,13 +18,22 @@ carriages, which the tension solvers (:mod:`cdpr.tension_floats`, for a given st
 from cdpr import trajectory_generation
 from cdpr.native import implementation
 from cdpr.native import trajectory as kernels
+from cdpr.robot import proximal_anchors
 from cdpr.trajectory_generation import plan_trajectory
 from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import LIMITS, cable_count, carriage_count, declare, declare_robot, robot_model
 
 MAX_WAYPOINTS = 8
-CASE_I_MOVE = (0.4, 0.2, 0.0)    # m, m, rad: the default path, Case I's move from the robot's initial pose
+
+
+def default_end(robot):
+    """The default path's end: halfway from the robot's initial pose to the centroid of its proximal
+    anchors, at the initial orientation (a move any robot whose start is held can usually make; set
+    the waypoints for another)."""
+    anchors = proximal_anchors(robot)
+    pose = robot["end_effector"]["initial_pose"]
+    return [0.5 * (pose[i] + sum(a[i] for a in anchors) / len(anchors)) for i in (0, 1)] + [pose[2]]
 
 
 class BezierTrajectory(Component):
@@ -41,7 +50,7 @@ class BezierTrajectory(Component):
                        "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b); on more than four "
                        "cables, the tension every cable is held nearest to", minimum=0.0)
         start, rest = robot["end_effector"]["initial_pose"], [0.0] * (MAX_WAYPOINTS - 2)
-        end = [a + d for a, d in zip(start, CASE_I_MOVE)]
+        end = default_end(robot)
         self.integer_parameter("waypoint_count", 2, f"Number of waypoints (2 to {MAX_WAYPOINTS})")
         self.parameter("waypoint_x", [start[0], end[0], *rest], "m", "Waypoint k, end-effector x")
         self.parameter("waypoint_y", [start[1], end[1], *rest], "m", "Waypoint k, end-effector y")

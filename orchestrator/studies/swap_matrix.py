@@ -1,0 +1,185 @@
+"""The swap matrix: every controller on every paper robot, on the scenarios that make sense there
+(paper A's circle on its point mass; paper B's Cases I-III on its robot with carriages and on the
+conventional one). Neither paper made this comparison.
+
+The cells the papers' own systems are (``ssp/paperA_*_circle``, ``ssp/paperB_case1..3``,
+``ssp/paperB_conventional_case2``) run as shipped; the others are written from the FMUs' ports by
+:mod:`orchestrator.systems` (``python -m orchestrator.studies.swap_matrix`` writes them into ``ssp/``).
+A cell that cannot run is refused before its first step with the reason: the wiring's, or the
+trajectory generator's statics.
+
+Gains, and how they were chosen:
+
+- NCGPC on paper A: the paper's horizon, T = 0.01 s. CTC on paper A: the paper's Kp = 1000, Kd = 60
+  (its SSD). PID on paper A: ``cdpr-cosim tune-pid`` at 200 rad/s and 60 deg (``cdpr/robots/paperA.toml``).
+- NCGPC on paper B's robots: T = 0.05 s, the shortest horizon the elastic cables tolerate (0.02 s
+  and below excite the cable-winch mode); CTC there: the same error dynamics' natural frequency
+  sqrt(10/3)/T = 36.5 rad/s, critically damped (Kp = 1333, Kd = 73): close to the PID's 40 rad/s
+  crossover. PID on paper B: Table 1's gains.
+- Every PID cell runs the offset as reading 2 (``feedforward = 2``: the generator's static tensions
+  and the motor model fed forward, docs/paperB_results.md), the reading closest to paper B's figures.
+"""
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from cdpr.robot import load_robot
+from cdpr.trajectory_generation import WaypointError
+from fmus.build import fmu_name
+from orchestrator.build import build_all
+from orchestrator.results import read_csv, tracking_errors
+from orchestrator.studies.paper_b import CASES, radians, start_parameters
+from orchestrator.systems import WiringError, system_ssd, wiring
+from ssp import SOURCES
+
+SCENARIOS = {"paperA": ("circle",), "paperB": ("case1", "case2", "case3"),
+             "paperB_conventional": ("case1", "case2", "case3")}
+CONTROLLERS = {"ncgpc": "NCGPC", "ctc": "CTC", "pid": "PIDOffset"}
+PUBLISHED = {("paperA", "ncgpc", "circle"): "paperA_ncgpc_circle", ("paperA", "ctc", "circle"): "paperA_ctc_circle",
+             **{("paperB", "pid", f"case{k}"): f"paperB_case{k}" for k in (1, 2, 3)},
+             ("paperB_conventional", "pid", "case2"): "paperB_conventional_case2"}
+HORIZON_B = 0.05                                  # s, NCGPC on paper B's robots
+CTC_B = (10 / (3 * HORIZON_B ** 2), 2 * math.sqrt(10 / 3) / HORIZON_B)   # Kp 1/s2, Kd 1/s: critically damped
+GAINS = {
+    "paperA": {"pid": {"feedforward": (2, "Integer")}},
+    "paperB": {"ncgpc": {"horizon": (HORIZON_B, "s")},
+               "ctc": {"Kp": ([CTC_B[0]] * 3, "1/s2"), "Kd": ([CTC_B[1]] * 3, "1/s")},
+               "pid": {"feedforward": (2, "Integer")}},
+}
+CIRCLE_A = {"angular_acceleration": (8 * math.pi, "rad/s2")}     # paper A's eq. 37
+OVERRIDES = {"pid": {"controller.feedforward": 2}}               # the published PID systems, run under reading 2
+
+
+def cell_name(robot, controller, scenario):
+    """The system of a cell: the published one, else ``<robot>_<controller>_<scenario>``."""
+    return PUBLISHED.get((robot, controller, scenario), f"{robot}_{controller}_{scenario}")
+
+
+def cells():
+    """Every ``(robot, controller, scenario)`` of the matrix, in table order."""
+    return [(r, c, s) for r, scenarios in SCENARIOS.items() for c in CONTROLLERS for s in scenarios]
+
+
+def _bezier(robot, case, controller):
+    """``{component: {variable: (value, unit)}}`` of a paper B case on ``robot``: waypoints, the plant
+    and carriages at rest in the first waypoint's statics. T_o* is the paper's 50 N; where its statics
+    do not hold the case, NCGPC and CTC (which read no static tensions) take the nearest T_1 that does,
+    the PID is refused."""
+    described = load_robot(robot)
+    offsets = [50.0] + ([] if controller == "pid" else [t for d in range(5, 50, 5) for t in (50.0 - d, 50.0 + d)])
+    for offset in offsets:
+        try:
+            start = start_parameters(described, CASES[case], offset)
+            break
+        except WaypointError as exc:
+            reason = exc
+    else:
+        raise WaypointError(f"{robot} {case}: {reason}")
+    waypoints = radians(CASES[case])
+    values = {"trajectory": {"waypoint_count": (len(waypoints), "Integer"),
+                             "waypoint_x": ([w[0] for w in waypoints], "m"), "waypoint_y": ([w[1] for w in waypoints], "m"),
+                             "waypoint_delta": ([w[2] for w in waypoints], "rad"),
+                             "duration": (list(CASES[case].durations), "s"), "T_offset": (offset, "N")},
+              "plant": {"start_at_rest": ("true", "Boolean"), "T_offset": (offset, "N")}, "carriages": {}}
+    for key, value in start.items():
+        component, _, variable = key.partition(".")
+        if component in values:
+            values[component][variable] = (value, "rad" if variable == "delta0" else "m")
+    if controller == "pid":
+        values["controller"] = {"T_offset": (offset, "N")}
+    return values, sum(CASES[case].durations) + CASES[case].hold
+
+
+def sources(fmus):
+    """``({ssd file name: bytes}, {system: reason})``: the cells to write and those refused.
+
+    Parameters
+    ----------
+    fmus : dict
+        ``<robot>_<model>`` -> ``.fmu`` path, as :func:`orchestrator.build.build_all` builds them.
+    """
+    files, refused = {}, {}
+    for robot, controller, scenario in cells():
+        name = cell_name(robot, controller, scenario)
+        if name in PUBLISHED.values():
+            continue
+        trajectory = "CircleTrajectory" if scenario == "circle" else "BezierTrajectory"
+        plant = "PointMassCDPR" if robot == "paperA" else "RigidBodyCDPR"
+        models = {"trajectory": trajectory, "controller": CONTROLLERS[controller], "plant": plant}
+        if robot == "paperB":
+            models["carriages"] = "CarriageDynamics"
+        paths = {role: fmus[fmu_name(robot, model)] for role, model in models.items()}
+        gains = GAINS["paperA" if robot == "paperA" else "paperB"].get(controller, {})
+        try:
+            connections = wiring(paths)
+            if scenario == "circle":
+                values, stop = {"trajectory": dict(CIRCLE_A)}, 1.0
+            else:
+                values, stop = _bezier(robot, scenario, controller)
+        except (WiringError, WaypointError) as exc:
+            refused[name] = str(exc)
+            continue
+        values["controller"] = {**values.get("controller", {}), **gains}
+        bindings = {"plant": "resources/paperA_plant_nominal.ssv"} if robot == "paperA" else {}
+        values = {role: v for role, v in values.items() if v and role not in bindings}
+        files[f"{name}.ssd"] = system_ssd(
+            name, f"Swap matrix: {CONTROLLERS[controller]} on {robot}, {scenario} (orchestrator/studies/swap_matrix.py)",
+            {role: f"resources/{fmu_name(robot, model)}.fmu" for role, model in models.items()}, paths, connections,
+            stop, values, bindings)
+    return files, refused
+
+
+def runs(ssps, refused=()):
+    """The matrix's runs for :func:`orchestrator.sweep.run_many`: every cell with a system (the PID
+    under reading 2), ids ``swap/<system>``."""
+    listed = []
+    for robot, controller, scenario in cells():
+        name = cell_name(robot, controller, scenario)
+        if name in ssps and name not in refused:
+            overrides = OVERRIDES.get(controller, {})
+            listed.append({"id": f"swap/{name}", "ssp": ssps[name], "options": {"overrides": dict(overrides)}})
+    return listed
+
+
+def table(folder, refused):
+    """Markdown rows of the matrix from the runs in ``folder`` (``swap/<system>/``) and the refused
+    cells: eq. 24's mean pose error norm (rigid body, m-rad), the mean and largest position error norm
+    (m), the tensions' range, the first saturation, the wall time per 1 ms step."""
+    lines = ["| robot | controller | scenario | system | eq. 24 (m-rad) | mean position error (m) | "
+             "max position error (m) | tensions (N) | saturated from (s) | wall time per step (µs) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for robot, controller, scenario in cells():
+        name = cell_name(robot, controller, scenario)
+        head = f"| {robot} | {CONTROLLERS[controller]} | {scenario} | `{name}` |"
+        if name in refused:
+            lines.append(f"{head} refused: {refused[name]} ||||||")
+            continue
+        run = Path(folder) / "swap" / name
+        metrics = json.loads((run / "metrics.json").read_text())
+        errors = tracking_errors(read_csv(run / "results.csv"))
+        position = np.hypot(errors["x"], errors["y"])
+        pose = metrics.get("pose_error", {}).get("mean_norm")
+        tension = metrics.get("tension", {})
+        saturated = metrics.get("first_saturation_time")
+        per_step = 1e6 * metrics["wall_time"] / max(metrics["steps_completed"], 1)
+        lines.append(f"{head} {'—' if pose is None else f'{pose:.3g}'} | {np.mean(position):.3g} | "
+                     f"{np.max(position):.3g} | {tension.get('min', math.nan):.3g} to {tension.get('max', math.nan):.3g} | "
+                     f"{'never' if saturated is None else f'{saturated:.3g}'} | {per_step:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_sources(folder=SOURCES, build_dir=Path("build")):
+    """Build the shipped FMUs into ``build_dir`` and write the matrix's systems into ``folder``; print the refusals."""
+    files, refused = sources(build_all(build_dir)["fmus"])
+    for name, data in files.items():
+        (Path(folder) / name).write_bytes(data)
+    for name, reason in refused.items():
+        print(f"{name}: not written, {reason}", file=sys.stderr)
+    return files, refused
+
+
+if __name__ == "__main__":
+    write_sources()
