@@ -51,7 +51,8 @@ def shipped_resources() -> dict[str, list[str]]:
     return resources
 
 
-def _fmu_sources(ssd_path):
+def fmu_sources(ssd_path: str | os.PathLike[str]) -> list[str]:
+    """The ``source`` of every component of an SSD (``resources/<robot>_<model>.fmu``)."""
     return [component.get("source") for component in etree.parse(str(ssd_path)).getroot().iterfind(".//ssd:Component", NS)]
 
 
@@ -59,7 +60,7 @@ def shipped_robots() -> list[str]:
     """The bundled robots whose FMUs the shipped systems use (their sources ``resources/<robot>_<model>.fmu``)."""
     robots = set()
     for name in ssp_names():
-        for source in _fmu_sources(SSP_SOURCES / f"{name}.ssd"):
+        for source in fmu_sources(SSP_SOURCES / f"{name}.ssd"):
             split = split_fmu_name(Path(source).stem)
             if split is None:
                 raise SSPError(f"{SSP_SOURCES / name}.ssd: component source {source} is not <robot>_<model>.fmu "

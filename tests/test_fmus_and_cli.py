@@ -12,8 +12,10 @@ from fmpy.validation import validate_fmu
 import cdpr
 from fmus.build import COMPONENTS, split_fmu_name
 from helpers.commands import cli
+from orchestrator.build import fmu_sources, ssp_names
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
+from ssp import SOURCES
 from tests.helpers.paper_fmus import paper_fmu
 
 
@@ -131,9 +133,10 @@ def test_every_fmu_carries_the_package_version(built):
 
 
 def test_every_fmu_carries_its_documentation(built):
-    # built for the robot, in no shipped system: no reference run
-    unused = {"paperB_CircleTrajectory", "paperB_conventional_CircleTrajectory", "paperA_PIDOffset",
-              *(f"{robot}_{law}" for robot in ("paperB", "paperB_conventional") for law in ("NCGPC", "CTC"))}
+    # an FMU built for a shipped robot but in no shipped system has no reference run
+    used = {Path(source).stem for system in ssp_names() for source in fmu_sources(SOURCES / f"{system}.ssd")}
+    unused = set(built["fmus"]) - used
+    assert "paperB_CircleTrajectory" in unused and "paperA_PIDOffset" not in unused
     for name, path in built["fmus"].items():
         with zipfile.ZipFile(path) as fmu:
             page = fmu.read("documentation/index.html").decode()

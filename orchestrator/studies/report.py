@@ -28,6 +28,7 @@ from orchestrator.animation import animate
 from orchestrator.build import build_all
 from orchestrator.errors import ResultsError
 from orchestrator.results import read_csv
+from orchestrator.studies import swap_matrix
 from orchestrator.studies.paper_b_readings import (
     case_entries,
     case_rows,
@@ -534,6 +535,15 @@ def _plot_paper_b_cases(folder, entries):
 
 
 # -- the command --------------------------------------------------------------------------------
+def matrix_section(report, fmus, workers, scheduler):
+    """Every controller on every paper robot (:mod:`orchestrator.studies.swap_matrix`): the table."""
+    _, refused = swap_matrix.sources(fmus)
+    run_many(swap_matrix.runs(report.ssps, refused), report.folder / "runs", workers, scheduler, "swap matrix")
+    report.heading("The swap matrix: every controller on every paper robot")
+    report.paragraph(" ".join(swap_matrix.__doc__.split("\n\n")[0].split()))
+    report.table(swap_matrix.HEADER, swap_matrix.rows(report.folder / "runs", refused))
+
+
 def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, scheduler=None):
     """Build every FMU and SSP into ``out/build``, run the scenarios of ``papers``, write the report.
 
@@ -543,7 +553,8 @@ def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, sche
     out.mkdir(parents=True, exist_ok=True)
     start = clock.perf_counter()
     report = Report(out)
-    report.ssps = {name: Path(path) for name, path in build_all(out / "build")["ssps"].items()}
+    built = build_all(out / "build")
+    report.ssps = {name: Path(path) for name, path in built["ssps"].items()}
     report.heading("cdpr-cosim: the two papers reproduced", 1)
     report.paragraph("Made by `cdpr-cosim reproduce`. Each table gives the paper's number, ours, and where ours "
                      "comes from (a file in this folder, its key and the scale applied, or how it was computed).")
@@ -552,6 +563,8 @@ def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, sche
         paper_a_section(report, montecarlo_samples, workers, scheduler)
     if "B" in papers:
         paper_b_section(report, workers, scheduler)
+    if "matrix" in papers:
+        matrix_section(report, built["fmus"], workers, scheduler)
     report.paragraph(f"Run time: {clock.perf_counter() - start:.0f} s.")
     report.write()
     return out / "report.md"
@@ -560,8 +573,9 @@ def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, sche
 def add_arguments(parser):
     parser.add_argument("--out", type=Path, default=Path("results/reproduce"), help="report folder "
                         "(default results/reproduce)")
-    parser.add_argument("--paper", choices=("A", "B"), action="append",
-                        help="only this paper (repeatable; default both)")
+    parser.add_argument("--paper", choices=("A", "B", "matrix"), action="append",
+                        help="only this paper, or the swap matrix of every controller on every paper robot "
+                             "(repeatable; default A and B)")
     parser.add_argument("--montecarlo-samples", type=int, default=200, metavar="N",
                         help="samples of paper A's Table 4 Monte Carlo (default 200)")
     add_engine_arguments(parser)

@@ -144,18 +144,20 @@ def runs(ssps, refused=()):
     return listed
 
 
-def table(folder, refused):
-    """Markdown rows of the matrix from the runs in ``folder`` (``swap/<system>/``) and the refused
-    cells: eq. 24's mean pose error norm (rigid body, m-rad), the mean and largest position error norm
-    (m), the tensions' range, the first saturation, the wall time per 1 ms step."""
-    lines = ["| robot | controller | scenario | system | eq. 24 (m-rad) | mean position error (m) | "
-             "max position error (m) | tensions (N) | saturated from (s) | wall time per step (µs) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+HEADER = ("robot", "controller", "scenario", "system", "eq. 24 (m-rad)", "mean position error (m)",
+          "max position error (m)", "tensions (N)", "saturated from (s)", "wall time per step (µs)")
+
+
+def rows(folder, refused):
+    """The matrix's rows (:data:`HEADER`) from the runs in ``folder`` (``swap/<system>/``) and the
+    refused cells: eq. 24's mean pose error norm (rigid body, m-rad), the mean and largest position
+    error norm (m), the tensions' range, the first saturation, the wall time per 1 ms step."""
+    listed = []
     for robot, controller, scenario in cells():
         name = cell_name(robot, controller, scenario)
-        head = f"| {robot} | {CONTROLLERS[controller]} | {scenario} | `{name}` |"
+        head = (robot, CONTROLLERS[controller], scenario, f"`{name}`")
         if name in refused:
-            lines.append(f"{head} refused: {refused[name]} ||||||")
+            listed.append(head + (f"refused: {refused[name]}",) + ("",) * 5)
             continue
         run = Path(folder) / "swap" / name
         metrics = json.loads((run / "metrics.json").read_text())
@@ -164,11 +166,17 @@ def table(folder, refused):
         pose = metrics.get("pose_error", {}).get("mean_norm")
         tension = metrics.get("tension", {})
         saturated = metrics.get("first_saturation_time")
-        per_step = 1e6 * metrics["wall_time"] / max(metrics["steps_completed"], 1)
-        lines.append(f"{head} {'—' if pose is None else f'{pose:.3g}'} | {np.mean(position):.3g} | "
-                     f"{np.max(position):.3g} | {tension.get('min', math.nan):.3g} to {tension.get('max', math.nan):.3g} | "
-                     f"{'never' if saturated is None else f'{saturated:.3g}'} | {per_step:.0f} |")
-    return "\n".join(lines) + "\n"
+        listed.append(head + ("—" if pose is None else f"{pose:.3g}", f"{np.mean(position):.3g}", f"{np.max(position):.3g}",
+                              f"{tension.get('min', math.nan):.3g} to {tension.get('max', math.nan):.3g}",
+                              "never" if saturated is None else f"{saturated:.3g}",
+                              f"{1e6 * metrics['wall_time'] / max(metrics['steps_completed'], 1):.0f}"))
+    return listed
+
+
+def markdown_table(header, table_rows):
+    """A Markdown table (the README's)."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in table_rows]) + "\n"
 
 
 def write_sources(folder=SOURCES, build_dir=Path("build")):
