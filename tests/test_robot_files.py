@@ -189,9 +189,10 @@ def test_a_robot_file_that_cannot_work_is_refused_with_one_message(tmp_path, nam
     text = str(info.value)
     assert text.startswith(f"{path}: ") and "\n" not in text
     assert re.match(message, text[len(f"{path}: "):]), text
-    done = cli("workspace", path, "--out", tmp_path / "never")
-    assert (done.returncode, done.stdout, done.stderr) == (1, "", f"error: {text}\n")
-    assert not (tmp_path / "never").exists()
+    for command in ("workspace", "build"):
+        done = cli(command, *(["--robot"] if command == "build" else []), path, "--out", tmp_path / "never")
+        assert (done.returncode, done.stdout, done.stderr) == (1, "", f"error: {text}\n"), command
+        assert not (tmp_path / "never").exists()                        # nothing built or written
 
 
 # --- gravity on the point mass -----------------------------------------------------------------------
