@@ -36,7 +36,7 @@ COMPONENTS = {
 }
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
-    "point_mass": ("PointMassCDPR", "CircleTrajectory", "NCGPC", "CTC", "PIDOffset"),
+    "point_mass": ("PointMassCDPR", "CircleTrajectory", "BezierTrajectory", "NCGPC", "CTC", "PIDOffset"),
     "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
                    "CTC"),
 }

@@ -10,8 +10,10 @@ import cdpr.native.point_mass
 from cdpr import native
 from cdpr.point_mass import point_mass_model
 from cdpr.robot import load_robot
+from helpers.commands import cli
 from helpers.hostile import unpack
 from helpers.interop import outputs_in_initialization_mode
+from helpers.robot_files import HELD_TRIANGLE
 from orchestrator import loading, simulate
 from orchestrator.build import build_all
 from orchestrator.results import metrics
@@ -36,6 +38,23 @@ def ctc_ssp(built):
 @pytest.fixture(scope="session")
 def paper_a_model():
     return point_mass_model(load_robot("paperA"))
+
+
+@pytest.fixture(scope="session")
+def triangle(tmp_path_factory):
+    """A user's robot file, not bundled: the held triangle of tests/helpers/robot_files.py."""
+    path = tmp_path_factory.mktemp("robot") / "triangle.toml"
+    path.write_text(HELD_TRIANGLE)
+    return path
+
+
+@pytest.fixture(scope="session")
+def triangle_build(triangle, tmp_path_factory):
+    """``cdpr-cosim build --robot`` of :func:`triangle`, once per test session: its FMUs and SSPs."""
+    out = tmp_path_factory.mktemp("triangle-build")
+    run = cli("build", "--robot", triangle, "--out", out)
+    assert run.returncode == 0, run.stderr
+    return out
 
 
 @pytest.fixture(scope="module")

@@ -21,25 +21,13 @@ from cdpr.tension_distribution import active_sets
 from cdpr.trajectory import circle_reference, circle_through_start
 from helpers.commands import cli
 from helpers.interop import run_fmu
-from helpers.robot_files import TRIANGLE as USERS_TRIANGLE
+from helpers.robot_files import HELD_TRIANGLE as TRIANGLE
 from orchestrator.analyses.reference_loops import point_mass_loop
 from orchestrator.results import read_csv
 
-# the user's 3-cable point mass in a vertical plane of tests/test_robot_files.py, started higher, with a
-# lowest torque that keeps every cable at >= 10 N at rest
-TRIANGLE = USERS_TRIANGLE.replace("initial_position = [0.0, 0.1]", "initial_position = [0.0, 0.25]").replace(
-    "torque_min = 0.0", "torque_min = 0.5")
 START = (0.0, 0.25)
 CENTRE = (0.0, 1.0 / 6.0)                 # the anchors' centroid
 RADIUS = 0.25 - 1.0 / 6.0
-
-
-@pytest.fixture(scope="module")
-def triangle(tmp_path_factory):
-    assert "initial_position = [0.0, 0.25]" in TRIANGLE and "torque_min = 0.5" in TRIANGLE
-    path = tmp_path_factory.mktemp("robot") / "triangle.toml"
-    path.write_text(TRIANGLE)
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -50,14 +38,6 @@ def robot(triangle):
 @pytest.fixture(scope="module")
 def model(robot):
     return point_mass_model(robot)
-
-
-@pytest.fixture(scope="module")
-def triangle_build(triangle, tmp_path_factory):
-    out = tmp_path_factory.mktemp("triangle-build")
-    run = cli("build", "--robot", triangle, "--out", out)
-    assert run.returncode == 0, run.stderr
-    return out
 
 
 def _circle(robot):
@@ -165,8 +145,8 @@ def test_build_robot_makes_the_triangle_fmus_with_its_cables_and_gravity_and_bot
     from fmpy import read_model_description
 
     out = triangle_build
-    assert {p.name for p in (out / "ssp").glob("*.ssp")} == {"triangle_ncgpc_circle.ssp", "triangle_ctc_circle.ssp",
-                                                          "triangle_pid_circle.ssp"}
+    assert {p.name for p in (out / "ssp").glob("*.ssp")} == {f"triangle_{c}_{t}.ssp" for c in ("ncgpc", "ctc", "pid")
+                                                          for t in ("circle", "bezier")}
     variables = {v.name: v for v in read_model_description(str(out / "fmus" / "triangle_PointMassCDPR.fmu")).modelVariables}
     assert [n for n in variables if n.startswith("tau[")] == ["tau[1]", "tau[2]", "tau[3]"]
     assert float(variables["g_y"].start) == -9.81 and float(variables["A_y[3]"].start) == -0.5

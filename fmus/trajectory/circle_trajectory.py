@@ -8,14 +8,15 @@ A's robot gets paper A's circle exactly (``c = (0, 0)``, ``R = 0.2165 m``, ``a_0
 the centre). The angular acceleration ``a''`` defaults to :data:`ANGULAR_ACCELERATION`, one revolution
 over the 1 s default experiment; paper A's 8 pi rad/s² (two) is bound in paper A's SSDs.
 
-On a point-mass robot the circle also gives the joint references the PID with offset reads, by the
-robot's inverse kinematics with rigid cables (:func:`cdpr.point_mass.joint_references`, exact to the
-second derivative): ``alpha_ref[i] = -L_i / r`` and its two derivatives; and ``T_ref[i]``, the tensions
-the reference needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded
-minimum-norm solver of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia
-is not in them). ``shortfall`` (N) is the part of that force no tensions within the bounds give: 0
-unless the reference is infeasible there, where ``T_ref`` is the nearest. The number of cables is the
-robot's, fixed when the FMU is built.
+On a point-mass robot the circle also gives the joint references the PID with offset reads, as
+BezierTrajectory does (:mod:`fmus.point_mass_references`), by the robot's inverse kinematics with
+rigid cables (:func:`cdpr.point_mass.joint_references`, exact to the second derivative):
+``alpha_ref[i] = -L_i / r`` and its two derivatives; and ``T_ref[i]``, the tensions the reference
+needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded minimum-norm solver
+of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia is not in them).
+``shortfall`` (N) is the part of that force no tensions within the bounds give: 0 unless the
+reference is infeasible there, where ``T_ref`` is the nearest. The number of cables is the robot's,
+fixed when the FMU is built.
 
 On a rigid-body robot it gives the pose references with the orientation held: ``delta_ref`` the
 parameter ``orientation`` (default the robot's initial one), ``omega_ref = omega_dot_ref = 0``. It
@@ -24,12 +25,11 @@ circle is refused by the wiring, which says so.
 """
 import math
 
-from cdpr.native import point_mass as kernels
-from cdpr.point_mass import PointMassModel, force_shortfall, joint_references, structure_matrix
-from cdpr.robot import initial_position, proximal_anchors, tension_range
+from cdpr.point_mass import structure_matrix
+from cdpr.robot import initial_position, proximal_anchors
 from cdpr.trajectory import circle_reference, circle_through_start
 from fmus.base import Component
-from fmus.point_mass_robot import declare_point_mass_geometry
+from fmus.point_mass_references import declare_joint_references, initialize_joint_references
 
 ANGULAR_ACCELERATION = 4 * math.pi   # rad/s²: a = 2 pi (one revolution) at t = 1 s
 # the pose references in the port contract's order: name, unit, what, only on a rigid body
@@ -68,35 +68,11 @@ class CircleTrajectory(Component):
             if self.rigid or not rigid_only:
                 self.output(name, start.get(name, 0.0), unit, f"Reference {what}")
         if not self.rigid:
-            self._declare_joint_references(robot)
-            self.joint_references_of = kernels.joint_references or joint_references
-
-    def _declare_joint_references(self, robot):
-        declare_point_mass_geometry(self, "reference")
-        low, high = tension_range(robot)
-        self.parameter("T_min", low, "N", "Lowest cable tension of T_ref (default: the robot's tensions at rest)")
-        self.parameter("T_max", high, "N", "Highest cable tension of T_ref")
-        n = len(robot["anchors"])
-        self.output("alpha_ref", [0.0] * n, "rad", "Joint reference alpha_i* = -L_i / r (inverse kinematics, "
-                    "rigid cables)", on_demand=self.joint_references)
-        self.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference",
-                    on_demand=self.joint_references)
-        self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (exact)",
-                    on_demand=self.joint_references)
-        self.output("T_ref", [low] * n, "N", "Cable tensions the reference needs: S T = m (a_ref - g) within "
-                    "[T_min, T_max], minimum norm", on_demand=self.joint_references)
-        self.output("shortfall", 0.0, "N", "The part of m (a_ref - g) that no tensions within [T_min, T_max] give "
-                    "(0 when the reference is feasible; otherwise T_ref is the nearest)",
-                    on_demand=self.joint_references)
+            declare_joint_references(self)
 
     def initialize(self):
         if not self.rigid:
-            self.require_below("T_min", "T_max")
-            n = len(self.T_ref)
-            self.lower, self.upper = [self.T_min] * n, [self.T_max] * n
-            # the winches are not in the reference's tensions: no inertia, no damping
-            self.model = PointMassModel(self.m, self.r, tuple(self.A_x), tuple(self.A_y), (0.0,) * n, (0.0,) * n,
-                                        (self.g_x, self.g_y))
+            initialize_joint_references(self)
             structure_matrix(*circle_reference(0.0, self.radius, self.angular_acceleration, self.centre_x,
                                                self.centre_y, self.start_angle)[:2], self.A_x, self.A_y)  # in the domain
         self.active_set = None
@@ -106,9 +82,3 @@ class CircleTrajectory(Component):
             self.time, self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
         if self.rigid:
             self.delta_ref = self.orientation
-
-    def joint_references(self):
-        reference = (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
-        (self.alpha_ref[:], self.alpha_dot_ref[:], self.alpha_ddot_ref[:], self.T_ref[:], infeasible,
-         self.active_set) = self.joint_references_of(reference, self.model, self.lower, self.upper, self.active_set)
-        self.shortfall = force_shortfall(reference, self.T_ref, self.model) if infeasible else 0.0

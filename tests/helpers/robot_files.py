@@ -22,3 +22,7 @@ torque_max = 20.0
 [cables]
 anchors = [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]
 """
+
+# the triangle started higher, with a lowest torque that keeps every cable at >= 10 N at rest
+HELD_TRIANGLE = TRIANGLE.replace("initial_position = [0.0, 0.1]", "initial_position = [0.0, 0.25]").replace(
+    "torque_min = 0.0", "torque_min = 0.5")
