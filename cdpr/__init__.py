@@ -5,7 +5,7 @@ every ``.fmu``) and by the orchestrator (reference simulations, analysis).
 """
 import os
 
-__version__ = "0.2.0"     # of the package and of every FMU (pyproject.toml reads it)
+__version__ = "0.3.0"     # of the package and of every FMU (pyproject.toml reads it)
 
 # BLAS worker threads buy nothing on these small matrices, and with them the process was seen to
 # corrupt its heap at exit after loading pythonfmu FMUs (glibc TLS teardown): one thread.

@@ -191,4 +191,4 @@ def test_the_carriage_plant_computes_its_cables_once_per_step_whether_or_not_the
 
 
 def test_one_version_for_the_package_and_every_fmu():
-    assert importlib.metadata.version("cdpr-cosim") == cdpr.__version__ == Component.version == "0.2.0"
+    assert importlib.metadata.version("cdpr-cosim") == cdpr.__version__ == Component.version == "0.3.0"
