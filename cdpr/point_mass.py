@@ -21,6 +21,7 @@ from cdpr.errors import CDPRError
 from cdpr.integrators import rk4_step
 from cdpr.robot import Robot
 from cdpr.tension_distribution import tension_distribution
+from cdpr.trajectory import circle_reference
 
 PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping gravity")
 PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
@@ -234,6 +235,15 @@ def cable_kinematics(x: float, y: float, vx: float, vy: float, model: PointMassM
     return structure[2], alpha, rates
 
 
+def cable_outputs(x: float, y: float, vx: float, vy: float, tau: Sequence[float], model: PointMassModel
+                  ) -> tuple[float, ...]:
+    """What the point-mass plant's cables read at the state ``(X, X')`` under the torques ``tau`` (N m),
+    in one call (one kernel call per step): ``(T_1 .. T_n, L_1 .. L_n, alpha_1 .. alpha_n, alpha_dot_1 ..
+    alpha_dot_n)``, :func:`cable_tensions` (N) and :func:`cable_kinematics` (m, rad, rad/s) in one
+    tuple, as the plant declares those outputs."""
+    lengths, alpha, alpha_dot = cable_kinematics(x, y, vx, vy, model)
+    return (*cable_tensions(x, y, vx, vy, tau, model), *lengths, *alpha, *alpha_dot)
+
 def motor_angles(x: float, y: float, vx: float, vy: float, model: PointMassModel
                  ) -> tuple[list[float], list[float]]:
     """Motor angles and rates of rigid cables at the state ``(X, X')`` (rad, rad/s): what the encoders of
@@ -285,6 +295,27 @@ def joint_references(reference: Sequence[float], model: PointMassModel, lower: S
                                                            lower, upper, hint)
     return alpha, rates, accelerations, tensions, saturated, active_set
 
+
+def circle_references(t: float, circle: Sequence[float], model: PointMassModel, lower: Sequence[float],
+                      upper: Sequence[float], hint: tuple[int, ...] | None = None
+                      ) -> tuple[tuple[float, ...], bool, tuple[int, ...]]:
+    """Paper A's circle at ``t`` (s), :func:`cdpr.trajectory.circle_reference` of ``circle`` = ``(R,
+    a'', c_x, c_y, a_0)``, and its :func:`joint_references`: what a circle gives a point mass, in one
+    call (one kernel call per step).
+
+    Returns
+    -------
+    outputs : tuple of float
+        ``(x, y, vx, vy, ax, ay)`` (m, m/s, m/s²) and the joint references at them, ``alpha``,
+        ``alpha_dot``, ``alpha_ddot`` and the tensions (n each, as :func:`joint_references`), in one
+        tuple, as the circle trajectory declares those outputs.
+    saturated, active_set
+        As :func:`joint_references`.
+    """
+    reference = circle_reference(t, *circle)
+    alpha, alpha_dot, alpha_ddot, tensions, saturated, active_set = joint_references(reference, model, lower, upper,
+                                                                                     hint)
+    return (*reference, *alpha, *alpha_dot, *alpha_ddot, *tensions), saturated, active_set
 
 def force_shortfall(reference: Sequence[float], tensions: Sequence[float], model: PointMassModel) -> float:
     """``|m (X'' - g) - S T|`` (N): the part of the force a reference motion needs that the tensions

@@ -58,6 +58,8 @@ Hooks a component calls
     :meth:`~Component.finite_state`
         In a plant's ``step()``: the new state, refused unless every value is finite, naming the
         variable.
+    :meth:`~Component.outputs_writer`
+        In ``__init__``: one function that sets several outputs from a kernel's flat results.
     :meth:`~Component.resource`, :meth:`~Component.fail`
         A file bundled in the FMU; log a reason.
 
@@ -73,6 +75,7 @@ dependencies and InitialUnknowns.
 """
 import copy
 import enum
+import functools
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -299,6 +302,12 @@ class Component(Fmi2Slave):
             self._evaluate_outputs()
         if self._pending:
             self._demand(frozenset(self._pending))
+
+    def outputs_writer(self, *names: str) -> Callable[[Sequence[float]], None]:
+        """A function setting the outputs ``names`` (arrays whole) from one sequence of their values in
+        that order, compiled once: a kernel's results stored without a list per array."""
+        return functools.partial(_compiled_writer([(name, index) for name in names
+                                                   for index, _ in self._elements(name)]), self)
 
     def require_below(self, low: str, high: str) -> None:
         """Refuse the parameters unless ``low`` is below ``high`` (two scalar parameters of one unit):

@@ -249,13 +249,13 @@ class Exchange:
     """
 
     def __init__(self, units, outputs, plans, data):
-        self.rows, self.failed_unit = data[:, 1:], None
-        self.row = (fmi2Real * self.rows.shape[1])()        # the outputs of this point, as recorded
+        self.rows, self.failed_unit = data, None
+        self.row = (fmi2Real * data.shape[1])()       # this point's time and outputs, as recorded
         self._row = np.frombuffer(self.row, dtype=np.float64)
         self._column = {}
         for name, o in outputs.items():
             for v in o.real + o.boolean:
-                self._column[Endpoint(name, v.name)] = len(self._column)
+                self._column[Endpoint(name, v.name)] = 1 + len(self._column)
         self._units = units
         self._functions = {name: fmi_functions(unit) for name, unit in units.items()}
         self._handles = {name: ctypes.c_void_p(unit.slave.component) for name, unit in units.items()}
@@ -264,7 +264,9 @@ class Exchange:
 
     def _program(self, plan):
         """The plan as ``(function, arguments, unit or None, FMI function name)``: FMI calls, which
-        return a status (0 when it succeeded), and copies between arrays, which return None."""
+        return a status (0 when it succeeded), and copies between arrays, which return None. A copy
+        is ``view[...] = view`` between views made here: ~0.1 us a step, where an index array or a
+        slice made per step costs 0.3-0.6 us."""
         program = []
         buffers, values = [(self.row, self._row)], {}   # output -> (its buffer's index, its index there)
         for point in sorted({item.point for item in plan}):
@@ -285,7 +287,7 @@ class Exchange:
             buffer = (ctype * n)()
             which, first = len(buffers), 0
             buffers.append((buffer, np.frombuffer(buffer, dtype=dtype)))
-            copies.append((operator.setitem, (self._row, np.array(columns), buffers[which][1]), None, None))
+            copies = _copies(self._row, buffers[which][1], zip(columns, range(n)))
         buffer = buffers[which][0]
         for i, y in enumerate(read.outputs):
             values[Endpoint(read.component, y)] = which, first + i
@@ -312,7 +314,7 @@ class Exchange:
             array = (ctype * n)()
             view, at = np.frombuffer(array, dtype=dtype), 0
             for which, index, count in runs:
-                copies.append((operator.setitem, (view, slice(at, at + count), buffers[which][1][index:index + count]),
+                copies.append((operator.setitem, (view[at:at + count], Ellipsis, buffers[which][1][index:index + count]),
                                None, None))
                 at += count
         vrs = (fmi2ValueReference * n)(*(unit.variables[c.end.connector].valueReference for c in connections))
@@ -320,17 +322,28 @@ class Exchange:
                 unit, set_)
         return copies + [call]
 
-    def _run(self, program):
-        for function, arguments, unit, name in program:
+    def exchange(self, scheme, k=0, t=0.0):
+        """Carry out the plan of ``scheme``, then record the time ``t`` (s) and the outputs read in row ``k``."""
+        self.row[0] = t
+        for function, arguments, unit, name in self._programs[scheme]:
             status = function(*arguments)
             if status:
                 self.failed_unit = unit
                 raise FMICallException(name, status)
-
-    def exchange(self, scheme, k=0):
-        """Carry out the plan of ``scheme``, then record the outputs read in row ``k``."""
-        self._run(self._programs[scheme])
         self.rows[k] = self._row
+
+
+def _copies(destination, source, pairs):
+    """Program items copying ``source[j]`` to ``destination[i]`` for each ``(i, j)`` of ``pairs``
+    (numpy arrays), one per run of consecutive indices on both sides."""
+    runs = []                          # [first i, first j, count]
+    for i, j in pairs:
+        if runs and (runs[-1][0] + runs[-1][2], runs[-1][1] + runs[-1][2]) == (i, j):
+            runs[-1][2] += 1
+        else:
+            runs.append([i, j, 1])
+    return [(operator.setitem, (destination[i:i + count], Ellipsis, source[j:j + count]), None, None)
+            for i, j, count in runs]
 
 
 def _window(buffer, first, n, ctype):

@@ -162,8 +162,7 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
         exchange.exchange("ordered")        # propagate initial outputs to connected inputs
         for k in range(n_steps + 1):
             t = t0 + k * h
-            data[k, 0] = t
-            exchange.exchange(scheme, k)
+            exchange.exchange(scheme, k, t)
             if k % NAN_CHECK_EVERY == NAN_CHECK_EVERY - 1 or k == n_steps:
                 _check_finite(data, k, columns)
                 if on_rows is not None:

@@ -154,16 +154,16 @@ def _counted(component, *methods):
 def test_an_input_set_evaluates_again_only_the_outputs_that_depend_on_it():
     plant = _instance(point_mass_cdpr.PointMassCDPR)
     plant.exit_initialization_mode()
-    calls = _counted(plant, "evaluate", "cable_tensions")
+    calls = _counted(plant, "evaluate", "cable_outputs")
     x_and_tension = [_vr(plant, "x"), _vr(plant, "T[1]")]
     x, tension = plant.get_real(x_and_tension)
     plant.set_real([_vr(plant, f"tau[{i}]") for i in range(1, 5)], [0.5, 0.5, 0.5, 0.5])
     x_after, tension_after = plant.get_real(x_and_tension)
     assert x_after == x and tension_after != tension          # the tensions depend on the torques
-    assert calls == {"cable_tensions": 2}                        # the state's outputs were not evaluated again
+    assert calls == {"cable_outputs": 2}                         # the state's outputs were not evaluated again
     assert plant.do_step(0.0, H)
     plant.get_real(x_and_tension)
-    assert calls == {"cable_tensions": 3, "evaluate": 1}
+    assert calls == {"cable_outputs": 3, "evaluate": 1}
 
 
 @pytest.mark.parametrize("reads", [True, False])

@@ -33,14 +33,15 @@ def _close(slave):
 
 @pytest.fixture(scope="module")
 def altered_trajectory(tmp_path_factory, monkeypatch_module):
-    """A CircleTrajectory FMU built from a copy of cdpr whose circle has twice the radius."""
+    """A CircleTrajectory FMU built from a copy of cdpr whose circle (in the kernel's wrapper, what a
+    point-mass robot's circle runs) has twice the radius."""
     root = tmp_path_factory.mktemp("altered")
     shutil.copytree(fmus.build.CDPR_DIR, root / "cdpr", ignore=shutil.ignore_patterns("__pycache__"))
-    source = root / "cdpr" / "trajectory.py"
+    source = root / "cdpr" / "native" / "point_mass.py"
     text = source.read_text()
-    assert "    angle = start_angle + 0.5 * angular_acceleration * t * t\n" in text
-    source.write_text(text.replace("    angle = start_angle + 0.5 * angular_acceleration * t * t\n",
-                                   "    angle = start_angle + 0.5 * angular_acceleration * t * t\n    radius = 2.0 * radius\n"))
+    line = "    k.circle_inputs.pack_into(a.circle_inputs, 0, t, *circle, *lower, *upper)\n"
+    assert line in text
+    source.write_text(text.replace(line, "    circle = (2.0 * circle[0], *circle[1:])\n" + line))
     monkeypatch_module.setattr(fmus.build, "CDPR_DIR", root / "cdpr")
     return fmus.build.build_fmus(root / "fmus", "paperA", ["CircleTrajectory"])["paperA_CircleTrajectory"]
 

@@ -95,7 +95,7 @@ def test_kernels_give_the_plain_float_results_on_random_states(kernels):
         h = rng.choice((1e-3, 1e-4, 5e-3))
         what = (case, model, state, tau, h)
         _assert_same(kernels.step_state(state, tau, h, model), point_mass.step_state(state, tau, h, model), what)
-        _assert_same(kernels.cable_tensions(*state, tau, model), point_mass.cable_tensions(*state, tau, model), what)
+        _assert_same(kernels.cable_outputs(*state, tau, model), point_mass.cable_outputs(*state, tau, model), what)
         # errors from 0.1 mm to 10 cm: forces within the bounds and beyond
         scale = 10.0 ** rng.uniform(-4.0, -1.0)
         reference = (state[0] + rng.uniform(-scale, scale), state[1] + rng.uniform(-scale, scale),
@@ -129,8 +129,8 @@ def test_kernels_give_the_paper_a_robot_along_a_trajectory(kernels, paper_a_mode
         plain = control.distributed_torques(*arguments, hint)
         _assert_same(kernels.distributed_torques(*arguments, hint), plain, (t, state))
         tau, hint = plain[1], plain[3]
-        _assert_same(kernels.cable_tensions(*state, tau, paper_a_model),
-                     point_mass.cable_tensions(*state, tau, paper_a_model), (t, state))
+        _assert_same(kernels.cable_outputs(*state, tau, paper_a_model),
+                     point_mass.cable_outputs(*state, tau, paper_a_model), (t, state))
         step = point_mass.step_state(state, tau, 1e-3, paper_a_model)
         _assert_same(kernels.step_state(state, tau, 1e-3, paper_a_model), step, (t, state))
         state = step
@@ -155,7 +155,7 @@ def test_kernels_report_the_plain_float_domain_errors(kernels, paper_a_model, st
     assert _raised(kernels.step_state, state, tau, 1e-3, paper_a_model) == plain
     if state[2] < 1e100:
         for kernel, reference_code, args in (
-                (kernels.cable_tensions, point_mass.cable_tensions, (*state, tau, paper_a_model)),
+                (kernels.cable_outputs, point_mass.cable_outputs, (*state, tau, paper_a_model)),
                 (kernels.distributed_torques, control.distributed_torques,
                  (state, reference, (1e3, 1e3), (60.0, 60.0), paper_a_model, lower, upper))):
             assert _raised(kernel, *args) == _raised(reference_code, *args) == plain

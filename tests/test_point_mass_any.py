@@ -134,7 +134,7 @@ def test_the_reference_tensions_produce_its_force_within_the_bounds(model):
     assert point_mass.force_shortfall(reference, tensions, model) > 100.0
 
 
-def test_the_kernels_give_the_plain_float_joint_references_and_encoders(kernels):
+def test_the_kernels_give_the_plain_float_circle_references_and_encoders(kernels):
     rng = random.Random(20261215)
     saturated = 0
     for case in range(2000):
@@ -144,19 +144,27 @@ def test_the_kernels_give_the_plain_float_joint_references_and_encoders(kernels)
                                tuple(0.5 * math.cos(a) for a in angles), tuple(0.5 * math.sin(a) for a in angles),
                                (0.0,) * n, (0.0,) * n, (rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)))
         state = (rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0))
-        reference = (*state, rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0))
+        tau = [rng.uniform(-1.0, 10.0) for _ in range(n)]
+        # a circle within the anchors (|X| <= 0.4 m), at up to ~100 m/s2: within the bounds and beyond
+        circle = (rng.uniform(0.05, 0.3), rng.uniform(-50.0, 50.0), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1),
+                  rng.uniform(-math.pi, math.pi))
+        t = rng.uniform(0.0, 1.0)
         lower, upper = [rng.uniform(0.0, 5.0) for _ in range(n)], [rng.uniform(20.0, 100.0) for _ in range(n)]
         hint = rng.choice((None, rng.choice(active_sets(n))))
-        plain = point_mass.joint_references(reference, model, lower, upper, hint)
-        assert kernels.joint_references(reference, model, lower, upper, hint) == plain, case
-        assert kernels.cable_kinematics(*state, model) == point_mass.cable_kinematics(*state, model), case
-        saturated += plain[4]
+        plain = point_mass.circle_references(t, circle, model, lower, upper, hint)
+        reference = circle_reference(t, *circle)
+        *joint, saturated_there, active_set = point_mass.joint_references(reference, model, lower, upper, hint)
+        assert plain == ((*reference, *(v for values in joint for v in values)), saturated_there, active_set), case
+        assert kernels.circle_references(t, circle, model, lower, upper, hint) == plain, case
+        kinematics = point_mass.cable_kinematics(*state, model)
+        assert kernels.cable_outputs(*state, tau, model)[n:] == tuple(v for values in kinematics for v in values), case
+        saturated += saturated_there
     assert 0.05 * 2000 < saturated < 0.95 * 2000                          # both branches covered
-    anchor = (0.5, 0.0, 0.0, 0.0, 0.0, 0.0)
+    on_anchor = (0.0, 0.0, 0.5, 0.0, 0.0)                  # radius 0 about the first anchor
     with pytest.raises(point_mass.DomainError, match=r"end-effector at \(0.5, 0\) m is on anchor"):
-        kernels.joint_references(anchor, model._replace(anchors_x=(0.5,) + model.anchors_x[1:],
-                                                        anchors_y=(0.0,) + model.anchors_y[1:]),
-                                 lower, upper)
+        kernels.circle_references(0.0, on_anchor, model._replace(anchors_x=(0.5,) + model.anchors_x[1:],
+                                                                 anchors_y=(0.0,) + model.anchors_y[1:]),
+                                  lower, upper)
 
 
 # --- the user's robot built and run ------------------------------------------------------------------

@@ -262,13 +262,13 @@ def test_at_rest_under_gravity_the_static_tensions_as_torques_hold_the_point_mas
     model = _triangle_model(tmp_path)
     start = (0.1, 0.05, 0.0, 0.0)
     tau, tensions = _static_torques(model, *start[:2], 20.0)
-    for step, cable_tensions in ((point_mass.step_state, point_mass.cable_tensions),
-                                 (kernels.step_state, kernels.cable_tensions)):
+    for step, cable_outputs in ((point_mass.step_state, point_mass.cable_outputs),
+                                (kernels.step_state, kernels.cable_outputs)):
         state = start
         for _ in range(1000):
             state = step(state, tau, 1e-3, model)
         assert max(abs(a - b) for a, b in zip(state, start)) < 1e-12
-        assert cable_tensions(*state, tau, model) == pytest.approx(tensions, rel=1e-12)
+        assert cable_outputs(*state, tau, model)[:3] == pytest.approx(tensions, rel=1e-12)
 
 
 def test_the_computed_torque_law_holds_the_nominal_weight(tmp_path, kernels):

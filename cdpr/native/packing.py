@@ -14,11 +14,14 @@ PACKED = 16                      # objects kept packed at once (one per componen
 
 
 class Doubles:
-    """An array type of ``count`` doubles, filled from floats with one copy: ``Doubles(3).of(1.0, 2.0, 3.0)``."""
+    """An array type of ``count`` doubles, filled from floats with one copy: ``Doubles(3).of(1.0, 2.0, 3.0)``,
+    or ``pack_into(array, 0, 1.0, 2.0, 3.0)`` into an array made once; ``unpack_from(array)``: its
+    values as a tuple, in one copy too."""
 
     def __init__(self, count):
         self.type = ctypes.c_double * count
         self._struct = struct.Struct(f"{count}d")
+        self.pack_into, self.unpack_from = self._struct.pack_into, self._struct.unpack_from
 
     def of(self, *values):
         return self.type.from_buffer_copy(self._struct.pack(*values))

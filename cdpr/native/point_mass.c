@@ -1,7 +1,7 @@
-/* Kernels of the point-mass robot, for n cables: the RK4 step and the cable tensions
- * (cdpr/point_mass.py, cdpr/integrators.py), the computed-torque force distributed within bounds
- * (cdpr/control.py, cdpr/tension_distribution.py), the cable lengths and motor encoders of a state, and
- * the joint references of a reference motion with the tensions it needs (cdpr/point_mass.py).
+/* Kernels of the point-mass robot, for n cables: the RK4 step, and the cable tensions with the cable
+ * lengths and motor encoders (cdpr/point_mass.py, cdpr/integrators.py), the computed-torque force
+ * distributed within bounds (cdpr/control.py, cdpr/tension_distribution.py), and paper A's circle with
+ * its joint references and the tensions it needs (cdpr/point_mass.py).
  *
  * Each line follows the plain-float code operation for operation, in its order, so that both round
  * alike: the Python code is the reference, this is its typed copy. A model is the array
@@ -109,12 +109,13 @@ int cdpr_point_mass_step(int n, const double *model, const double *inputs, doubl
     return 0;
 }
 
-/* cable_tensions(): T = (tau - J alpha'' - C alpha') / r (N) of the rigid-cable model at ``inputs`` =
- * (state 4, tau n). */
-int cdpr_point_mass_tensions(int n, const double *model, const double *inputs, double *tensions)
+/* cable_tensions() and cable_kinematics(): what the plant's cables read at ``inputs`` = (state 4, tau n),
+ * ``outputs`` = (T n, L n, alpha n, alpha_dot n): the tensions T = (tau - J alpha'' - C alpha') / r (N) of
+ * the rigid-cable model, the cable lengths and the motor encoders. */
+int cdpr_point_mass_cables(int n, const double *model, const double *inputs, double *outputs)
 {
     const double *state = inputs, *tau = inputs + 4;
-    double r = model[1], vx = state[2], vy = state[3], acc[2], ux[n], uy[n], lengths[n];
+    double r = model[1], vx = state[2], vy = state[3], acc[2], ux[n], uy[n], *lengths = outputs + n;
     const double *inertia = model + 2 + 2 * n, *damping = model + 2 + 3 * n;
     if (acceleration(n, model, state, tau, acc, ux, uy, lengths))
         return DOMAIN_ERROR;
@@ -123,20 +124,9 @@ int cdpr_point_mass_tensions(int n, const double *model, const double *inputs, d
         double turning = -(vx * vx + vy * vy - along * along) / lengths[i];
         double alpha_rate = along / r;
         double alpha_acc = (ux[i] * acc[0] + uy[i] * acc[1] + turning) / r;
-        tensions[i] = (tau[i] - inertia[i] * alpha_acc - damping[i] * alpha_rate) / r;
-    }
-    return 0;
-}
-
-/* cable_kinematics(): ``outputs`` = (L n, alpha n, alpha_dot n) of rigid cables at ``state`` = (x, y, vx, vy). */
-int cdpr_point_mass_kinematics(int n, const double *model, const double *state, double *outputs)
-{
-    double r = model[1], vx = state[2], vy = state[3], ux[n], uy[n];
-    if (structure(n, model, state[0], state[1], ux, uy, outputs))
-        return DOMAIN_ERROR;
-    for (int i = 0; i < n; i++) {
-        outputs[n + i] = -outputs[i] / r;
-        outputs[2 * n + i] = (ux[i] * vx + uy[i] * vy) / r;
+        outputs[i] = (tau[i] - inertia[i] * alpha_acc - damping[i] * alpha_rate) / r;
+        outputs[2 * n + i] = -lengths[i] / r;
+        outputs[3 * n + i] = alpha_rate;
     }
     return 0;
 }
@@ -328,14 +318,15 @@ int cdpr_point_mass_torques(int n, const double *model, const double *inputs, in
     return distribute(&d, n_sets, sets, hint, outputs + 2, active_set);
 }
 
-/* joint_references(): the motor angles, rates and accelerations of rigid cables along the reference
- * motion, and the tensions S T = m (X'' - g) distributed within [lower, upper], at ``inputs`` =
- * (reference 6, lower n, upper n); ``outputs`` = (alpha n, alpha_dot n, alpha_ddot n, T n). Returns as
- * distribute(), or DOMAIN_ERROR for a reference position out of the domain. */
-int cdpr_point_mass_references(int n, const double *model, const double *inputs, int n_sets, const signed char *sets,
-                               const signed char *hint, double *outputs, signed char *active_set)
+/* joint_references(): the motor angles, rates and accelerations of rigid cables along the ``reference``
+ * motion (x, y, vx, vy, ax, ay), and the tensions S T = m (X'' - g) distributed within [lower, upper];
+ * ``outputs`` = (alpha n, alpha_dot n, alpha_ddot n, T n). Returns as distribute(), or DOMAIN_ERROR for
+ * a reference position out of the domain. */
+static int references(int n, const double *model, const double *reference, const double *lower,
+                      const double *upper, int n_sets, const signed char *sets, const signed char *hint,
+                      double *outputs, signed char *active_set)
 {
-    const double *reference = inputs, *gravity = model + 2 + 4 * n;
+    const double *gravity = model + 2 + 4 * n;
     double m = model[0], r = model[1], vx = reference[2], vy = reference[3], ax = reference[4], ay = reference[5];
     double ux[n], uy[n], lengths[n];
     if (structure(n, model, reference[0], reference[1], ux, uy, lengths))
@@ -347,6 +338,25 @@ int cdpr_point_mass_references(int n, const double *model, const double *inputs,
         outputs[n + i] = along / r;
         outputs[2 * n + i] = (ux[i] * ax + uy[i] * ay - (speed2 - along * along) / lengths[i]) / r;
     }
-    Distribution d = {n, ux, uy, inputs + 6, inputs + 6 + n, m * (ax - gravity[0]), m * (ay - gravity[1])};
+    Distribution d = {n, ux, uy, lower, upper, m * (ax - gravity[0]), m * (ay - gravity[1])};
     return distribute(&d, n_sets, sets, hint, outputs + 3 * n, active_set);
+}
+
+/* circle_references(): paper A's circle (circle_reference() of cdpr/trajectory.py) at time t and its
+ * joint_references(), at ``inputs`` = (t, R, a'', c_x, c_y, a_0, lower n, upper n); ``outputs`` =
+ * (x, y, vx, vy, ax, ay, alpha n, alpha_dot n, alpha_ddot n, T n). Returns as references(). */
+int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
+                                      const signed char *sets, const signed char *hint, double *outputs,
+                                      signed char *active_set)
+{
+    double t = inputs[0], radius = inputs[1], acceleration = inputs[2];
+    double angle = inputs[5] + 0.5 * acceleration * t * t, rate = acceleration * t;
+    double s = sin(angle), c = cos(angle);
+    outputs[0] = inputs[3] + radius * s;
+    outputs[1] = inputs[4] + radius * c;
+    outputs[2] = radius * c * rate;
+    outputs[3] = -radius * s * rate;
+    outputs[4] = radius * (c * acceleration - s * rate * rate);
+    outputs[5] = -radius * (s * acceleration + c * rate * rate);
+    return references(n, model, outputs, inputs + 6, inputs + 6 + n, n_sets, sets, hint, outputs + 6, active_set);
 }

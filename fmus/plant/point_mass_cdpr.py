@@ -6,11 +6,12 @@ the anchors ``A_x[i], A_y[i]``, mass, winches and gravity are parameters, their 
 robot file's. State ``(x, y, vx, vy)`` integrated by RK4 (ode4) over each communication step, torques
 held; the tensions follow from the rigid-cable model and depend directly on the torque inputs. The
 motor encoders of rigid cables read ``alpha_i = -L_i / r`` and ``alpha_i' = u_i . X' / r``
-(:func:`cdpr.point_mass.cable_kinematics`).
+(:func:`cdpr.point_mass.cable_kinematics`). The cable outputs come from one call
+(:func:`cdpr.point_mass.cable_outputs`) when a host first reads one of them.
 """
 from cdpr import native
 from cdpr.native import point_mass as kernels
-from cdpr.point_mass import cable_kinematics, cable_tensions, step_state, structure_matrix
+from cdpr.point_mass import cable_outputs, step_state, structure_matrix
 from fmus.base import Component
 from fmus.point_mass_robot import STATE, declare_point_mass_parameters, point_mass_model_of
 
@@ -33,14 +34,14 @@ class PointMassCDPR(Component):
         self.output("vx", 0.0, "m/s", "End-effector velocity, x")
         self.output("vy", 0.0, "m/s", "End-effector velocity, y")
         self.output("T", [0.0] * n, "N", "Cable tension (negative: the rigid model needs a push)",
-                    depends_on=("tau",), on_demand=self.tensions)
-        self.output("L", [0.0] * n, "m", "Cable length", on_demand=self.kinematics)
+                    depends_on=("tau",), on_demand=self.cables)
+        self.output("L", [0.0] * n, "m", "Cable length", on_demand=self.cables)
         self.output("alpha", [0.0] * n, "rad", "Motor angle alpha_i = -L_i / r (rigid cable, positive winding in)",
-                    on_demand=self.kinematics)
-        self.output("alpha_dot", [0.0] * n, "rad/s", "Motor angular velocity", on_demand=self.kinematics)
+                    on_demand=self.cables)
+        self.output("alpha_dot", [0.0] * n, "rad/s", "Motor angular velocity", on_demand=self.cables)
         self.step_state = kernels.step_state or step_state
-        self.cable_tensions = kernels.cable_tensions or cable_tensions
-        self.cable_kinematics = kernels.cable_kinematics or cable_kinematics
+        self.cable_outputs = kernels.cable_outputs or cable_outputs
+        self.set_cable_outputs = self.outputs_writer("T", "L", "alpha", "alpha_dot")
         self.log(native.implementation())
 
     def initialize(self):
@@ -51,11 +52,8 @@ class PointMassCDPR(Component):
     def evaluate(self):
         self.x, self.y, self.vx, self.vy = self.state
 
-    def tensions(self):
-        self.T[:] = self.cable_tensions(*self.state, self.tau, self.model)
-
-    def kinematics(self):
-        self.L[:], self.alpha[:], self.alpha_dot[:] = self.cable_kinematics(*self.state, self.model)
+    def cables(self):
+        self.set_cable_outputs(self.cable_outputs(*self.state, self.tau, self.model))
 
     def step(self, t, h):
         self.state = self.finite_state(self.step_state(self.state, self.tau, h, self.model), STATE)

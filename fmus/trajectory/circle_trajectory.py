@@ -14,8 +14,9 @@ second derivative): ``alpha_ref[i] = -L_i / r`` and its two derivatives; and ``T
 the reference needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded
 minimum-norm solver of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia
 is not in them). ``shortfall`` (N) is the part of that force no tensions within the bounds give: 0
-unless the reference is infeasible there, where ``T_ref`` is the nearest. The number of cables is the
-robot's, fixed when the FMU is built.
+unless the reference is infeasible there, where ``T_ref`` is the nearest. The pose and the joint
+references come from one call a step (:func:`cdpr.point_mass.circle_references`). The number of cables
+is the robot's, fixed when the FMU is built.
 
 On a rigid-body robot it gives the pose references with the orientation held: ``delta_ref`` the
 parameter ``orientation`` (default the robot's initial one), ``omega_ref = omega_dot_ref = 0``. It
@@ -25,7 +26,7 @@ circle is refused by the wiring, which says so.
 import math
 
 from cdpr.native import point_mass as kernels
-from cdpr.point_mass import PointMassModel, force_shortfall, joint_references, structure_matrix
+from cdpr.point_mass import PointMassModel, circle_references, force_shortfall, structure_matrix
 from cdpr.robot import initial_position, proximal_anchors, tension_range
 from cdpr.trajectory import circle_reference, circle_through_start
 from fmus.base import Component
@@ -69,7 +70,9 @@ class CircleTrajectory(Component):
                 self.output(name, start.get(name, 0.0), unit, f"Reference {what}")
         if not self.rigid:
             self._declare_joint_references(robot)
-            self.joint_references_of = kernels.joint_references or joint_references
+            self.circle_references = kernels.circle_references or circle_references
+            self.set_references = self.outputs_writer("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref",
+                                                      "alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref")
 
     def _declare_joint_references(self, robot):
         declare_point_mass_geometry(self, "reference")
@@ -78,18 +81,16 @@ class CircleTrajectory(Component):
         self.parameter("T_max", high, "N", "Highest cable tension of T_ref")
         n = len(robot["anchors"])
         self.output("alpha_ref", [0.0] * n, "rad", "Joint reference alpha_i* = -L_i / r (inverse kinematics, "
-                    "rigid cables)", on_demand=self.joint_references)
-        self.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference",
-                    on_demand=self.joint_references)
-        self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (exact)",
-                    on_demand=self.joint_references)
+                    "rigid cables)")
+        self.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference")
+        self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (exact)")
         self.output("T_ref", [low] * n, "N", "Cable tensions the reference needs: S T = m (a_ref - g) within "
-                    "[T_min, T_max], minimum norm", on_demand=self.joint_references)
+                    "[T_min, T_max], minimum norm")
         self.output("shortfall", 0.0, "N", "The part of m (a_ref - g) that no tensions within [T_min, T_max] give "
-                    "(0 when the reference is feasible; otherwise T_ref is the nearest)",
-                    on_demand=self.joint_references)
+                    "(0 when the reference is feasible; otherwise T_ref is the nearest)")
 
     def initialize(self):
+        self.circle = (self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
         if not self.rigid:
             self.require_below("T_min", "T_max")
             n = len(self.T_ref)
@@ -97,18 +98,17 @@ class CircleTrajectory(Component):
             # the winches are not in the reference's tensions: no inertia, no damping
             self.model = PointMassModel(self.m, self.r, tuple(self.A_x), tuple(self.A_y), (0.0,) * n, (0.0,) * n,
                                         (self.g_x, self.g_y))
-            structure_matrix(*circle_reference(0.0, self.radius, self.angular_acceleration, self.centre_x,
-                                               self.centre_y, self.start_angle)[:2], self.A_x, self.A_y)  # in the domain
+            structure_matrix(*circle_reference(0.0, *self.circle)[:2], self.A_x, self.A_y)  # in the domain
         self.active_set = None
 
     def evaluate(self):
-        (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = circle_reference(
-            self.time, self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
         if self.rigid:
+            (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = circle_reference(
+                self.time, *self.circle)
             self.delta_ref = self.orientation
-
-    def joint_references(self):
-        reference = (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref)
-        (self.alpha_ref[:], self.alpha_dot_ref[:], self.alpha_ddot_ref[:], self.T_ref[:], infeasible,
-         self.active_set) = self.joint_references_of(reference, self.model, self.lower, self.upper, self.active_set)
-        self.shortfall = force_shortfall(reference, self.T_ref, self.model) if infeasible else 0.0
+            return
+        # the pose and the joint references in one kernel call: most of their cost is the call's
+        outputs, infeasible, self.active_set = self.circle_references(self.time, self.circle, self.model, self.lower,
+                                                                      self.upper, self.active_set)
+        self.set_references(outputs)
+        self.shortfall = force_shortfall(outputs[:6], self.T_ref, self.model) if infeasible else 0.0
