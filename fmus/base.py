@@ -162,7 +162,9 @@ class Component(Fmi2Slave):
         self._demands = []         # the on-demand methods, each once
         self._every_demand = frozenset()    # their indices
         self._on_demand = {}       # output base name -> its method's index in _demands
-        self._pending = set()      # indices of the on-demand methods not run since evaluate()
+        # indices of the on-demand methods not run since evaluate(), replaced whole (not updated in
+        # place): most steps set it back to every method, without making a set
+        self._pending = frozenset()
         self._readers, self._boolean_readers, self._writers = {}, {}, {}   # tuple of value references -> function
 
     # -- declarations ------------------------------------------------------------------------
@@ -301,7 +303,7 @@ class Component(Fmi2Slave):
         if self._stale:
             self._evaluate_outputs()
         if self._pending:
-            self._demand(frozenset(self._pending))
+            self._demand(self._pending)
 
     def outputs_writer(self, *names: str) -> Callable[[Sequence[float]], None]:
         """A function setting the outputs ``names`` (arrays whole) from one sequence of their values in
@@ -351,7 +353,7 @@ class Component(Fmi2Slave):
 
     def exit_initialization_mode(self) -> None:
         self._mode, self._stale = INSTANTIATED, False    # until the state is built: doStep stays refused
-        self._pending = set()
+        self._pending = frozenset()
         try:
             self._check_parameters()
             self.initialize()
@@ -401,7 +403,7 @@ class Component(Fmi2Slave):
         if self._mode is not INSTANTIATED:
             if evaluated:
                 self._stale = True
-            self._pending = set(self._every_demand)
+            self._pending = self._every_demand
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         return self._read(vrs, self._reals, self._readers)
@@ -463,12 +465,12 @@ class Component(Fmi2Slave):
 
     def _evaluate(self):
         self.evaluate()
-        self._pending = set(self._every_demand)
+        self._pending = self._every_demand
 
     def _demand(self, which):
         """Run the on-demand methods numbered in ``which`` that have not run since ``evaluate()``."""
         for index in sorted(which & self._pending):
-            self._pending.discard(index)
+            self._pending = self._pending - {index}
             try:
                 self._demands[index]()
             except Exception as exc:
@@ -511,7 +513,7 @@ class Component(Fmi2Slave):
         for vr, value in state["variables"].items():
             self.vars[int(vr)].setter(copy.deepcopy(value))
         self.time = state["time"]
-        self._pending = set()
+        self._pending = frozenset()
         mode = Mode(state["mode"])
         if mode in BUILT:
             self.initialize()

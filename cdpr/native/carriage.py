@@ -38,15 +38,9 @@ class _Plant:
         self.cable_inputs = Doubles(1 + state + carriages)
         self.rate_inputs = Doubles(state + n + carriages)
         self.step_inputs = Doubles(2 + state + n + carriages)
-        self.cable_state = function(lib, "cdpr_cable_state", ctypes.c_int, array.type, self.cable_inputs.type,
-                                    self.detail)
-        self.force_rates = function(lib, "cdpr_force_rates", None, array.type, self.detail,
-                                    self.rate_inputs.type, self.rates)
-        self.step_from = function(lib, "cdpr_plant_step", ctypes.c_int, array.type, self.step_inputs.type,
-                                  self.detail, self.state)
-        # the same kernel without a cable state (NULL): a pointer argument, slower to convert
-        self.step = function(lib, "cdpr_plant_step", ctypes.c_int, array.type, self.step_inputs.type,
-                             ctypes.POINTER(ctypes.c_double), self.state)
+        self.cable_state = function(lib, "cdpr_cable_state", ctypes.c_int)
+        self.force_rates = function(lib, "cdpr_force_rates", None)
+        self.step = function(lib, "cdpr_plant_step", ctypes.c_int)     # a cable state, or None (NULL)
 
 
 def kernels(lib):
@@ -74,8 +68,7 @@ def kernels(lib):
         """:func:`cdpr.carriage_split.plant_step`, native; ``detail`` from this module's :func:`cable_state`."""
         p = packed(plant)
         out = p.state()
-        step = p.step if detail is None else p.step_from
-        if step(p.array, p.step_inputs.of(h, lag, *state, *tau, *carriages), detail, out):
+        if p.step(p.array, p.step_inputs.of(h, lag, *state, *tau, *carriages), detail, out):
             return carriage_split.plant_step(state, tau, carriages, h, plant, None, lag)
         return tuple(out[:])
 

@@ -1,11 +1,12 @@
 """What the kernels' wrappers share: the packed form of each plant or plan, made once, and function
-objects whose argument types are exact array types.
+objects without declared argument types.
 
-ctypes converts an argument declared as an exact array type several times faster than one declared
-``POINTER(c_double)``, and fills an array from one ``struct.pack`` several times faster than from
-Python floats (measured on the 2-core machine, loaded: a call with four arrays 0.6 against 1.2 us,
-26 doubles 0.75 against 6 us); a kernel therefore takes its inputs in one array, and each packed
-plant or plan has its own function objects, typed for its sizes.
+ctypes passes ctypes arrays, ints and ``c_double`` objects as they are when a function declares no
+argument types, where declared ones cost ~50 ns per argument and call to check (a kernel call with
+eight arguments 0.55 against 0.93 us); it fills an array from one ``struct.pack`` several times
+faster than from Python floats (26 doubles 0.75 against 6 us; measured on the 2-core machine,
+loaded). A kernel therefore takes its inputs in one array, which its wrapper makes of the exact
+size the kernel reads: nothing checks it at the call.
 """
 import ctypes
 import struct
@@ -27,10 +28,10 @@ class Doubles:
         return self.type.from_buffer_copy(self._struct.pack(*values))
 
 
-def function(lib, name, restype, *argtypes):
-    """A new function object for ``lib``'s ``name`` with its own ``argtypes`` and ``restype``."""
+def function(lib, name, restype):
+    """A new function object for ``lib``'s ``name`` returning ``restype``, no argument types declared."""
     f = lib[name]
-    f.argtypes, f.restype = argtypes, restype
+    f.restype = restype
     return f
 
 

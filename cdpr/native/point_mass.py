@@ -15,16 +15,15 @@ from functools import lru_cache
 
 from cdpr import control, point_mass
 from cdpr.native import library
-from cdpr.native.packing import Doubles
+from cdpr.native.packing import Doubles, function
 from cdpr.tension_distribution import active_sets
 
 _MODELS_KEPT = 64                         # packed models kept before the cache starts afresh
 
 
 class _Kernels:
-    """The kernels for ``n`` cables and the array types they take. No argument types are declared:
-    ctypes then passes the exact arrays and the ints as they are, where declared types cost ~50 ns
-    per argument and call to check (a kernel call 0.55 against 0.93 us with eight arguments)."""
+    """The kernels for ``n`` cables and the array types they take (no argument types declared:
+    :mod:`cdpr.native.packing`)."""
 
     def __init__(self, lib, n):
         self.model = ctypes.c_double * (4 + 4 * n)
@@ -34,10 +33,10 @@ class _Kernels:
         self.circle_inputs, self.circle_outputs = Doubles(6 + 2 * n), Doubles(6 + 4 * n)
         self.pattern, sets = ctypes.c_byte * n, active_sets(n)
         self.n_sets, self.sets = len(sets), (ctypes.c_byte * (n * len(sets)))(*(s for p in sets for s in p))
-        # each returns an int, ctypes' default; PyDLL's functions keep the GIL over a call, shorter than
-        # releasing and taking it again
-        self.step, self.cables, self.torques, self.circle_references = (lib[f"cdpr_point_mass_{name}"] for name in (
-            "step", "cables", "torques", "circle_references"))
+        # PyDLL's functions keep the GIL over a call, shorter than releasing and taking it again
+        self.step, self.cables, self.torques, self.circle_references = (
+            function(lib, f"cdpr_point_mass_{name}", ctypes.c_int) for name in ("step", "cables", "torques",
+                                                                                 "circle_references"))
 
 
 @lru_cache(maxsize=None)
@@ -64,6 +63,7 @@ class _Arrays:
         self.torque_inputs, self.torque_outputs = k.torque_inputs.type(), k.torque_outputs.type()
         self.circle_inputs, self.circle_outputs = k.circle_inputs.type(), k.circle_outputs.type()
         self.hint, self.active_set = k.pattern(), k.pattern()
+        self.hinted = None                # the hint (a tuple) that self.hint holds
 
 
 _arrays = {}                              # id(model) -> its _Arrays
@@ -76,6 +76,15 @@ def _arrays_of(model):
             _arrays.clear()
         arrays = _arrays[id(model)] = _Arrays(model)
     return arrays
+
+
+def _hint(a, hint):
+    """``a.hint`` holding ``hint``, copied only when it is another tuple than the last one: a
+    distribution's next call mostly gets back the active set it returned."""
+    if hint is not a.hinted:
+        a.hint[:] = hint
+        a.hinted = hint
+    return a.hint
 
 
 def _raise_as_plain(plain, *args):
@@ -107,9 +116,7 @@ def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=Non
     a = _arrays_of(model)
     k = a.kernels
     k.torque_inputs.pack_into(a.torque_inputs, 0, *state, *reference, *kp, *kd, *lower, *upper)
-    if hint is not None:
-        a.hint[:] = hint
-    found = k.torques(a.n, a.parameters, a.torque_inputs, k.n_sets, k.sets, None if hint is None else a.hint,
+    found = k.torques(a.n, a.parameters, a.torque_inputs, k.n_sets, k.sets, None if hint is None else _hint(a, hint),
                       a.torque_outputs, a.active_set)
     if found < 0:
         _raise_as_plain(control.distributed_torques, state, reference, kp, kd, model, lower, upper, hint)
@@ -122,10 +129,8 @@ def _circle_references(t, circle, model, lower, upper, hint=None):
     a = _arrays_of(model)
     k, n = a.kernels, a.n
     k.circle_inputs.pack_into(a.circle_inputs, 0, t, *circle, *lower, *upper)
-    if hint is not None:
-        a.hint[:] = hint
-    found = k.circle_references(n, a.parameters, a.circle_inputs, k.n_sets, k.sets, None if hint is None else a.hint,
-                                a.circle_outputs, a.active_set)
+    found = k.circle_references(n, a.parameters, a.circle_inputs, k.n_sets, k.sets,
+                                None if hint is None else _hint(a, hint), a.circle_outputs, a.active_set)
     if found < 0:
         _raise_as_plain(point_mass.circle_references, t, circle, model, lower, upper, hint)
     # found: bit 0 saturated, bit 1 the active set is the hint

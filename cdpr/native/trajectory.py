@@ -30,10 +30,9 @@ class _Plan:
         n_c, n = plan.n_carriages, plan.n_cables
         self.out = ctypes.c_double * (6 + n_c + 3 * n)
         self.ends = 6 + n_c, 6 + n_c + n, 6 + n_c + 2 * n
-        self.reference = function(lib, "cdpr_reference", ctypes.c_int, array.type, ctypes.c_double, self.out)
+        self.reference = function(lib, "cdpr_reference", ctypes.c_int)
         self.accelerations_out = ctypes.c_double * (3 + n)
-        self.accelerations = function(lib, "cdpr_accelerations", ctypes.c_int, array.type, ctypes.c_double,
-                                      self.accelerations_out)
+        self.accelerations = function(lib, "cdpr_accelerations", ctypes.c_int)
 
 
 def kernels(lib):
@@ -44,7 +43,7 @@ def kernels(lib):
         """:func:`cdpr.trajectory_generation.reference`, native."""
         p = packed(plan)
         out = p.out()
-        if p.reference(p.array, t, out):
+        if p.reference(p.array, ctypes.c_double(t), out):
             return trajectory_generation.reference(plan, t)
         carriages, tensions, alpha = p.ends
         return out[0:3], out[3:6], out[6:carriages], out[carriages:tensions], out[tensions:alpha], out[alpha:]
@@ -53,7 +52,7 @@ def kernels(lib):
         """:func:`cdpr.trajectory_generation.accelerations`, native."""
         p = packed(plan)
         out = p.accelerations_out()
-        if p.accelerations(p.array, t, out):
+        if p.accelerations(p.array, ctypes.c_double(t), out):
             return trajectory_generation.accelerations(plan, t)
         return out[0:3], out[3:]
 
