@@ -17,16 +17,17 @@ from cdpr.robot import tension_range
 from fmus.point_mass_robot import declare_point_mass_geometry
 
 
-def declare_joint_references(component):
+def declare_joint_references(component, on_demand=True):
     """Declare the reference's model (:func:`declare_point_mass_geometry`), ``T_min``, ``T_max`` and the
     outputs ``alpha_ref``, ``alpha_dot_ref``, ``alpha_ddot_ref``, ``T_ref`` (one per cable of the robot the
-    FMU is built for) and ``shortfall``, set on demand by :func:`set_joint_references`."""
+    FMU is built for) and ``shortfall``, set on demand by :func:`set_joint_references` (or, without
+    ``on_demand``, by the component itself)."""
     robot = declare_point_mass_geometry(component, "reference")
     low, high = tension_range(robot)
     component.parameter("T_min", low, "N", "Lowest cable tension of T_ref (default: the robot's tensions at rest)")
     component.parameter("T_max", high, "N", "Highest cable tension of T_ref")
     n = len(robot["anchors"])
-    demand = partial(set_joint_references, component)
+    demand = partial(set_joint_references, component) if on_demand else None
     component.output("alpha_ref", [0.0] * n, "rad", "Joint reference alpha_i* = -L_i / r (inverse kinematics, "
                      "rigid cables)", on_demand=demand)
     component.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference", on_demand=demand)

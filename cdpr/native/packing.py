@@ -1,11 +1,12 @@
 """What the kernels' wrappers share: the packed form of each plant or plan, made once, and function
-objects whose argument types are exact array types.
+objects without declared argument types.
 
-ctypes converts an argument declared as an exact array type several times faster than one declared
-``POINTER(c_double)``, and fills an array from one ``struct.pack`` several times faster than from
-Python floats (measured on the 2-core machine, loaded: a call with four arrays 0.6 against 1.2 us,
-26 doubles 0.75 against 6 us); a kernel therefore takes its inputs in one array, and each packed
-plant or plan has its own function objects, typed for its sizes.
+ctypes passes ctypes arrays, ints and ``c_double`` objects as they are when a function declares no
+argument types, where declared ones cost ~50 ns per argument and call to check (a kernel call with
+eight arguments 0.55 against 0.93 us); it fills an array from one ``struct.pack`` several times
+faster than from Python floats (26 doubles 0.75 against 6 us; measured on the 2-core machine,
+loaded). A kernel therefore takes its inputs in one array, which its wrapper makes of the exact
+size the kernel reads: nothing checks it at the call.
 """
 import ctypes
 import struct
@@ -14,20 +15,23 @@ PACKED = 16                      # objects kept packed at once (one per componen
 
 
 class Doubles:
-    """An array type of ``count`` doubles, filled from floats with one copy: ``Doubles(3).of(1.0, 2.0, 3.0)``."""
+    """An array type of ``count`` doubles, filled from floats with one copy: ``Doubles(3).of(1.0, 2.0, 3.0)``,
+    or ``pack_into(array, 0, 1.0, 2.0, 3.0)`` into an array made once; ``unpack_from(array)``: its
+    values as a tuple, in one copy too."""
 
     def __init__(self, count):
         self.type = ctypes.c_double * count
         self._struct = struct.Struct(f"{count}d")
+        self.pack_into, self.unpack_from = self._struct.pack_into, self._struct.unpack_from
 
     def of(self, *values):
         return self.type.from_buffer_copy(self._struct.pack(*values))
 
 
-def function(lib, name, restype, *argtypes):
-    """A new function object for ``lib``'s ``name`` with its own ``argtypes`` and ``restype``."""
+def function(lib, name, restype):
+    """A new function object for ``lib``'s ``name`` returning ``restype``, no argument types declared."""
     f = lib[name]
-    f.argtypes, f.restype = argtypes, restype
+    f.restype = restype
     return f
 
 

@@ -15,7 +15,8 @@ rigid cables (:func:`cdpr.point_mass.joint_references`, exact to the second deri
 needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded minimum-norm solver
 of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia is not in them).
 ``shortfall`` (N) is the part of that force no tensions within the bounds give: 0 unless the
-reference is infeasible there, where ``T_ref`` is the nearest. The number of cables is the robot's,
+reference is infeasible there, where ``T_ref`` is the nearest. The pose and the joint references come
+from one call a step (:func:`cdpr.point_mass.circle_references`). The number of cables is the robot's,
 fixed when the FMU is built.
 
 On a rigid-body robot it gives the pose references with the orientation held: ``delta_ref`` the
@@ -25,7 +26,8 @@ circle is refused by the wiring, which says so.
 """
 import math
 
-from cdpr.point_mass import structure_matrix
+from cdpr.native import point_mass as kernels
+from cdpr.point_mass import circle_references, force_shortfall, structure_matrix
 from cdpr.robot import initial_position, proximal_anchors
 from cdpr.trajectory import circle_reference, circle_through_start
 from fmus.base import Component
@@ -68,17 +70,26 @@ class CircleTrajectory(Component):
             if self.rigid or not rigid_only:
                 self.output(name, start.get(name, 0.0), unit, f"Reference {what}")
         if not self.rigid:
-            declare_joint_references(self)
+            declare_joint_references(self, on_demand=False)      # set with the pose, in one call a step
+            self.circle_references = kernels.circle_references or circle_references
+            self.set_references = self.outputs_writer("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref",
+                                                      "alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref")
 
     def initialize(self):
+        self.circle = (self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
         if not self.rigid:
             initialize_joint_references(self)
-            structure_matrix(*circle_reference(0.0, self.radius, self.angular_acceleration, self.centre_x,
-                                               self.centre_y, self.start_angle)[:2], self.A_x, self.A_y)  # in the domain
+            structure_matrix(*circle_reference(0.0, *self.circle)[:2], self.A_x, self.A_y)  # in the domain
         self.active_set = None
 
     def evaluate(self):
-        (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = circle_reference(
-            self.time, self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
         if self.rigid:
+            (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = circle_reference(
+                self.time, *self.circle)
             self.delta_ref = self.orientation
+            return
+        # the pose and the joint references in one kernel call: most of their cost is the call's
+        outputs, infeasible, self.active_set = self.circle_references(self.time, self.circle, self.model, self.lower,
+                                                                      self.upper, self.active_set)
+        self.set_references(outputs)
+        self.shortfall = force_shortfall(outputs[:6], self.T_ref, self.model) if infeasible else 0.0
