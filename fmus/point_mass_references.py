@@ -11,7 +11,6 @@ the nearest). They are set on demand: a system that reads none of them does not 
 """
 from functools import partial
 
-from cdpr.native import point_mass as kernels
 from cdpr.point_mass import PointMassModel, force_shortfall, joint_references
 from cdpr.robot import tension_range
 from fmus.point_mass_robot import declare_point_mass_geometry
@@ -37,7 +36,7 @@ def declare_joint_references(component, on_demand=True):
                      "[T_min, T_max], minimum norm", on_demand=demand)
     component.output("shortfall", 0.0, "N", "The part of m (a_ref - g) that no tensions within [T_min, T_max] "
                      "give (0 when the reference is feasible; otherwise T_ref is the nearest)", on_demand=demand)
-    component.joint_references_of = kernels.joint_references or joint_references
+    component.joint_references_of = joint_references      # the circle's kernel takes the time, not a pose
 
 
 def initialize_joint_references(component):
