@@ -9,7 +9,7 @@ from pathlib import Path
 from fmpy import read_model_description
 from lxml import etree
 
-from fmus.build import COMPONENTS, build_fmus, built_for, robot_names, split_fmu_name
+from fmus.build import COMPONENTS, build_fmus, built_for, fmu_name, robot_names, split_fmu_name
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
 from orchestrator.ssp import NS, SSPError
 from orchestrator.stepping import simulate
@@ -148,14 +148,15 @@ TRAJECTORIES = {"CircleTrajectory": "circle", "BezierTrajectory": "bezier"}
 PLANTS = ("PointMassCDPR", "RigidBodyCDPR")
 
 
-def robot_loops(robot_name: str, fmus: Mapping[str, Path]) -> tuple[dict[str, dict[str, str]], dict[str, str]]:
+def robot_loops(robot_name: str, fmus: Mapping[str, Path]) -> tuple[dict[str, tuple], dict[str, str]]:
     """Every loop (controller x trajectory) the FMUs built for ``robot_name`` make, wired by the port contract.
 
     Returns
     -------
     (dict, dict)
-        ``{system name: {component: FMU stem}}`` of the loops that wire, and ``{system name: reason}``
-        of those that do not (the controller needs a signal no component gives).
+        ``{system name: ({component: FMU stem}, connections)}`` of the loops that wire
+        (:func:`orchestrator.systems.wiring`), and ``{system name: reason}`` of those that do not (the
+        controller needs a signal no component gives).
     """
     built = {split_fmu_name(stem)[1]: stem for stem in fmus if split_fmu_name(stem)[0] == robot_name}
     plant = next(built[m] for m in PLANTS if m in built)
@@ -169,11 +170,9 @@ def robot_loops(robot_name: str, fmus: Mapping[str, Path]) -> tuple[dict[str, di
             if "CarriageDynamics" in built:
                 components["carriages"] = built["CarriageDynamics"]
             try:
-                wiring({role: fmus[stem] for role, stem in components.items()})
+                loops[name] = components, wiring({role: fmus[stem] for role, stem in components.items()})
             except WiringError as exc:
                 refused[name] = str(exc)
-                continue
-            loops[name] = components
     return loops, refused
 
 
@@ -198,21 +197,21 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
         fmus |= build_fmus(out_dir / "fmus", robot)
         loops, refused_here = robot_loops(robot_name, fmus)
         refused |= refused_here
-        sets = out_dir / "ssd" / "parameters"
-        sets.mkdir(parents=True, exist_ok=True)
-        for system, components in loops.items():
+        for folder in (out_dir / "ssd" / "parameters", out_dir / "ssp"):
+            folder.mkdir(parents=True, exist_ok=True)
+        plant = fmus[fmu_name(robot_name, next(m for m in PLANTS if fmu_name(robot_name, m) in fmus))]
+        plant_set = f"{robot_name}_plant.ssv"
+        (out_dir / "ssd" / "parameters" / plant_set).write_bytes(rendered(parameter_set(
+            None, f"{robot_name}_plant", start_values(plant), fmu_units(plant)),
+            f"The plant of {robot_name}: its parameters as built (written by cdpr-cosim build, option robot)"))
+        for system, (components, connections) in loops.items():
             paths = {role: fmus[stem] for role, stem in components.items()}
-            plant_set = f"{robot_name}_plant.ssv"
-            (sets / plant_set).write_bytes(rendered(parameter_set(
-                None, f"{robot_name}_plant", start_values(paths["plant"]), fmu_units(paths["plant"])),
-                f"The plant of {robot_name}: its parameters as built (written by cdpr-cosim build, option robot)"))
             ssd = out_dir / "ssd" / f"{system}.ssd"
             stop = float(read_model_description(str(paths["trajectory"])).defaultExperiment.stopTime)
             ssd.write_bytes(system_ssd(
                 system, f"{robot_name}: {split_fmu_name(components['controller'])[1]} on "
                 f"{split_fmu_name(components['trajectory'])[1]} (written by cdpr-cosim build, option robot)",
-                {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, wiring(paths),
+                {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, connections,
                 stop, bindings={"plant": f"resources/{plant_set}"}))
-            (out_dir / "ssp").mkdir(exist_ok=True)
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
     return {"fmus": fmus, "ssps": ssps, "refused": refused}

@@ -40,6 +40,8 @@ from fmus.rigid_body_robot import (
     carriage_count,
     values,
 )
+from orchestrator import systems
+from orchestrator.systems import parameter_set
 from ssp import SOURCES
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -109,28 +111,9 @@ def start_parameters(robot, case, tension_offset, tension_max=None):
 
 
 def _parameter_set(parent, name, reals, others=()):
-    """An ``ssv:ParameterSet`` (under ``parent``, or a document root when None) of Real parameters
-    ``{name: (value, unit)}`` (a list expands to ``name[1]`` ...) and ``others`` ``(name, type, value)``."""
-    attributes = {"version": "1.0", "name": name}
-    element = (etree.Element(f"{SSV}ParameterSet", attributes, nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
-               if parent is None else etree.SubElement(parent, f"{SSV}ParameterSet", attributes))
-    parameters = etree.SubElement(element, f"{SSV}Parameters")
-    for key, (value, unit) in reals.items():
-        for suffix, v in ([(f"[{i + 1}]", v) for i, v in enumerate(value)] if isinstance(value, list)
-                          else [("", value)]):
-            real = etree.SubElement(etree.SubElement(parameters, f"{SSV}Parameter", name=key + suffix), f"{SSV}Real",
-                                    value=repr(float(v)))
-            if unit != "1":
-                real.set("unit", unit)
-    for key, kind, value in others:
-        etree.SubElement(etree.SubElement(parameters, f"{SSV}Parameter", name=key), f"{SSV}{kind}", value=str(value))
-    units = sorted({unit for _, unit in reals.values()} - {"1"})
-    if units:
-        unit_list = etree.SubElement(element, f"{SSV}Units")
-        for unit in units:
-            etree.SubElement(etree.SubElement(unit_list, f"{SSC}Unit", name=unit), f"{SSC}BaseUnit",
-                             {k: str(v) for k, v in UNITS[unit].items()})
-    return element
+    """:func:`orchestrator.systems.parameter_set` of Real parameters ``{name: (value, unit)}`` and
+    ``others`` ``(name, type, value)``, in fmus.base's units."""
+    return parameter_set(parent, name, {**reals, **{key: (value, kind) for key, kind, value in others}}, UNITS)
 
 
 def _units_of(name):
@@ -252,10 +235,7 @@ def system_ssd(name, description, case, start, robot, tension_max=None):
 
 def rendered(root, comment):
     """The bytes of a source file: XML declaration, a comment naming this module, the document."""
-    root.addprevious(etree.Comment(f" {comment} (written by orchestrator/studies/paper_b.py) "))
-    tree = etree.ElementTree(root)
-    etree.indent(tree, space="  ")
-    return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    return systems.rendered(root, f"{comment} (written by orchestrator/studies/paper_b.py)")
 
 
 def sources(folder=SOURCES):
