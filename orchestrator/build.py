@@ -10,6 +10,7 @@ from fmpy import read_model_description
 from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus, built_for, fmu_name, robot_names, split_fmu_name
+from fmus.native.build import build_native_fmus
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
 from orchestrator.ssp import NS, SSPError
 from orchestrator.stepping import simulate
@@ -17,6 +18,7 @@ from orchestrator.systems import WiringError, fmu_units, parameter_set, rendered
 from ssp import SOURCES as SSP_SOURCES
 
 BUILD_DIR = Path("build")   # where a shipped system named on the command line is built
+NATIVE_DIR = "native"       # build --native: <out>/native/fmus, <out>/native/ssp
 
 
 def ssp_names() -> list[str]:
@@ -69,15 +71,17 @@ def shipped_robots() -> list[str]:
     return sorted(robots)
 
 
-def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, Path]]:
+def build_all(out_dir: str | os.PathLike[str] = "build", native: bool = False) -> dict[str, dict[str, Path]]:
     """Build all FMUs into ``out_dir/fmus`` and all SSPs into ``out_dir/ssp``, each FMU with its
     ``documentation/`` (equations, variable table, a reference plot from the first shipped system
-    that uses it), and ``out_dir/catalogue.md`` for the README.
+    that uses it), and ``out_dir/catalogue.md`` for the README; with ``native``, also
+    :func:`build_native` into ``out_dir/native``.
 
     Returns
     -------
     dict
-        ``{"fmus": {model name: path}, "ssps": {system name: path}}``.
+        ``{"fmus": {model name: path}, "ssps": {system name: path}}``, with ``native``
+        ``"native_fmus"`` and ``"native_ssps"`` too.
     """
     out_dir = Path(out_dir)
     fmus = {}
@@ -97,7 +101,39 @@ def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, 
     ssps = pack_all()                 # again, with the documented FMUs
     (out_dir / "catalogue.md").write_text(
         catalogue_markdown(fmus, {name: SSP_SOURCES / f"{name}.ssd" for name in ssp_names()}))
-    return {"fmus": fmus, "ssps": ssps}
+    built = {"fmus": fmus, "ssps": ssps}
+    if native:
+        built |= build_native(out_dir, fmus, shipped_systems())
+    return built
+
+
+def shipped_systems() -> dict[str, tuple[Path, list[Path]]]:
+    """``{system: (SSD, parameter sets its archive carries)}`` of the shipped systems."""
+    resources = shipped_resources()
+    return {name: (SSP_SOURCES / f"{name}.ssd", [SSP_SOURCES / "parameters" / f for f in resources.get(name, [])])
+            for name in ssp_names()}
+
+
+def build_native(out_dir: str | os.PathLike[str], fmus: Mapping[str, Path],
+                 systems: Mapping[str, tuple[Path, list[Path]]]) -> dict[str, dict[str, Path]]:
+    """``build --native``: the native form of every FMU of ``fmus`` whose model exists natively
+    (:mod:`fmus.native`) into ``out_dir/native/fmus``, and each of ``systems`` (``{name: (SSD, parameter
+    sets)}``) all of whose components exist natively packed with them into ``out_dir/native/ssp``
+    (the same SSD: only the FMUs in the archive change).
+
+    Returns
+    -------
+    dict
+        ``{"native_fmus": {stem: path}, "native_ssps": {system: path}}``.
+    """
+    native = Path(out_dir) / NATIVE_DIR
+    native_fmus = build_native_fmus(fmus, native / "fmus")
+    (native / "ssp").mkdir(parents=True, exist_ok=True)
+    native_ssps = {}
+    for name, (ssd, parameter_sets) in systems.items():
+        if all(Path(source).stem in native_fmus for source in fmu_sources(ssd)):
+            native_ssps[name] = pack_ssp(ssd, native_fmus, native / "ssp" / f"{name}.ssp", parameter_sets)
+    return {"native_fmus": native_fmus, "native_ssps": native_ssps}
 
 
 def _document(fmus, ssps):
@@ -176,18 +212,21 @@ def robot_loops(robot_name: str, fmus: Mapping[str, Path]) -> tuple[dict[str, tu
     return loops, refused
 
 
-def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str]) -> dict[str, dict]:
+def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str],
+                 native: bool = False) -> dict[str, dict]:
     """``cdpr-cosim build --robot FILE ...``: each robot's FMUs and a runnable SSP per loop they make.
 
     Every robot description is checked before anything is built. Writes ``out_dir/fmus/<robot>_<model>.fmu``,
     ``out_dir/ssd/<system>.ssd`` with ``out_dir/ssd/parameters/<robot>_plant.ssv`` (the robot's plant
     parameters, bound on the plant: the file to edit for a variant of the robot) and
-    ``out_dir/ssp/<system>.ssp``, systems named ``<robot>_<controller>_<trajectory>``.
+    ``out_dir/ssp/<system>.ssp``, systems named ``<robot>_<controller>_<trajectory>``; with ``native``,
+    also :func:`build_native` into ``out_dir/native``.
 
     Returns
     -------
     dict
-        ``{"fmus": {stem: path}, "ssps": {system: path}, "refused": {system: reason}}``.
+        ``{"fmus": {stem: path}, "ssps": {system: path}, "refused": {system: reason}}``, with ``native``
+        ``"native_fmus"`` and ``"native_ssps"`` too.
     """
     robots = list(robots)
     names = robot_names(robots)
@@ -214,4 +253,7 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
                 {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, connections,
                 stop, bindings={"plant": f"resources/{plant_set}"}))
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
-    return {"fmus": fmus, "ssps": ssps, "refused": refused}
+    built = {"fmus": fmus, "ssps": ssps, "refused": refused}
+    if native:
+        built |= build_native(out_dir, fmus, {system: (out_dir / "ssd" / f"{system}.ssd", []) for system in ssps})
+    return built

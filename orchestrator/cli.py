@@ -29,6 +29,9 @@ def _build_arguments(parser):
     parser.add_argument("--robot", action="append", default=[], metavar="FILE",
                         help="build this robot's FMUs and a system per controller and trajectory (repeatable; "
                              "a robot file or a bundled robot name) instead of the shipped systems")
+    parser.add_argument("--native", action="store_true",
+                        help="also the native (C) form of every FMU that has one, in OUT/native/fmus, and the "
+                             "systems all of whose components do, packed with them, in OUT/native/ssp")
 
 
 def _run_arguments(parser):
@@ -88,10 +91,10 @@ def main(argv=None):
 
 
 def _build(args):
-    built = build_robots(args.robot, args.out) if args.robot else build_all(args.out)
-    for kind in ("fmus", "ssps"):
-        for name, path in built[kind].items():
-            print(f"{kind[:-1]:4} {name:24} {path}")
+    built = build_robots(args.robot, args.out, args.native) if args.robot else build_all(args.out, args.native)
+    for kind, label in (("fmus", "fmu"), ("ssps", "ssp"), ("native_fmus", "native fmu"), ("native_ssps", "native ssp")):
+        for name, path in built.get(kind, {}).items():
+            print(f"{label:10} {name:24} {path}")
     for name, reason in built.get("refused", {}).items():
         print(f"refused {name}: {reason}")
     return 0

@@ -136,3 +136,10 @@ def pytest_unconfigure(config):
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(_EXIT_STATUS[-1])
+
+
+@pytest.fixture(scope="session")
+def native_built(built, tmp_path_factory):
+    """``build --native`` of the shipped build: ``{"native_fmus": {stem: path}, "native_ssps": {system: path}}``."""
+    from orchestrator.build import build_native, shipped_systems
+    return build_native(tmp_path_factory.mktemp("native-build"), built["fmus"], shipped_systems())

@@ -12,7 +12,9 @@ PACKAGES = ("cdpr", "fmus", "ssp", "orchestrator")
 ALLOWED = {
     "cdpr": {"cdpr"},
     "fmus": {"fmus", "cdpr"},
-    "fmus.build": {"fmus", "cdpr"},  # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
+    # the packagers, pythonfmu's and the native one (fmus/native reads the declaration through the first):
+    # the part of fmus/ the engine may import
+    "fmus.build": {"fmus", "fmus.build", "cdpr"},
     "ssp": set(),
     "engine": {"engine", "ssp", "fmus.build"},
     "analyses": {"analyses", "engine", "cdpr"},
@@ -23,10 +25,10 @@ ALLOWED = {
 
 def layer(module):
     """The layer of a dotted module name: the engine is ``orchestrator`` less its sub-packages, and
-    ``fmus.build`` a layer of its own."""
+    ``fmus.build`` and ``fmus.native`` (the packagers) a layer of their own."""
     parts = module.split(".")
     if parts[0] != "orchestrator":
-        return "fmus.build" if module == "fmus.build" else parts[0]
+        return "fmus.build" if module == "fmus.build" or parts[:2] == ["fmus", "native"] else parts[0]
     if len(parts) > 1 and parts[1] in ("analyses", "studies", "cli"):
         return parts[1]
     return "engine"

@@ -55,6 +55,7 @@ static void logger(void *env, const char *instance, fmi2Status status, const cha
                    const char *message, ...)
 {
     va_list args;
+    (void)env, (void)status;
     va_start(args, message);
     fprintf(stderr, "[%s] %s: ", instance, category);
     vfprintf(stderr, message, args);
@@ -158,7 +159,7 @@ int main(int argc, char **argv)
                         "[VR=VALUE ...] -- VR ...\n");
         return 1;
     }
-    Run run = {argv[a], argv[a + 1], argv[a + 2], atol(argv[a + 3]), atof(argv[a + 4])};
+    Run run = {argv[a], argv[a + 1], argv[a + 2], atol(argv[a + 3]), atof(argv[a + 4]), NULL, NULL, NULL, 0, 0};
     a += 5;
 
     fmi2ValueReference set_vr[256], get_vr[256];

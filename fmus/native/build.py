@@ -1,0 +1,168 @@
+"""Build the native form of an FMU: the same component as C99, from the same declaration.
+
+For a pythonfmu FMU that :func:`fmus.build.build_fmus` wrote, :func:`build_native_fmu` reads the
+declaration (:mod:`fmus.native.declaration`: its model description, its robot, the component's
+refusals), writes the native model description and the C table of the variables
+(:mod:`fmus.native.generate`), compiles the FMI plumbing (``c/fmi2.c``), the model's equations
+(``c/models/<model>.c``) and the cdpr kernels (:data:`KERNEL_SOURCES`) into
+``binaries/linux64/<model>.so`` and packs them with the pythonfmu FMU's documentation. The binary
+needs the C library and libm only. The build is reproducible: the GUID is a digest of what the FMU
+is made of, and the archive's entries carry a fixed date.
+"""
+import hashlib
+import os
+import shlex
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+import fmpy
+
+from cdpr.robot import load_robot
+from fmus.build import CDPR_DIR, ROBOT_FILE
+from fmus.native.declaration import declaration, read_model_description
+from fmus.native.generate import model_description, variable_sources
+
+C_DIR = Path(__file__).parent / "c"
+# the cdpr kernels the models call: the one list of them (cdpr/native's sources)
+KERNEL_SOURCES = tuple(CDPR_DIR / "native" / name for name in ("point_mass.c", "carriage.c", "trajectory.c"))
+# the models that exist natively (c/models/<model>.c)
+MODELS = ("PointMassCDPR", "CarriageDynamics")
+# IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
+FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
+         "-Werror")
+LIBRARIES = ("-lm",)
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+GUID_NAMESPACE = uuid.UUID("8a1b1f0e-6c2e-4f4e-9d7a-3c5b2f1e0d9c")    # of cdpr-cosim's native FMUs
+
+
+class NativeBuildError(RuntimeError):
+    """A native FMU could not be built: the message names the FMU and says why (the compiler's output)."""
+
+
+def fmi_headers():
+    """The folder of the FMI 2.0 headers (``fmi2Functions.h``), as fmpy ships them."""
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def sources(model):
+    """Every C source a native ``model`` is compiled from, but its generated table: the plumbing, the
+    model's equations and the kernels."""
+    return (C_DIR / "fmi2.c", C_DIR / "models" / f"{model}.c", *KERNEL_SOURCES)
+
+
+def compile_binary(folder, model, target, compiler=None, flags=()):
+    """Compile the native ``model`` whose generated table is in ``folder`` into the shared library ``target``.
+
+    Parameters
+    ----------
+    folder : path-like
+        Holds ``variables.h`` and ``variables.c`` (:func:`fmus.native.generate.variable_sources`).
+    model : str
+        One of :data:`MODELS`.
+    target : path-like
+        The library to write.
+    compiler : str, optional
+        A C compiler taking gcc's options; default the CC environment variable, else ``cc``.
+    flags : sequence of str
+        Added to :data:`FLAGS` (``-fsanitize=address,undefined`` for a test).
+
+    Raises
+    ------
+    NativeBuildError
+        When the compiler fails, with its output.
+    """
+    folder = Path(folder)
+    command = [*shlex.split(compiler or os.environ.get("CC") or "cc"), *FLAGS, *flags,
+               "-I", str(folder), "-I", str(C_DIR), "-I", str(fmi_headers()), "-include", str(C_DIR / "kernels.h"),
+               "-o", str(target), *map(str, sources(model)), str(folder / "variables.c"), *LIBRARIES]
+    try:
+        run = subprocess.run(command, capture_output=True, text=True)
+    except OSError as exc:
+        raise NativeBuildError(f"{model}: the C compiler {command[0]!r} could not run: {exc}") from None
+    if run.returncode != 0:
+        raise NativeBuildError(f"{model}: {shlex.join(command)} failed (exit status {run.returncode}):\n"
+                               f"{(run.stderr or run.stdout).strip()}")
+    return Path(target)
+
+
+def robot_of(fmu):
+    """The robot description a pythonfmu FMU of ours was built for (its ``resources/robot.toml``)."""
+    with zipfile.ZipFile(fmu) as archive:
+        return archive.read(f"resources/{ROBOT_FILE}")
+
+
+def _guid(parts):
+    digest = hashlib.sha256()
+    for part in parts:
+        digest.update(hashlib.sha256(part).digest())
+    return str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest()))
+
+
+def generate(fmu, folder):
+    """Write the native table of the pythonfmu ``fmu`` into ``folder``; returns ``(model, model description)``."""
+    folder = Path(folder)
+    model = ElementTree.fromstring(read_model_description(fmu)).find("CoSimulation").get("modelIdentifier")
+    robot_file = folder / ROBOT_FILE
+    robot_file.write_bytes(robot_of(fmu))
+    declared = declaration(model, robot_file, fmu)
+    robot = load_robot(robot_file)
+    placeholder = "00000000-0000-0000-0000-000000000000"
+    made_of = [model_description(declared, placeholder), *(part.encode() for part in variable_sources(
+        declared, model, robot, placeholder)), *(path.read_bytes() for path in sources(model))]
+    guid = _guid(made_of)
+    header, table = variable_sources(declared, model, robot, guid)
+    (folder / "variables.h").write_text(header)
+    (folder / "variables.c").write_text(table)
+    return model, model_description(declared, guid)
+
+
+def build_native_fmu(fmu, destination, compiler=None, flags=()):
+    """Build the native form of the pythonfmu FMU ``fmu`` (built by :func:`fmus.build.build_fmus`).
+
+    Parameters
+    ----------
+    fmu : path-like
+        A pythonfmu FMU of a model in :data:`MODELS`.
+    destination : path-like
+        The native ``.fmu`` to write (its folder is created if missing).
+    compiler, flags
+        As :func:`compile_binary`.
+
+    Returns
+    -------
+    Path
+        ``destination``.
+    """
+    destination = Path(destination)
+    destination.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="cdpr-native-build-") as staging:
+        model, description = generate(fmu, staging)
+        if model not in MODELS:
+            raise NativeBuildError(f"{fmu}: {model} has no native form yet ({', '.join(MODELS)} have)")
+        binary = compile_binary(staging, model, Path(staging) / f"{model}.so", compiler, flags)
+        with zipfile.ZipFile(fmu) as archive:
+            documentation = [(n, archive.read(n)) for n in archive.namelist() if n.startswith("documentation/")]
+        entries = [("modelDescription.xml", description), (f"binaries/linux64/{model}.so", binary.read_bytes()),
+                   *documentation]
+        with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
+            for name, data in entries:
+                info = zipfile.ZipInfo(name, ZIP_DATE)
+                info.external_attr = 0o644 << 16
+                archive.writestr(info, data, zipfile.ZIP_DEFLATED)
+    return destination
+
+
+def native_model(stem):
+    """Whether the FMU file stem ``<robot>_<model>`` names a model that exists natively."""
+    return stem.rpartition("_")[2] in MODELS
+
+
+def build_native_fmus(fmus, out_dir):
+    """The native form of every FMU of ``fmus`` (``{stem: pythonfmu FMU}``) whose model exists natively,
+    as ``out_dir/<stem>.fmu``; returns ``{stem: path}``."""
+    return {stem: build_native_fmu(path, Path(out_dir) / f"{stem}.fmu") for stem, path in fmus.items()
+            if native_model(stem)}

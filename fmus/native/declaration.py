@@ -1,0 +1,133 @@
+"""A component's declaration as plain data, read through public paths only: the model description the
+pythonfmu build wrote, and the component itself instantiated as pythonfmu's builder instantiates it,
+called through its FMI methods.
+
+The model description gives every variable's name, value reference, type, causality, variability,
+unit and bounds. Two facts of a declaration do not appear in it, and the component's own refusals
+tell them: whether a minimum is exclusive (``parameter m = 0 kg must be > 0``) and which values a
+String parameter allows (``... must be one of 'elastic', 'rigid'``). Each is learnt by setting the
+value and asking for initialization, with the last Real parameter set to NaN so that the bounds stop
+before the component's ``initialize()`` runs (the bounds are checked in declaration order). The
+start values, those of outputs included (which the model description does not carry), are read
+from the instance before initialization.
+"""
+import ast
+import importlib
+import math
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+from fmus.build import COMPONENTS, ROBOT_FILE
+
+TYPES = ("Real", "Integer", "Boolean", "String")
+PROBE = "?"                      # a String value no component allows
+
+
+def _component_class(model):
+    source = COMPONENTS[model]
+    root = Path(__file__).resolve().parents[2]
+    module = ".".join(source.resolve().relative_to(root).with_suffix("").parts)
+    return getattr(importlib.import_module(module), model)
+
+
+def read_model_description(fmu):
+    """The ``modelDescription.xml`` of an FMU file, as bytes."""
+    with zipfile.ZipFile(fmu) as archive:
+        return archive.read("modelDescription.xml")
+
+
+def variables_of(description):
+    """Every variable of a model description (bytes), in its order: dicts with ``name``, ``vr``,
+    ``type``, ``causality``, ``variability``, ``unit`` (None but for a Real), ``minimum`` and
+    ``maximum`` (float or None)."""
+    variables = []
+    for element in ElementTree.fromstring(description).find("ModelVariables"):
+        typed = next(child for child in element if child.tag in TYPES)
+        bound = {key: float(typed.get(attribute)) if typed.get(attribute) is not None else None
+                 for key, attribute in (("minimum", "min"), ("maximum", "max"))}
+        variables.append({"name": element.get("name"), "vr": int(element.get("valueReference")),
+                          "type": typed.tag, "causality": element.get("causality"),
+                          "variability": element.get("variability"), "unit": typed.get("unit"), **bound})
+    return variables
+
+
+def _refusal(component, sets):
+    """The message of the component's refused initialization after ``sets`` (``(setter, vr, value)``),
+    or None when it initializes; the values are set back afterwards."""
+    saved = [(setter, vr, getter([vr])[0]) for setter, getter, vr, _ in sets]
+    for setter, _, vr, value in sets:
+        setter([vr], [value])
+    component.enter_initialization_mode()
+    try:
+        component.exit_initialization_mode()
+        message = None
+    except Exception as exc:      # the component's refusal, whatever its class: its message is what we read
+        message = str(exc)
+    for setter, vr, value in saved:
+        setter([vr], [value])
+    return message
+
+
+def declared_checks(component, variables):
+    """``(strict, choices)``: the names of the Real parameters whose minimum is exclusive, and
+    ``{name: allowed values}`` of the String parameters that have choices, from the component's refusals."""
+    real = [v for v in variables if v["type"] == "Real" and v["causality"] == "parameter"]
+    sentinel = real[-1] if real else None
+    strict = set()
+    for variable in real:
+        if variable["minimum"] is None:
+            continue
+        sets = [(component.set_real, component.get_real, variable["vr"], variable["minimum"])]
+        if variable is not sentinel:
+            sets.append((component.set_real, component.get_real, sentinel["vr"], math.nan))
+        message = _refusal(component, sets) or ""
+        if message.startswith(f"parameter {variable['name']} = ") and " must be > " in message:
+            strict.add(variable["name"])
+    choices = {}
+    for variable in (v for v in variables if v["type"] == "String" and v["causality"] == "parameter"):
+        message = _refusal(component, [(component.set_string, component.get_string, variable["vr"], PROBE)]) or ""
+        head = f"parameter {variable['name']} = {PROBE!r} must be one of "
+        if message.startswith(head):
+            choices[variable["name"]] = tuple(ast.literal_eval(f"({message[len(head):]},)"))
+    return strict, choices
+
+
+def start_values(component, variables):
+    """``{name: value}`` of every variable before initialization, read through the component's getters."""
+    getters = {"Real": component.get_real, "Integer": component.get_integer, "Boolean": component.get_boolean,
+               "String": component.get_string}
+    return {v["name"]: getters[v["type"]]([v["vr"]])[0] for v in variables}
+
+
+def declaration(model, robot_file, fmu):
+    """The declaration of ``model`` built for a robot, as the native build needs it.
+
+    Parameters
+    ----------
+    model : str
+        A model name of :data:`fmus.build.COMPONENTS`.
+    robot_file : path-like
+        The robot description the FMU was built for (the file its ``resources/robot.toml`` copies).
+    fmu : path-like
+        The pythonfmu FMU of that model and robot (:func:`fmus.build.build_fmus`).
+
+    Returns
+    -------
+    dict
+        ``description`` (the model description's bytes) and ``variables``: as :func:`variables_of`,
+        each with ``start``, ``strict`` (bool) and ``choices`` (tuple or None).
+    """
+    description = read_model_description(fmu)
+    variables = variables_of(description)
+    if [v["vr"] for v in variables] != list(range(len(variables))):
+        raise ValueError(f"{fmu}: value references are not 0 to {len(variables) - 1} in order")
+    with tempfile.TemporaryDirectory(prefix="cdpr-native-") as resources:
+        Path(resources, ROBOT_FILE).write_bytes(Path(robot_file).read_bytes())
+        component = _component_class(model)(instance_name="declaration", resources=resources)
+        starts = start_values(component, variables)
+        strict, choices = declared_checks(component, variables)
+    for v in variables:
+        v.update(start=starts[v["name"]], strict=v["name"] in strict, choices=choices.get(v["name"]))
+    return {"description": description, "variables": variables}

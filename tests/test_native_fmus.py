@@ -1,0 +1,338 @@
+"""The native form of the FMUs (issue 18, ``cdpr-cosim build --native``): built from the same declaration as
+the pythonfmu FMUs, it must be the same component in every number a host sees.
+
+- The model descriptions agree but for what truly differs, listed in :data:`MAY_DIFFER`.
+- Driven by fmpy with the same inputs, every output of every step is bit-identical to the pythonfmu FMU's.
+- The same refusals, with the same messages; the same outputs in Initialization Mode.
+- A host in C with an empty environment runs them (no Python anywhere), also built with ASan and UBSan;
+  their binaries need the C library and libm only.
+"""
+import json
+import math
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from test_interop_c_host import HOST_SOURCE, host_arguments, rows_of
+
+from fmus.build import split_fmu_name
+from fmus.native.build import MODELS, build_native_fmu
+from fmus.native.declaration import read_model_description as model_description_bytes
+from helpers.commands import cli
+from helpers.native_drive import H, drive
+from orchestrator.loading import Unit
+
+HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
+# what may differ between the two forms' model descriptions, and what the native one says there
+MAY_DIFFER = {
+    "fmiModelDescription": {"generationTool", "guid", "generationDateAndTime"},
+    "CoSimulation": {"needsExecutionTool", "canHandleVariableCommunicationStepSize", "canInterpolateInputs",
+                     "canBeInstantiatedOnlyOncePerProcess", "canGetAndSetFMUstate", "canSerializeFMUstate",
+                     "canNotUseMemoryManagementFunctions"},
+}
+NATIVE_SAYS = {"needsExecutionTool": "false", "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true"}
+# pythonfmu can only say fmi2Fatal and fmi2Discard; the native form says fmi2Error for a refused call
+NATIVE_STATUS = {"fatal": "error", "discard": "error", "ok": "ok"}
+STEPS = 400
+
+needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on this machine")
+
+
+def _pairs(built, native_built):
+    """``(stem, pythonfmu FMU, native FMU)`` of every shipped FMU that has a native form."""
+    return [(stem, built["fmus"][stem], path) for stem, path in sorted(native_built["native_fmus"].items())]
+
+
+def test_every_native_model_of_every_shipped_robot_is_built(built, native_built):
+    expected = {stem for stem in built["fmus"] if split_fmu_name(stem)[1] in MODELS}
+    assert set(native_built["native_fmus"]) == expected
+    assert {split_fmu_name(stem)[1] for stem in expected} == set(MODELS)
+
+
+# -- one declaration ----------------------------------------------------------------------------------
+
+def _canonical(element, tag_path=""):
+    """An element as comparable plain data, without the attributes :data:`MAY_DIFFER` allows to differ."""
+    allowed = MAY_DIFFER.get(element.tag, set())
+    attributes = {k: v for k, v in element.attrib.items() if k not in allowed}
+    return (element.tag, sorted(attributes.items()), (element.text or "").strip(),
+            [_canonical(child) for child in element])
+
+
+def test_model_descriptions_agree_but_for_what_may_differ(built, native_built):
+    for stem, python, native in _pairs(built, native_built):
+        ours = ElementTree.fromstring(model_description_bytes(native))
+        theirs = ElementTree.fromstring(model_description_bytes(python))
+        assert _canonical(ours) == _canonical(theirs), stem
+        co_simulation = ours.find("CoSimulation").attrib
+        assert {k: co_simulation[k] for k in NATIVE_SAYS} == NATIVE_SAYS, stem
+        assert co_simulation["modelIdentifier"] == theirs.find("CoSimulation").get("modelIdentifier")
+        assert ours.get("guid") != theirs.get("guid") and "native" in ours.get("generationTool")
+        # fmpy reads the same variables, value references, causalities and start values
+        a, b = read_model_description(str(native)), read_model_description(str(python))
+        assert [(v.name, v.valueReference, v.causality, v.variability, v.initial, v.start, v.unit)
+                for v in a.modelVariables] == [(v.name, v.valueReference, v.causality, v.variability, v.initial,
+                                                v.start, v.unit) for v in b.modelVariables], stem
+
+
+def test_the_comparison_sees_a_changed_variable(built, native_built):
+    stem, python, native = _pairs(built, native_built)[0]
+    theirs = ElementTree.fromstring(model_description_bytes(python))
+    theirs.find("ModelVariables")[0].set("causality", "input")
+    assert _canonical(ElementTree.fromstring(model_description_bytes(native))) != _canonical(theirs)
+
+
+def test_the_native_build_is_reproducible(built, native_built, tmp_path):
+    stem, python, native = _pairs(built, native_built)[0]
+    again = build_native_fmu(python, tmp_path / f"{stem}.fmu")
+    assert again.read_bytes() == Path(native).read_bytes()
+
+
+# -- the same numbers -------------------------------------------------------------------------------------
+
+def _start(fmu):
+    return {v.name: float(v.start) for v in read_model_description(str(fmu)).modelVariables
+            if v.start is not None and v.type == "Real"}
+
+
+def _inputs(fmu):
+    """A deterministic input sequence for ``fmu``'s model about its start values: the torques (or forces)
+    turn slowly around them, carriage motion is fed as a carriage moving at a constant acceleration."""
+    description = read_model_description(str(fmu))
+    start = _start(fmu)
+    names = [v.name for v in description.modelVariables if v.causality == "input"]
+
+    def inputs(k, outputs):
+        t = k * H
+        values = {}
+        for i, name in enumerate(names):
+            base = name.partition("[")[0]
+            if base in ("tau", "F_c"):
+                values[name] = start[name] + (0.05 + 0.01 * i) * math.sin((3.0 + i) * t) + 0.02 * (i % 3)
+            elif base == "dF_c":
+                values[name] = (0.05 + 0.01 * i) * (3.0 + i) * math.cos((3.0 + i) * t)
+            elif base in ("x_c", "v_c", "a_c"):
+                a = 0.02 * (1 if i % 2 else -1)
+                values[name] = {"x_c": start[name] + 0.5 * a * t * t, "v_c": a * t, "a_c": a}[base]
+            elif base == "t_c":
+                values[name] = t
+        return values
+    return inputs
+
+
+PARAMETERS = {"CarriageDynamics": [{}, {"first_order_hold": False}]}
+
+
+@pytest.mark.parametrize("form_parameters", [0, 1])
+def test_native_plants_give_every_output_of_every_step_bit_for_bit(built, native_built, form_parameters):
+    compared = 0
+    for stem, python, native in _pairs(built, native_built):
+        options = PARAMETERS.get(split_fmu_name(stem)[1], [{}])
+        if form_parameters >= len(options):
+            continue
+        parameters = options[form_parameters]
+        names, theirs = drive(python, _inputs(python), parameters, STEPS, name=f"python-{stem}")
+        native_names, ours = drive(native, _inputs(python), parameters, STEPS, name=f"native-{stem}")
+        assert native_names == names
+        assert np.ptp(theirs, axis=0).max() > 1e-4, stem            # the inputs moved the component
+        assert np.array_equal(ours, theirs), (stem, np.abs(ours - theirs).max())
+        compared += 1
+    assert compared
+
+
+# -- refusals -------------------------------------------------------------------------------------------
+
+def _call_host(fmu, mode="hostile"):
+    run = subprocess.run([sys.executable, str(HOST), str(fmu), mode], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    return json.loads(run.stdout)
+
+
+def test_hostile_calls_are_refused_with_the_pythonfmu_messages(built, native_built):
+    """tests/test_robustness_fmu_calls.py's bad calls on both forms: the same reasons, call for call; the
+    native form answers fmi2Error where pythonfmu can only say fmi2Fatal or fmi2Discard, and an instance
+    that refused a call stays usable (its values unchanged), so the calls after it are made."""
+    for stem, python, native in _pairs(built, native_built):
+        theirs, ours = _call_host(python), _call_host(native)
+        assert ours["survived"] and ours["good"] == _call_host(native, "clean")["good"], stem
+        for scenario, calls in theirs["calls"].items():
+            for call, result in calls.items():
+                if not isinstance(result, dict) or result["status"].startswith("not called"):
+                    continue
+                mine = ours["calls"][scenario][call]
+                assert mine["reason"] == result["reason"], (stem, scenario, call)
+                assert mine["status"] == NATIVE_STATUS[result["status"]], (stem, scenario, call)
+        steps = [c.get("doStep") for c in ours["calls"].values() if "doStep" in c]
+        assert all(s["status"] in ("ok", "error") for s in steps), stem
+
+
+def _initialization(fmu, parameters, name, read):
+    """After ``parameters`` are set in Initialization Mode: the Real outputs read there (``read``), else
+    the exitInitializationMode; returns ``(values or None, the instance's own last message or None)``."""
+    unit = Unit(name, fmu)
+    unit.instantiate()
+    slave = unit.slave
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    for key, value in parameters.items():
+        slave.setReal([unit.variables[key].valueReference], [value])
+    outputs = [v.valueReference for v in unit.variables.values() if v.causality == "output" and v.type == "Real"]
+    values = None
+    try:
+        values = list(slave.getReal(outputs)) if read else slave.exitInitializationMode()
+    except Exception:       # fmpy's FMICallException: the reason is the instance's message
+        unit.failed = True
+    ours = [m.removeprefix(f"{name}: ") for m in unit.messages if m.startswith(f"{name}: ")]
+    return values, ours[-1] if ours else None
+
+
+def _refusing_parameters(fmu):
+    """Parameter values the component must refuse at initialization: each bounded parameter at its
+    minimum (refused if the minimum is exclusive) and one below it, and NaN."""
+    variables = read_model_description(str(fmu)).modelVariables
+    bounded = [v for v in variables if v.causality == "parameter" and v.type == "Real" and v.min is not None]
+    cases = [{v.name: float(v.min)} for v in bounded] + [{v.name: float(v.min) - 1.0} for v in bounded[:3]]
+    return cases + [{bounded[-1].name: math.nan}, {}]
+
+
+def test_parameters_are_checked_with_the_same_messages_and_outputs_in_initialization_mode(built, native_built):
+    refused = 0
+    for stem, python, native in _pairs(built, native_built):
+        for k, parameters in enumerate(_refusing_parameters(python)):
+            for read in (False, True):
+                theirs = _initialization(python, parameters, f"python-{stem}-{k}-{read}", read)
+                ours = _initialization(native, parameters, f"native-{stem}-{k}-{read}", read)
+                assert ours == theirs, (stem, parameters, read)
+            refused += theirs[1] is not None
+    assert refused
+
+
+def _steps(unit, inputs, outputs, first, count):
+    """``count`` steps from step ``first`` with ``inputs(k, {})`` set before each; the outputs after each."""
+    rows = []
+    for k in range(first, first + count):
+        for name, value in inputs(k, {}).items():
+            unit.slave.setReal([unit.variables[name].valueReference], [value])
+        unit.slave.doStep(k * H, H)
+        rows.append(unit.slave.getReal(outputs))
+    return rows
+
+
+def test_fmu_state_restores_and_serializes_to_the_same_steps(native_built):
+    for stem, native in sorted(native_built["native_fmus"].items()):
+        unit = Unit(f"state-{stem}", native)
+        unit.instantiate()
+        slave, inputs = unit.slave, _inputs(native)
+        outputs = [v.valueReference for v in unit.variables.values() if v.causality == "output" and v.type == "Real"]
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+
+        _steps(unit, inputs, outputs, 0, 50)
+        saved = slave.getFMUstate()
+        serialized = slave.serializeFMUstate(saved)
+        first = _steps(unit, inputs, outputs, 50, 50)
+        slave.setFMUstate(saved)
+        assert _steps(unit, inputs, outputs, 50, 50) == first, stem
+        restored = slave.deSerializeFMUstate(serialized)
+        slave.setFMUstate(restored)
+        assert _steps(unit, inputs, outputs, 50, 50) == first, stem
+        slave.freeFMUstate(saved)
+        slave.freeFMUstate(restored)
+        unit.close()
+
+
+# -- hosts with nothing installed --------------------------------------------------------------------------
+
+def test_binaries_need_only_the_c_library_and_libm(native_built, tmp_path):
+    if shutil.which("ldd") is None:
+        pytest.skip("no ldd")
+    for stem, native in native_built["native_fmus"].items():
+        folder = tmp_path / stem
+        shutil.unpack_archive(native, folder, "zip")
+        binary = next((folder / "binaries" / "linux64").glob("*.so"))
+        libraries = re.findall(r"^\s*(\S+)", subprocess.run(["ldd", str(binary)], capture_output=True,
+                                                            text=True, check=True).stdout, re.M)
+        names = {Path(name).name.split(".so")[0] for name in libraries}
+        assert names <= {"linux-vdso", "libc", "libm", "ld-linux-x86-64"}, (stem, libraries)
+        assert {"libc", "libm"} <= names
+
+
+def _host(tmp_path, flags=()):
+    binary = tmp_path / "host"
+    subprocess.run(["cc", "-Wall", "-Wextra", "-Werror", "-O1", *flags, "-o", str(binary),
+                    str(HOST_SOURCE), "-ldl"], check=True)
+    return binary
+
+
+def _held(fmu):
+    """Start values for a C host run: the inputs :func:`_inputs` gives after 0.3 s, then held."""
+    return _inputs(fmu)(300, {})
+
+
+def _host_run(host, fmu, tmp_path, environment=("env", "-i"), cycles=2, steps=200):
+    """The C host on ``fmu`` under ``environment`` (default: an empty one); returns the run and its rows."""
+    outputs = [v.name for v in read_model_description(str(fmu)).modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    arguments = host_arguments(fmu, tmp_path, _held(fmu), outputs, steps)
+    done = subprocess.run([*environment, str(host), "--cycles", str(cycles), *arguments], capture_output=True,
+                          text=True, timeout=300)
+    return done, rows_of(done), outputs
+
+
+@needs_cc
+def test_a_c_host_with_an_empty_environment_runs_every_native_fmu(native_built, tmp_path):
+    host = _host(tmp_path)
+    for stem, native in sorted(native_built["native_fmus"].items()):
+        done, rows, outputs = _host_run(host, native, tmp_path / stem)
+        assert done.returncode == 0, (stem, done.stderr)
+        first, second = rows[rows[:, 0] == 1, 1:], rows[rows[:, 0] == 2, 1:]
+        assert np.array_equal(first, second), stem               # a fresh instance after dlclose and dlopen
+        assert re.findall(r"cycle \d: ([a-z ]+)", done.stderr) == ["unloaded"] * 2, done.stderr
+        # the same numbers as fmpy gives with the same inputs held
+        held = _held(native)
+        names, fmpy_rows = drive(native, lambda k, out, held=held: held, held, 200, name=f"host-{stem}")
+        reals = [names.index(name) for name in outputs]
+        assert np.array_equal(first[:, 1:], fmpy_rows[:, reals]), stem
+
+
+@needs_cc
+def test_native_fmus_under_address_and_undefined_behaviour_sanitizers(built, tmp_path):
+    """The C host and the FMU built with -fsanitize=address,undefined: whole life cycles, every
+    allocation freed (LeakSanitizer), no undefined behaviour, the same numbers as the plain build."""
+    flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all")
+    host = _host(tmp_path, flags)
+    environment = ("env", "-i", "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1",
+                   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+    for stem in ("paperA_PointMassCDPR", "paperB_CarriageDynamics"):
+        plain = build_native_fmu(built["fmus"][stem], tmp_path / "plain" / f"{stem}.fmu")
+        sanitized = build_native_fmu(built["fmus"][stem], tmp_path / "sanitized" / f"{stem}.fmu", flags=flags)
+        done, rows, _ = _host_run(host, sanitized, tmp_path / "run-sanitized", environment)
+        assert done.returncode == 0, (stem, done.stderr)
+        binary = next((tmp_path / "run-sanitized" / split_fmu_name(stem)[1] / "binaries" / "linux64").glob("*.so"))
+        linked = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
+        assert "libasan" in linked and "libubsan" in linked, linked         # it was the sanitized build that ran
+        assert "runtime error" not in done.stderr and "Sanitizer" not in done.stderr, done.stderr
+        plain_done, plain_rows, _ = _host_run(_host(tmp_path / "plain"), plain, tmp_path / "run-plain")
+        assert np.array_equal(rows, plain_rows), stem
+
+
+# -- build --native ----------------------------------------------------------------------------------------
+
+def test_build_native_writes_native_fmus_for_a_robot_file(triangle, tmp_path):
+    out = tmp_path / "out"
+    run = cli("build", "--robot", triangle, "--native", "--out", out)
+    assert run.returncode == 0, run.stderr
+    native = out / "native" / "fmus" / "triangle_PointMassCDPR.fmu"
+    assert "native fmu triangle_PointMassCDPR" in run.stdout and native.is_file()
+    python = out / "fmus" / "triangle_PointMassCDPR.fmu"
+    assert len([v for v in read_model_description(str(native)).modelVariables if v.name.startswith("tau[")]) == 3
+    names, theirs = drive(python, _inputs(python), {}, STEPS, name="triangle-python")
+    _, ours = drive(native, _inputs(python), {}, STEPS, name="triangle-native")
+    assert np.ptp(theirs, axis=0).max() > 1e-4 and np.array_equal(ours, theirs)
