@@ -20,8 +20,9 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from test_interop_c_host import HOST_SOURCE, host_arguments, rows_of
+from test_rigid_body_robots import ROBOTS
 
-from fmus.build import split_fmu_name
+from fmus.build import build_fmus, split_fmu_name
 from fmus.native.build import MODELS, build_native_fmu
 from fmus.native.declaration import read_model_description as model_description_bytes
 from helpers.commands import cli
@@ -126,24 +127,48 @@ def _inputs(fmu):
     return inputs
 
 
-PARAMETERS = {"CarriageDynamics": [{}, {"first_order_hold": False}]}
+def _cases(fmu):
+    """The parameter sets a model's comparison runs with: its defaults, and each other path of its code
+    (the hold off; the static start; rigid cables where the robot has fixed anchors and elastic ones)."""
+    variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    cases = [{}]
+    if "first_order_hold" in variables:
+        cases.append({"first_order_hold": False})
+    if "start_at_rest" in variables:
+        cases.append({"start_at_rest": True})
+    if "cable_model" in variables and variables["cable_model"].start == "elastic" and "x_c0[1]" not in variables:
+        cases += [{"cable_model": "rigid"}, {"cable_model": "rigid", "start_at_rest": True}]
+    return cases
 
 
-@pytest.mark.parametrize("form_parameters", [0, 1])
-def test_native_plants_give_every_output_of_every_step_bit_for_bit(built, native_built, form_parameters):
-    compared = 0
-    for stem, python, native in _pairs(built, native_built):
-        options = PARAMETERS.get(split_fmu_name(stem)[1], [{}])
-        if form_parameters >= len(options):
-            continue
-        parameters = options[form_parameters]
-        names, theirs = drive(python, _inputs(python), parameters, STEPS, name=f"python-{stem}")
-        native_names, ours = drive(native, _inputs(python), parameters, STEPS, name=f"native-{stem}")
+def _same_steps(python, native, name):
+    """Drive both forms with the same inputs under every :func:`_cases`; assert every output of every step
+    is bit-identical, and that the inputs moved the component."""
+    for k, parameters in enumerate(_cases(python)):
+        names, theirs = drive(python, _inputs(python), parameters, STEPS, name=f"python-{name}-{k}")
+        native_names, ours = drive(native, _inputs(python), parameters, STEPS, name=f"native-{name}-{k}")
         assert native_names == names
-        assert np.ptp(theirs, axis=0).max() > 1e-4, stem            # the inputs moved the component
-        assert np.array_equal(ours, theirs), (stem, np.abs(ours - theirs).max())
-        compared += 1
-    assert compared
+        assert np.ptp(theirs, axis=0).max() > 1e-4, (name, parameters)
+        assert np.array_equal(ours, theirs), (name, parameters, np.abs(ours - theirs).max())
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_native_components_give_every_output_of_every_step_bit_for_bit(built, native_built, model):
+    pairs = [pair for pair in _pairs(built, native_built) if split_fmu_name(pair[0])[1] == model]
+    assert pairs
+    for stem, python, native in pairs:
+        _same_steps(python, native, stem)
+
+
+def test_native_components_of_robots_from_files_bit_for_bit(tmp_path):
+    """tests/test_rigid_body_robots.py's robots: 8 rigid cables from fixed anchors (the least-norm statics,
+    the rigid-cable dynamics), 6 elastic cables over 3 carriages."""
+    for name, text in ROBOTS.items():
+        robot = tmp_path / f"{name}.toml"
+        robot.write_text(text)
+        for stem, python in build_fmus(tmp_path / "fmus", robot, [m for m in MODELS if m != "PointMassCDPR"]
+                                       if name == "six" else ["RigidBodyCDPR"]).items():
+            _same_steps(python, build_native_fmu(python, tmp_path / "native" / f"{stem}.fmu"), stem)
 
 
 # -- refusals -------------------------------------------------------------------------------------------
@@ -276,11 +301,12 @@ def _held(fmu):
     return _inputs(fmu)(300, {})
 
 
-def _host_run(host, fmu, tmp_path, environment=("env", "-i"), cycles=2, steps=200):
-    """The C host on ``fmu`` under ``environment`` (default: an empty one); returns the run and its rows."""
+def _host_run(host, fmu, tmp_path, environment=("env", "-i"), cycles=2, steps=200, parameters=None):
+    """The C host on ``fmu`` under ``environment`` (default: an empty one), the inputs :func:`_held` and
+    ``parameters`` (Real or Boolean) set; returns the run, its rows and the outputs' names."""
     outputs = [v.name for v in read_model_description(str(fmu)).modelVariables
                if v.causality == "output" and v.type == "Real"]
-    arguments = host_arguments(fmu, tmp_path, _held(fmu), outputs, steps)
+    arguments = host_arguments(fmu, tmp_path, _held(fmu) | (parameters or {}), outputs, steps)
     done = subprocess.run([*environment, str(host), "--cycles", str(cycles), *arguments], capture_output=True,
                           text=True, timeout=300)
     return done, rows_of(done), outputs
@@ -310,16 +336,18 @@ def test_native_fmus_under_address_and_undefined_behaviour_sanitizers(built, tmp
     host = _host(tmp_path, flags)
     environment = ("env", "-i", "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1",
                    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
-    for stem in ("paperA_PointMassCDPR", "paperB_CarriageDynamics"):
+    # every native model, and the ports of the static start (Newton's method over carriages)
+    for stem, parameters in (("paperA_PointMassCDPR", {}), ("paperB_CarriageDynamics", {}),
+                             ("paperB_RigidBodyCDPR", {"start_at_rest": True})):
         plain = build_native_fmu(built["fmus"][stem], tmp_path / "plain" / f"{stem}.fmu")
         sanitized = build_native_fmu(built["fmus"][stem], tmp_path / "sanitized" / f"{stem}.fmu", flags=flags)
-        done, rows, _ = _host_run(host, sanitized, tmp_path / "run-sanitized", environment)
+        done, rows, _ = _host_run(host, sanitized, tmp_path / "run-sanitized", environment, parameters=parameters)
         assert done.returncode == 0, (stem, done.stderr)
         binary = next((tmp_path / "run-sanitized" / split_fmu_name(stem)[1] / "binaries" / "linux64").glob("*.so"))
         linked = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
         assert "libasan" in linked and "libubsan" in linked, linked         # it was the sanitized build that ran
         assert "runtime error" not in done.stderr and "Sanitizer" not in done.stderr, done.stderr
-        plain_done, plain_rows, _ = _host_run(_host(tmp_path / "plain"), plain, tmp_path / "run-plain")
+        _, plain_rows, _ = _host_run(_host(tmp_path / "plain"), plain, tmp_path / "run-plain", parameters=parameters)
         assert np.array_equal(rows, plain_rows), stem
 
 

@@ -30,7 +30,7 @@ C_DIR = Path(__file__).parent / "c"
 # the cdpr kernels the models call: the one list of them (cdpr/native's sources)
 KERNEL_SOURCES = tuple(CDPR_DIR / "native" / name for name in ("point_mass.c", "carriage.c", "trajectory.c"))
 # the models that exist natively (c/models/<model>.c)
-MODELS = ("PointMassCDPR", "CarriageDynamics")
+MODELS = ("PointMassCDPR", "CarriageDynamics", "RigidBodyCDPR")
 # IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
          "-Werror")
@@ -50,8 +50,8 @@ def fmi_headers():
 
 def sources(model):
     """Every C source a native ``model`` is compiled from, but its generated table: the plumbing, the
-    model's equations and the kernels."""
-    return (C_DIR / "fmi2.c", C_DIR / "models" / f"{model}.c", *KERNEL_SOURCES)
+    model's equations, the ports of the plain-float Python the kernels do not cover, and the kernels."""
+    return (C_DIR / "fmi2.c", C_DIR / "models" / f"{model}.c", *sorted((C_DIR / "ports").glob("*.c")), *KERNEL_SOURCES)
 
 
 def compile_binary(folder, model, target, compiler=None, flags=()):

@@ -54,40 +54,37 @@ def variables_of(description):
 
 
 def _refusal(component, sets):
-    """The message of the component's refused initialization after ``sets`` (``(setter, vr, value)``),
-    or None when it initializes; the values are set back afterwards."""
-    saved = [(setter, vr, getter([vr])[0]) for setter, getter, vr, _ in sets]
-    for setter, _, vr, value in sets:
-        setter([vr], [value])
+    """The message of the ``component``'s refused initialization after ``sets`` (``(setter name, vr,
+    value)``), or None when it initializes."""
+    for setter, vr, value in sets:
+        getattr(component, setter)([vr], [value])
     component.enter_initialization_mode()
     try:
         component.exit_initialization_mode()
-        message = None
     except Exception as exc:      # the component's refusal, whatever its class: its message is what we read
-        message = str(exc)
-    for setter, vr, value in saved:
-        setter([vr], [value])
-    return message
+        return str(exc)
+    return None
 
 
-def declared_checks(component, variables):
+def declared_checks(make, variables):
     """``(strict, choices)``: the names of the Real parameters whose minimum is exclusive, and
-    ``{name: allowed values}`` of the String parameters that have choices, from the component's refusals."""
+    ``{name: allowed values}`` of the String parameters that have choices, from the refusals of
+    components made by ``make()`` (a fresh one per question)."""
     real = [v for v in variables if v["type"] == "Real" and v["causality"] == "parameter"]
     sentinel = real[-1] if real else None
     strict = set()
     for variable in real:
         if variable["minimum"] is None:
             continue
-        sets = [(component.set_real, component.get_real, variable["vr"], variable["minimum"])]
+        sets = [("set_real", variable["vr"], variable["minimum"])]
         if variable is not sentinel:
-            sets.append((component.set_real, component.get_real, sentinel["vr"], math.nan))
-        message = _refusal(component, sets) or ""
+            sets.append(("set_real", sentinel["vr"], math.nan))
+        message = _refusal(make(), sets) or ""
         if message.startswith(f"parameter {variable['name']} = ") and " must be > " in message:
             strict.add(variable["name"])
     choices = {}
     for variable in (v for v in variables if v["type"] == "String" and v["causality"] == "parameter"):
-        message = _refusal(component, [(component.set_string, component.get_string, variable["vr"], PROBE)]) or ""
+        message = _refusal(make(), [("set_string", variable["vr"], PROBE)]) or ""
         head = f"parameter {variable['name']} = {PROBE!r} must be one of "
         if message.startswith(head):
             choices[variable["name"]] = tuple(ast.literal_eval(f"({message[len(head):]},)"))
@@ -125,9 +122,10 @@ def declaration(model, robot_file, fmu):
         raise ValueError(f"{fmu}: value references are not 0 to {len(variables) - 1} in order")
     with tempfile.TemporaryDirectory(prefix="cdpr-native-") as resources:
         Path(resources, ROBOT_FILE).write_bytes(Path(robot_file).read_bytes())
-        component = _component_class(model)(instance_name="declaration", resources=resources)
-        starts = start_values(component, variables)
-        strict, choices = declared_checks(component, variables)
+        def make():
+            return _component_class(model)(instance_name="declaration", resources=resources)
+        starts = start_values(make(), variables)
+        strict, choices = declared_checks(make, variables)
     for v in variables:
         v.update(start=starts[v["name"]], strict=v["name"] in strict, choices=choices.get(v["name"]))
     return {"description": description, "variables": variables}

@@ -34,7 +34,7 @@ def drive(fmu, inputs, parameters=None, steps=200, name="driven"):
     booleans = [v.valueReference for v in outputs if v.type == "Boolean"]
     names = [v.name for v in outputs if v.type == "Real"] + [v.name for v in outputs if v.type == "Boolean"]
     setters = {"Real": slave.setReal, "Integer": slave.setInteger, "Boolean": slave.setBoolean,
-               "String": lambda vrs, values: slave.setString(vrs, [s.encode() for s in values])}
+               "String": slave.setString}
 
     def read():
         return list(slave.getReal(reals)) + [float(b) for b in slave.getBoolean(booleans)]

@@ -6,7 +6,8 @@
  * RTLD_GLOBAL: pythonfmu's binary is not linked against libpython and takes its Py* symbols from
  * the global namespace, so without it dlopen fails on the first undefined Py* symbol.
  * VR=VALUE pairs are start values (parameters, and inputs then held), set before
- * fmi2SetupExperiment; the VRs after "--" name the Real outputs to print.
+ * fmi2SetupExperiment, Real ones but for VALUE true or false (or True, False: a Boolean); the VRs after "--" name the
+ * Real outputs to print.
  * Each of the N cycles (default 1) is the whole life cycle: dlopen the binary, fmi2Instantiate,
  * set up, initialize, STEPS steps of fmi2DoStep, fmi2Terminate, fmi2FreeInstance, dlclose. A cycle
  * prints "cycle,time,out1,out2,..." at every communication point (%.17g), and after its dlclose
@@ -39,6 +40,7 @@ typedef fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2
 typedef fmi2Status (*Call)(fmi2Component);
 typedef fmi2Status (*GetReals)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
 typedef fmi2Status (*SetReals)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
+typedef fmi2Status (*SetBooleans)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Boolean *);
 typedef fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef void (*FreeInstance)(fmi2Component);
 
@@ -46,9 +48,10 @@ typedef struct {
     const char *dir, *model, *guid;
     long steps;
     double h;
-    const fmi2ValueReference *set_vr, *get_vr;
+    const fmi2ValueReference *set_vr, *get_vr, *flag_vr;
     const fmi2Real *set_value;
-    size_t n_set, n_get;
+    const fmi2Boolean *flag_value;
+    size_t n_set, n_get, n_flags;
 } Run;
 
 static void logger(void *env, const char *instance, fmi2Status status, const char *category,
@@ -99,6 +102,7 @@ static int cycle(const Run *run, int k)
     Call exit_init = (Call)symbol(library, model, "fmi2ExitInitializationMode");
     Call terminate = (Call)symbol(library, model, "fmi2Terminate");
     SetReals set_real = (SetReals)symbol(library, model, "fmi2SetReal");
+    SetBooleans set_boolean = (SetBooleans)symbol(library, model, "fmi2SetBoolean");
     GetReals get_real = (GetReals)symbol(library, model, "fmi2GetReal");
     DoStep do_step = (DoStep)symbol(library, model, "fmi2DoStep");
     FreeInstance free_instance = (FreeInstance)symbol(library, model, "fmi2FreeInstance");
@@ -112,6 +116,8 @@ static int cycle(const Run *run, int k)
     fmi2Real value[256];
     if (run->n_set)
         check(set_real(c, run->set_vr, run->n_set, run->set_value), "fmi2SetReal (start values)");
+    if (run->n_flags)
+        check(set_boolean(c, run->flag_vr, run->n_flags, run->flag_value), "fmi2SetBoolean (start values)");
     check(setup(c, 0, 0.0, 0.0, 1, run->steps * run->h), "fmi2SetupExperiment");
     check(enter(c), "fmi2EnterInitializationMode");
     check(exit_init(c), "fmi2ExitInitializationMode");
@@ -159,17 +165,25 @@ int main(int argc, char **argv)
                         "[VR=VALUE ...] -- VR ...\n");
         return 1;
     }
-    Run run = {argv[a], argv[a + 1], argv[a + 2], atol(argv[a + 3]), atof(argv[a + 4]), NULL, NULL, NULL, 0, 0};
+    Run run = {argv[a], argv[a + 1], argv[a + 2], atol(argv[a + 3]), atof(argv[a + 4]), NULL, NULL, NULL, NULL, NULL,
+               0, 0, 0};
     a += 5;
 
-    fmi2ValueReference set_vr[256], get_vr[256];
+    fmi2ValueReference set_vr[256], get_vr[256], flag_vr[256];
     fmi2Real set_value[256];
-    size_t n_set = 0, n_get = 0;
-    for (; a < argc && strcmp(argv[a], "--") != 0 && n_set < 256; a++) {
+    fmi2Boolean flag_value[256];
+    size_t n_set = 0, n_get = 0, n_flags = 0;
+    for (; a < argc && strcmp(argv[a], "--") != 0 && n_set < 256 && n_flags < 256; a++) {
         char *eq = strchr(argv[a], '=');
         if (!eq) {
             fprintf(stderr, "expected VR=VALUE, got %s\n", argv[a]);
             return 1;
+        }
+        int truth = strcmp(eq + 1, "true") == 0 || strcmp(eq + 1, "True") == 0;   /* Python's repr, too */
+        if (truth || strcmp(eq + 1, "false") == 0 || strcmp(eq + 1, "False") == 0) {
+            flag_vr[n_flags] = (fmi2ValueReference)atol(argv[a]);
+            flag_value[n_flags++] = truth;
+            continue;
         }
         set_vr[n_set] = (fmi2ValueReference)atol(argv[a]);
         set_value[n_set++] = atof(eq + 1);
@@ -177,6 +191,7 @@ int main(int argc, char **argv)
     for (a++; a < argc && n_get < 256; a++)
         get_vr[n_get++] = (fmi2ValueReference)atol(argv[a]);
     run.set_vr = set_vr, run.set_value = set_value, run.n_set = n_set;
+    run.flag_vr = flag_vr, run.flag_value = flag_value, run.n_flags = n_flags;
     run.get_vr = get_vr, run.n_get = n_get;
 
     for (int k = 1; k <= cycles; k++)

@@ -1,0 +1,73 @@
+/* Ports of the plain-float Python the kernels do not cover, operation for operation and in the order of
+ * its sums, so that they round alike: each function names the Python function it ports. The Python stays
+ * the specification; where it raises, the port returns PORT_DOMAIN (cdpr.point_mass.DomainError) or
+ * PORT_SINGULAR (cdpr.linear_algebra.SingularMatrixError) with the same message in the instance's
+ * reason, or REFUSED for any other error.
+ *
+ * Python's sum() of floats (3.11) starts from the integer 0 and adds left to right: a C sum from 0.0
+ * rounds alike. math.hypot is CPython 3.11's vector_norm (python_hypot). */
+#ifndef CDPR_NATIVE_PORTS_H
+#define CDPR_NATIVE_PORTS_H
+
+#include "native.h"
+
+#define PORT_DOMAIN (-2)
+#define PORT_SINGULAR (-3)
+
+#define N_Q (3 + N_CARRIAGES)                                /* generalized coordinates (x, y, delta, x_c...) */
+#define CARRIAGE_SLOTS (N_CARRIAGES > 0 ? N_CARRIAGES : 1)    /* C has no empty arrays */
+#define GEOMETRY_FIELDS 6                                     /* L, u_x, u_y, rb_x, rb_y, L_2 */
+
+/* cdpr.carriage.CarriageModel */
+typedef struct {
+    double mass[N_Q], damping[N_Q], gravity[N_Q];
+    int coordinate[N_CABLES];
+    double pulley_x[N_CABLES], pulley_y[N_CABLES], winch_x[N_CABLES], run_direction[N_CABLES], run_side[N_CABLES];
+    double pulley_radius;
+    double distal_x[N_CABLES], distal_y[N_CABLES], inertia[N_CABLES], motor_damping[N_CABLES], drum_radius;
+    double tension_min, tension_max;
+    double travel[CARRIAGE_SLOTS][2];
+    double axial_stiffness, axial_damping;                   /* NAN for a robot of rigid cables only */
+} CarriageModel;
+
+/* the parameters fmus/rigid_body_robot.robot_model reads (GEOMETRY, and DYNAMICS where given: else NAN);
+ * the per-carriage ones NULL without carriages */
+typedef struct {
+    double g_x, g_y, m_e, r_p, r_w, EA, I_e, c_a;
+    const double *A_x, *A_y, *b_x, *b_y, *J, *b_m;
+    const double *guide_y, *v_x, *v_y;
+} RobotParameters;
+
+/* math.hypot(*values) */
+double python_hypot(int n, const double *values);
+/* repr(list) of floats: "[1.0, 2.5]" */
+const char *python_list_repr(const double *values, int n, char *buffer, size_t size);
+
+/* fmus.rigid_body_robot.robot_model with cdpr.carriage.carriage_model: travel per carriage, tension range */
+void robot_model(CarriageModel *model, const RobotParameters *p, const double (*travel)[2], double tension_min,
+                 double tension_max);
+/* cdpr.carriage */
+int cable_geometry(Instance *c, const double *q, const CarriageModel *model, double (*geometry)[GEOMETRY_FIELDS]);
+int cable_lengths(Instance *c, const double *q, const CarriageModel *model, double *lengths);
+int length_jacobian(Instance *c, const double *q, const CarriageModel *model, double (*rows)[N_Q]);
+int length_hessians(Instance *c, const double *q, const CarriageModel *model, double (*hessians)[N_Q][N_Q]);
+int pretensioned_joint_angles(Instance *c, const double *q, const double *tensions, const CarriageModel *model,
+                              double *alpha);
+int rigid_step(Instance *c, const double *state, const double *tau, double h, const CarriageModel *model,
+               double *next);                              /* rk4_step(rigid_derivative, ...) */
+int rigid_tensions(Instance *c, const double *state, const double *tau, const CarriageModel *model,
+                   double *tensions);
+/* cdpr.carriage_split.split_plant(model, zeros) as carriage.c's kernels take it */
+#define PLANT_SIZE (10 + 11 * N_CABLES)
+void split_plant(const CarriageModel *model, double *plant);
+
+/* cdpr.linear_algebra */
+int solve(int n, const double *matrix, const double *rhs, double *z);       /* matrix row after row */
+int least_norm(int d, int m, const double *matrix, const double *rhs, double *x);
+
+/* cdpr.statics.static_equilibrium(pose, model, tension_fixed, carriages=carriages): 0, or REFUSED with
+ * the StaticsError's message; carriages NULL but with more than four cables over carriages */
+int static_equilibrium(Instance *c, const double *pose, const CarriageModel *model, double tension_fixed,
+                       const double *carriages, double *q, double *tensions);
+
+#endif
