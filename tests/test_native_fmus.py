@@ -22,11 +22,13 @@ from fmpy import read_model_description
 from test_interop_c_host import HOST_SOURCE, host_arguments, rows_of
 from test_rigid_body_robots import ROBOTS
 
+from cdpr.robot import load_robot
 from fmus.build import build_fmus, split_fmu_name
 from fmus.native.build import MODELS, build_native_fmu
 from fmus.native.declaration import read_model_description as model_description_bytes
 from helpers.commands import cli
 from helpers.native_drive import H, drive
+from orchestrator import simulate
 from orchestrator.loading import Unit
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
@@ -51,7 +53,8 @@ def _pairs(built, native_built):
 
 
 def test_every_native_model_of_every_shipped_robot_is_built(built, native_built):
-    expected = {stem for stem in built["fmus"] if split_fmu_name(stem)[1] in MODELS}
+    expected = {stem for stem in built["fmus"] if load_robot(split_fmu_name(stem)[0])["model"]
+                in MODELS.get(split_fmu_name(stem)[1], ())}
     assert set(native_built["native_fmus"]) == expected
     assert {split_fmu_name(stem)[1] for stem in expected} == set(MODELS)
 
@@ -104,7 +107,8 @@ def _start(fmu):
 
 def _inputs(fmu):
     """A deterministic input sequence for ``fmu``'s model about its start values: the torques (or forces)
-    turn slowly around them, carriage motion is fed as a carriage moving at a constant acceleration."""
+    and every other input turn slowly around them, carriage motion is fed as a carriage moving at a
+    constant acceleration."""
     description = read_model_description(str(fmu))
     start = _start(fmu)
     names = [v.name for v in description.modelVariables if v.causality == "input"]
@@ -123,6 +127,8 @@ def _inputs(fmu):
                 values[name] = {"x_c": start[name] + 0.5 * a * t * t, "v_c": a * t, "a_c": a}[base]
             elif base == "t_c":
                 values[name] = t
+            else:
+                values[name] = start[name] + (0.01 + 0.002 * i) * (1.0 + abs(start[name])) * math.sin((3.0 + i) * t)
         return values
     return inputs
 
@@ -138,6 +144,12 @@ def _cases(fmu):
         cases.append({"start_at_rest": True})
     if "cable_model" in variables and variables["cable_model"].start == "elastic" and "x_c0[1]" not in variables:
         cases += [{"cable_model": "rigid"}, {"cable_model": "rigid", "start_at_rest": True}]
+    if "feedforward" in variables:
+        cases += [{"feedforward": 1, "preload": False}, {"feedforward": 2, "T_f": 0.01}]
+    if "Fv[1]" in variables and "tau_max" in variables:
+        cases.append({"tau_max": float(variables["tau_max"].start) / 3.0})      # saturated: the nearest force
+    if "shortfall" in variables:
+        cases.append({"T_max": float(variables["T_min"].start) + 0.5})           # infeasible: the shortfall
     return cases
 
 
@@ -160,15 +172,55 @@ def test_native_components_give_every_output_of_every_step_bit_for_bit(built, na
         _same_steps(python, native, stem)
 
 
+def test_the_cases_reach_saturation_and_shortfall(built, native_built):
+    """The comparison's cases run the distributions' saturated branches, in both forms alike."""
+    for stem, output, case in (("paperA_NCGPC", "saturated", -1), ("paperA_CircleTrajectory", "shortfall", -1)):
+        python, native = built["fmus"][stem], native_built["native_fmus"][stem]
+        parameters = _cases(python)[case]
+        names, theirs = drive(python, _inputs(python), parameters, STEPS, name=f"python-reach-{stem}")
+        _, ours = drive(native, _inputs(python), parameters, STEPS, name=f"native-reach-{stem}")
+        assert theirs[:, names.index(output)].max() > 0.0 and np.array_equal(ours, theirs), stem
+
+
 def test_native_components_of_robots_from_files_bit_for_bit(tmp_path):
-    """tests/test_rigid_body_robots.py's robots: 8 rigid cables from fixed anchors (the least-norm statics,
-    the rigid-cable dynamics), 6 elastic cables over 3 carriages."""
+    """tests/test_rigid_body_robots.py's robots, every model they have natively: 8 rigid cables from fixed
+    anchors (the least-norm statics, the rigid-cable dynamics), 6 elastic cables over 3 carriages."""
+    models = [m for m, robots in MODELS.items() if "rigid_body" in robots]
     for name, text in ROBOTS.items():
         robot = tmp_path / f"{name}.toml"
         robot.write_text(text)
-        for stem, python in build_fmus(tmp_path / "fmus", robot, [m for m in MODELS if m != "PointMassCDPR"]
-                                       if name == "six" else ["RigidBodyCDPR"]).items():
+        for stem, python in build_fmus(tmp_path / "fmus", robot, [m for m in models if m != "CarriageDynamics"
+                                                                  or name == "six"]).items():
             _same_steps(python, build_native_fmu(python, tmp_path / "native" / f"{stem}.fmu"), stem)
+
+
+# -- whole systems -----------------------------------------------------------------------------------------
+
+def test_native_systems_are_the_shipped_systems_whose_components_all_exist_natively(native_built):
+    from orchestrator.build import fmu_sources, shipped_systems
+    expected = {name for name, (ssd, _) in shipped_systems().items()
+                if all(Path(source).stem in native_built["native_fmus"] for source in fmu_sources(ssd))}
+    assert set(native_built["native_ssps"]) == expected >= {"paperA_ncgpc_circle", "paperA_ctc_circle",
+                                                            "paperA_pid_circle"}
+
+
+@pytest.mark.parametrize("scheme", ["ordered", "jacobi"])
+def test_native_systems_give_the_pythonfmu_results_bit_for_bit(built, native_built, scheme):
+    for system, ssp in sorted(native_built["native_ssps"].items()):
+        ours, info = simulate(ssp, scheme=scheme)
+        theirs, _ = simulate(built["ssps"][system], scheme=scheme)
+        assert ours.dtype.names == theirs.dtype.names and len(ours) == len(theirs) > 100, system
+        for name in theirs.dtype.names:
+            assert np.array_equal(ours[name], theirs[name]), (system, scheme, name)
+        assert np.ptp(theirs["plant.x"]) > 0.1, system                 # the loop ran its circle
+
+
+def test_run_writes_the_same_results_csv_with_native_fmus(built, native_built, tmp_path):
+    for form, ssp in (("python", built["ssps"]["paperA_ncgpc_circle"]),
+                      ("native", native_built["native_ssps"]["paperA_ncgpc_circle"])):
+        run = cli("run", ssp, "--scheme", "jacobi", "--no-plots", "--out", tmp_path / form)
+        assert run.returncode == 0, run.stderr
+    assert (tmp_path / "native" / "results.csv").read_bytes() == (tmp_path / "python" / "results.csv").read_bytes()
 
 
 # -- refusals -------------------------------------------------------------------------------------------
@@ -205,8 +257,9 @@ def _initialization(fmu, parameters, name, read):
     slave = unit.slave
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
+    setters = {"Real": slave.setReal, "Integer": slave.setInteger, "String": slave.setString}
     for key, value in parameters.items():
-        slave.setReal([unit.variables[key].valueReference], [value])
+        setters[unit.variables[key].type]([unit.variables[key].valueReference], [value])
     outputs = [v.valueReference for v in unit.variables.values() if v.causality == "output" and v.type == "Real"]
     values = None
     try:
@@ -219,10 +272,13 @@ def _initialization(fmu, parameters, name, read):
 
 def _refusing_parameters(fmu):
     """Parameter values the component must refuse at initialization: each bounded parameter at its
-    minimum (refused if the minimum is exclusive) and one below it, and NaN."""
+    minimum (refused if the minimum is exclusive) and one below it, NaN, every Integer parameter at -1
+    and every String one at a value no component allows; and none."""
     variables = read_model_description(str(fmu)).modelVariables
     bounded = [v for v in variables if v.causality == "parameter" and v.type == "Real" and v.min is not None]
     cases = [{v.name: float(v.min)} for v in bounded] + [{v.name: float(v.min) - 1.0} for v in bounded[:3]]
+    cases += [{v.name: -1} for v in variables if v.causality == "parameter" and v.type == "Integer"]
+    cases += [{v.name: "?"} for v in variables if v.causality == "parameter" and v.type == "String"]
     return cases + [{bounded[-1].name: math.nan}, {}]
 
 

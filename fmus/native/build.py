@@ -14,6 +14,7 @@ import os
 import shlex
 import subprocess
 import tempfile
+import tomllib
 import uuid
 import zipfile
 from pathlib import Path
@@ -29,8 +30,10 @@ from fmus.native.generate import model_description, variable_sources
 C_DIR = Path(__file__).parent / "c"
 # the cdpr kernels the models call: the one list of them (cdpr/native's sources)
 KERNEL_SOURCES = tuple(CDPR_DIR / "native" / name for name in ("point_mass.c", "carriage.c", "trajectory.c"))
-# the models that exist natively (c/models/<model>.c)
-MODELS = ("PointMassCDPR", "CarriageDynamics", "RigidBodyCDPR")
+# the models that exist natively (c/models/<model>.c), each on the robot models it exists for so far
+MODELS = {"PointMassCDPR": ("point_mass",), "CarriageDynamics": ("rigid_body",), "RigidBodyCDPR": ("rigid_body",),
+          "NCGPC": ("point_mass",), "CTC": ("point_mass",), "PIDOffset": ("point_mass", "rigid_body"),
+          "CircleTrajectory": ("point_mass", "rigid_body")}
 # IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
          "-Werror")
@@ -139,10 +142,10 @@ def build_native_fmu(fmu, destination, compiler=None, flags=()):
     """
     destination = Path(destination)
     destination.parent.mkdir(parents=True, exist_ok=True)
+    if not has_native_form(fmu):
+        raise NativeBuildError(f"{fmu}: its model has no native form yet for its robot ({native_forms()})")
     with tempfile.TemporaryDirectory(prefix="cdpr-native-build-") as staging:
         model, description = generate(fmu, staging)
-        if model not in MODELS:
-            raise NativeBuildError(f"{fmu}: {model} has no native form yet ({', '.join(MODELS)} have)")
         binary = compile_binary(staging, model, Path(staging) / f"{model}.so", compiler, flags)
         with zipfile.ZipFile(fmu) as archive:
             documentation = [(n, archive.read(n)) for n in archive.namelist() if n.startswith("documentation/")]
@@ -156,13 +159,19 @@ def build_native_fmu(fmu, destination, compiler=None, flags=()):
     return destination
 
 
-def native_model(stem):
-    """Whether the FMU file stem ``<robot>_<model>`` names a model that exists natively."""
-    return stem.rpartition("_")[2] in MODELS
+def native_forms():
+    """What exists natively, in one line: ``PointMassCDPR (point_mass), ...``."""
+    return ", ".join(f"{model} ({', '.join(robots)})" for model, robots in MODELS.items())
+
+
+def has_native_form(fmu):
+    """Whether the model of the pythonfmu ``fmu`` exists natively for the robot it was built for."""
+    model = ElementTree.fromstring(read_model_description(fmu)).find("CoSimulation").get("modelIdentifier")
+    return tomllib.loads(robot_of(fmu).decode())["robot"]["model"] in MODELS.get(model, ())
 
 
 def build_native_fmus(fmus, out_dir):
-    """The native form of every FMU of ``fmus`` (``{stem: pythonfmu FMU}``) whose model exists natively,
-    as ``out_dir/<stem>.fmu``; returns ``{stem: path}``."""
+    """The native form of every FMU of ``fmus`` (``{stem: pythonfmu FMU}``) whose model exists natively
+    for its robot, as ``out_dir/<stem>.fmu``; returns ``{stem: path}``."""
     return {stem: build_native_fmu(path, Path(out_dir) / f"{stem}.fmu") for stem, path in fmus.items()
-            if native_model(stem)}
+            if has_native_form(path)}

@@ -10,8 +10,8 @@ The table (``variables.h``, ``variables.c``) gives the C plumbing (``fmus/native
 variable by value reference: name, unit as messages print it, type, causality, offset of its value
 in the ``Variables`` struct, bounds (the minimum exclusive or not) and a String's choices; the start
 values; ``VR_<name>``, the value reference of each variable (an array's first element); and the
-robot's build-time constants: ``N_CABLES``, ``N_CARRIAGES``, ``ROUTING`` (each cable's carriage,
-0-based, -1 for a fixed anchor) and ``CARRIAGE_NAMES``.
+robot's build-time constants: ``POINT_MASS`` (1, or 0 for a rigid body), ``N_CABLES``, ``N_CARRIAGES``,
+``ROUTING`` (each cable's carriage, 0-based, -1 for a fixed anchor) and ``CARRIAGE_NAMES``.
 """
 import json
 import math
@@ -92,6 +92,7 @@ def variable_sources(declared, model, robot, guid):
               f"from the component's\n * declaration (do not edit). */",
               "#ifndef CDPR_VARIABLES_H", "#define CDPR_VARIABLES_H", "",
               f'#define MODEL_IDENTIFIER "{model}"', f'#define MODEL_GUID "{guid}"',
+              f"#define POINT_MASS {int(robot['model'] == 'point_mass')}       /* else a rigid body */",
               f"#define N_CABLES {n}", f"#define N_CARRIAGES {k}", "",
               "extern const int ROUTING[N_CABLES];       /* each cable's carriage (0-based), -1: a fixed anchor */",
               *(["extern const char *const CARRIAGE_NAMES[N_CARRIAGES];"] if k else []), ""]

@@ -147,6 +147,13 @@ static double real_of(Instance *c, const Variable *variable)
     return *(double *)place(c, variable);
 }
 
+int native_require_below(Instance *c, fmi2ValueReference low, fmi2ValueReference high)
+{
+    const Variable *a = &VARIABLES[low], *b = &VARIABLES[high];
+    double x = real_of(c, a), y = real_of(c, b);
+    return x < y ? 0 : native_refuse(c, "%s = %g%s must be below %s = %g%s", a->name, x, a->unit, b->name, y, b->unit);
+}
+
 int native_finite_state(Instance *c, const double *state, const fmi2ValueReference *published, size_t n)
 {
     char repr[REPR_CAPACITY];

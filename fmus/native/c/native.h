@@ -86,6 +86,7 @@ void native_log(Instance *c, fmi2Status status, const char *format, ...)
 #endif
     ;
 int native_refresh(Instance *c);              /* evaluate the outputs if stale (model_step's inputs) */
+int native_require_below(Instance *c, fmi2ValueReference low, fmi2ValueReference high);  /* fmus/base.py's */
 int native_finite_state(Instance *c, const double *state, const fmi2ValueReference *published, size_t n);
 const char *native_repr(double value, char *buffer, size_t size);   /* Python's repr() of a float */
 const char *native_unit(fmi2ValueReference vr);                     /* " kg", or "" */

@@ -22,7 +22,7 @@ int model_initialize(Instance *c)
     const Variables *v = &c->values.v;
     point_mass_model(s->model, v->m, v->r, v->A_x, v->A_y, v->J, v->C, v->g_x, v->g_y);
     s->state[0] = v->x0, s->state[1] = v->y0, s->state[2] = v->vx0, s->state[3] = v->vy0;
-    return point_mass_domain(c, v->x0, v->y0, s->model);
+    return point_mass_structure(c, v->x0, v->y0, s->model, NULL, NULL);
 }
 
 int model_evaluate(Instance *c)
@@ -36,7 +36,7 @@ int model_evaluate(Instance *c)
     for (int i = 0; i < N_CABLES; i++)
         inputs[4 + i] = v->tau[i];
     if (cdpr_point_mass_cables(N_CABLES, s->model, inputs, outputs))
-        return point_mass_domain(c, s->state[0], s->state[1], s->model);
+        return point_mass_structure(c, s->state[0], s->state[1], s->model, NULL, NULL);
     for (int i = 0; i < N_CABLES; i++) {
         v->T[i] = outputs[i];
         v->L[i] = outputs[N_CABLES + i];

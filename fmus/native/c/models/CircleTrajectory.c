@@ -1,0 +1,122 @@
+/* CircleTrajectory (fmus/trajectory/circle_trajectory.py): paper A's circle at constant angular
+ * acceleration (cdpr.trajectory.circle_reference); on a point mass also its joint references and the
+ * tensions S T = m (a_ref - g) distributed within [T_min, T_max] (the kernel
+ * cdpr_point_mass_circle_references), and the shortfall where no tensions within them give that force;
+ * on a rigid body the orientation held. */
+#include <math.h>
+
+#include "kernels.h"
+#include "point_mass.h"
+#include "ports/ports.h"
+
+typedef struct {
+    double circle[5];                 /* R, a'', c_x, c_y, a_0 */
+#if POINT_MASS
+    double model[POINT_MASS_MODEL];   /* the reference's: no winch inertia or damping */
+    Distribution distribution;
+#endif
+} State;
+
+size_t model_state_size(void)
+{
+    return sizeof(State);
+}
+
+/* circle_reference(t, *circle): (x, y, vx, vy, ax, ay) */
+static void circle_reference(double t, const double *circle, double *out)
+{
+    double radius = circle[0], acceleration = circle[1];
+    double angle = circle[4] + 0.5 * acceleration * t * t, rate = acceleration * t;
+    double s = sin(angle), c = cos(angle);
+    out[0] = circle[2] + radius * s;
+    out[1] = circle[3] + radius * c;
+    out[2] = radius * c * rate;
+    out[3] = -radius * s * rate;
+    out[4] = radius * (c * acceleration - s * rate * rate);
+    out[5] = -radius * (s * acceleration + c * rate * rate);
+}
+
+int model_initialize(Instance *c)
+{
+    State *s = c->state;
+    const Variables *v = &c->values.v;
+    s->circle[0] = v->radius, s->circle[1] = v->angular_acceleration, s->circle[2] = v->centre_x;
+    s->circle[3] = v->centre_y, s->circle[4] = v->start_angle;
+#if POINT_MASS
+    double start[6];
+    if (native_require_below(c, VR_T_min, VR_T_max))
+        return REFUSED;
+    point_mass_model(s->model, v->m, v->r, v->A_x, v->A_y, NULL, NULL, v->g_x, v->g_y);
+    circle_reference(0.0, s->circle, start);
+    if (point_mass_structure(c, start[0], start[1], s->model, NULL, NULL))        /* in the domain */
+        return REFUSED;
+    active_sets(&s->distribution);
+#endif
+    return 0;
+}
+
+#if POINT_MASS
+/* force_shortfall(reference, tensions, model): |m (X'' - g) - S T| */
+static int force_shortfall(Instance *c, const double *reference, const double *tensions, const double *model,
+                           double *shortfall)
+{
+    double ux[N_CABLES], uy[N_CABLES], f1 = 0.0, f2 = 0.0, m = model[0];
+    if (point_mass_structure(c, reference[0], reference[1], model, ux, uy))
+        return REFUSED;
+    for (int i = 0; i < N_CABLES; i++) {
+        f1 += ux[i] * tensions[i];
+        f2 += uy[i] * tensions[i];
+    }
+    const double gap[2] = {m * (reference[4] - model[2 + 4 * N_CABLES]) - f1,
+                           m * (reference[5] - model[3 + 4 * N_CABLES]) - f2};
+    *shortfall = python_hypot(2, gap);
+    return 0;
+}
+#endif
+
+int model_evaluate(Instance *c)
+{
+    State *s = c->state;
+    Variables *v = &c->values.v;
+#if POINT_MASS
+    double inputs[6 + 2 * N_CABLES], outputs[6 + 4 * N_CABLES];
+    signed char active_set[N_CABLES];
+    inputs[0] = c->values.time;
+    for (int i = 0; i < 5; i++)
+        inputs[1 + i] = s->circle[i];
+    for (int i = 0; i < N_CABLES; i++)
+        inputs[6 + i] = v->T_min, inputs[6 + N_CABLES + i] = v->T_max;
+    int found = cdpr_point_mass_circle_references(N_CABLES, s->model, inputs, ACTIVE_SETS,
+                                                  &s->distribution.sets[0][0], hint_of(&s->distribution), outputs,
+                                                  active_set);
+    if (found < 0) {
+        double reference[6];
+        circle_reference(c->values.time, s->circle, reference);
+        return point_mass_structure(c, reference[0], reference[1], s->model, NULL, NULL);
+    }
+    keep_active_set(&s->distribution, found, active_set);
+    v->x_ref = outputs[0], v->y_ref = outputs[1], v->vx_ref = outputs[2], v->vy_ref = outputs[3];
+    v->ax_ref = outputs[4], v->ay_ref = outputs[5];
+    for (int i = 0; i < N_CABLES; i++) {
+        v->alpha_ref[i] = outputs[6 + i];
+        v->alpha_dot_ref[i] = outputs[6 + N_CABLES + i];
+        v->alpha_ddot_ref[i] = outputs[6 + 2 * N_CABLES + i];
+        v->T_ref[i] = outputs[6 + 3 * N_CABLES + i];
+    }
+    v->shortfall = 0.0;
+    return found & 1 ? force_shortfall(c, outputs, v->T_ref, s->model, &v->shortfall) : 0;
+#else
+    double reference[6];
+    circle_reference(c->values.time, s->circle, reference);
+    v->x_ref = reference[0], v->y_ref = reference[1], v->vx_ref = reference[2], v->vy_ref = reference[3];
+    v->ax_ref = reference[4], v->ay_ref = reference[5];
+    v->delta_ref = v->orientation;
+    return 0;
+#endif
+}
+
+int model_step(Instance *c, double t, double h)
+{
+    (void)c, (void)t, (void)h;                  /* a function of time: the plumbing keeps the time */
+    return 0;
+}
