@@ -342,21 +342,28 @@ static int references(int n, const double *model, const double *reference, const
     return distribute(&d, n_sets, sets, hint, outputs + 3 * n, active_set);
 }
 
-/* circle_references(): paper A's circle (circle_reference() of cdpr/trajectory.py) at time t and its
- * joint_references(), at ``inputs`` = (t, R, a'', c_x, c_y, a_0, lower n, upper n); ``outputs`` =
- * (x, y, vx, vy, ax, ay, alpha n, alpha_dot n, alpha_ddot n, T n). Returns as references(). */
-int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
-                                      const signed char *sets, const signed char *hint, double *outputs,
-                                      signed char *active_set)
+/* circle_reference() of cdpr/trajectory.py: paper A's circle ``circle`` = (R, a'', c_x, c_y, a_0) at time t,
+ * ``outputs`` = (x, y, vx, vy, ax, ay). */
+void cdpr_circle_reference(double t, const double *circle, double *outputs)
 {
-    double t = inputs[0], radius = inputs[1], acceleration = inputs[2];
-    double angle = inputs[5] + 0.5 * acceleration * t * t, rate = acceleration * t;
+    double radius = circle[0], acceleration = circle[1];
+    double angle = circle[4] + 0.5 * acceleration * t * t, rate = acceleration * t;
     double s = sin(angle), c = cos(angle);
-    outputs[0] = inputs[3] + radius * s;
-    outputs[1] = inputs[4] + radius * c;
+    outputs[0] = circle[2] + radius * s;
+    outputs[1] = circle[3] + radius * c;
     outputs[2] = radius * c * rate;
     outputs[3] = -radius * s * rate;
     outputs[4] = radius * (c * acceleration - s * rate * rate);
     outputs[5] = -radius * (s * acceleration + c * rate * rate);
+}
+
+/* circle_references(): the circle at time t and its joint_references(), at ``inputs`` = (t, R, a'', c_x,
+ * c_y, a_0, lower n, upper n); ``outputs`` = (x, y, vx, vy, ax, ay, alpha n, alpha_dot n, alpha_ddot n, T n).
+ * Returns as references(). */
+int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
+                                      const signed char *sets, const signed char *hint, double *outputs,
+                                      signed char *active_set)
+{
+    cdpr_circle_reference(inputs[0], inputs + 1, outputs);
     return references(n, model, outputs, inputs + 6, inputs + 6 + n, n_sets, sets, hint, outputs + 6, active_set);
 }

@@ -1,8 +1,8 @@
 /* CircleTrajectory (fmus/trajectory/circle_trajectory.py): paper A's circle at constant angular
- * acceleration (cdpr.trajectory.circle_reference); on a point mass also its joint references and the
- * tensions S T = m (a_ref - g) distributed within [T_min, T_max] (the kernel
- * cdpr_point_mass_circle_references), and the shortfall where no tensions within them give that force;
- * on a rigid body the orientation held. */
+ * acceleration (cdpr.trajectory.circle_reference: the kernel cdpr_circle_reference); on a point mass also
+ * its joint references and the tensions S T = m (a_ref - g) distributed within [T_min, T_max] (the
+ * kernel cdpr_point_mass_circle_references), and the shortfall where no tensions within them give that
+ * force; on a rigid body the orientation held. */
 #include <math.h>
 
 #include "kernels.h"
@@ -22,20 +22,6 @@ size_t model_state_size(void)
     return sizeof(State);
 }
 
-/* circle_reference(t, *circle): (x, y, vx, vy, ax, ay) */
-static void circle_reference(double t, const double *circle, double *out)
-{
-    double radius = circle[0], acceleration = circle[1];
-    double angle = circle[4] + 0.5 * acceleration * t * t, rate = acceleration * t;
-    double s = sin(angle), c = cos(angle);
-    out[0] = circle[2] + radius * s;
-    out[1] = circle[3] + radius * c;
-    out[2] = radius * c * rate;
-    out[3] = -radius * s * rate;
-    out[4] = radius * (c * acceleration - s * rate * rate);
-    out[5] = -radius * (s * acceleration + c * rate * rate);
-}
-
 int model_initialize(Instance *c)
 {
     State *s = c->state;
@@ -47,7 +33,7 @@ int model_initialize(Instance *c)
     if (native_require_below(c, VR_T_min, VR_T_max))
         return REFUSED;
     point_mass_model(s->model, v->m, v->r, v->A_x, v->A_y, NULL, NULL, v->g_x, v->g_y);
-    circle_reference(0.0, s->circle, start);
+    cdpr_circle_reference(0.0, s->circle, start);
     if (point_mass_structure(c, start[0], start[1], s->model, NULL, NULL))        /* in the domain */
         return REFUSED;
     active_sets(&s->distribution);
@@ -91,7 +77,7 @@ int model_evaluate(Instance *c)
                                                   active_set);
     if (found < 0) {
         double reference[6];
-        circle_reference(c->values.time, s->circle, reference);
+        cdpr_circle_reference(c->values.time, s->circle, reference);
         return point_mass_structure(c, reference[0], reference[1], s->model, NULL, NULL);
     }
     keep_active_set(&s->distribution, found, active_set);
@@ -107,7 +93,7 @@ int model_evaluate(Instance *c)
     return found & 1 ? force_shortfall(c, outputs, v->T_ref, s->model, &v->shortfall) : 0;
 #else
     double reference[6];
-    circle_reference(c->values.time, s->circle, reference);
+    cdpr_circle_reference(c->values.time, s->circle, reference);
     v->x_ref = reference[0], v->y_ref = reference[1], v->vx_ref = reference[2], v->vy_ref = reference[3];
     v->ax_ref = reference[4], v->ay_ref = reference[5];
     v->delta_ref = v->orientation;
