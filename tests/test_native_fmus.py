@@ -150,6 +150,11 @@ def _cases(fmu):
         cases.append({"tau_max": float(variables["tau_max"].start) / 3.0})      # saturated: the nearest force
     if "shortfall" in variables:
         cases.append({"T_max": float(variables["T_min"].start) + 0.5})           # infeasible: the shortfall
+    if "tension_solver" in variables:
+        low, high = float(variables["T_min"].start), float(variables["T_max"].start)
+        cases += [{"tension_solver": "closed_form"}, {"tension_solver": "qp"},
+                  {"tension_solver": "qp", "T_min": 0.4 * high},               # the active set holds cables at T_min
+                  {"tension_solver": "qp", "T_max": low + 2.0}]                # saturated: the simplex's best effort
     return cases
 
 
@@ -174,7 +179,8 @@ def test_native_components_give_every_output_of_every_step_bit_for_bit(built, na
 
 def test_the_cases_reach_saturation_and_shortfall(built, native_built):
     """The comparison's cases run the distributions' saturated branches, in both forms alike."""
-    for stem, output, case in (("paperA_NCGPC", "saturated", -1), ("paperA_CircleTrajectory", "shortfall", -1)):
+    for stem, output, case in (("paperA_NCGPC", "saturated", -1), ("paperA_CircleTrajectory", "shortfall", -1),
+                               ("paperB_NCGPC", "saturated", -1), ("paperB_conventional_CTC", "saturated", -1)):
         python, native = built["fmus"][stem], native_built["native_fmus"][stem]
         parameters = _cases(python)[case]
         names, theirs = drive(python, _inputs(python), parameters, STEPS, name=f"python-reach-{stem}")
@@ -182,6 +188,7 @@ def test_the_cases_reach_saturation_and_shortfall(built, native_built):
         assert theirs[:, names.index(output)].max() > 0.0 and np.array_equal(ours, theirs), stem
 
 
+@pytest.mark.slow
 def test_native_components_of_robots_from_files_bit_for_bit(tmp_path):
     """tests/test_rigid_body_robots.py's robots, every model they have natively: 8 rigid cables from fixed
     anchors (the least-norm statics, the rigid-cable dynamics), 6 elastic cables over 3 carriages."""
@@ -231,6 +238,7 @@ def _call_host(fmu, mode="hostile"):
     return json.loads(run.stdout)
 
 
+@pytest.mark.slow
 def test_hostile_calls_are_refused_with_the_pythonfmu_messages(built, native_built):
     """tests/test_robustness_fmu_calls.py's bad calls on both forms: the same reasons, call for call; the
     native form answers fmi2Error where pythonfmu can only say fmi2Fatal or fmi2Discard, and an instance
@@ -282,6 +290,7 @@ def _refusing_parameters(fmu):
     return cases + [{bounded[-1].name: math.nan}, {}]
 
 
+@pytest.mark.slow
 def test_parameters_are_checked_with_the_same_messages_and_outputs_in_initialization_mode(built, native_built):
     refused = 0
     for stem, python, native in _pairs(built, native_built):
@@ -346,6 +355,7 @@ def test_binaries_need_only_the_c_library_and_libm(native_built, tmp_path):
 
 
 def _host(tmp_path, flags=()):
+    tmp_path.mkdir(parents=True, exist_ok=True)
     binary = tmp_path / "host"
     subprocess.run(["cc", "-Wall", "-Wextra", "-Werror", "-O1", *flags, "-o", str(binary),
                     str(HOST_SOURCE), "-ldl"], check=True)
@@ -369,6 +379,7 @@ def _host_run(host, fmu, tmp_path, environment=("env", "-i"), cycles=2, steps=20
 
 
 @needs_cc
+@pytest.mark.interop
 def test_a_c_host_with_an_empty_environment_runs_every_native_fmu(native_built, tmp_path):
     host = _host(tmp_path)
     for stem, native in sorted(native_built["native_fmus"].items()):
@@ -384,31 +395,38 @@ def test_a_c_host_with_an_empty_environment_runs_every_native_fmu(native_built, 
         assert np.array_equal(first[:, 1:], fmpy_rows[:, reals]), stem
 
 
+# parameters for the sanitized runs beyond the defaults: the static start's ports, a saturated rigid-body law
+SANITIZED = {"paperB_RigidBodyCDPR": {"start_at_rest": True}, "paperB_conventional_RigidBodyCDPR": {"start_at_rest": True},
+             "paperB_NCGPC": {"T_max": 12.0}}
+
+
 @needs_cc
-def test_native_fmus_under_address_and_undefined_behaviour_sanitizers(built, tmp_path):
-    """The C host and the FMU built with -fsanitize=address,undefined: whole life cycles, every
+@pytest.mark.interop
+@pytest.mark.slow
+def test_native_fmus_under_address_and_undefined_behaviour_sanitizers(built, native_built, tmp_path):
+    """The C host and every native FMU built with -fsanitize=address,undefined: whole life cycles, every
     allocation freed (LeakSanitizer), no undefined behaviour, the same numbers as the plain build."""
     flags = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all")
-    host = _host(tmp_path, flags)
+    host, plain_host = _host(tmp_path, flags), _host(tmp_path / "plain")
     environment = ("env", "-i", "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1",
                    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
-    # every native model, and the ports of the static start (Newton's method over carriages)
-    for stem, parameters in (("paperA_PointMassCDPR", {}), ("paperB_CarriageDynamics", {}),
-                             ("paperB_RigidBodyCDPR", {"start_at_rest": True})):
-        plain = build_native_fmu(built["fmus"][stem], tmp_path / "plain" / f"{stem}.fmu")
+    for stem, plain in sorted(native_built["native_fmus"].items()):
+        parameters = SANITIZED.get(stem, {})
         sanitized = build_native_fmu(built["fmus"][stem], tmp_path / "sanitized" / f"{stem}.fmu", flags=flags)
-        done, rows, _ = _host_run(host, sanitized, tmp_path / "run-sanitized", environment, parameters=parameters)
+        done, rows, _ = _host_run(host, sanitized, tmp_path / "run-sanitized" / stem, environment,
+                                  parameters=parameters)
         assert done.returncode == 0, (stem, done.stderr)
-        binary = next((tmp_path / "run-sanitized" / split_fmu_name(stem)[1] / "binaries" / "linux64").glob("*.so"))
+        binary = next((tmp_path / "run-sanitized" / stem).glob("*/binaries/linux64/*.so"))
         linked = subprocess.run(["ldd", str(binary)], capture_output=True, text=True).stdout
         assert "libasan" in linked and "libubsan" in linked, linked         # it was the sanitized build that ran
         assert "runtime error" not in done.stderr and "Sanitizer" not in done.stderr, done.stderr
-        _, plain_rows, _ = _host_run(_host(tmp_path / "plain"), plain, tmp_path / "run-plain", parameters=parameters)
+        _, plain_rows, _ = _host_run(plain_host, plain, tmp_path / "run-plain" / stem, parameters=parameters)
         assert np.array_equal(rows, plain_rows), stem
 
 
 # -- build --native ----------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_build_native_writes_native_fmus_for_a_robot_file(triangle, tmp_path):
     out = tmp_path / "out"
     run = cli("build", "--robot", triangle, "--native", "--out", out)

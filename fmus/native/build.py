@@ -32,7 +32,8 @@ C_DIR = Path(__file__).parent / "c"
 KERNEL_SOURCES = tuple(CDPR_DIR / "native" / name for name in ("point_mass.c", "carriage.c", "trajectory.c"))
 # the models that exist natively (c/models/<model>.c), each on the robot models it exists for so far
 MODELS = {"PointMassCDPR": ("point_mass",), "CarriageDynamics": ("rigid_body",), "RigidBodyCDPR": ("rigid_body",),
-          "NCGPC": ("point_mass",), "CTC": ("point_mass",), "PIDOffset": ("point_mass", "rigid_body"),
+          "NCGPC": ("point_mass", "rigid_body"), "CTC": ("point_mass", "rigid_body"),
+          "PIDOffset": ("point_mass", "rigid_body"),
           "CircleTrajectory": ("point_mass", "rigid_body")}
 # IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",

@@ -61,6 +61,16 @@ static inline int point_mass_structure(Instance *c, double x, double y, const do
     return 0;
 }
 
+/* why a kernel found an end-effector at (x, y) out of the domain: structure_matrix()'s refusal, or that
+ * the kernel and the plain-float code disagree (as cdpr.native.point_mass says then) */
+static inline int point_mass_domain_error(Instance *c, double x, double y, const double *model)
+{
+    if (point_mass_structure(c, x, y, model, NULL, NULL))
+        return REFUSED;
+    return native_refuse(c, "the kernel found the state out of the domain, the plain-float code did not: "
+                            "(x, y) = (%.17g, %.17g) m", x, y);
+}
+
 /* active_sets(n): for each count of cables at a bound, fewest first, every combination of them
  * (itertools.combinations' order) at every product of (LOWER, UPPER) (itertools.product's order) */
 static inline void active_sets(Distribution *d)

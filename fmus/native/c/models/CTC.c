@@ -3,7 +3,7 @@
 
 static int gains(Instance *c, double *kp, double *kd)
 {
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < AXES; i++)
         kp[i] = c->values.v.Kp[i], kd[i] = c->values.v.Kd[i];
     return 0;
 }

@@ -78,7 +78,7 @@ int model_evaluate(Instance *c)
     if (found < 0) {
         double reference[6];
         cdpr_circle_reference(c->values.time, s->circle, reference);
-        return point_mass_structure(c, reference[0], reference[1], s->model, NULL, NULL);
+        return point_mass_domain_error(c, reference[0], reference[1], s->model);
     }
     keep_active_set(&s->distribution, found, active_set);
     v->x_ref = outputs[0], v->y_ref = outputs[1], v->vx_ref = outputs[2], v->vy_ref = outputs[3];

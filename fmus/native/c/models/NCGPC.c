@@ -14,7 +14,7 @@ static int gains(Instance *c, double *kp, double *kd)
                                 "acceleration)", v->rho, RELATIVE_DEGREE);
     /* rho! (2 rho + 1) / (T^(rho - j) j! (rho + j + 1)) for j = 0, 1 */
     double k0 = 10.0 / (pow(v->horizon, 2.0) * 1.0 * 3.0), k1 = 10.0 / (pow(v->horizon, 1.0) * 1.0 * 4.0);
-    kp[0] = kp[1] = k0;
-    kd[0] = kd[1] = k1;
+    for (int i = 0; i < AXES; i++)
+        kp[i] = k0, kd[i] = k1;
     return 0;
 }

@@ -36,7 +36,7 @@ int model_evaluate(Instance *c)
     for (int i = 0; i < N_CABLES; i++)
         inputs[4 + i] = v->tau[i];
     if (cdpr_point_mass_cables(N_CABLES, s->model, inputs, outputs))
-        return point_mass_structure(c, s->state[0], s->state[1], s->model, NULL, NULL);
+        return point_mass_domain_error(c, s->state[0], s->state[1], s->model);
     for (int i = 0; i < N_CABLES; i++) {
         v->T[i] = outputs[i];
         v->L[i] = outputs[N_CABLES + i];

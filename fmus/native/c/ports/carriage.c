@@ -179,18 +179,33 @@ static int solve_spd(Instance *c, double (*matrix)[N_Q], const double *rhs, doub
     return 0;
 }
 
-/* cable_motion and _rigid_acceleration: q'' of the rigid-cable equation, with per cable the Jacobian
- * entries, dL/dt and J_L' q' */
-typedef struct {
-    int count[N_CABLES], coordinates[N_CABLES][4];
-    double entries[N_CABLES][4], rates[N_CABLES], convective[N_CABLES];
-} Motion;
+int cable_motion(Instance *c, const double *q, const double *qd, const CarriageModel *model, Motion *motion)
+{
+    double geometry[N_CABLES][GEOMETRY_FIELDS], omega = qd[2];
+    int status = cable_geometry(c, q, model, geometry);
+    for (int i = 0; !status && i < N_CABLES; i++) {
+        const double *g = geometry[i];
+        int k = model->coordinate[i], *coordinates = motion->coordinates[i];
+        double *entries = motion->entries[i], rate = 0.0;
+        int count = motion->count[i] = jacobian_entries(g, k, model->run_direction[i], coordinates, entries);
+        for (int e = 0; e < count; e++)
+            rate += entries[e] * qd[coordinates[e]];
+        /* the transverse speed of B_i - c_i turns u_i; the rotation of b_i adds its centripetal term */
+        double ux = g[1], uy = g[2], rbx = g[3], rby = g[4], tangent = g[5];
+        double vx = qd[0] - omega * rby - (k >= 0 ? qd[k] : 0.0), vy = qd[1] + omega * rbx;
+        double transverse = ux * vy - uy * vx;
+        motion->rates[i] = rate;
+        motion->convective[i] = transverse * transverse / tangent - (ux * rbx + uy * rby) * omega * omega;
+    }
+    return status;
+}
 
+/* _rigid_acceleration(q, qd, tau, model): q'' of the rigid-cable equation, and cable_motion's */
 static int rigid_acceleration(Instance *c, const double *q, const double *qd, const double *tau,
                               const CarriageModel *model, double *qdd, Motion *motion)
 {
-    double geometry[N_CABLES][GEOMETRY_FIELDS], matrix[N_Q][N_Q], rhs[N_Q], r = model->drum_radius, omega = qd[2];
-    int status = cable_geometry(c, q, model, geometry);
+    double matrix[N_Q][N_Q], rhs[N_Q], r = model->drum_radius;
+    int status = cable_motion(c, q, qd, model, motion);
     if (status)
         return status;
     for (int p = 0; p < N_Q; p++) {
@@ -200,26 +215,17 @@ static int rigid_acceleration(Instance *c, const double *q, const double *qd, co
         matrix[p][p] = model->mass[p];
     }
     for (int i = 0; i < N_CABLES; i++) {
-        const double *g = geometry[i];
-        int k = model->coordinate[i], *coordinates = motion->coordinates[i];
-        double *entries = motion->entries[i], rate = 0.0;
-        int count = motion->count[i] = jacobian_entries(g, k, model->run_direction[i], coordinates, entries);
-        for (int e = 0; e < count; e++)
-            rate += entries[e] * qd[coordinates[e]];
-        double ux = g[1], uy = g[2], rbx = g[3], rby = g[4], tangent = g[5];
-        double vx = qd[0] - omega * rby - (k >= 0 ? qd[k] : 0.0), vy = qd[1] + omega * rbx;
-        double transverse = ux * vy - uy * vx;
-        double convective = transverse * transverse / tangent - (ux * rbx + uy * rby) * omega * omega;
+        const int *coordinates = motion->coordinates[i];
+        const double *entries = motion->entries[i];
         double j = model->inertia[i], b = model->motor_damping[i], reflected = j / (r * r);
-        for (int e = 0; e < count; e++) {
+        for (int e = 0; e < motion->count[i]; e++) {
             double scaled = reflected * entries[e];
-            for (int f = 0; f < count; f++)
+            for (int f = 0; f < motion->count[i]; f++)
                 matrix[coordinates[e]][coordinates[f]] += scaled * entries[f];
         }
-        double force = (tau[i] + (j * convective + b * rate) / r) / r;
-        for (int e = 0; e < count; e++)
+        double force = (tau[i] + (j * motion->convective[i] + b * motion->rates[i]) / r) / r;
+        for (int e = 0; e < motion->count[i]; e++)
             rhs[coordinates[e]] -= entries[e] * force;
-        motion->rates[i] = rate, motion->convective[i] = convective;
     }
     return solve_spd(c, matrix, rhs, qdd);
 }

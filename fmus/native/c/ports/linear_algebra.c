@@ -4,11 +4,10 @@
 
 #include "ports.h"
 
-#define MAX_ROWS (N_Q > 3 ? N_Q : 3)         /* the solves here: statics (N_Q) and 3 x 3 */
 #define RANK_CUT 1e-12
 
-/* solve(matrix, rhs) */
-int solve(int n, const double *matrix, const double *rhs, double *z)
+/* solve(matrix, rhs), SingularMatrixError's message in the reason */
+int solve(Instance *c, int n, const double *matrix, const double *rhs, double *z)
 {
     double rows[MAX_ROWS + N_CABLES][MAX_ROWS + N_CABLES + 1];
     int order[MAX_ROWS + N_CABLES];          /* rows[order[i]] is the i-th row after the swaps */
@@ -23,8 +22,10 @@ int solve(int n, const double *matrix, const double *rhs, double *z)
         for (int i = k + 1; i < n; i++)
             if (fabs(rows[order[i]][k]) > fabs(rows[order[pivot]][k]))
                 pivot = i;
-        if (rows[order[pivot]][k] == 0.0)
+        if (rows[order[pivot]][k] == 0.0) {
+            native_refuse(c, "the %d x %d matrix is singular (column %d)", n, n, k + 1);
             return PORT_SINGULAR;
+        }
         int swapped = order[k];
         order[k] = order[pivot], order[pivot] = swapped;
         const double *top = rows[order[k]];
@@ -57,11 +58,12 @@ static double norm(int m, const double *a)
     return sqrt(dot(m, a, a));
 }
 
-/* least_norm(matrix, rhs)[0]: x = A^+ b of a d x m matrix, d <= m */
-int least_norm(int d, int m, const double *matrix, const double *rhs, double *x)
+/* least_norm(matrix, rhs): x = A^+ b of a d x m matrix, d <= m, and nu with x = A^T nu (NULL: not wanted,
+ * computed all the same: its solve may refuse, as the Python's does) */
+int least_norm(Instance *c, int d, int m, const double *matrix, const double *rhs, double *x, double *nu)
 {
     double remainders[MAX_ROWS][N_CABLES], basis[MAX_ROWS][N_CABLES], coefficients[MAX_ROWS][MAX_ROWS];
-    double scale = 0.0, c[MAX_ROWS];
+    double scale = 0.0, coefficient[MAX_ROWS];
     int unused[MAX_ROWS], n_unused = d, rank = 0;
     for (int i = 0; i < d; i++) {
         for (int j = 0; j < m; j++)
@@ -104,18 +106,26 @@ int least_norm(int d, int m, const double *matrix, const double *rhs, double *x)
         }
         rank++;
     }
+    double multipliers[MAX_ROWS], square[MAX_ROWS * MAX_ROWS] = {0.0}, column[MAX_ROWS], weights[MAX_ROWS];
+    int status;
+    nu = nu ? nu : multipliers;
     if (rank == 0) {
         for (int j = 0; j < m; j++)
             x[j] = 0.0;
+        for (int i = 0; i < d; i++)
+            nu[i] = 0.0;
         return 0;
     }
-    double square[MAX_ROWS * MAX_ROWS], column[MAX_ROWS];
-    int status;
     if (rank == d) {
         for (int i = 0; i < d; i++)
             for (int k = 0; k < d; k++)
                 square[i * d + k] = coefficients[i][k];
-        status = solve(d, square, rhs, c);
+        status = solve(c, d, square, rhs, coefficient);
+        for (int i = 0; i < d; i++)             /* the transpose */
+            for (int k = 0; k < d; k++)
+                square[i * d + k] = coefficients[k][i];
+        if (!status)
+            status = solve(c, d, square, coefficient, nu);
     } else {
         /* A x = L c in the least-squares sense, L of full column rank: its normal equations */
         for (int a = 0; a < rank; a++) {
@@ -130,14 +140,18 @@ int least_norm(int d, int m, const double *matrix, const double *rhs, double *x)
                 sum += coefficients[i][a] * rhs[i];
             column[a] = sum;
         }
-        status = solve(rank, square, column, c);
+        status = solve(c, rank, square, column, coefficient);
+        if (!status)
+            status = solve(c, rank, square, coefficient, weights);
+        for (int i = 0; !status && i < d; i++)
+            nu[i] = dot(rank, coefficients[i], weights);
     }
     if (status)
         return status;
     for (int j = 0; j < m; j++) {
         double sum = 0.0;
         for (int k = 0; k < rank; k++)
-            sum += c[k] * basis[k][j];
+            sum += coefficient[k] * basis[k][j];
         x[j] = sum;
     }
     return 0;

@@ -17,6 +17,7 @@
 #define N_Q (3 + N_CARRIAGES)                                /* generalized coordinates (x, y, delta, x_c...) */
 #define CARRIAGE_SLOTS (N_CARRIAGES > 0 ? N_CARRIAGES : 1)    /* C has no empty arrays */
 #define GEOMETRY_FIELDS 6                                     /* L, u_x, u_y, rb_x, rb_y, L_2 */
+#define MAX_ROWS (N_Q > 3 ? N_Q : 3)                          /* of the linear solves: statics (N_Q), 3 DOF */
 
 /* cdpr.carriage.CarriageModel */
 typedef struct {
@@ -61,9 +62,22 @@ int rigid_tensions(Instance *c, const double *state, const double *tau, const Ca
 #define PLANT_SIZE (10 + 11 * N_CABLES)
 void split_plant(const CarriageModel *model, double *plant);
 
-/* cdpr.linear_algebra */
-int solve(int n, const double *matrix, const double *rhs, double *z);       /* matrix row after row */
-int least_norm(int d, int m, const double *matrix, const double *rhs, double *x);
+/* cdpr.carriage.cable_motion(q, qd, model): per cable the non-zero entries (coordinate, dL_i/dq) of its
+ * Jacobian row, L_i' and q'^T H_i q' */
+typedef struct {
+    int count[N_CABLES], coordinates[N_CABLES][4];
+    double entries[N_CABLES][4], rates[N_CABLES], convective[N_CABLES];
+} Motion;
+int cable_motion(Instance *c, const double *q, const double *qd, const CarriageModel *model, Motion *motion);
+
+/* cdpr.linear_algebra: matrices row after row */
+int solve(Instance *c, int n, const double *matrix, const double *rhs, double *z);
+int least_norm(Instance *c, int d, int m, const double *matrix, const double *rhs, double *x, double *nu);
+
+/* cdpr.tension_floats.solve_tensions(A, w, t_min, t_max, method) for the 3 rows of a rigid body's A */
+#define TENSION_METHODS {"closed_form", "improved_closed_form", "qp"}
+int solve_tensions(Instance *c, const double (*A)[N_CABLES], const double *w, const double *t_min,
+                   const double *t_max, const char *method, double *tensions, int *solved);
 
 /* cdpr.statics.static_equilibrium(pose, model, tension_fixed, carriages=carriages): 0, or REFUSED with
  * the StaticsError's message; carriages NULL but with more than four cables over carriages */

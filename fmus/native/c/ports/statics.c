@@ -44,7 +44,7 @@ static int rest_tensions(Instance *c, const double *q, const CarriageModel *mode
         for (int i = 0; i < N_CABLES; i++)
             transposed[p * N_CABLES + i] = rows[i][p];
     if (!status)
-        status = least_norm(N_Q, N_CABLES, transposed, residual, change);
+        status = least_norm(c, N_Q, N_CABLES, transposed, residual, change, NULL);
     for (int i = 0; !status && i < N_CABLES; i++)
         tensions[i] = offset + change[i];
     return status;
@@ -64,7 +64,7 @@ static int conventional_tensions(Instance *c, const double *pose, const Carriage
             matrix[p * 3 + i - 1] = rows[i][p];
         rhs[p] = model->gravity[p] - rows[0][p] * fixed;
     }
-    return solve(3, matrix, rhs, tensions);
+    return solve(c, 3, matrix, rhs, tensions);
 }
 
 /* the unknowns z = (T_2..T_4, x_c...) as q and the tensions */
@@ -122,7 +122,7 @@ static int carriage_equilibrium(Instance *c, const double *pose, const CarriageM
             }
             minus[p] = -force[p];
         }
-        if ((status = solve(N_Q, jacobian, minus, step)))
+        if ((status = solve(c, N_Q, jacobian, minus, step)))
             return status;
         double fraction = 1.0;
         int improved = 0;
