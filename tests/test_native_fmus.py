@@ -29,6 +29,8 @@ from fmus.native.declaration import read_model_description as model_description_
 from helpers.commands import cli
 from helpers.native_drive import H, drive
 from orchestrator import simulate
+from orchestrator.build import build_robots
+from orchestrator.errors import SimulationError
 from orchestrator.loading import Unit
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
@@ -143,12 +145,14 @@ def _cases(fmu):
     if "start_at_rest" in variables:
         cases.append({"start_at_rest": True})
     if "cable_model" in variables and variables["cable_model"].start == "elastic" and "x_c0[1]" not in variables:
-        cases += [{"cable_model": "rigid"}, {"cable_model": "rigid", "start_at_rest": True}]
+        cases.append({"cable_model": "rigid"})
+        if "start_at_rest" in variables:
+            cases.append({"cable_model": "rigid", "start_at_rest": True})
     if "feedforward" in variables:
         cases += [{"feedforward": 1, "preload": False}, {"feedforward": 2, "T_f": 0.01}]
     if "Fv[1]" in variables and "tau_max" in variables:
         cases.append({"tau_max": float(variables["tau_max"].start) / 3.0})      # saturated: the nearest force
-    if "shortfall" in variables:
+    if "shortfall" in variables and "waypoint_count" not in variables:   # a Bezier plan refuses such bounds
         cases.append({"T_max": float(variables["T_min"].start) + 0.5})           # infeasible: the shortfall
     if "tension_solver" in variables:
         low, high = float(variables["T_min"].start), float(variables["T_max"].start)
@@ -158,10 +162,20 @@ def _cases(fmu):
     return cases
 
 
+# components both forms refuse to initialize with their defaults, with the same message: the Bezier plan
+# of 6 cables over 3 carriages (its statics are not implemented; cdpr.statics says so)
+REFUSED_ALIKE = {"six_BezierTrajectory"}
+
+
 def _same_steps(python, native, name):
     """Drive both forms with the same inputs under every :func:`_cases`; assert every output of every step
-    is bit-identical, and that the inputs moved the component."""
+    is bit-identical, and that the inputs moved the component (or, for :data:`REFUSED_ALIKE`, that both
+    refuse the initialization with the same message)."""
     for k, parameters in enumerate(_cases(python)):
+        if name in REFUSED_ALIKE:
+            theirs = _initialization(python, parameters, f"python-{name}-{k}", False)
+            assert theirs[1] and _initialization(native, parameters, f"native-{name}-{k}", False) == theirs
+            continue
         names, theirs = drive(python, _inputs(python), parameters, STEPS, name=f"python-{name}-{k}")
         native_names, ours = drive(native, _inputs(python), parameters, STEPS, name=f"native-{name}-{k}")
         assert native_names == names
@@ -207,19 +221,67 @@ def test_native_systems_are_the_shipped_systems_whose_components_all_exist_nativ
     from orchestrator.build import fmu_sources, shipped_systems
     expected = {name for name, (ssd, _) in shipped_systems().items()
                 if all(Path(source).stem in native_built["native_fmus"] for source in fmu_sources(ssd))}
-    assert set(native_built["native_ssps"]) == expected >= {"paperA_ncgpc_circle", "paperA_ctc_circle",
-                                                            "paperA_pid_circle"}
+    assert set(native_built["native_ssps"]) == expected == set(shipped_systems())      # every one, now
+
+
+def _same_results(python_ssp, native_ssp, scheme):
+    """Run a system packed both ways; assert every column of the results is bit-identical, or that both
+    stop at the same step of the same component, every step before bit-identical, and say why alike: the
+    same message, but where a kernel found an RK4 stage out of the model's domain (docs/native.md: the
+    native message names the state the step started from, pythonfmu's the stage). Returns the results
+    (None when stopped)."""
+    try:
+        theirs, _ = simulate(python_ssp, scheme=scheme)
+    except SimulationError as exc:
+        with pytest.raises(SimulationError) as ours:
+            simulate(native_ssp, scheme=scheme)
+        (where, _, reason), (native_where, _, native_reason) = (str(exc).partition(" failed: "),
+                                                                str(ours.value).partition(" failed: "))
+        assert native_where == where and (native_reason == reason or native_reason.startswith("an RK4 stage from"))
+        assert (ours.value.result is None) == (exc.result is None)              # None: refused at initialization
+        for name in exc.result.dtype.names if exc.result is not None else ():
+            assert np.array_equal(ours.value.result[name], exc.result[name]), (native_ssp, scheme, name)
+        return None
+    ours, _ = simulate(native_ssp, scheme=scheme)
+    assert ours.dtype.names == theirs.dtype.names and len(ours) == len(theirs) > 100
+    for name in theirs.dtype.names:
+        assert np.array_equal(ours[name], theirs[name]), (native_ssp, scheme, name)
+    return theirs
+
+
+# paper A's three loops and paper B's Case I in the fast set, every shipped system in the slow one
+FAST_SYSTEMS = ("paperA_ncgpc_circle", "paperA_ctc_circle", "paperA_pid_circle", "paperB_case1")
 
 
 @pytest.mark.parametrize("scheme", ["ordered", "jacobi"])
 def test_native_systems_give_the_pythonfmu_results_bit_for_bit(built, native_built, scheme):
+    for system in FAST_SYSTEMS:
+        theirs = _same_results(built["ssps"][system], native_built["native_ssps"][system], scheme)
+        assert np.ptp(theirs["plant.x"]) > 0.1, system                 # the loop ran its path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", ["ordered", "jacobi"])
+def test_every_shipped_system_gives_the_pythonfmu_results_bit_for_bit(built, native_built, scheme):
     for system, ssp in sorted(native_built["native_ssps"].items()):
-        ours, info = simulate(ssp, scheme=scheme)
-        theirs, _ = simulate(built["ssps"][system], scheme=scheme)
-        assert ours.dtype.names == theirs.dtype.names and len(ours) == len(theirs) > 100, system
-        for name in theirs.dtype.names:
-            assert np.array_equal(ours[name], theirs[name]), (system, scheme, name)
-        assert np.ptp(theirs["plant.x"]) > 0.1, system                 # the loop ran its circle
+        assert _same_results(built["ssps"][system], ssp, scheme) is not None, system
+
+
+@pytest.mark.slow
+def test_systems_of_robots_from_files_give_the_pythonfmu_results(triangle, tmp_path):
+    """``build --robot FILE --native`` for the tests' robots: a 3-cable point mass, 8 rigid cables, 6 elastic
+    cables over 3 carriages (whose Bezier statics both forms refuse alike); every loop in both schemes."""
+    files = [triangle]
+    for name, text in ROBOTS.items():
+        files.append(tmp_path / f"{name}.toml")
+        files[-1].write_text(text)
+    built = build_robots(files, tmp_path / "out", native=True)
+    assert set(built["native_ssps"]) == set(built["ssps"]) and len(built["ssps"]) >= 8
+    ran = 0
+    for system, ssp in sorted(built["ssps"].items()):
+        for scheme in ("ordered", "jacobi"):
+            ran += _same_results(ssp, built["native_ssps"][system], scheme) is not None
+    assert ran >= 8
 
 
 def test_run_writes_the_same_results_csv_with_native_fmus(built, native_built, tmp_path):
@@ -265,7 +327,8 @@ def _initialization(fmu, parameters, name, read):
     slave = unit.slave
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
-    setters = {"Real": slave.setReal, "Integer": slave.setInteger, "String": slave.setString}
+    setters = {"Real": slave.setReal, "Integer": slave.setInteger, "Boolean": slave.setBoolean,
+               "String": slave.setString}
     for key, value in parameters.items():
         setters[unit.variables[key].type]([unit.variables[key].valueReference], [value])
     outputs = [v.valueReference for v in unit.variables.values() if v.causality == "output" and v.type == "Real"]
@@ -287,6 +350,10 @@ def _refusing_parameters(fmu):
     cases = [{v.name: float(v.min)} for v in bounded] + [{v.name: float(v.min) - 1.0} for v in bounded[:3]]
     cases += [{v.name: -1} for v in variables if v.causality == "parameter" and v.type == "Integer"]
     cases += [{v.name: "?"} for v in variables if v.causality == "parameter" and v.type == "String"]
+    names = {v.name for v in variables}
+    if "waypoint_count" in names:       # a waypoint outside the workspace, a path too fast, too many waypoints
+        cases += [{"waypoint_x[2]": 10.0}, {"duration[1]": 0.02}, {"waypoint_count": 9}, {"samples": 1},
+                  {"waypoint_count": 3, "waypoint_y[3]": -10.0}]
     return cases + [{bounded[-1].name: math.nan}, {}]
 
 

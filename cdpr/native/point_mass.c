@@ -342,6 +342,14 @@ static int references(int n, const double *model, const double *reference, const
     return distribute(&d, n_sets, sets, hint, outputs + 3 * n, active_set);
 }
 
+/* joint_references(): references() at ``inputs`` = (x, y, vx, vy, ax, ay, lower n, upper n). */
+int cdpr_point_mass_joint_references(int n, const double *model, const double *inputs, int n_sets,
+                                     const signed char *sets, const signed char *hint, double *outputs,
+                                     signed char *active_set)
+{
+    return references(n, model, inputs, inputs + 6, inputs + 6 + n, n_sets, sets, hint, outputs, active_set);
+}
+
 /* circle_reference() of cdpr/trajectory.py: paper A's circle ``circle`` = (R, a'', c_x, c_y, a_0) at time t,
  * ``outputs`` = (x, y, vx, vy, ax, ay). */
 void cdpr_circle_reference(double t, const double *circle, double *outputs)

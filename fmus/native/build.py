@@ -34,7 +34,7 @@ KERNEL_SOURCES = tuple(CDPR_DIR / "native" / name for name in ("point_mass.c", "
 MODELS = {"PointMassCDPR": ("point_mass",), "CarriageDynamics": ("rigid_body",), "RigidBodyCDPR": ("rigid_body",),
           "NCGPC": ("point_mass", "rigid_body"), "CTC": ("point_mass", "rigid_body"),
           "PIDOffset": ("point_mass", "rigid_body"),
-          "CircleTrajectory": ("point_mass", "rigid_body")}
+          "CircleTrajectory": ("point_mass", "rigid_body"), "BezierTrajectory": ("point_mass", "rigid_body")}
 # IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
          "-Werror")

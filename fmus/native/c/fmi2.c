@@ -147,6 +147,19 @@ static double real_of(Instance *c, const Variable *variable)
     return *(double *)place(c, variable);
 }
 
+double *native_derived(Instance *c, size_t count)
+{
+    if (count > c->derived_count) {
+        double *grown = realloc(c->derived, count * sizeof *grown);
+        if (!grown) {
+            native_refuse(c, "out of memory for %zu values derived from the parameters", count);
+            return NULL;
+        }
+        c->derived = grown, c->derived_count = count;
+    }
+    return c->derived;
+}
+
 int native_require_below(Instance *c, fmi2ValueReference low, fmi2ValueReference high)
 {
     const Variable *a = &VARIABLES[low], *b = &VARIABLES[high];
@@ -341,6 +354,7 @@ void fmi2FreeInstance(fmi2Component component)
     Instance *c = component;
     if (!c)
         return;
+    free(c->derived);
     free(c->state);
     free(c->name);
     free(c);
@@ -696,9 +710,14 @@ fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate FMUstate)
     if (!ours(s))
         return not_provided(c, "setFMUstate", "not an FMU state of " MODEL_IDENTIFIER " (" MODEL_GUID ")");
     memcpy(&c->values, &s->values, sizeof c->values);
-    memcpy(c->state, s + 1, model_state_size());
-    /* evaluated again when read, as fmus/base.py does after a restore */
     c->values.stale = c->values.mode == PROVISIONAL || c->values.mode == STEPPING;
+    /* as fmus/base.py: initialize() from the restored parameters, then the state put back; the
+     * outputs are evaluated again when read */
+    if (c->values.stale && model_initialize(c)) {
+        native_log(c, fmi2Error, "setFMUstate refused: the state's parameters do not initialize: %s", c->reason);
+        return fmi2Error;
+    }
+    memcpy(c->state, s + 1, model_state_size());
     return fmi2OK;
 }
 

@@ -11,6 +11,9 @@ int cdpr_point_mass_step(int n, const double *model, const double *inputs, doubl
 int cdpr_point_mass_cables(int n, const double *model, const double *inputs, double *outputs);
 int cdpr_point_mass_torques(int n, const double *model, const double *inputs, int n_sets, const signed char *sets,
                             const signed char *hint, double *outputs, signed char *active_set);
+int cdpr_point_mass_joint_references(int n, const double *model, const double *inputs, int n_sets,
+                                     const signed char *sets, const signed char *hint, double *outputs,
+                                     signed char *active_set);
 void cdpr_circle_reference(double t, const double *circle, double *outputs);
 int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
                                       const signed char *sets, const signed char *hint, double *outputs,

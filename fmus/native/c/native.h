@@ -11,6 +11,10 @@
  *   STEPPING        exitInitializationMode succeeded: doStep advances the time, a fixed parameter set
  *                   now is refused
  *
+ * An FMU state holds the values and the model's state; restored in PROVISIONAL or STEPPING, it has
+ * model_initialize() run again from the restored parameters before the model's state is put back (as
+ * fmus/base.py re-runs initialize()): what it derives into native_derived() need not be saved.
+ *
  * Outputs are stale once a step is taken or an input or parameter is set, and evaluated again
  * (model_evaluate) when the host next reads a Real or Boolean, or when model_step asks for them
  * (native_refresh). A model function returns 0, or REFUSED after native_refuse() said why: the
@@ -60,6 +64,8 @@ typedef struct {
     int logging;
     Values values;
     void *state;              /* the model's own, model_state_size() bytes, plain data (no pointers) */
+    double *derived;          /* what model_initialize() derives from the parameters and a state need not hold */
+    size_t derived_count;
     char reason[REASON_CAPACITY];
 } Instance;
 
@@ -86,6 +92,7 @@ void native_log(Instance *c, fmi2Status status, const char *format, ...)
 #endif
     ;
 int native_refresh(Instance *c);              /* evaluate the outputs if stale (model_step's inputs) */
+double *native_derived(Instance *c, size_t count);   /* count doubles of derived data, or NULL (refused) */
 int native_require_below(Instance *c, fmi2ValueReference low, fmi2ValueReference high);  /* fmus/base.py's */
 int native_finite_state(Instance *c, const double *state, const fmi2ValueReference *published, size_t n);
 const char *native_repr(double value, char *buffer, size_t size);   /* Python's repr() of a float */

@@ -7,6 +7,7 @@
 #include <math.h>
 
 #include "native.h"
+#include "ports/ports.h"
 
 #define POINT_MASS_MODEL (4 + 4 * N_CABLES)     /* doubles of a model: m, r, A_x, A_y, J, C, g_x, g_y */
 #define FREE 0
@@ -69,6 +70,23 @@ static inline int point_mass_domain_error(Instance *c, double x, double y, const
         return REFUSED;
     return native_refuse(c, "the kernel found the state out of the domain, the plain-float code did not: "
                             "(x, y) = (%.17g, %.17g) m", x, y);
+}
+
+/* force_shortfall(reference, tensions, model): |m (X'' - g) - S T| at (x, y, vx, vy, ax, ay) */
+static inline int force_shortfall(Instance *c, const double *reference, const double *tensions, const double *model,
+                                  double *shortfall)
+{
+    double ux[N_CABLES], uy[N_CABLES], f1 = 0.0, f2 = 0.0, m = model[0];
+    if (point_mass_structure(c, reference[0], reference[1], model, ux, uy))
+        return REFUSED;
+    for (int i = 0; i < N_CABLES; i++) {
+        f1 += ux[i] * tensions[i];
+        f2 += uy[i] * tensions[i];
+    }
+    const double gap[2] = {m * (reference[4] - model[2 + 4 * N_CABLES]) - f1,
+                           m * (reference[5] - model[3 + 4 * N_CABLES]) - f2};
+    *shortfall = python_hypot(2, gap);
+    return 0;
 }
 
 /* active_sets(n): for each count of cables at a bound, fewest first, every combination of them

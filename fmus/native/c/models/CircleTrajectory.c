@@ -7,7 +7,6 @@
 
 #include "kernels.h"
 #include "point_mass.h"
-#include "ports/ports.h"
 
 typedef struct {
     double circle[5];                 /* R, a'', c_x, c_y, a_0 */
@@ -40,25 +39,6 @@ int model_initialize(Instance *c)
 #endif
     return 0;
 }
-
-#if POINT_MASS
-/* force_shortfall(reference, tensions, model): |m (X'' - g) - S T| */
-static int force_shortfall(Instance *c, const double *reference, const double *tensions, const double *model,
-                           double *shortfall)
-{
-    double ux[N_CABLES], uy[N_CABLES], f1 = 0.0, f2 = 0.0, m = model[0];
-    if (point_mass_structure(c, reference[0], reference[1], model, ux, uy))
-        return REFUSED;
-    for (int i = 0; i < N_CABLES; i++) {
-        f1 += ux[i] * tensions[i];
-        f2 += uy[i] * tensions[i];
-    }
-    const double gap[2] = {m * (reference[4] - model[2 + 4 * N_CABLES]) - f1,
-                           m * (reference[5] - model[3 + 4 * N_CABLES]) - f2};
-    *shortfall = python_hypot(2, gap);
-    return 0;
-}
-#endif
 
 int model_evaluate(Instance *c)
 {

@@ -75,7 +75,7 @@ static int start_equilibrium(Instance *c, double *q, double *tensions)
 #if N_CARRIAGES > 0
     given = v->x_c0;
 #endif
-    if (static_equilibrium(c, pose, &statics, v->T_offset, given, q, tensions))
+    if (static_equilibrium(c, pose, &statics, v->T_offset, NULL, NULL, given, q, tensions))
         return REFUSED;
 #if N_CARRIAGES > 0
     for (int k = 0; k < N_CARRIAGES; k++)

@@ -13,6 +13,7 @@
 
 #define PORT_DOMAIN (-2)
 #define PORT_SINGULAR (-3)
+#define PORT_STATICS (-4)                                     /* cdpr.statics.StaticsError */
 
 #define N_Q (3 + N_CARRIAGES)                                /* generalized coordinates (x, y, delta, x_c...) */
 #define CARRIAGE_SLOTS (N_CARRIAGES > 0 ? N_CARRIAGES : 1)    /* C has no empty arrays */
@@ -79,9 +80,15 @@ int least_norm(Instance *c, int d, int m, const double *matrix, const double *rh
 int solve_tensions(Instance *c, const double (*A)[N_CABLES], const double *w, const double *t_min,
                    const double *t_max, const char *method, double *tensions, int *solved);
 
-/* cdpr.statics.static_equilibrium(pose, model, tension_fixed, carriages=carriages): 0, or REFUSED with
- * the StaticsError's message; carriages NULL but with more than four cables over carriages */
+/* cdpr.statics.static_equilibrium(pose, model, tension_fixed, guess, carriages): 0, or PORT_STATICS with
+ * the StaticsError's message (REFUSED for another error); guess (its q and tensions) NULL for none,
+ * carriages NULL but on more than four cables over carriages */
 int static_equilibrium(Instance *c, const double *pose, const CarriageModel *model, double tension_fixed,
-                       const double *carriages, double *q, double *tensions);
+                       const double *guess_q, const double *guess_tensions, const double *carriages, double *q,
+                       double *tensions);
+
+/* cdpr.cubic_spline.not_a_knot_spline(x, values): n knots, m quantities, values[knot * m + quantity];
+ * coefficients[(interval * m + quantity) * 4 + power], highest power first */
+int not_a_knot_spline(Instance *c, int n, int m, const double *x, const double *values, double *coefficients);
 
 #endif

@@ -86,17 +86,17 @@ static int residual(Instance *c, const double *pose, double fixed, const double 
     return status == PORT_DOMAIN ? 1 : status;
 }
 
-/* _carriage_equilibrium(pose, model, tension_fixed, None) */
+/* _carriage_equilibrium(pose, model, tension_fixed, guess) */
 static int carriage_equilibrium(Instance *c, const double *pose, const CarriageModel *model, double fixed,
-                                double *q, double *tensions)
+                                const double *guess_q, const double *guess_tensions, double *q, double *tensions)
 {
     double z[N_Q], force[N_Q], trial[N_Q], trial_force[N_Q], step[N_Q], minus[N_Q], jacobian[N_Q * N_Q];
     char list[512];
     for (int i = 0; i < 3; i++)
-        z[i] = fixed;
+        z[i] = guess_q ? guess_tensions[1 + i] : fixed;
     for (int k = 0; k < N_CARRIAGES; k++) {
         double raised = model->travel[k][0] > pose[0] ? model->travel[k][0] : pose[0];  /* min(max(x, lo), hi) */
-        z[3 + k] = model->travel[k][1] < raised ? model->travel[k][1] : raised;
+        z[3 + k] = guess_q ? guess_q[3 + k] : model->travel[k][1] < raised ? model->travel[k][1] : raised;
     }
     int status = residual(c, pose, fixed, z, model, force);
     if (status == 1) {
@@ -172,7 +172,8 @@ static int check_limits(Instance *c, const double *pose, const double *q, const 
 }
 
 int static_equilibrium(Instance *c, const double *pose, const CarriageModel *model, double tension_fixed,
-                       const double *carriages, double *q, double *tensions)
+                       const double *guess_q, const double *guess_tensions, const double *carriages, double *q,
+                       double *tensions)
 {
     char text[128], reason[REASON_CAPACITY];
     double force[N_Q];
@@ -194,27 +195,32 @@ int static_equilibrium(Instance *c, const double *pose, const CarriageModel *mod
             tensions[0] = tension_fixed;
             status = conventional_tensions(c, pose, model, tension_fixed, tensions + 1);
         } else {
-            status = carriage_equilibrium(c, pose, model, tension_fixed, q, tensions);
+            status = carriage_equilibrium(c, pose, model, tension_fixed, guess_q, guess_tensions, q, tensions);
         }
 #else
+        (void)guess_q, (void)guess_tensions;
         status = native_refuse(c, "%d cables cannot hold a rigid body at rest", N_CABLES);
 #endif
     }
     if (status == PORT_DOMAIN) {
         snprintf(reason, sizeof reason, "%s", c->reason);
-        return native_refuse(c, "%s: the solver left the model's domain (%s)", pose_text(pose, text, sizeof text),
-                             reason);
+        native_refuse(c, "%s: the solver left the model's domain (%s)", pose_text(pose, text, sizeof text), reason);
+        return PORT_STATICS;
     }
-    if (status == PORT_SINGULAR)
-        return native_refuse(c, "%s: the cables are singular there and cannot balance the end-effector",
-                             pose_text(pose, text, sizeof text));
+    if (status == PORT_SINGULAR) {
+        native_refuse(c, "%s: the cables are singular there and cannot balance the end-effector",
+                      pose_text(pose, text, sizeof text));
+        return PORT_STATICS;
+    }
     if (status)
         return status;
     if ((status = net_force(c, q, tensions, model, force)))
         return status;
     double residual_norm = python_hypot(N_Q, force);
-    if (!(residual_norm <= 1e-9 * scale))
-        return native_refuse(c, "%s: no static equilibrium found (the solver stopped with a force residual of %.3g N)",
-                             pose_text(pose, text, sizeof text), residual_norm);
-    return check_limits(c, pose, q, tensions, model);
+    if (!(residual_norm <= 1e-9 * scale)) {
+        native_refuse(c, "%s: no static equilibrium found (the solver stopped with a force residual of %.3g N)",
+                      pose_text(pose, text, sizeof text), residual_norm);
+        return PORT_STATICS;
+    }
+    return check_limits(c, pose, q, tensions, model) ? PORT_STATICS : 0;
 }
