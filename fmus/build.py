@@ -17,7 +17,7 @@ import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
 from cdpr.robot import load_robot, robot_path
-from fmus.base import ROBOT_FILE
+from fmus.robot_component import ROBOT_FILE
 
 FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
@@ -131,7 +131,7 @@ def built_for(robot):
 def build_fmus(out_dir, robot, names=None):
     """Build the FMUs of one robot into ``out_dir``.
 
-    Each FMU carries the robot description as ``resources/robot.toml`` (:data:`fmus.base.ROBOT_FILE`):
+    Each FMU carries the robot description as ``resources/robot.toml`` (:data:`fmus.robot_component.ROBOT_FILE`):
     it sets the number of cables and carriages, which FMI variables fix when the FMU is built, and
     the start values of the parameters.
 

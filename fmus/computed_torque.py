@@ -25,11 +25,11 @@ from operator import attrgetter
 from cdpr import native
 from cdpr.control import distributed_torques, rigid_body_torques
 from cdpr.native import point_mass as kernels
-from fmus.base import Component
 from fmus.errors import InputError
 from fmus.point_mass_robot import STATE as POINT_MASS_STATE
 from fmus.point_mass_robot import declare_point_mass_parameters, point_mass_model_of
 from fmus.rigid_body_robot import LIMITS, NOMINAL, declare, robot_model
+from fmus.robot_component import RobotComponent
 
 POINT_MASS_REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 RIGID_BODY_STATE = ("x", "y", "delta", "vx", "vy", "omega")
@@ -56,7 +56,7 @@ TENSION_SOLVERS = ("closed_form", "improved_closed_form", "qp")
 TENSION_SOLVER = "improved_closed_form"
 
 
-class ComputedTorqueController(Component):
+class ComputedTorqueController(RobotComponent):
     """Not an FMU itself: NCGPC and CTC subclass it and implement ``gains()``."""
     state_attributes = ("active_set",)
 

@@ -11,12 +11,13 @@ import pytest
 import cdpr
 from cdpr import native
 from cdpr.robot import robot_path
-from fmus.base import ROBOT_FILE, Component, Mode
+from fmus.base import Mode
 from fmus.build import split_fmu_name
 from fmus.controllers.ncgpc import NCGPC
 from fmus.controllers.pid_offset import PIDOffset
 from fmus.errors import ComponentError, ParameterError
 from fmus.plant import carriage_dynamics, point_mass_cdpr, rigid_body_cdpr
+from fmus.robot_component import ROBOT_FILE, RobotComponent
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
 from tests.helpers.paper_fmus import paper_fmu
 
@@ -191,4 +192,4 @@ def test_the_carriage_plant_computes_its_cables_once_per_step_whether_or_not_the
 
 
 def test_one_version_for_the_package_and_every_fmu():
-    assert importlib.metadata.version("cdpr-cosim") == cdpr.__version__ == Component.version == "0.3.0"
+    assert importlib.metadata.version("cdpr-cosim") == cdpr.__version__ == RobotComponent.version == "0.3.0"

@@ -12,8 +12,8 @@ from test_robot_files import BASES
 from cdpr.carriage import carriage_model, length_jacobian
 from cdpr.robot import load_robot, tension_range
 from cdpr.statics import static_equilibrium
-from fmus.base import ROBOT_FILE
 from fmus.build import build_fmus
+from fmus.robot_component import ROBOT_FILE
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
 from helpers.interop import run_fmu
 

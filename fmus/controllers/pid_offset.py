@@ -24,14 +24,14 @@ at the start time through the preload, and at every sample under readings 1 and 
 acceleration under reading 2); the integral and the filter advance in ``step``.
 """
 from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
-from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import GAINS, MOTOR, TORQUES, cable_count, declare
+from fmus.robot_component import RobotComponent
 
 INPUTS = ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha", "alpha_dot", "T_ref")
 
 
-class PIDOffset(Component):
+class PIDOffset(RobotComponent):
     description = ("Joint PID per motor plus the offset of eq. 18 (paper B), anti-windup, optional derivative "
                    "filter; feedforward 0: r_w T_o* on every motor (eq. 19 as printed, 'in a first "
                    "approach'), 1: r_w T_i*(t) of the generator's statics (Section 4.2), 2: 1 plus "

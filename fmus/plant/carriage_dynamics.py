@@ -12,12 +12,12 @@ naming the carriage, its position, the limit and the time (an end stop is a hard
 does not describe; a flag would let the run continue with a meaningless state).
 """
 from cdpr.carriage_split import carriage_coefficients, carriage_step
-from fmus.base import Component
 from fmus.errors import ParameterError, StateError
 from fmus.rigid_body_robot import CARRIAGE, carriage_count, declare
+from fmus.robot_component import RobotComponent
 
 
-class CarriageDynamics(Component):
+class CarriageDynamics(RobotComponent):
     description = "Passive carriages: m_c x'' + b_c x' = F on horizontal guides with end limits, k of them"
     state_attributes = ("state",)
 

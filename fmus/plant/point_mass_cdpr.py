@@ -12,11 +12,11 @@ motor encoders of rigid cables read ``alpha_i = -L_i / r`` and ``alpha_i' = u_i 
 from cdpr import native
 from cdpr.native import point_mass as kernels
 from cdpr.point_mass import cable_outputs, step_state, structure_matrix
-from fmus.base import Component
 from fmus.point_mass_robot import STATE, declare_point_mass_parameters, point_mass_model_of
+from fmus.robot_component import RobotComponent
 
 
-class PointMassCDPR(Component):
+class PointMassCDPR(RobotComponent):
     description = "Planar point mass on n cables from fixed anchors (n fixed at build), winch dynamics, gravity, RK4"
     state_attributes = ("state",)
 

@@ -37,9 +37,9 @@ from cdpr.integrators import rk4_step
 from cdpr.native import carriage as kernels
 from cdpr.native import implementation
 from cdpr.statics import static_equilibrium
-from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import DYNAMICS, cable_count, carriage_count, declare, declare_robot, robot_model
+from fmus.robot_component import RobotComponent
 
 CARRIAGE_INPUTS = ("x_c", "v_c", "a_c", "t_c")
 START_TENSION_MAX = 1e4     # N: the start needs only T >= 0; this bound scales the statics' residual check
@@ -47,7 +47,7 @@ START_TOLERANCE = 1e-9      # m: carriage start positions farther from the start
 RIGID_STATE = ("x", "y", "delta", "vx", "vy", "omega")   # the published variable of each value of the state
 
 
-class RigidBodyCDPR(Component):
+class RigidBodyCDPR(RobotComponent):
     description = ("Planar CDPR: rigid end-effector and winches on n cables over passive carriages (carriage "
                    "motion as inputs) or from fixed anchors; elastic or rigid cables; RK4")
     state_attributes = ("state",)

@@ -37,10 +37,10 @@ from cdpr.native import implementation
 from cdpr.native import trajectory as kernels
 from cdpr.robot import initial_position, proximal_anchors
 from cdpr.trajectory_generation import path_reference, plan_point_mass_path, plan_trajectory
-from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
 from fmus.rigid_body_robot import LIMITS, cable_count, carriage_count, declare, declare_robot, robot_model
+from fmus.robot_component import RobotComponent
 
 MAX_WAYPOINTS = 8
 POINT_MASS_DURATION = 1.0        # s: a point mass's default move fills the default experiment
@@ -55,7 +55,7 @@ def default_end(robot):
     return end + [robot["end_effector"]["initial_pose"][2]] if robot["model"] == "rigid_body" else end
 
 
-class BezierTrajectory(Component):
+class BezierTrajectory(RobotComponent):
     description = ("Quintic Bezier segments through waypoints; on a rigid body carriage references and static "
                    "tensions by the statics with T_1 = T_o* (nearest T_o* on more than four cables), joint "
                    "references by inverse kinematics; on a point mass the joint references and the tensions "

@@ -30,8 +30,8 @@ from cdpr.native import point_mass as kernels
 from cdpr.point_mass import circle_references, force_shortfall, structure_matrix
 from cdpr.robot import initial_position, proximal_anchors
 from cdpr.trajectory import circle_reference, circle_through_start
-from fmus.base import Component
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
+from fmus.robot_component import RobotComponent
 
 ANGULAR_ACCELERATION = 4 * math.pi   # rad/s²: a = 2 pi (one revolution) at t = 1 s
 # the pose references in the port contract's order: name, unit, what, only on a rigid body
@@ -43,7 +43,7 @@ POSE = (("x_ref", "m", "position, x", False), ("y_ref", "m", "position, y", Fals
         ("omega_dot_ref", "rad/s2", "angular acceleration (0)", True))
 
 
-class CircleTrajectory(Component):
+class CircleTrajectory(RobotComponent):
     description = ("Circle at constant angular acceleration, x = xc + R sin(a), y = yc + R cos(a), "
                    "a = a0 + a'' t^2 / 2, exact derivatives; joint references and tensions on a point mass")
     state_attributes = ("active_set",)

@@ -27,8 +27,8 @@ from cdpr.carriage import carriage_model
 from cdpr.pid_offset import FEEDFORWARD
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
-from fmus.base import UNITS
 from fmus.build import fmu_name
+from fmus.model_description import UNITS
 from fmus.rigid_body_robot import (
     CARRIAGE,
     DYNAMICS,
@@ -112,7 +112,7 @@ def start_parameters(robot, case, tension_offset, tension_max=None):
 
 def _parameter_set(parent, name, reals, others=()):
     """:func:`orchestrator.systems.parameter_set` of Real parameters ``{name: (value, unit)}`` and
-    ``others`` ``(name, type, value)``, in fmus.base's units."""
+    ``others`` ``(name, type, value)``, in fmus.model_description's units."""
     return parameter_set(parent, name, {**reals, **{key: (value, kind) for key, kind, value in others}}, UNITS)
 
 
