@@ -12,7 +12,6 @@ from cdpr.point_mass import point_mass_model
 from cdpr.robot import load_robot
 from helpers.commands import cli
 from helpers.hostile import unpack
-from helpers.interop import outputs_in_initialization_mode
 from helpers.robot_files import HELD_TRIANGLE
 from orchestrator import loading, simulate
 from orchestrator.build import build_all
@@ -113,12 +112,6 @@ def paper_b_run(built):
         return cache[key]
 
     return run
-
-
-@pytest.fixture(scope="session")
-def computed_in_initialization_mode(built, tmp_path_factory):
-    """:func:`outputs_in_initialization_mode` of the built FMUs."""
-    return outputs_in_initialization_mode(built["fmus"]["paperA_CircleTrajectory"], tmp_path_factory.mktemp("probe"))
 
 
 _EXIT_STATUS = []

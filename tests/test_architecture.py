@@ -7,26 +7,30 @@ import pytest
 
 ROOT = Path(__file__).parent.parent
 PACKAGES = ("cdpr", "fmus", "ssp", "orchestrator")
+# the FMI plumbing: what a component hands it, it does not import (fmus/base.py's docstring)
+PLUMBING = {"fmus.base", "fmus.declarations", "fmus.accessors", "fmus.fmu_state", "fmus.model_description",
+            "fmus.errors"}
 
 # layer -> the layers it may import (itself included where its modules import each other)
 ALLOWED = {
     "cdpr": {"cdpr"},
-    "fmus": {"fmus", "cdpr"},
+    "fmus.plumbing": {"fmus.plumbing"},
+    "fmus": {"fmus", "fmus.plumbing", "cdpr"},
     "fmus.build": {"fmus", "cdpr"},  # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
     "ssp": set(),
     "engine": {"engine", "ssp", "fmus.build"},
     "analyses": {"analyses", "engine", "cdpr"},
-    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.build", "ssp"},
+    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.plumbing", "fmus.build", "ssp"},
     "cli": {"engine", "analyses", "studies", "cdpr"},
 }
 
 
 def layer(module):
     """The layer of a dotted module name: the engine is ``orchestrator`` less its sub-packages, and
-    ``fmus.build`` a layer of its own."""
+    ``fmus.build`` and the FMI plumbing (:data:`PLUMBING`) layers of their own."""
     parts = module.split(".")
     if parts[0] != "orchestrator":
-        return "fmus.build" if module == "fmus.build" else parts[0]
+        return "fmus.build" if module == "fmus.build" else "fmus.plumbing" if module in PLUMBING else parts[0]
     if len(parts) > 1 and parts[1] in ("analyses", "studies", "cli"):
         return parts[1]
     return "engine"
@@ -44,9 +48,17 @@ def import_graph(root=ROOT):
                 if isinstance(node, ast.Import):
                     imported |= {alias.name for alias in node.names}
                 elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
-                    imported.add(node.module)
+                    # ``from package import module`` imports the module; the package counts for any other name
+                    modules = {f"{node.module}.{alias.name}" for alias in node.names
+                               if _is_module(root, f"{node.module}.{alias.name}")}
+                    imported |= modules | ({node.module} if len(modules) < len(node.names) else set())
             graph[module] = {m for m in imported if m.split(".")[0] in PACKAGES and m != module}
     return graph
+
+
+def _is_module(root, module):
+    path = root.joinpath(*module.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
 
 
 def violations(graph, allowed=ALLOWED):
@@ -100,6 +112,9 @@ def test_every_module_has_a_layer_in_the_diagram():
     # the engine reading a paper's numbers, and the physics importing the FMU layer
     ({"orchestrator.results": {"orchestrator.studies.published"}, "cdpr.robot": {"fmus.base"}},
      [("orchestrator.results", "orchestrator.studies.published"), ("cdpr.robot", "fmus.base")]),
+    # the FMI plumbing loading the robot file and reading the version itself, and reaching up to a component
+    ({"fmus.base": {"cdpr", "cdpr.robot", "fmus.robot_component"}, "fmus.robot_component": {"fmus.base", "cdpr"}},
+     [("fmus.base", "cdpr"), ("fmus.base", "cdpr.robot"), ("fmus.base", "fmus.robot_component")]),
 ])
 def test_the_checks_catch_what_the_tree_once_had(graph, broken):
     assert sorted(violations(graph)) == sorted(broken)

@@ -13,7 +13,6 @@ from fmpy.validation import validate_fmu
 
 from helpers.commands import cli
 from helpers.interop import (
-    START_UP,
     STOP_TIME,
     assert_agree,
     clean_environment,
@@ -131,10 +130,11 @@ def runs(exported, tmp_path_factory):
 
 
 @pytest.mark.parametrize("system", ["paperA_ncgpc_circle", "paperA_ctc_circle", "rebound"])
-def test_exported_fmu_reproduces_the_ordered_run(runs, system, computed_in_initialization_mode):
+def test_exported_fmu_reproduces_the_ordered_run_from_the_first_step(runs, system):
+    """The container reads its components' outputs in Initialization Mode: see assert_agree."""
     theirs, ours = runs(system)
     assert set(theirs.dtype.names) == set(ours.dtype.names)
-    assert_agree(theirs, ours, computed_in_initialization_mode)
+    assert_agree(theirs, ours)
 
 
 def test_exported_fmu_bakes_in_and_exposes_the_parameter_bindings(exported, tmp_path):
@@ -147,5 +147,5 @@ def test_exported_fmu_bakes_in_and_exposes_the_parameter_bindings(exported, tmp_
     theirs, _ = run_fmu(runtime_environment(), fmu, changed, tmp_path, env=clean_environment())
     ours, _ = simulate(ssp, stop_time=STOP_TIME, scheme="ordered", overrides=changed["start_values"])
     assert theirs["plant.x"][0] == 0.01
-    assert deviations(theirs, ours, since=START_UP)["plant.x"] <= 1e-9
+    assert deviations(theirs, ours)["plant.x"] <= 1e-9
 

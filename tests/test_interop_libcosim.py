@@ -81,15 +81,13 @@ def shipped_systems():
 
 
 @pytest.mark.parametrize("system", [*shipped_systems(), "rebound"])
-def test_libcosim_runs_the_ssp_unchanged_and_matches_jacobi(runs, system, computed_in_initialization_mode):
-    if not (computed_in_initialization_mode or system.startswith("paperA") or system == "rebound"):
-        # seen: paper B's carriages FMU failing its first doStep, or runs 0.3 m apart at 1 s
-        pytest.xfail("the FMUs report start values in Initialization Mode (fmus/base.py), so libcosim's "
-                     "first step differs from ours; only paper A's loops are known to forget it")
+def test_libcosim_runs_the_ssp_unchanged_and_matches_jacobi_from_the_first_step(runs, system):
+    """libcosim reads the outputs in Initialization Mode, after setting the parameters: the FMUs give it
+    the outputs of those parameters there (tests/test_initialization_mode.py), so its first step is ours."""
     theirs, ours = runs(system)
     assert len(theirs) == round(STOP_TIME / 1e-3)          # its step came from osp:FixedStepAlgorithm
     assert set(theirs.dtype.names) == set(ours.dtype.names)
-    assert_agree(theirs, ours, computed_in_initialization_mode)
+    assert_agree(theirs, ours)
 
 
 def test_libcosim_applies_the_parameter_bindings(runs):

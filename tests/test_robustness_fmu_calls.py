@@ -18,19 +18,15 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+from fmpy import read_model_description
 
 from fmus.build import COMPONENTS, split_fmu_name
 from tests.helpers.paper_fmus import paper_fmu, paper_fmus
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
-REFUSE_NON_FINITE_INPUTS = {"NCGPC", "CTC"}    # whose evaluate() checks its inputs
 FMUS = paper_fmus()                             # every FMU of the shipped build, <robot>_<model>
-
-
-def _expected_failure(names, what):
-    """Every FMU: the base refuses these calls for all of them (``names``, ``what`` say which
-    components needed fmus/base.py's refusal, kept for the reader)."""
-    return FMUS
+SOURCES = {"CircleTrajectory", "BezierTrajectory"}     # the models without inputs (the port contract)
+FED = [name for name in FMUS if split_fmu_name(name)[1] not in SOURCES]    # the FMUs with inputs
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +48,15 @@ def test_every_built_fmu_is_called(built):
     assert set(FMUS) == set(built["fmus"]) >= {paper_fmu(model) for model in COMPONENTS}
 
 
+def test_the_fmus_fed_non_finite_inputs_are_every_fmu_with_inputs(built, calls):
+    """:data:`FED`, the FMUs the input scenarios run on, is every FMU that has an input: no FMU with
+    inputs is left out, and the host fed non-finite values to each (and only to those)."""
+    with_inputs = {name for name, path in built["fmus"].items()
+                   if any(v.causality == "input" for v in read_model_description(str(path)).modelVariables)}
+    assert set(FED) == with_inputs and len(FED) > len(SOURCES)
+    assert all(bool(calls[name][0]["calls"]["NaN input"]) == (name in with_inputs) for name in FMUS)
+
+
 @pytest.mark.parametrize("name", FMUS)
 def test_host_survives_and_other_instances_step_on_unaffected(calls, name):
     report, alone = calls[name]
@@ -70,29 +75,25 @@ def test_parameter_out_of_its_domain_is_fatal_with_its_reason(calls, name, scena
                         call["exitInitializationMode"]["reason"]), call
 
 
-@pytest.mark.parametrize("name", _expected_failure(
-    {n for n in FMUS if split_fmu_name(n)[1] not in REFUSE_NON_FINITE_INPUTS}, "set_real: refuse non-finite input values"))
+@pytest.mark.parametrize("name", FED)
 @pytest.mark.parametrize("scenario", ["NaN input", "Inf input"])
 def test_non_finite_input_is_refused_naming_it_before_any_output_uses_it(calls, name, scenario):
+    """The base refuses the value at setReal, whatever the component (fatal: pythonfmu's only word for a
+    refused set), so no getReal or doStep of that instance runs on it."""
     call = calls[name][0]["calls"][scenario]
-    if not call:
-        pytest.skip(f"{name} has no inputs")
-    sequence = [call["setReal"], call["getReal"], call["doStep"]]
-    refused = next((c for c in sequence if c["status"] in ("fatal", "discard")), None)
-    accepted = sequence[:sequence.index(refused)] if refused else sequence
-    assert all(v not in ("nan", "inf", "-inf") for c in accepted for v in c["value"] or ())
-    assert refused is not None and refused["status"] in ("fatal", "discard")
     value = "nan" if scenario == "NaN input" else "inf"
-    assert f"input {call['input']} = {value} is not finite" in refused["reason"]
+    assert call["setReal"] == {"status": "fatal", "value": None,
+                               "reason": f"setReal at t = 0 s refused: input {call['input']} = {value} is not finite"}
+    assert call["getReal"]["status"] == call["doStep"]["status"] == "not called: the instance is fatal"
 
 
-@pytest.mark.parametrize("name", _expected_failure(COMPONENTS, "do_step: refuse a step before initialization"))
+@pytest.mark.parametrize("name", FMUS)
 def test_step_before_initialization_is_discarded_with_its_reason(calls, name):
     call = calls[name][0]["calls"]["step before initialization"]["doStep"]
     assert call["status"] == "discard" and "before initialization" in call["reason"]
 
 
-@pytest.mark.parametrize("name", _expected_failure(COMPONENTS, "set_real: refuse fixed parameters after initialization"))
+@pytest.mark.parametrize("name", FMUS)
 def test_fixed_parameter_set_after_initialization_is_fatal_with_its_reason(calls, name):
     call = calls[name][0]["calls"]["fixed parameter set after initialization"]
     assert call["setReal"]["status"] == "fatal"

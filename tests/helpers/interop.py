@@ -39,8 +39,6 @@ SPECS = {
                        "y_ref": [0.2165, 0.2165], "ay_ref": [0.0, -4.0]}},
 }
 STOP_TIME, STEP = 1.0, 1e-3
-# s: by then the start-up difference of libcosim and the container FMU (README) is below 1e-11 m
-START_UP = 0.6
 
 
 def run_fmu(python, fmu, spec, tmp_path, env=None):
@@ -83,12 +81,11 @@ def clean_environment():
     return env
 
 
-def deviations(theirs, ours, since=0.0):
-    """Largest |theirs - ours| per column of ``theirs`` at the times both recorded, from ``since`` on."""
+def deviations(theirs, ours):
+    """Largest |theirs - ours| per column of ``theirs`` at the times both recorded."""
     rows = np.searchsorted(ours["time"], theirs["time"])
     assert np.allclose(ours["time"][rows], theirs["time"], rtol=0, atol=1e-12)
-    keep = theirs["time"] >= since
-    return {c: np.abs(theirs[c][keep] - ours[c][rows][keep]).max() for c in theirs.dtype.names[1:]}
+    return {c: np.abs(theirs[c] - ours[c][rows]).max() for c in theirs.dtype.names[1:]}
 
 
 def per_system(built, tmp_path, compute):
@@ -100,57 +97,19 @@ def per_system(built, tmp_path, compute):
     return functools.cache(lambda name: compute(ssps[name], tmp_path, name))
 
 
-PROBE = """
-import json, os, sys
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-fmu, folder = sys.argv[1], sys.argv[2]
-description = read_model_description(fmu)
-vr = {v.name: v.valueReference for v in description.modelVariables}
-slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(fmu, folder),
-                  modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-slave.instantiate()
-slave.setupExperiment(startTime=0.0)
-slave.enterInitializationMode()
-print(json.dumps(slave.getReal([vr["ax_ref"]])[0]), flush=True)
-os._exit(0)   # no native teardown (see the README's notes)
-"""
+def assert_agree(theirs, ours):
+    """A foreign master's run against ours, from the first step: positions within 1e-9 m, every other
+    output within 1e-6 of its scale (paper B's carriage force rates are differences over one step and
+    carry the 1e-11 N of rounding by which the forces differ, 3e-8 of their scale).
 
-
-def outputs_in_initialization_mode(trajectory_fmu, tmp_path):
-    """Whether the FMUs compute their outputs in Initialization Mode (FMI 2.0 lets a host read the
-    InitialUnknowns there), rather than report their start values until they leave it.
-
-    Probed on the circle trajectory, whose reference acceleration at t = 0 is R a'' = 5.44 m/s² but
-    whose start value is 0; in a subprocess, as every foreign host here.
+    From the first step because our FMUs compute their outputs in Initialization Mode, where
+    libcosim and the container FMU read them (tests/test_initialization_mode.py): FMUs that reported
+    their start values there made paper A's loops differ by up to 7e-5 m over the first steps
+    (docs/interop.md).
     """
-    done = subprocess.run([sys.executable, "-c", PROBE, str(trajectory_fmu), str(tmp_path / "probe")],
-                          capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    return json.loads(done.stdout.splitlines()[-1]) != 0.0
-
-
-def assert_agree(theirs, ours, from_the_first_step):
-    """A foreign master's run against ours: positions within 1e-9 m, every other output within 1e-6
-    of its scale (paper B's carriage force rates are differences over one step and carry the
-    1e-11 N of rounding by which the forces differ, 3e-8 of their scale), from the first step if
-    the FMUs compute their outputs in Initialization Mode.
-
-    If they do not, libcosim and the container FMU (which read the outputs there) start from the
-    output start values. In paper A's loops, which start at rest on the reference, the controller's
-    first torques then see the trajectory's start acceleration (0) and leave the plant exactly at
-    rest over the first step, where ours already accelerates it; the runs agree from
-    :data:`START_UP` on (README, "Using the FMUs in other tools").
-    """
-    if not from_the_first_step:
-        first = theirs[np.argmin(np.abs(theirs["time"] - STEP))]
-        assert (first["plant.x"], first["plant.vx"]) == (0.0, 0.0)
-        assert abs(ours["plant.vx"][1]) > 1e-3
-        early = deviations(theirs, ours)
-        assert 1e-6 < max(early["plant.x"], early["plant.y"]) < 1e-4
-    late = deviations(theirs, ours, since=0.0 if from_the_first_step else START_UP)
-    assert max(late["plant.x"], late["plant.y"]) <= 1e-9
-    for column, deviation in late.items():
+    deviation_of = deviations(theirs, ours)
+    assert max(deviation_of["plant.x"], deviation_of["plant.y"]) <= 1e-9
+    for column, deviation in deviation_of.items():
         assert deviation <= 1e-6 * (1 + np.abs(ours[column]).max()), column
 
 
