@@ -15,6 +15,7 @@ from cdpr.robot import RobotError, load_robot, robot_path, tension_range
 from cdpr.workspace import wrench_feasible
 from helpers.commands import cli
 from helpers.robot_files import TRIANGLE
+from orchestrator.cli import main
 
 # a user's 8-cable rigid body on fixed anchors at the frame's corners and edge midpoints, each cable led to
 # an end-effector corner off its line to the centre (else no cable would have a moment arm)
@@ -181,18 +182,38 @@ IDS = ["2 cables", "9 cables", "anchors not one per cable", "rigid body on 3 cab
        "no controller, unequal motors", "misspelt key"]
 
 
-@pytest.mark.parametrize("name, old, new, message", REFUSED, ids=IDS)
-def test_a_robot_file_that_cannot_work_is_refused_with_one_message(tmp_path, name, old, new, message):
-    path = _write(tmp_path, name, old, new)
+def _refused(path):
+    """The one message :func:`load_robot` refuses ``path`` with."""
     with pytest.raises(RobotError) as info:
         load_robot(path)
-    text = str(info.value)
+    return str(info.value)
+
+
+def _robot_commands(path, out):
+    """The command lines that take a robot file: ``workspace FILE`` and ``build --robot FILE``."""
+    return [["workspace", str(path), "--out", str(out)], ["build", "--robot", str(path), "--out", str(out)]]
+
+
+@pytest.mark.parametrize("name, old, new, message", REFUSED, ids=IDS)
+def test_a_robot_file_that_cannot_work_is_refused_with_one_message(tmp_path, capsys, name, old, new, message):
+    path = _write(tmp_path, name, old, new)
+    text = _refused(path)
     assert text.startswith(f"{path}: ") and "\n" not in text
     assert re.match(message, text[len(f"{path}: "):]), text
-    for command in ("workspace", "build"):
-        done = cli(command, *(["--robot"] if command == "build" else []), path, "--out", tmp_path / "never")
-        assert (done.returncode, done.stdout, done.stderr) == (1, "", f"error: {text}\n"), command
+    for argv in _robot_commands(path, tmp_path / "never"):   # the command line's code, in this process
+        code = main(argv)
+        assert (code, *capsys.readouterr()) == (1, "", f"error: {text}\n"), argv[0]
         assert not (tmp_path / "never").exists()                        # nothing built or written
+
+
+@pytest.mark.parametrize("command", [0, 1], ids=["workspace", "build"])
+def test_the_installed_command_line_refuses_a_robot_file_that_cannot_work_with_its_one_message(tmp_path, command):
+    """As a user runs it, in a process of its own: exit 1, the one message, nothing else printed or written
+    (every refusal of :data:`REFUSED` takes this path; the test above holds each to its message)."""
+    path = _write(tmp_path, *REFUSED[0][:3])
+    done = cli(*_robot_commands(path, tmp_path / "never")[command])
+    assert (done.returncode, done.stdout, done.stderr) == (1, "", f"error: {_refused(path)}\n")
+    assert not (tmp_path / "never").exists()
 
 
 # --- gravity on the point mass -----------------------------------------------------------------------

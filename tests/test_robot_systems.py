@@ -57,12 +57,14 @@ def paper_a_robot_build(tmp_path_factory):
     return out, run.stdout
 
 
-def test_build_robot_makes_the_paper_a_loops_and_they_run_as_the_shipped_ones(paper_a_robot_build, tmp_path):
+def test_build_robot_makes_the_paper_a_loops_and_they_run_as_the_shipped_ones(paper_a_robot_build, built, tmp_path):
     out, listing = paper_a_robot_build
     assert {p.name for p in (out / "ssp").glob("*.ssp")} >= {"paperA_ncgpc_circle.ssp", "paperA_ctc_circle.ssp"}
     with zipfile.ZipFile(out / "ssp" / "paperA_ncgpc_circle.ssp") as archive:
         assert "resources/paperA_plant.ssv" in archive.namelist()     # the robot's parameter set, bound
-    shipped = cli("run", "paperA_ncgpc_circle", "--stop-time", "0.3", "--out", tmp_path / "shipped", "--no-plots")
+    # the shipped system as the session built it (by name, `run` would build everything into ./build)
+    shipped = cli("run", built["ssps"]["paperA_ncgpc_circle"], "--stop-time", "0.3", "--out", tmp_path / "shipped",
+                  "--no-plots")
     # the robot's circle is paper A's but for the angular acceleration, which the shipped SSD binds (eq. 37)
     made = cli("run", out / "ssp" / "paperA_ncgpc_circle.ssp", "--stop-time", "0.3", "--out", tmp_path / "made",
                "--no-plots", "--set", f"trajectory.angular_acceleration={8 * math.pi!r}")
