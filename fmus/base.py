@@ -4,12 +4,12 @@ Declarations (:mod:`fmus.declarations`)
     A component subclasses :class:`Component` (this project's through
     :class:`fmus.robot_component.RobotComponent`, which reads the robot file it was built for) and
     declares its variables in ``__init__``, in the order they appear in ``modelDescription.xml``:
-    :meth:`~Component.parameter` (Real, with bounds),
-    :meth:`~Component.integer_parameter`, :meth:`~Component.boolean_parameter`,
-    :meth:`~Component.choice_parameter` (a String among named choices), :meth:`~Component.input`,
-    :meth:`~Component.output` and :meth:`~Component.flag` (a Boolean output). A list start value
-    declares an array ``name[1]`` ... ``name[n]``, read and written through the list, which the
-    component updates in place (``self.T[:] = ...``). Every parameter is fixed.
+    :meth:`~Component.parameter` (Real, with bounds), :meth:`~Component.integer_parameter`,
+    :meth:`~Component.boolean_parameter`, :meth:`~Component.choice_parameter` (a String among named
+    choices), :meth:`~Component.input`, :meth:`~Component.output` and :meth:`~Component.flag` (a
+    Boolean output). A list start value declares an array ``name[1]`` ... ``name[n]``, read and
+    written through the list, which the component updates in place (``self.T[:] = ...``). Every
+    parameter is fixed. What was declared beyond pythonfmu's variables is ``self.declaration``.
 
 Life cycle
     An instance is in one :class:`Mode` at a time:
