@@ -14,7 +14,8 @@ import sys
 from pathlib import Path
 
 from orchestrator import simulate
-from orchestrator.build import build_all, ssp_names
+from orchestrator.build import build_all
+from orchestrator.catalogue import ssp_names
 
 SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1"]
 

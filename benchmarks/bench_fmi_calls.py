@@ -22,7 +22,7 @@ from bench_budget import no_op_hooks
 from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
 from pythonfmu.builder import FmuBuilder
 
-from orchestrator.loading import Unit, load_units
+from orchestrator.loading import LoadedFMU, load_fmus
 from orchestrator.ssp import read_ssd, unpacked
 
 SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1"]
@@ -47,10 +47,10 @@ class {name}(Fmi2Slave):
 '''
 
 
-def bare_fmu(unit, folder):
+def bare_fmu(fmu, folder):
     """Build the bare FMU with ``unit``'s variables into ``folder``; returns its path."""
-    model = unit.description.coSimulation.modelIdentifier
-    variables = [(v.type, v.name, v.causality, v.variability, _start(v)) for v in unit.description.modelVariables]
+    model = fmu.description.coSimulation.modelIdentifier
+    variables = [(v.type, v.name, v.causality, v.variability, _start(v)) for v in fmu.description.modelVariables]
     source = Path(folder) / f"bare_{model.lower()}.py"
     source.write_text(BARE_SOURCE.format(model=model, name=f"Bare{model}", variables=variables))
     return Path(FmuBuilder.build_FMU(source, dest=folder))
@@ -61,12 +61,12 @@ def _start(variable):
     return convert[variable.type](variable.start if variable.start is not None else 0)
 
 
-def call_times(unit, cycles):
+def call_times(fmu, cycles):
     """Median seconds of each of :data:`CALLS` over ``cycles`` cycles on the initialized ``unit``."""
     def of(causality, kind):
-        return [v for v in unit.description.modelVariables if v.causality == causality and v.type == kind]
+        return [v for v in fmu.description.modelVariables if v.causality == causality and v.type == kind]
     inputs, outputs, flags = of("input", "Real"), of("output", "Real"), of("output", "Boolean")
-    dll, component = unit.slave.dll, unit.slave.component
+    dll, component = fmu.slave.dll, fmu.slave.component
     arrays = [((fmi2ValueReference * len(vs))(*(v.valueReference for v in vs)), len(vs), (kind * len(vs))())
               for vs, kind in ((inputs, fmi2Real), (outputs, fmi2Real), (flags, fmi2Boolean))]
     arrays[0][2][:] = [float(v.start) for v in inputs]      # the inputs are set to their start values
@@ -88,12 +88,12 @@ def call_times(unit, cycles):
 
 
 def initialized(name, source):
-    unit = Unit(name, source)
-    unit.instantiate()
-    unit.slave.setupExperiment(startTime=0.0)
-    unit.slave.enterInitializationMode()
-    unit.slave.exitInitializationMode()
-    return unit
+    fmu = LoadedFMU(name, source)
+    fmu.instantiate()
+    fmu.slave.setupExperiment(startTime=0.0)
+    fmu.slave.enterInitializationMode()
+    fmu.slave.exitInitializationMode()
+    return fmu
 
 
 def main(argv=None):
@@ -105,12 +105,12 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as folder:
         for system in args.systems:
             with unpacked(ssps[system]) as ssp:
-                for unit in load_units(read_ssd(ssp)).values():
-                    model = unit.description.coSimulation.modelIdentifier
+                for fmu in load_fmus(read_ssd(ssp)).values():
+                    model = fmu.description.coSimulation.modelIdentifier
                     if model in measured:
                         continue
                     measured.add(model)
-                    ours = initialized(f"ours_{model}", unit.source)
+                    ours = initialized(f"ours_{model}", fmu.source)
                     no_op_hooks(ours)
                     bare = initialized(f"bare_{model}", bare_fmu(ours, folder))
                     row = [call_times(u, args.runs * 1000) for u in (bare, ours)]

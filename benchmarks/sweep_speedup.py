@@ -14,7 +14,8 @@ from pathlib import Path
 
 from bench import benchmark_arguments  # benchmarks/ is on the path when run as a script
 
-from orchestrator.sweep import load_sweep, plan, run_many
+from orchestrator.parallel import run_many
+from orchestrator.sweep import load_sweep, plan
 
 SWEEP = Path(__file__).parent.parent / "sweeps" / "paperA_table4_montecarlo.toml"
 

@@ -11,6 +11,7 @@ import logging
 import shutil
 import sys
 import tempfile
+from collections import namedtuple
 from pathlib import Path
 
 import pythonfmu
@@ -23,16 +24,24 @@ FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
 LOG = logging.getLogger(__name__)
 
-# FMU model name -> the component's source file, which defines the class of that name
+# the roles a component plays in a system, in the order a system's connections go (orchestrator.systems.wiring):
+# the carriages' first, so that the ordered scheme sets the plant's carriage inputs before it reads the plant's
+# outputs for the controller; then the loop
+ROLES = ("carriages", "trajectory", "plant", "controller")
+Component = namedtuple("Component", "role source")
+Component.__doc__ = """A model of the library: its ``role`` (one of :data:`ROLES`) and its ``source`` file, which
+defines the class of the model's name."""
+
+# FMU model name -> its component: the one list of the library's models and their roles
 COMPONENTS = {
-    "PointMassCDPR": FMUS_DIR / "plant" / "point_mass_cdpr.py",
-    "CircleTrajectory": FMUS_DIR / "trajectory" / "circle_trajectory.py",
-    "NCGPC": FMUS_DIR / "controllers" / "ncgpc.py",
-    "CTC": FMUS_DIR / "controllers" / "ctc.py",
-    "RigidBodyCDPR": FMUS_DIR / "plant" / "rigid_body_cdpr.py",
-    "CarriageDynamics": FMUS_DIR / "plant" / "carriage_dynamics.py",
-    "BezierTrajectory": FMUS_DIR / "trajectory" / "bezier_trajectory.py",
-    "PIDOffset": FMUS_DIR / "controllers" / "pid_offset.py",
+    "PointMassCDPR": Component("plant", FMUS_DIR / "plant" / "point_mass_cdpr.py"),
+    "CircleTrajectory": Component("trajectory", FMUS_DIR / "trajectory" / "circle_trajectory.py"),
+    "NCGPC": Component("controller", FMUS_DIR / "controllers" / "ncgpc.py"),
+    "CTC": Component("controller", FMUS_DIR / "controllers" / "ctc.py"),
+    "RigidBodyCDPR": Component("plant", FMUS_DIR / "plant" / "rigid_body_cdpr.py"),
+    "CarriageDynamics": Component("carriages", FMUS_DIR / "plant" / "carriage_dynamics.py"),
+    "BezierTrajectory": Component("trajectory", FMUS_DIR / "trajectory" / "bezier_trajectory.py"),
+    "PIDOffset": Component("controller", FMUS_DIR / "controllers" / "pid_offset.py"),
 }
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
@@ -162,7 +171,7 @@ def build_fmus(out_dir, robot, names=None):
         shutil.copyfile(robot_path(robot), robot_file)
         digest = _digest(Path(staging))
         for name in names or models_for(described):
-            source = COMPONENTS[name]
+            source = COMPONENTS[name].source
             entry = Path(staging) / f"cdpr_cosim_{name}_{digest}.py"
             entry.write_text(ENTRY_PROLOGUE.format(model=name, source=source.relative_to(FMUS_DIR.parent))
                              + source.read_text() + ENTRY_EPILOGUE)

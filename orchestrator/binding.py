@@ -5,8 +5,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from orchestrator.errors import SSPError
-from orchestrator.loading import Unit, load_units
-from orchestrator.ssp import ParameterValue, System, read_ssd, read_ssv, unpacked
+from orchestrator.loading import LoadedFMU, load_fmus
+from orchestrator.ssp import FMI_TYPES, ParameterValue, System, read_ssd, read_ssv, typed_value, unpacked
 
 ParameterSets = Sequence[str | os.PathLike | tuple[str, str | os.PathLike]]
 
@@ -18,18 +18,27 @@ def check_ssp(ssp: str | os.PathLike) -> list[str]:
     """
     with unpacked(ssp) as folder:
         system = read_ssd(folder)
-        return check_system(system, load_units(system), bound_parameters(system, folder, (), {}))
+        fmus = load_fmus(system)
+        return check_system(system, fmus, bound_parameters(system, fmus, folder))
 
 
-def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: ParameterSets,
-                     overrides: Mapping[str, float]) -> dict[str, dict[str, ParameterValue]]:
+def bound_parameters(system: System, fmus: Mapping[str, LoadedFMU], folder: str | os.PathLike,
+                     extra_sets: ParameterSets = (), overrides: Mapping[str, object] | None = None
+                     ) -> dict[str, dict[str, ParameterValue]]:
     """Parameter values per component: SSD bindings, then ``extra_sets``, then ``overrides``.
 
     ``extra_sets`` are parameter set files whose names are ``component.variable``, or
     ``(component, file)`` whose names are that component's; a relative file is looked up on disk,
-    then in ``folder`` (the SSP's). ``overrides`` are ``component.variable`` -> value (``--set``).
-    A name that is one of the system's settings (:attr:`System.settings`) sets every variable it is
-    mapped to.
+    then in ``folder`` (the SSP's). ``overrides`` are ``component.variable`` -> value (``--set``, a
+    sweep's run), each typed as its FMU (``fmus``, :func:`orchestrator.loading.load_fmus`) declares the
+    variable, by :func:`override`. A name that is one of the system's settings (:attr:`System.settings`)
+    sets every variable it is mapped to.
+
+    Raises
+    ------
+    SSPError
+        A name that is no component's variable, or an override that is not a value of the variable's
+        type: before anything is instantiated.
     """
     values = {name: dict(c.parameters) for name, c in system.components.items()}
 
@@ -43,7 +52,7 @@ def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: Para
             settings = f" or one of its settings ({', '.join(system.settings)})" if system.settings else ""
             raise SSPError(f"{value.origin}: {full_name!r} does not name a component of system "
                            f"{system.name!r} ({', '.join(values)}) and one of its variables{settings}")
-        values[component][variable] = value
+        values[component][variable] = value if value.type is not None else override(fmus[component], variable, value)
 
     for name, value in system.system_parameters.items():
         assign(name, value)
@@ -51,9 +60,30 @@ def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: Para
         component, path = entry if isinstance(entry, tuple) else (None, entry)
         for name, value in read_ssv(_find_file(path, folder)).items():
             assign(name if component is None else f"{component}.{name}", value)
-    for name, value in overrides.items():
-        assign(name, ParameterValue("Real", value, None, "--set"))
+    for name, value in (overrides or {}).items():
+        assign(name, ParameterValue(None, value, None, "--set"))
     return values
+
+
+def override(fmu: LoadedFMU, variable_name: str, value: ParameterValue) -> ParameterValue:
+    """``value`` (an override: ``value.type`` None) typed as ``fmu`` declares its parameter
+    ``variable_name``: Real, Integer, Boolean or String, from text as FMI and SSV write values or
+    from a Python value of the type (:func:`orchestrator.ssp.typed_value`).
+
+    Raises
+    ------
+    SSPError
+        In one message naming the origin, the variable, its type and the value: the variable is no
+        settable parameter of ``fmu``, or the value not one of its type.
+    """
+    variable = _settable(fmu, variable_name, value.origin)
+    try:
+        typed = typed_value(variable.type, value.value)
+    except ValueError as exc:
+        article = "an" if variable.type == "Integer" else "a"
+        raise SSPError(f"{value.origin}: {fmu.name}.{variable_name} is {article} {variable.type} parameter of "
+                       f"{fmu.source.name}; {exc}") from None
+    return ParameterValue(variable.type, typed, None, value.origin)
 
 
 # a value as the FMU declares its type: the model description gives start values as text
@@ -61,16 +91,16 @@ TYPED = {"Real": float, "Integer": lambda v: int(float(v)), "Enumeration": lambd
          "Boolean": lambda v: str(v).lower() in ("true", "1"), "String": str}
 
 
-def parameter_values(units: Mapping[str, Unit], parameters: Mapping[str, Mapping[str, ParameterValue]]
+def parameter_values(fmus: Mapping[str, LoadedFMU], parameters: Mapping[str, Mapping[str, ParameterValue]]
                      ) -> dict[str, dict[str, float | int | bool | str | None]]:
     """``{component: {variable: value}}`` of every parameter of every FMU as a run sets it: the
     value bound by :func:`bound_parameters` (SSD, parameter sets, ``--set``), else the FMU's start
     value; typed as the FMU declares the variable (None where it gives no start value)."""
     values = {}
-    for name, unit in units.items():
+    for name, fmu in fmus.items():
         bound = parameters[name]
         values[name] = {}
-        for variable in unit.variables.values():
+        for variable in fmu.variables.values():
             if variable.causality == "parameter":
                 value = bound[variable.name].value if variable.name in bound else variable.start
                 values[name][variable.name] = None if value is None else TYPED[variable.type](value)
@@ -84,23 +114,23 @@ def _find_file(path, folder):
     raise SSPError(f"{path}: no such parameter set on disk or inside the SSP")
 
 
-def check_system(system: System, units: Mapping[str, Unit],
+def check_system(system: System, fmus: Mapping[str, LoadedFMU],
                  parameters: Mapping[str, Mapping[str, ParameterValue]]) -> list[str]:
     """Check connectors, connections and parameters against the FMUs before anything is stepped.
 
     Returns the warnings (unconnected inputs, settings whose variables were given different
     values); raises :class:`SSPError` on the first problem, naming the SSD's line or the value's origin.
     """
-    _check_connectors(system, units)
-    driven = _check_connections(system, units)
+    _check_connectors(system, fmus)
+    driven = _check_connections(system, fmus)
     warnings = []
-    for name, unit in units.items():
-        for variable in unit.variables.values():
+    for name, fmu in fmus.items():
+        for variable in fmu.variables.values():
             if variable.causality == "input" and (name, variable.name) not in driven:
                 warnings.append(f"input {name}.{variable.name} is not connected; it keeps its start "
                                 f"value {variable.start}")
         for variable_name, value in parameters[name].items():
-            _check_parameter(unit, variable_name, value)
+            _check_parameter(fmu, variable_name, value)
     return warnings + _disagreements(system, parameters)
 
 
@@ -120,15 +150,15 @@ def _disagreements(system, parameters):
     return warnings
 
 
-def _check_connectors(system, units):
+def _check_connectors(system, fmus):
     path = system.file
     for name, component in system.components.items():
-        variables = units[name].variables
+        variables = fmus[name].variables
         for connector, spec in component.connectors.items():
             variable = variables.get(connector)
             if variable is None:
                 raise SSPError(f"{path}:{spec.line}: component {name!r}: connector {connector!r} "
-                               f"is not a variable of {units[name].source.name}")
+                               f"is not a variable of {fmus[name].source.name}")
             if spec.kind in ("input", "output") and variable.causality != spec.kind:
                 raise SSPError(f"{path}:{spec.line}: connector {name}.{connector} is declared "
                                f"{spec.kind} but the FMU has it as {variable.causality}")
@@ -147,13 +177,13 @@ def _unit(system, component, name, variable):
     return variable.unit or (connector.unit if connector is not None else None)
 
 
-def _check_connections(system, units):
+def _check_connections(system, fmus):
     """Returns ``{(component, input): "component.output"}`` of every connected input."""
     path = system.file
     driven = {}
     for c in system.connections:
         (a, y), (b, u) = c.start, c.end
-        source, target = _endpoint(system, units, a, y, c), _endpoint(system, units, b, u, c)
+        source, target = _endpoint(system, fmus, a, y, c), _endpoint(system, fmus, b, u, c)
         if source.causality != "output" or target.causality != "input":
             raise SSPError(f"{path}:{c.line}: connection {a}.{y} -> {b}.{u} must run from an output "
                            f"to an input (they are {source.causality} and {target.causality})")
@@ -171,27 +201,35 @@ def _check_connections(system, units):
     return driven
 
 
-def _endpoint(system, units, component, connector, connection):
-    if component not in units:
+def _endpoint(system, fmus, component, connector, connection):
+    if component not in fmus:
         raise SSPError(f"{system.file}:{connection.line}: connection to unknown component "
                        f"{component!r}")
-    variable = units[component].variables.get(connector)
+    variable = fmus[component].variables.get(connector)
     if variable is None:
         raise SSPError(f"{system.file}:{connection.line}: connection to {component}.{connector}: "
-                       f"{units[component].source.name} has no variable {connector!r}")
+                       f"{fmus[component].source.name} has no variable {connector!r}")
     return variable
 
 
-def _check_parameter(unit, variable_name, value):
-    variable = unit.variables.get(variable_name)
-    full_name, origin = f"{unit.name}.{variable_name}", value.origin
+def _settable(fmu, variable_name, origin):
+    """The variable ``variable_name`` of ``fmu`` if a value can be given to it: a parameter of one of
+    :data:`orchestrator.ssp.FMI_TYPES`; raises :class:`SSPError` naming ``origin`` otherwise."""
+    variable = fmu.variables.get(variable_name)
+    full_name = f"{fmu.name}.{variable_name}"
     if variable is None:
-        raise SSPError(f"{origin}: {full_name} is not a variable of {unit.source.name}")
+        raise SSPError(f"{origin}: {full_name} is not a variable of {fmu.source.name}")
     if variable.causality != "parameter":
         raise SSPError(f"{origin}: {full_name} is not a parameter (its causality is {variable.causality})")
-    if variable.type not in ("Real", "Integer", "Boolean", "String"):
+    if variable.type not in FMI_TYPES:
         raise SSPError(f"{origin}: {full_name} is an {variable.type}; "
                        f"only Real, Integer, Boolean and String parameters can be set")
+    return variable
+
+
+def _check_parameter(fmu, variable_name, value):
+    variable = _settable(fmu, variable_name, value.origin)
+    full_name, origin = f"{fmu.name}.{variable_name}", value.origin
     if not (value.type == variable.type or (value.type == "Real" and variable.type == "Integer"
                                             and float(value.value).is_integer())):
         raise SSPError(f"{origin}: {full_name} is a {variable.type}, the value given is a {value.type}")

@@ -1,7 +1,8 @@
-"""``cdpr-cosim build``: every FMU, and every SSP packed with the FMUs and parameter sets it uses."""
+"""``cdpr-cosim build``: every FMU with its documentation, and every SSP packed once with the FMUs and
+parameter sets it uses. Nothing is run here: the reference plots of the FMUs are the docs build's
+(:func:`orchestrator.docs.reference_plots`)."""
 import ast
 import os
-import tomllib
 import zipfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -9,46 +10,12 @@ from pathlib import Path
 from fmpy import read_model_description
 from lxml import etree
 
-from fmus.build import COMPONENTS, build_fmus, built_for, fmu_name, robot_names, split_fmu_name
-from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
+from fmus.build import COMPONENTS, build_fmus, built_for, robot_names, split_fmu_name
+from orchestrator.catalogue import shipped_resources, ssp_names
+from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html
 from orchestrator.ssp import NS, SSPError
-from orchestrator.stepping import simulate
-from orchestrator.systems import WiringError, fmu_units, parameter_set, rendered, start_values, system_ssd, wiring
+from orchestrator.systems import built_models, fmu_units, loops, parameter_set, rendered, start_values, system_ssd
 from ssp import SOURCES as SSP_SOURCES
-
-BUILD_DIR = Path("build")   # where a shipped system named on the command line is built
-
-
-def ssp_names() -> list[str]:
-    """Names of the systems whose sources (``ssp/<name>.ssd``) ship with the library."""
-    return sorted(p.stem for p in SSP_SOURCES.glob("*.ssd"))
-
-
-def resolve_ssp(name_or_path: str | os.PathLike[str]) -> Path:
-    """A path to an SSP, building the shipped systems into ``build/`` when a bare name is given."""
-    path = Path(name_or_path)
-    if path.exists():
-        return path
-    if name_or_path in ssp_names():
-        built = BUILD_DIR / "ssp" / f"{name_or_path}.ssp"
-        if not built.exists():
-            build_all(BUILD_DIR)
-        return built
-    raise SSPError(f"{name_or_path}: no such file, and not a shipped system ({', '.join(ssp_names())})")
-
-
-def shipped_resources() -> dict[str, list[str]]:
-    """``{system: [parameter set file, ...]}``: the alternative parameter sets each shipped archive
-    carries (``ssp/resources.toml``), checked against the shipped systems and files."""
-    manifest = SSP_SOURCES / "resources.toml"
-    resources = tomllib.loads(manifest.read_text(encoding="utf-8"))
-    for system, files in resources.items():
-        if system not in ssp_names():
-            raise SSPError(f"{manifest}: {system} is not a shipped system ({', '.join(ssp_names())})")
-        missing = [f for f in files if not (SSP_SOURCES / "parameters" / f).is_file()]
-        if missing:
-            raise SSPError(f"{manifest}: {system}: no such parameter set in ssp/parameters: {', '.join(missing)}")
-    return resources
 
 
 def fmu_sources(ssd_path: str | os.PathLike[str]) -> list[str]:
@@ -69,10 +36,30 @@ def shipped_robots() -> list[str]:
     return sorted(robots)
 
 
+def build_fmus_of(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    """The FMUs of every one of ``robots`` (bundled names or files) built into ``out_dir``, each with its
+    ``documentation/index.html`` (equations, variable table, the robot it was built for).
+
+    Returns
+    -------
+    dict
+        ``{<robot>_<model>: path}``.
+    """
+    fmus = {}
+    for robot in robots:
+        built = build_fmus(out_dir, robot)
+        for stem, path in built.items():
+            source = COMPONENTS[split_fmu_name(stem)[1]].source
+            equations = ast.get_docstring(ast.parse(source.read_text())) or ""
+            add_documentation(path, {"index.html": fmu_index_html(read_model_description(str(path)), equations,
+                                                                  built_for(robot))})
+        fmus |= built
+    return fmus
+
+
 def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, Path]]:
-    """Build all FMUs into ``out_dir/fmus`` and all SSPs into ``out_dir/ssp``, each FMU with its
-    ``documentation/`` (equations, variable table, a reference plot from the first shipped system
-    that uses it), and ``out_dir/catalogue.md`` for the README.
+    """Build all FMUs into ``out_dir/fmus`` (:func:`build_fmus_of` the robots of the shipped systems)
+    and pack every shipped SSP once into ``out_dir/ssp``; write ``out_dir/catalogue.md`` for the README.
 
     Returns
     -------
@@ -80,47 +67,15 @@ def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, 
         ``{"fmus": {model name: path}, "ssps": {system name: path}}``.
     """
     out_dir = Path(out_dir)
-    fmus = {}
-    for robot in shipped_robots():
-        fmus |= build_fmus(out_dir / "fmus", robot)
+    fmus = build_fmus_of(shipped_robots(), out_dir / "fmus")
     (out_dir / "ssp").mkdir(parents=True, exist_ok=True)
-
     resources = shipped_resources()
-
-    def pack_all():
-        return {name: pack_ssp(SSP_SOURCES / f"{name}.ssd", fmus, out_dir / "ssp" / f"{name}.ssp",
-                               [SSP_SOURCES / "parameters" / f for f in resources.get(name, [])])
-                for name in ssp_names()}
-
-    ssps = pack_all()
-    _document(fmus, ssps)
-    ssps = pack_all()                 # again, with the documented FMUs
+    ssps = {name: pack_ssp(SSP_SOURCES / f"{name}.ssd", fmus, out_dir / "ssp" / f"{name}.ssp",
+                           [SSP_SOURCES / "parameters" / f for f in resources.get(name, [])])
+            for name in ssp_names()}
     (out_dir / "catalogue.md").write_text(
         catalogue_markdown(fmus, {name: SSP_SOURCES / f"{name}.ssd" for name in ssp_names()}))
     return {"fmus": fmus, "ssps": ssps}
-
-
-def _document(fmus, ssps):
-    reference = {}                    # FMU -> (system, component) of its reference run
-    for system in ssp_names():
-        root = etree.parse(str(SSP_SOURCES / f"{system}.ssd")).getroot()
-        for component in root.iterfind(".//ssd:Component", NS):
-            reference.setdefault(Path(component.get("source")).stem, (system, component.get("name")))
-    runs = {}
-    for stem, path in fmus.items():
-        files = {}
-        if stem in reference:
-            system, component = reference[stem]
-            if system not in runs:
-                runs[system] = simulate(ssps[system])
-            result, info = runs[system]
-            files["reference.png"] = reference_plot_png(result, info["units"], component)
-        source = COMPONENTS[split_fmu_name(stem)[1]]
-        equations = ast.get_docstring(ast.parse(source.read_text())) or ""
-        md = read_model_description(str(path))
-        files["index.html"] = fmu_index_html(md, equations, "reference.png" if files else None,
-                                             reference.get(stem, (None,))[0], built_for(split_fmu_name(stem)[0]))
-        add_documentation(path, files)
 
 
 def pack_ssp(ssd_path: str | os.PathLike[str], fmus: Mapping[str, str | os.PathLike[str]], destination: Path,
@@ -142,40 +97,6 @@ def pack_ssp(ssd_path: str | os.PathLike[str], fmus: Mapping[str, str | os.PathL
     return destination
 
 
-# the loops a robot's FMUs make: every controller on every trajectory, short names for the systems
-CONTROLLERS = {"NCGPC": "ncgpc", "CTC": "ctc", "PIDOffset": "pid"}
-TRAJECTORIES = {"CircleTrajectory": "circle", "BezierTrajectory": "bezier"}
-PLANTS = ("PointMassCDPR", "RigidBodyCDPR")
-
-
-def robot_loops(robot_name: str, fmus: Mapping[str, Path]) -> tuple[dict[str, tuple], dict[str, str]]:
-    """Every loop (controller x trajectory) the FMUs built for ``robot_name`` make, wired by the port contract.
-
-    Returns
-    -------
-    (dict, dict)
-        ``{system name: ({component: FMU stem}, connections)}`` of the loops that wire
-        (:func:`orchestrator.systems.wiring`), and ``{system name: reason}`` of those that do not (the
-        controller needs a signal no component gives).
-    """
-    built = {split_fmu_name(stem)[1]: stem for stem in fmus if split_fmu_name(stem)[0] == robot_name}
-    plant = next(built[m] for m in PLANTS if m in built)
-    loops, refused = {}, {}
-    for controller, c in CONTROLLERS.items():
-        for trajectory, t in TRAJECTORIES.items():
-            if controller not in built or trajectory not in built:
-                continue
-            name = f"{robot_name}_{c}_{t}"
-            components = {"trajectory": built[trajectory], "controller": built[controller], "plant": plant}
-            if "CarriageDynamics" in built:
-                components["carriages"] = built["CarriageDynamics"]
-            try:
-                loops[name] = components, wiring({role: fmus[stem] for role, stem in components.items()})
-            except WiringError as exc:
-                refused[name] = str(exc)
-    return loops, refused
-
-
 def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str]) -> dict[str, dict]:
     """``cdpr-cosim build --robot FILE ...``: each robot's FMUs and a runnable SSP per loop they make.
 
@@ -194,17 +115,18 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
     out_dir = Path(out_dir)
     fmus, ssps, refused = {}, {}, {}
     for robot, robot_name in zip(robots, names):
-        fmus |= build_fmus(out_dir / "fmus", robot)
-        loops, refused_here = robot_loops(robot_name, fmus)
+        fmus |= build_fmus_of([robot], out_dir / "fmus")
+        made, refused_here = loops(robot_name, fmus)
         refused |= refused_here
         for folder in (out_dir / "ssd" / "parameters", out_dir / "ssp"):
             folder.mkdir(parents=True, exist_ok=True)
-        plant = fmus[fmu_name(robot_name, next(m for m in PLANTS if fmu_name(robot_name, m) in fmus))]
+        plant = fmus[next(stem for model, stem in built_models(robot_name, fmus).items()
+                          if COMPONENTS[model].role == "plant")]
         plant_set = f"{robot_name}_plant.ssv"
         (out_dir / "ssd" / "parameters" / plant_set).write_bytes(rendered(parameter_set(
             None, f"{robot_name}_plant", start_values(plant), fmu_units(plant)),
             f"The plant of {robot_name}: its parameters as built (written by cdpr-cosim build, option robot)"))
-        for system, (components, connections) in loops.items():
+        for system, (components, connections) in made.items():
             paths = {role: fmus[stem] for role, stem in components.items()}
             ssd = out_dir / "ssd" / f"{system}.ssd"
             stop = float(read_model_description(str(paths["trajectory"])).defaultExperiment.stopTime)

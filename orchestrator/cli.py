@@ -11,8 +11,9 @@ from orchestrator.analyses.workspace import COMMAND as WORKSPACE
 from orchestrator.animation import COMMAND as ANIMATE
 from orchestrator.animation import animate, describe
 from orchestrator.binding import check_ssp
-from orchestrator.build import BUILD_DIR, build_all, build_robots, ssp_names
-from orchestrator.docs import update_catalogue
+from orchestrator.build import build_all, build_robots
+from orchestrator.catalogue import BUILD_DIR, ssp_names
+from orchestrator.docs import reference_plots, update_catalogue
 from orchestrator.errors import OrchestratorError, SSPError
 from orchestrator.export import COMMAND as EXPORT
 from orchestrator.loading import remove_unpacked_fmus, unpacked_fmu
@@ -39,7 +40,8 @@ def _run_arguments(parser):
     parser.add_argument("--ssv", action="append", default=[], metavar="[COMPONENT=]FILE",
                         help="extra parameter set: names component.variable, or a component's own names")
     parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
-                        help="override one parameter (applied last)")
+                        help="override one parameter (applied last): a number, a whole number, true/false/1/0 or "
+                             "text, as the FMU declares the variable")
     parser.add_argument("--out", type=Path, help="results folder (default: results/<system>-<scheme>)")
     parser.add_argument("--window", action="append", default=[], metavar="START:STOP",
                         help="also give the error statistics over this time window (s)")
@@ -54,10 +56,14 @@ def _validate_arguments(parser):
 def _catalogue_arguments(parser):
     parser.add_argument("--update", type=Path, metavar="README", help="rewrite the catalogue section of this file")
     parser.add_argument("--build", type=Path, default=BUILD_DIR, help="where to build (default: build)")
+    parser.add_argument("--plots", type=Path, metavar="DIR", help="also run the shipped systems and draw each FMU's "
+                        "outputs in the first that uses it into DIR/<fmu>.png (the project's: docs/reference)")
 
 
 def _catalogue(args):
-    build_all(args.build)
+    built = build_all(args.build)
+    if args.plots:
+        reference_plots(built["ssps"], args.plots)
     catalogue = (args.build / "catalogue.md").read_text()
     if args.update:
         try:
@@ -98,15 +104,14 @@ def _build(args):
 
 
 def _parse_overrides(items):
+    """``{component.variable: text}`` of ``--set`` items, each value typed where it is bound, as its FMU
+    declares the variable (:func:`orchestrator.binding.override`)."""
     overrides = {}
     for item in items:
         name, sep, value = item.partition("=")
-        try:
-            overrides[name.strip()] = float(value)
-        except ValueError:
-            raise SSPError(f"--set {item!r}: expected COMPONENT.VARIABLE=NUMBER") from None
-        if not sep:
-            raise SSPError(f"--set {item!r}: expected COMPONENT.VARIABLE=NUMBER")
+        if not sep or not name.strip():
+            raise SSPError(f"--set {item!r}: expected COMPONENT.VARIABLE=VALUE")
+        overrides[name.strip()] = value
     return overrides
 
 

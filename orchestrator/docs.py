@@ -1,5 +1,7 @@
-"""Documentation generated from what was built: each FMU's ``documentation/index.html`` and the
-README's catalogue of FMUs and systems, both read off the model descriptions and SSDs."""
+"""Documentation generated from what was built: each FMU's ``documentation/index.html``, the
+README's catalogue of FMUs and systems, both read off the model descriptions and SSDs, and the
+reference plots of the FMUs' outputs (``cdpr-cosim catalogue --plots docs/reference``), which run the
+shipped systems."""
 import html
 import io
 import os
@@ -13,6 +15,7 @@ from fmpy.model_description import ModelDescription
 from lxml import etree
 
 from orchestrator.ssp import NS
+from orchestrator.stepping import simulate
 
 CATALOGUE_START, CATALOGUE_END = "<!-- catalogue:start -->", "<!-- catalogue:end -->"
 
@@ -22,8 +25,7 @@ def _bounds(v):
     return "" if low is None and high is None else f"[{low if low is not None else ''}, {high if high is not None else ''}]"
 
 
-def fmu_index_html(md: ModelDescription, equations: str, plot_name: str | None = None,
-                   system: str | None = None, built_for: str = "") -> str:
+def fmu_index_html(md: ModelDescription, equations: str, built_for: str = "") -> str:
     """The ``documentation/index.html`` of one FMU.
 
     Parameters
@@ -31,10 +33,6 @@ def fmu_index_html(md: ModelDescription, equations: str, plot_name: str | None =
     md : fmpy ModelDescription
     equations : str
         The component's own description (its module docstring: the equations it integrates).
-    plot_name : str, optional
-        File name of the reference plot next to ``index.html``.
-    system : str, optional
-        The shipped system the reference plot was taken from.
     built_for : str, optional
         What the FMU was built for (:func:`fmus.build.built_for`).
     """
@@ -43,9 +41,6 @@ def fmu_index_html(md: ModelDescription, equations: str, plot_name: str | None =
         f"<td>{html.escape(v.unit or '')}</td><td>{html.escape(str(v.start if v.start is not None else ''))}</td>"
         f"<td>{html.escape(_bounds(v))}</td><td>{html.escape(v.description or '')}</td></tr>"
         for v in md.modelVariables)
-    plot = (f"<h2>Reference run</h2><p>Outputs over the default experiment of the shipped system "
-            f"<code>{html.escape(system)}</code> (1 ms steps, ordered scheme).</p>"
-            f"<img src=\"{plot_name}\" alt=\"reference plot\" style=\"max-width:100%\">") if plot_name else ""
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(md.modelName)}</title>
 <style>body{{font-family:sans-serif;max-width:70em;margin:2em auto}}table{{border-collapse:collapse}}
@@ -63,7 +58,6 @@ Needs a host process with Python {'≥'} 3.11 (its standard library only; see th
 <table><tr><th>name</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>bounds</th><th>description</th></tr>
 {rows}
 </table>
-{plot}
 </body></html>
 """
 
@@ -93,6 +87,34 @@ def reference_plot_png(result: np.ndarray, units: Mapping[str, str], component: 
     fig.savefig(buffer, format="png", dpi=90)
     plt.close(fig)
     return buffer.getvalue()
+
+
+def reference_plots(ssps: Mapping[str, str | os.PathLike[str]], out: str | os.PathLike[str]) -> dict[str, Path]:
+    """Draw each FMU's outputs in the first of ``ssps`` (system name -> built ``.ssp``, by name) that uses
+    it, over that system's default experiment (ordered scheme), into ``out/<FMU stem>.png``
+    (:func:`reference_plot_png`); each system runs once.
+
+    Returns
+    -------
+    dict
+        FMU stem -> the plot's path.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    reference = {}                    # FMU stem -> (system, component) of its reference run
+    for system in sorted(ssps):
+        with zipfile.ZipFile(ssps[system]) as archive:
+            root = etree.fromstring(archive.read("SystemStructure.ssd"))
+        for component in root.iterfind(".//ssd:Component", NS):
+            reference.setdefault(Path(component.get("source")).stem, (system, component.get("name")))
+    runs, plots = {}, {}
+    for stem, (system, component) in sorted(reference.items()):
+        if system not in runs:
+            runs[system] = simulate(ssps[system])
+        result, info = runs[system]
+        plots[stem] = out / f"{stem}.png"
+        plots[stem].write_bytes(reference_plot_png(result, info["units"], component))
+    return plots
 
 
 def add_documentation(fmu_path: str | os.PathLike[str], files: Mapping[str, bytes | str]) -> None:

@@ -21,7 +21,7 @@ from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
 from fmpy.model_description import ModelDescription, ScalarVariable
 
 from orchestrator.errors import SSPError
-from orchestrator.loading import Unit
+from orchestrator.loading import LoadedFMU
 from orchestrator.ssp import Connection, Endpoint, System
 
 
@@ -30,20 +30,18 @@ from orchestrator.ssp import Connection, Endpoint, System
 class Outputs:
     """One FMU's outputs in the order they are read and recorded: Real ones, then Boolean ones."""
     real: list[ScalarVariable]          # the connected ones first
-    n_connected: int                    # how many of ``real`` are connected
     boolean: list[ScalarVariable]
 
 
-def recorded_outputs(system: System, units: Mapping[str, Unit]) -> dict[str, Outputs]:
+def recorded_outputs(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[str, Outputs]:
     """The outputs of every FMU, in the order of the result's columns after ``time``."""
     connected = {c.start for c in system.connections}
     outputs = {}
-    for name, unit in units.items():
-        real = [v for v in unit.variables.values() if v.causality == "output" and v.type == "Real"]
+    for name, fmu in fmus.items():
+        real = [v for v in fmu.variables.values() if v.causality == "output" and v.type == "Real"]
         first = [v for v in real if (name, v.name) in connected]
         outputs[name] = Outputs(real=first + [v for v in real if (name, v.name) not in connected],
-                                n_connected=len(first),
-                                boolean=[v for v in unit.variables.values()
+                                boolean=[v for v in fmu.variables.values()
                                          if v.causality == "output" and v.type == "Boolean"])
     return outputs
 
@@ -191,7 +189,7 @@ def _writes(system, position, types):
     return [Write(point, name, kind, tuple(connections)) for (point, name, kind), connections in writes.items()]
 
 
-def connector_types(system: System, units: Mapping[str, Unit]) -> dict[Endpoint, str]:
+def connector_types(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[Endpoint, str]:
     """The type of every connected variable, ``Real`` or ``Boolean``.
 
     Raises
@@ -202,7 +200,7 @@ def connector_types(system: System, units: Mapping[str, Unit]) -> dict[Endpoint,
     types = {}
     for c in system.connections:
         for end in (c.start, c.end):
-            types[end] = units[end.component].variables[end.connector].type
+            types[end] = fmus[end.component].variables[end.connector].type
         if types[c.end] not in _KINDS:
             raise SSPError(f"{system.file}:{c.line}: connection {'.'.join(c.start)} -> {'.'.join(c.end)} joins "
                            f"{types[c.end]} variables: the master exchanges Real and Boolean values only")
@@ -214,14 +212,14 @@ _KINDS = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
           "Boolean": (fmi2Boolean, np.int32, "fmi2GetBoolean", "fmi2SetBoolean")}
 
 
-def fmi_functions(unit: Unit) -> dict[str, ctypes._CFuncPtr]:
+def fmi_functions(fmu: LoadedFMU) -> dict[str, ctypes._CFuncPtr]:
     """``unit``'s FMI functions the loop calls, without declared argument types: the loop passes
     ctypes objects of the exact types (fmpy's declared types cost ~1 us more a call to convert).
 
     They keep the interpreter lock over the call: a pythonfmu FMU takes it at once, where releasing
     it first would cost two handovers of the lock per call.
     """
-    library = ctypes.PyDLL(unit.slave.dll._name, handle=unit.slave.dll._handle)
+    library = ctypes.PyDLL(fmu.slave.dll._name, handle=fmu.slave.dll._handle)
     return {name: library[name] for name in ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2SetBoolean",
                                              "fmi2DoStep")}
 
@@ -231,7 +229,7 @@ class Exchange:
 
     Parameters
     ----------
-    units : dict
+    fmus : dict
         The instantiated FMUs, in the order of ``outputs``' columns.
     outputs : dict
         :func:`recorded_outputs`.
@@ -243,27 +241,27 @@ class Exchange:
     Attributes
     ----------
     steps : list
-        ``(fmi2DoStep, component handle, unit)`` per FMU, for the loop's doStep calls.
-    failed_unit : Unit or None
+        ``(fmi2DoStep, component handle, fmu)`` per FMU, for the loop's doStep calls.
+    failed_fmu : LoadedFMU or None
         The FMU whose call failed, once one did.
     """
 
-    def __init__(self, units, outputs, plans, data):
-        self.rows, self.failed_unit = data, None
+    def __init__(self, fmus, outputs, plans, data):
+        self.rows, self.failed_fmu = data, None
         self.row = (fmi2Real * data.shape[1])()       # this point's time and outputs, as recorded
         self._row = np.frombuffer(self.row, dtype=np.float64)
         self._column = {}
         for name, o in outputs.items():
             for v in o.real + o.boolean:
                 self._column[Endpoint(name, v.name)] = 1 + len(self._column)
-        self._units = units
-        self._functions = {name: fmi_functions(unit) for name, unit in units.items()}
-        self._handles = {name: ctypes.c_void_p(unit.slave.component) for name, unit in units.items()}
-        self.steps = [(self._functions[name]["fmi2DoStep"], self._handles[name], unit) for name, unit in units.items()]
+        self._fmus = fmus
+        self._functions = {name: fmi_functions(fmu) for name, fmu in fmus.items()}
+        self._handles = {name: ctypes.c_void_p(fmu.slave.component) for name, fmu in fmus.items()}
+        self.steps = [(self._functions[name]["fmi2DoStep"], self._handles[name], fmu) for name, fmu in fmus.items()]
         self._programs = {scheme: self._program(plan) for scheme, plan in plans.items()}
 
     def _program(self, plan):
-        """The plan as ``(function, arguments, unit or None, FMI function name)``: FMI calls, which
+        """The plan as ``(function, arguments, fmu or None, FMI function name)``: FMI calls, which
         return a status (0 when it succeeded), and copies between arrays, which return None. A copy
         is ``view[...] = view`` between views made here: ~0.1 us a step, where an index array or a
         slice made per step costs 0.3-0.6 us."""
@@ -278,7 +276,7 @@ class Exchange:
 
     def _read(self, read, buffers, values):
         ctype, dtype, get, _ = _KINDS[read.type]
-        unit, n = self._units[read.component], len(read.outputs)
+        fmu, n = self._fmus[read.component], len(read.outputs)
         columns = [self._column[Endpoint(read.component, y)] for y in read.outputs]
         copies = []
         if read.type == "Real" and columns == list(range(columns[0], columns[0] + n)):
@@ -291,14 +289,14 @@ class Exchange:
         buffer = buffers[which][0]
         for i, y in enumerate(read.outputs):
             values[Endpoint(read.component, y)] = which, first + i
-        vrs = (fmi2ValueReference * n)(*(unit.variables[y].valueReference for y in read.outputs))
+        vrs = (fmi2ValueReference * n)(*(fmu.variables[y].valueReference for y in read.outputs))
         call = (self._functions[read.component][get], (self._handles[read.component], vrs, ctypes.c_size_t(n),
-                                                       _window(buffer, first, n, ctype)), unit, get)
+                                                       _window(buffer, first, n, ctype)), fmu, get)
         return [call] + copies
 
     def _write(self, write, buffers, values):
         ctype, dtype, _, set_ = _KINDS[write.type]
-        unit, n = self._units[write.component], len(write.connections)
+        fmu, n = self._fmus[write.component], len(write.connections)
         # the inputs in the order their values lie in: in one run they are set from where they were read
         connections = sorted(write.connections, key=lambda c: values[c.start])
         runs = []                          # [buffer's index, first index, count]
@@ -317,18 +315,18 @@ class Exchange:
                 copies.append((operator.setitem, (view[at:at + count], Ellipsis, buffers[which][1][index:index + count]),
                                None, None))
                 at += count
-        vrs = (fmi2ValueReference * n)(*(unit.variables[c.end.connector].valueReference for c in connections))
+        vrs = (fmi2ValueReference * n)(*(fmu.variables[c.end.connector].valueReference for c in connections))
         call = (self._functions[write.component][set_], (self._handles[write.component], vrs, ctypes.c_size_t(n), array),
-                unit, set_)
+                fmu, set_)
         return copies + [call]
 
     def exchange(self, scheme, k=0, t=0.0):
         """Carry out the plan of ``scheme``, then record the time ``t`` (s) and the outputs read in row ``k``."""
         self.row[0] = t
-        for function, arguments, unit, name in self._programs[scheme]:
+        for function, arguments, fmu, name in self._programs[scheme]:
             status = function(*arguments)
             if status:
-                self.failed_unit = unit
+                self.failed_fmu = fmu
                 raise FMICallException(name, status)
         self.rows[k] = self._row
 

@@ -43,8 +43,9 @@ from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
 
 from orchestrator.binding import TYPED, bound_parameters, check_ssp
-from orchestrator.build import resolve_ssp
+from orchestrator.catalogue import resolve_ssp
 from orchestrator.exchange import direct_feedthrough, feedthrough_levels
+from orchestrator.loading import load_fmus
 from orchestrator.ssp import read_ssd, unpacked
 
 CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}   # FMI 2 name -> the container binary's name
@@ -74,7 +75,7 @@ def export_fmu(ssp: str | os.PathLike, destination: str | os.PathLike) -> Path:
     check_ssp(ssp)
     with unpacked(ssp) as folder:
         system = read_ssd(folder)
-        values = bound_parameters(system, folder, (), {})      # the same bindings a run applies
+        values = bound_parameters(system, load_fmus(system), folder)      # the same bindings a run applies
         components, descriptions = {}, {}
         for name, c in system.components.items():
             descriptions[name] = read_model_description(str(c.source))

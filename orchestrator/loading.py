@@ -44,7 +44,7 @@ _CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
 addLoggerProxy(ctypes.byref(_CALLBACKS))
 
 
-class Unit:
+class LoadedFMU:
     """One FMU of a system: its model description, fmpy slave and the messages it logged."""
 
     def __init__(self, name, source):
@@ -94,10 +94,10 @@ class Unit:
         self.slave = None
 
 
-def load_units(system: System) -> dict[str, Unit]:
+def load_fmus(system: System) -> dict[str, LoadedFMU]:
     """The not yet instantiated FMUs of a system, read from their model descriptions, in the
     SSD's order of components."""
-    return {name: Unit(name, c.source) for name, c in system.components.items()}
+    return {name: LoadedFMU(name, c.source) for name, c in system.components.items()}
 
 
 _EXTRACTED = {}   # sha256 of an FMU file -> the folder it was unpacked into, for this process

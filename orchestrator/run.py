@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from orchestrator.build import resolve_ssp
+from orchestrator.catalogue import resolve_ssp
 from orchestrator.errors import SimulationError
 from orchestrator.results import ResultWriter
 from orchestrator.stepping import simulate

@@ -8,6 +8,7 @@ unpacked by :func:`extract`, which writes nothing outside its folder. Every erro
 """
 import contextlib
 import math
+import numbers
 import os
 import re
 import shutil
@@ -38,13 +39,16 @@ MAX_ENTRIES = 10_000               # an archive with more entries than this is r
 _CHUNK = 1 << 20                   # bytes unpacked at a time
 _ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, OSError, ValueError)
 TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
+FMI_TYPES = ("Real", "Integer", "Boolean", "String")     # the types a parameter can be given a value of
+INTEGER_RANGE = (-2**31, 2**31 - 1)                      # fmi2Integer is a 32-bit int
+BOOLEAN_TEXT = {"true": True, "1": True, "false": False, "0": False}     # as FMI and SSV write them
 
 
 @dataclass(frozen=True, slots=True)
 class ParameterValue:
     """A value given to a parameter: by an SSD binding, a parameter set, ``--set`` or a sweep."""
-    type: str                           # one of TYPES, as given (an Enumeration's value is its item name)
-    value: float | int | bool | str
+    type: str | None                    # one of TYPES, as given (an Enumeration's value is its item name); None:
+    value: float | int | bool | str     # as the FMU declares the variable (an override, typed where it is bound)
     unit: str | None
     origin: str                         # where it was given, for messages: "file:line", "--set", ...
 
@@ -226,6 +230,42 @@ def parse_xml(path, schema_name=None):
     return root
 
 
+def typed_value(kind: str, value: object) -> float | int | bool | str:
+    """``value`` as a value of the FMI type ``kind`` (one of :data:`FMI_TYPES`): text as FMI and SSV
+    write values (``"0.25"``, ``"2"``, ``"true"`` or ``"1"``, ``"false"`` or ``"0"``, any text for a
+    String), or a Python value of that type (a number for a Real, a whole number for an Integer, a bool
+    for a Boolean, a str for a String).
+
+    Raises
+    ------
+    ValueError
+        ``value`` is not one of ``kind``'s (an Integer also outside 32 bits).
+    """
+    if kind == "String":
+        if not isinstance(value, str):
+            raise ValueError(f"{value!r} is not text")
+        return value
+    if kind == "Boolean":
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.strip() in BOOLEAN_TEXT:
+            return BOOLEAN_TEXT[value.strip()]
+        raise ValueError(f"{value!r} is not true, false, 1 or 0")
+    if isinstance(value, bool) or not isinstance(value, str | numbers.Real):
+        raise ValueError(f"{value!r} is not a number")
+    try:
+        number = (float if kind == "Real" else int)(value) if isinstance(value, str) else value
+    except ValueError:
+        raise ValueError(f"{value!r} is not a {'number' if kind == 'Real' else 'whole number'}") from None
+    if kind == "Real":
+        return float(number)
+    if not (isinstance(number, numbers.Integral) or float(number).is_integer()):
+        raise ValueError(f"{value!r} is not a whole number")
+    if not INTEGER_RANGE[0] <= number <= INTEGER_RANGE[1]:
+        raise ValueError(f"{value!r} is outside the 32-bit Integer range")
+    return int(number)
+
+
 def read_ssv(path: str | os.PathLike, prefix: str = "") -> dict[str, ParameterValue]:
     """Read a parameter set (``.ssv``).
 
@@ -247,14 +287,7 @@ def _parameter_set(element, path, prefix):
         kind = etree.QName(value).localname
         raw = value.get("value")
         try:
-            if kind == "Real":
-                converted = float(raw)
-            elif kind == "Integer":
-                converted = int(raw)
-            elif kind == "Boolean":
-                converted = raw.strip() in ("true", "1")
-            else:
-                converted = raw
+            converted = raw if kind not in FMI_TYPES else typed_value(kind, raw)
         except (TypeError, ValueError):
             # an inline set in an SSD is not held to the SSV schema: its values are checked here
             raise SSPError(f"{path}:{value.sourceline}: parameter {prefix + parameter.get('name')!r}: "

@@ -38,7 +38,7 @@ from orchestrator.exchange import (
     ordered_plan,
     recorded_outputs,
 )
-from orchestrator.loading import load_units
+from orchestrator.loading import load_fmus
 from orchestrator.ssp import read_ssd, unpacked
 
 SCHEMES = ("ordered", "jacobi")
@@ -48,7 +48,7 @@ RowsCallback = Callable[[np.ndarray], str | None]   # receives rows of the resul
 
 
 def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float | None = None, scheme: str = "ordered",
-             ssv: ParameterSets = (), overrides: Mapping[str, float] | None = None, start_time: float | None = None,
+             ssv: ParameterSets = (), overrides: Mapping[str, object] | None = None, start_time: float | None = None,
              warn: Callable[[str], None] | None = None, on_rows: RowsCallback | None = None) -> tuple[np.ndarray, dict]:
     """Co-simulate the system of an SSP archive or folder.
 
@@ -65,7 +65,10 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
         ``component.variable``, or ``(component, path)`` whose names are that component's.
         Relative paths are looked up on disk, then inside the SSP.
     overrides : dict, optional
-        ``"component.variable"`` -> value, applied last (the CLI's ``--set``).
+        ``"component.variable"`` (or a setting) -> value, applied last (the CLI's ``--set``): each
+        typed as the FMU declares the variable, from text as FMI writes values (``"2.5"``, ``"2"``,
+        ``"true"``/``"1"``, ``"false"``/``"0"``) or a Python value of the type, and refused before
+        anything is instantiated when it is not one (:func:`orchestrator.binding.override`).
     warn : callable, optional
         Receives warnings (unconnected inputs, settings given different values, what the FMUs
         logged as warnings at initialization), all before the first step; they are also collected in
@@ -100,17 +103,17 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
         raise SSPError(f"unknown scheme {scheme!r}: choose one of {', '.join(SCHEMES)}")
     with unpacked(ssp) as folder:
         system = read_ssd(folder)
-        parameters = bound_parameters(system, folder, ssv, overrides or {})
-        units = load_units(system)
+        fmus = load_fmus(system)
         try:
+            parameters = bound_parameters(system, fmus, folder, ssv, overrides)
             warn = warn or (lambda m: None)
-            warnings = [m.replace(str(folder), str(ssp)) for m in check_system(system, units, parameters)]
+            warnings = [m.replace(str(folder), str(ssp)) for m in check_system(system, fmus, parameters)]
             for message in warnings:
                 warn(message)
-            return _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn)
+            return _run(system, fmus, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn)
         finally:
-            for unit in units.values():
-                unit.close()
+            for fmu in fmus.values():
+                fmu.close()
 
 
 def _experiment(system, start_time, stop_time, step):
@@ -128,9 +131,9 @@ def _experiment(system, start_time, stop_time, step):
     return t0, t_end, h, n_steps
 
 
-def _run(system, units, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn):
+def _run(system, fmus, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn):
     t0, t_end, h, n_steps = _experiment(system, start_time, stop_time, step)
-    outputs = recorded_outputs(system, units)
+    outputs = recorded_outputs(system, fmus)
     units_of = {"time": "s"} | {f"{name}.{v.name}": v.unit or "" for name, o in outputs.items()
                                 for v in o.real + o.boolean}
     columns = list(units_of)
@@ -138,22 +141,22 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
         raise SSPError(f"{n_steps} steps of {len(columns)} columns need {(n_steps + 1) * len(columns) * 8 / 2**30:.3g}"
                        f" GiB for the results, more than the limit of {MAX_RESULT_BYTES / 2**30:g} GiB: shorten the "
                        f"run or lengthen the step")
-    feedthrough = direct_feedthrough({n: u.description for n, u in units.items()})
+    feedthrough = direct_feedthrough({n: fmu.description for n, fmu in fmus.items()})
     levels = feedthrough_levels(system, feedthrough)
-    types = connector_types(system, units)
+    types = connector_types(system, fmus)
     plans = {"ordered": ordered_plan(system, outputs, feedthrough, levels, types),
              "jacobi": jacobi_plan(system, outputs, types)}
-    for unit in units.values():
-        unit.instantiate()
+    for fmu in fmus.values():
+        fmu.instantiate()
     info = {"scheme": scheme, "step": h, "start_time": t0, "stop_time": t_end, "warnings": warnings,
-            "units": units_of, "system": system.name, "parameters": parameter_values(units, parameters)}
+            "units": units_of, "system": system.name, "parameters": parameter_values(fmus, parameters)}
     data = np.full((n_steps + 1, len(columns)), np.nan)
-    for name, unit in units.items():
-        _initialize(unit, parameters[name], t0, t_end)
-        for message in unit.warnings:
+    for name, fmu in fmus.items():
+        _initialize(fmu, parameters[name], t0, t_end)
+        for message in fmu.warnings:
             warnings.append(message)
             warn(message)
-    exchange = Exchange(units, outputs, plans, data)
+    exchange = Exchange(fmus, outputs, plans, data)
     step_size = ctypes.c_double(h)
 
     k = 0
@@ -174,9 +177,9 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
             if k == n_steps:
                 break
             time = ctypes.c_double(t)
-            for do_step, component, unit in exchange.steps:
+            for do_step, component, fmu in exchange.steps:
                 if do_step(component, time, step_size, 1) != 0:
-                    raise SimulationError(unit.reason(f"doStep at t = {t:.6g} s failed"))
+                    raise SimulationError(fmu.reason(f"doStep at t = {t:.6g} s failed"))
     except SimulationError as exc:
         exc.result, exc.info = _records(data, columns, exc.info.get("rows", k)), info
         info.update(stepping.times())
@@ -184,8 +187,8 @@ def _run(system, units, parameters, scheme, start_time, stop_time, step, warning
         raise
     except FMICallException as exc:
         info.update(stepping.times())
-        message = exchange.failed_unit.reason(f"{exc.function} at t = {t0 + k * h:.6g} s failed") \
-            if exchange.failed_unit else str(exc)
+        message = exchange.failed_fmu.reason(f"{exc.function} at t = {t0 + k * h:.6g} s failed") \
+            if exchange.failed_fmu else str(exc)
         info["error"] = message
         raise SimulationError(message, _records(data, columns, k), info) from None
     info.update(stepping.times())
@@ -209,19 +212,19 @@ class _Stopwatch:
         return {"wall_time": clock.perf_counter() - self.wall, "cpu_time": clock.process_time() - self.cpu}
 
 
-def _initialize(unit, parameters, t0, t_end):
-    slave = unit.slave
+def _initialize(fmu, parameters, t0, t_end):
+    slave = fmu.slave
     try:
         slave.setupExperiment(startTime=t0, stopTime=t_end)
         for variable_name, value in parameters.items():
-            variable = unit.variables[variable_name]
+            variable = fmu.variables[variable_name]
             setter = {"Real": slave.setReal, "Integer": slave.setInteger,
                       "Boolean": slave.setBoolean, "String": slave.setString}[variable.type]
             setter([variable.valueReference], [int(value.value) if variable.type == "Integer" else value.value])
         slave.enterInitializationMode()
         slave.exitInitializationMode()
     except FMICallException as exc:
-        raise SimulationError(unit.reason(f"initialization failed ({exc.function})")) from None
+        raise SimulationError(fmu.reason(f"initialization failed ({exc.function})")) from None
 
 
 def _check_finite(data, k, columns):

@@ -1,5 +1,5 @@
-"""``cdpr-cosim sweep``: many co-simulations over a grid or random samples of SSP parameters, on
-dask.distributed, and the engine the workspace grids run on too.
+"""``cdpr-cosim sweep``: many co-simulations over a grid or random samples of SSP parameters, run on
+dask.distributed by :mod:`orchestrator.parallel`.
 
 A sweep file (TOML) names the systems, the run settings and the swept parameters::
 
@@ -32,87 +32,27 @@ Every bad input is refused before any run starts: the file's fields, and every s
 against the FMUs of every system (:mod:`orchestrator.binding`'s checks, as for a run).
 """
 import csv
-import hashlib
 import itertools
 import json
 import math
 import os
-import tempfile
 import tomllib
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from orchestrator.binding import bound_parameters, check_system
-from orchestrator.build import resolve_ssp
-from orchestrator.errors import SimulationError, SSPError, SweepError
-from orchestrator.loading import load_units
-from orchestrator.results import write_json, write_outputs
+from orchestrator.binding import bound_parameters, check_system, override
+from orchestrator.catalogue import resolve_ssp
+from orchestrator.errors import SSPError, SweepError
+from orchestrator.loading import load_fmus
+from orchestrator.parallel import add_engine_arguments, finished, run_many
 from orchestrator.ssp import ParameterValue, read_ssd, unpacked
-from orchestrator.stepping import SCHEMES, simulate
+from orchestrator.stepping import SCHEMES
 
-SCHEDULER_TIMEOUT = 5.0   # s to wait for an existing scheduler to answer
 ERROR_COLUMNS = ("rms", "max_abs")
 # metrics.json's pose_error keys -> their summary.csv columns
 POSE_COLUMNS = {"mean_norm": "pose_mean_norm", "position_mean_norm": "position_mean_norm",
                 "position_max_norm": "position_max_norm", "orientation_mean_abs": "orientation_mean_abs"}
-
-
-# -- the engine ---------------------------------------------------------------------------------
-@contextmanager
-def engine(workers=None, scheduler=None):
-    """A dask.distributed client: on the scheduler at ``scheduler``, else on a local cluster.
-
-    The local cluster runs ``workers`` processes (default: one per core) of one thread each: the
-    FMUs are pythonfmu libraries holding one Python interpreter per process, so a process runs one
-    simulation at a time.
-    """
-    import logging
-
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"--scheduler {scheduler}: no dask scheduler answered within "
-                             f"{SCHEDULER_TIMEOUT:g} s ({exc})") from None
-        with client:
-            yield client
-        return
-    if workers is not None and workers < 1:
-        raise SweepError(f"--workers {workers}: must be at least 1")
-    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
-        yield client
-
-
-def as_finished(client, function, tasks, description, unit="run"):
-    """Submit ``function(*task)`` for every task; yield ``(task, result)`` as each finishes, with a
-    progress bar (tqdm) on standard error when it is a terminal.
-
-    A task lost with its worker (the process killed, the machine gone) is run again by dask on
-    another worker, up to ``distributed.scheduler.allowed-failures`` times; one that kills its
-    workers more often raises :class:`SweepError`, what finished before it having been yielded. Each
-    result is released once taken, so that a worker lost later is not asked to compute it again.
-    """
-    from distributed import KilledWorker, as_completed
-    from tqdm import tqdm
-
-    futures = {client.submit(function, *task, pure=False): task for task in tasks}
-    with tqdm(total=len(futures), desc=description, unit=unit, smoothing=0.1, disable=None) as bar:
-        for future in as_completed(futures):
-            task = futures.pop(future)
-            try:
-                result = future.result()
-            except KilledWorker:
-                raise SweepError(f"{description}: {unit} {task[-1]} killed every worker it ran on, "
-                                 f"{len(futures)} {unit}s left unfinished; what finished is kept, and the "
-                                 f"same command resumes the rest") from None
-            future.release()
-            yield task, result
-            bar.update()
 
 
 # -- the sweep file -----------------------------------------------------------------------------
@@ -239,13 +179,13 @@ def samples(sweep):
 
 
 def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
-    """Check every swept variable against the FMUs of ``ssp``; returns each one's value in the system.
+    """Check ``ssp`` and every swept variable against its FMUs; returns each one's value in the system.
 
     The value is the one bound in the SSP (SSD or parameter sets), else the FMU's start value: the
-    nominal of a ``relative`` parameter. The checks are the master's for a run (``check_system``): the
-    variable must exist, be a parameter, accept a number and the value's unit; an Integer one takes
-    whole ``values`` only, set as they are. A system setting (``read_ssd``'s ``settings``) is checked
-    on every variable it sets.
+    nominal of a ``relative`` parameter. The system is checked as for a run (``check_system``), each
+    swept value as a run checks its overrides (:func:`orchestrator.binding.override`): the variable
+    must exist and be a parameter whose type the value is; an Integer one takes whole ``values`` only,
+    set as they are. A system setting (``read_ssd``'s ``settings``) is checked on every variable it sets.
 
     Raises
     ------
@@ -254,38 +194,42 @@ def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
     """
     with unpacked(ssp) as folder:
         system = read_ssd(folder)
-        units = load_units(system)
-        bound = bound_parameters(system, folder, (), {})
+        fmus = load_fmus(system)
+        try:
+            bound = bound_parameters(system, fmus, folder)
+            check_system(system, fmus, bound)
+        except SSPError as exc:
+            raise SweepError(f"{sweep['file']}: sweep.systems: {exc}") from None
         values = {}
         for parameter in sweep["parameters"]:
             origin = f"{sweep['file']}: parameter {parameter['name']!r}"
             for full_name in parameter["variables"]:
                 targets = system.settings.get(full_name, [full_name])
                 for target in targets:
-                    _check_swept(system, units, bound, parameter, target, origin)
+                    _check_swept(system, fmus, parameter, target, origin)
                 component, _, variable = targets[0].partition(".")
                 given = bound[component].get(variable)
-                values[full_name] = float(given.value) if given else float(units[component].variables[variable].start)
+                values[full_name] = float(given.value) if given else float(fmus[component].variables[variable].start)
     return values
 
 
-def _check_swept(system, units, bound, parameter, full_name, origin):
+def _check_swept(system, fmus, parameter, full_name, origin):
     component, _, variable = full_name.partition(".")
-    if component not in units:
+    if component not in fmus:
         raise SweepError(f"{origin}: {full_name} names no component of system {system.name!r} "
-                         f"({', '.join(units)}) nor one of its settings")
-    trial = {name: dict(parameters) for name, parameters in bound.items()}
-    trial[component][variable] = ParameterValue("Real", 1.0, None, origin)
-    try:
-        check_system(system, units, trial)
-    except SSPError as exc:
-        raise SweepError(str(exc)) from None
-    if units[component].variables[variable].type == "Integer" and (
+                         f"({', '.join(fmus)}) nor one of its settings")
+    declared = fmus[component].variables.get(variable)
+    if declared is not None and declared.type == "Integer" and (
             parameter["mode"] != "set" or "values" not in parameter
             or not all(float(v).is_integer() for v in parameter["values"])):
         raise SweepError(f"{origin}: {full_name} is an Integer: sweep it with set = [...] over whole "
                          f"values = [...], not {parameter.get('values') or 'a range'}"
                          f"{' relative to its value' if parameter['mode'] != 'set' else ''}")
+    for value in parameter.get("values", parameter.get("range")):
+        try:
+            override(fmus[component], variable, ParameterValue(None, value, None, origin))
+        except SSPError as exc:
+            raise SweepError(str(exc)) from None
 
 
 def overrides(parameters, sample, nominal):
@@ -343,84 +287,6 @@ def run_sweep(sweep, out, resolve, workers=None, scheduler=None):
     rows = [summary_row(r, json.loads((out / "runs" / r["id"] / "metrics.json").read_text())) for r in runs]
     _write_summary(out, sweep, rows)
     return rows
-
-
-def run_many(runs, out, workers=None, scheduler=None, description="runs", started=None):
-    """Co-simulate every run not yet finished in ``out`` on the engine, writing each as it finishes.
-
-    Parameters
-    ----------
-    runs : list of dict
-        ``id`` (the folder under ``out``), ``ssp`` (path), ``options`` for
-        :func:`orchestrator.stepping.simulate`, and optionally ``windows`` (time windows of the error
-        statistics, s, see :func:`orchestrator.results.metrics`) and ``files``: ``{name: JSON object}``
-        written beside the outputs, merged into the one they wrote under that name (``parameters.json``).
-    out : path-like
-    workers, scheduler
-        As :func:`engine`.
-    description : str
-        The progress bar's label.
-    started : callable, optional
-        Called once the engine is up, before the first run (nothing is written before it).
-
-    Returns
-    -------
-    int
-        How many runs were run (the others were finished already).
-    """
-    out = Path(out)
-    pending = [r for r in runs if not finished(out / r["id"])]
-    if not pending:
-        return 0
-    with engine(workers, scheduler) as client:
-        if started is not None:
-            started()
-        archives = {}
-        for ssp in sorted({str(r["ssp"]) for r in pending}):
-            data = Path(ssp).read_bytes()
-            digest = hashlib.sha256(data).hexdigest()
-            archives[ssp] = (digest, client.submit(_archive_bytes, data, key=f"ssp-{digest}"))
-        by_id = {r["id"]: r for r in pending}
-        tasks = [(*archives[str(r["ssp"])], r["options"], r["id"]) for r in pending]
-        for task, (result, info) in as_finished(client, simulate_run, tasks, description):
-            run = by_id[task[-1]]
-            write_outputs(out / run["id"], result, info, plots=False, windows=run.get("windows", ()))
-            for name, data in run.get("files", {}).items():
-                path = out / run["id"] / name
-                write_json(path, {**(json.loads(path.read_text()) if path.is_file() else {}), **data})
-    return len(pending)
-
-
-def finished(folder):
-    """True when ``folder/metrics.json`` records a completed run."""
-    try:
-        return json.loads((Path(folder) / "metrics.json").read_text()).get("status") == "completed"
-    except (OSError, ValueError):
-        return False
-
-
-def _archive_bytes(data):
-    """An SSP's bytes as a task of their own: the workers fetch them from each other, and, unlike
-    scattered data, the scheduler computes them again when every worker holding them is lost."""
-    return data
-
-
-_ARCHIVES = {}   # sha256 -> path of an SSP written into this worker process's temporary folder
-
-
-def simulate_run(digest, data, options, run_id):
-    """Run one simulation in a worker: the SSP arrives as bytes (the cluster's workers need not share
-    this machine's files), written once per worker process. A failed run returns its completed rows
-    with ``status`` failed; invalid input raises (the plan was checked before)."""
-    if digest not in _ARCHIVES:
-        path = Path(tempfile.mkdtemp(prefix="cdpr-sweep-")) / f"{digest[:16]}.ssp"
-        path.write_bytes(data)
-        _ARCHIVES[digest] = path
-    try:
-        return simulate(_ARCHIVES[digest], **options)
-    except SimulationError as exc:
-        info = dict(exc.info, status=exc.info.get("status", "failed"), error=str(exc))
-        return exc.result, info
 
 
 # -- summary ------------------------------------------------------------------------------------
@@ -499,15 +365,6 @@ def _plot_summary(path, sweep, rows):
 
 
 # -- command line -------------------------------------------------------------------------------
-def add_engine_arguments(parser):
-    """``--workers N | --scheduler ADDRESS``: where the tasks run (shared by the grid commands)."""
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, help="local worker processes, one thread each (default: "
-                                                    "one per core)")
-    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing dask scheduler, e.g. "
-                                                              "tcp://10.0.0.5:8786")
-
-
 def add_arguments(parser):
     parser.add_argument("sweep", type=Path, help="sweep file (TOML), e.g. sweeps/paperA_horizons.toml")
     add_engine_arguments(parser)

@@ -13,13 +13,11 @@ from pathlib import Path
 from fmpy import read_model_description
 from lxml import etree
 
+from fmus.build import COMPONENTS, ROLES, split_fmu_name
 from orchestrator.errors import OrchestratorError
 from orchestrator.ssp import NS
 
-SSD, SSC, SSV, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "osp"))
-# the order of the connections: the carriages' first, so that the ordered scheme sets the plant's
-# carriage inputs before it reads the plant's outputs for the controller; then the loop
-ROLES = ("carriages", "trajectory", "plant", "controller")
+SSD, SSC, SSV, SSM, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "ssm", "osp"))
 # what an input means, by its name before the index: the refusal says what the system lacks
 MEANING = {
     "alpha_ref": "joint references", "alpha_dot_ref": "joint references", "alpha_ddot_ref": "joint references",
@@ -31,6 +29,10 @@ MEANING = {
     "dF_c": "cable forces on carriages", "delta": "a measured orientation", "omega": "a measured orientation",
     "alpha": "measured motor angles", "alpha_dot": "measured motor angles", "tau": "motor torques",
 }
+
+# the short names a system is named by: <robot>_<controller>_<trajectory>
+SHORT_NAMES = {"NCGPC": "ncgpc", "CTC": "ctc", "PIDOffset": "pid", "CircleTrajectory": "circle",
+               "BezierTrajectory": "bezier"}
 
 Connection = tuple[str, str, str, str]      # (start component, output, end component, input)
 
@@ -54,12 +56,13 @@ def wiring(fmus: Mapping[str, str | os.PathLike[str]]) -> list[Connection]:
     Parameters
     ----------
     fmus : dict
-        Component name (one of :data:`ROLES`, or any other) -> ``.fmu`` path.
+        Component name (one of :data:`fmus.build.ROLES`, or any other) -> ``.fmu`` path.
 
     Returns
     -------
     list of (str, str, str, str)
-        ``(start component, output, end component, input)``, the carriages' first (:data:`ROLES`).
+        ``(start component, output, end component, input)`` in the order of :data:`fmus.build.ROLES`
+        (the carriages' first).
 
     Raises
     ------
@@ -100,6 +103,38 @@ def wiring(fmus: Mapping[str, str | os.PathLike[str]]) -> list[Connection]:
         return (0 if "carriages" in (start, end) else 1, rank.get(start, len(ROLES)))
 
     return sorted(connections, key=order)
+
+
+def built_models(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> dict[str, str]:
+    """``{model: FMU stem}`` of the FMUs among ``fmus`` (``<robot>_<model>`` stems) built for ``robot_name``."""
+    return {split[1]: stem for stem in fmus if (split := split_fmu_name(stem)) and split[0] == robot_name}
+
+
+def loops(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> tuple[dict[str, tuple], dict[str, str]]:
+    """Every loop (controller x trajectory) the FMUs built for ``robot_name`` make, wired by the port contract.
+
+    Returns
+    -------
+    (dict, dict)
+        ``{system name: ({role: FMU stem}, connections)}`` of the loops that wire (:func:`wiring`),
+        systems named ``<robot>_<controller>_<trajectory>`` (:data:`SHORT_NAMES`), and ``{system name:
+        reason}`` of those that do not (the controller needs a signal no component gives).
+    """
+    built = built_models(robot_name, fmus)
+    of = {role: [m for m in COMPONENTS if m in built and COMPONENTS[m].role == role] for role in ROLES}
+    made, refused = {}, {}
+    for controller in of["controller"]:
+        for trajectory in of["trajectory"]:
+            name = f"{robot_name}_{SHORT_NAMES[controller]}_{SHORT_NAMES[trajectory]}"
+            components = {"trajectory": built[trajectory], "controller": built[controller],
+                          "plant": built[of["plant"][0]]}
+            if of["carriages"]:
+                components["carriages"] = built[of["carriages"][0]]
+            try:
+                made[name] = components, wiring({role: fmus[stem] for role, stem in components.items()})
+            except WiringError as exc:
+                refused[name] = str(exc)
+    return made, refused
 
 
 def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str, tuple],
@@ -162,6 +197,15 @@ def start_values(path: str | os.PathLike[str]) -> dict[str, tuple]:
     return values
 
 
+def typed(values: Mapping[str, object], path: str | os.PathLike[str]) -> dict[str, tuple]:
+    """``{variable: (value, unit or type)}`` for :func:`parameter_set`: each of ``values`` (``{variable:
+    value}``, a list for ``variable[1]``, ...) typed as the FMU at ``path`` declares the variable; a
+    ``(value, unit)`` pair is kept as given."""
+    declared = start_values(path)
+    return {name: value if isinstance(value, tuple) else
+            (value, declared[f"{name}[1]" if isinstance(value, list) else name][1]) for name, value in values.items()}
+
+
 def rendered(root: etree._Element, comment: str | None = None) -> bytes:
     """The bytes of an SSD or SSV file: XML declaration, an optional comment, the document indented."""
     if comment:
@@ -174,7 +218,8 @@ def rendered(root: etree._Element, comment: str | None = None) -> bytes:
 def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Mapping[str, str | os.PathLike[str]],
                connections: Sequence[Connection], stop_time: float,
                parameters: Mapping[str, Mapping[str, tuple]] | None = None, bindings: Mapping[str, str] | None = None,
-               step_size: float = 1e-3) -> bytes:
+               step_size: float = 1e-3, settings: Mapping[str, tuple[tuple, Sequence[str]]] | None = None,
+               comment: str | None = None) -> bytes:
     """The SSD of a system, as the bytes of the file.
 
     Parameters
@@ -196,11 +241,20 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
         on it, for a component without inline ``parameters``.
     step_size : float
         The fixed communication step (s), as the OSP annotation.
+    settings : dict, optional
+        Setting name -> ``((value, unit), ["component.variable", ...])``: one parameter of the System
+        (the set ``<name>_settings``) mapped onto those variables, so that one value sets them all.
+        libcosim applies no System binding: give each target its value in ``parameters`` too.
+    comment : str, optional
+        Put before the document (which program wrote the file).
     """
     variables = {c: {v.name: v for v in read_model_description(str(fmus[c])).modelVariables} for c in sources}
-    root = etree.Element(f"{SSD}SystemStructureDescription", nsmap={k: NS[k] for k in ("ssd", "ssc", "ssv", "osp")},
-                         version="1.0", name=name)
+    prefixes = ("ssd", "ssc", "ssv") + (("ssm",) if settings else ()) + ("osp",)
+    root = etree.Element(f"{SSD}SystemStructureDescription", nsmap={k: NS[k] for k in prefixes}, version="1.0",
+                         name=name)
     system = etree.SubElement(root, f"{SSD}System", name=name, description=description)
+    if settings:
+        _settings(system, name, settings, fmus)
     elements = etree.SubElement(system, f"{SSD}Elements")
     for component, source in sources.items():
         element = etree.SubElement(elements, f"{SSD}Component", name=component,
@@ -233,4 +287,18 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
                                   type="com.opensimulationplatform")
     etree.SubElement(etree.SubElement(annotation, f"{OSP}Algorithm"), f"{OSP}FixedStepAlgorithm",
                      baseStepSize=f"{step_size:g}")
-    return rendered(root)
+    return rendered(root, comment)
+
+
+def _settings(system, name, settings, fmus):
+    """The System's binding of ``settings`` (see :func:`system_ssd`): their values, and the mapping of
+    each onto its targets; units as the first target's FMU defines them."""
+    binding = etree.SubElement(etree.SubElement(system, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
+    first = next(iter(settings.values()))[1][0].partition(".")[0]
+    parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_settings",
+                  {setting: value for setting, (value, _) in settings.items()}, fmu_units(fmus[first]))
+    mapping = etree.SubElement(etree.SubElement(binding, f"{SSD}ParameterMapping"), f"{SSM}ParameterMapping",
+                               version="1.0")
+    for setting, (_, targets) in settings.items():
+        for target in targets:
+            etree.SubElement(mapping, f"{SSM}MappingEntry", source=setting, target=target)

@@ -80,6 +80,26 @@ def cycles(graph):
     return found
 
 
+def imported(graph, module):
+    """Every first-party module that importing ``module`` imports, directly or through others (a
+    module's packages included: Python imports them first)."""
+    seen, todo = set(), [module]
+    while todo:
+        current = todo.pop()
+        parts = current.split(".")
+        for target in graph.get(current, set()) | {".".join(parts[:k]) for k in range(1, len(parts))}:
+            if target not in seen and target != module:
+                seen.add(target)
+                todo.append(target)
+    return seen
+
+
+PACKAGER = {"orchestrator.build", "fmus.build"}
+# running and sweeping a system: what `cdpr-cosim run` and `cdpr-cosim sweep` need, without the packager
+RUNNING = ("orchestrator.run", "orchestrator.sweep", "orchestrator.catalogue", "orchestrator.parallel",
+           "orchestrator.stepping")
+
+
 def test_every_import_follows_the_diagram():
     assert violations(import_graph()) == []
 
@@ -103,6 +123,21 @@ def test_every_module_has_a_layer_in_the_diagram():
 ])
 def test_the_checks_catch_what_the_tree_once_had(graph, broken):
     assert sorted(violations(graph)) == sorted(broken)
+
+
+@pytest.mark.parametrize("module", RUNNING)
+def test_running_and_sweeping_import_nothing_of_the_packager(module):
+    graph = import_graph()
+    assert module in graph and imported(graph, module) & PACKAGER == set()
+
+
+def test_the_packager_check_sees_an_import_through_other_modules():
+    # the tree before the catalogue: run resolved a name through the build, which imports fmus.build
+    old = {"orchestrator.run": {"orchestrator.build", "orchestrator.stepping"},
+           "orchestrator.build": {"fmus.build", "orchestrator.docs"}, "orchestrator.sweep": {"orchestrator.binding"},
+           "orchestrator.binding": {"orchestrator.loading"}, "fmus.build": {"cdpr.robot"}}
+    assert imported(old, "orchestrator.run") & PACKAGER == PACKAGER
+    assert imported(old, "orchestrator.sweep") == {"orchestrator", "orchestrator.binding", "orchestrator.loading"}
 
 
 def test_the_cycle_check_finds_the_old_cycle():

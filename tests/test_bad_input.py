@@ -243,7 +243,7 @@ def test_unphysical_parameter_is_refused_by_the_fmu_with_its_reason(ncgpc_ssp, t
     ("plant.mass=1", "plant.mass is not a variable of paperA_PointMassCDPR.fmu"),
     ("plant.x=1", "plant.x is not a parameter (its causality is output)"),
     ("robot.m=1", "'robot.m' does not name a component of system 'paperA_ncgpc_circle'"),
-    ("plant.m", "--set 'plant.m': expected COMPONENT.VARIABLE=NUMBER"),
+    ("plant.m", "--set 'plant.m': expected COMPONENT.VARIABLE=VALUE"),
 ])
 def test_override_of_something_that_is_not_a_parameter_is_refused(ncgpc_ssp, tmp_path, setting, message):
     run = cli("run", ncgpc_ssp, "--set", setting, "--out", tmp_path / "out")

@@ -22,7 +22,7 @@ from fmus.controllers.ncgpc import HORIZON_POINT_MASS, HORIZON_RIGID_BODY
 from orchestrator import simulate
 from orchestrator.analyses.reference_loops import point_mass_loop, rigid_body_loop
 from orchestrator.build import pack_ssp
-from orchestrator.loading import Unit
+from orchestrator.loading import LoadedFMU
 from orchestrator.systems import system_ssd, wiring
 from tests.helpers.commands import cli
 
@@ -206,24 +206,24 @@ def test_paper_b_controller_fmus_evaluate_the_law_with_the_carriages_measured(bu
                       *rng.uniform(-1.0, 1.0, 3), *(pose[0] + rng.uniform(-0.05, 0.05, 2))])
     cases.append([-0.2, 0.3, 0.0, 0.0, 0.0, 0.0, -0.2, 0.3, 0.0, 0.0, 0.0, 0.0, 200.0, 0.0, 0.0, -0.2, -0.2])
     for name, kp, kd in (("paperB_NCGPC", *_gains(3, HORIZON_RIGID_BODY)), ("paperB_CTC", (1000.0,) * 3, (60.0,) * 3)):
-        unit = Unit("controller", built["fmus"][name])
+        fmu = LoadedFMU("controller", built["fmus"][name])
         names = [v.name for v in read_model_description(str(built["fmus"][name])).modelVariables]
-        inputs = [n for n in names if unit.variables[n].causality == "input"]
-        outputs = [n for n in names if unit.variables[n].causality == "output" and n != "saturated"]
+        inputs = [n for n in names if fmu.variables[n].causality == "input"]
+        outputs = [n for n in names if fmu.variables[n].causality == "output" and n != "saturated"]
         assert inputs == ["x", "y", "delta", "vx", "vy", "omega", "x_ref", "y_ref", "delta_ref", "vx_ref", "vy_ref",
                           "omega_ref", "ax_ref", "ay_ref", "omega_dot_ref", "x_c[1]", "x_c[2]"]
         for method in TENSION_SOLVERS:
-            unit.instantiate()
-            slave = unit.slave
+            fmu.instantiate()
+            slave = fmu.slave
             slave.setupExperiment(startTime=0.0)
             slave.enterInitializationMode()
-            slave.setString([unit.variables["tension_solver"].valueReference], [method])
+            slave.setString([fmu.variables["tension_solver"].valueReference], [method])
             slave.exitInitializationMode()
             flags = []
             for case in cases:
-                slave.setReal([unit.variables[n].valueReference for n in inputs], case)
-                got = slave.getReal([unit.variables[n].valueReference for n in outputs])
-                [saturated] = slave.getBoolean([unit.variables["saturated"].valueReference])
+                slave.setReal([fmu.variables[n].valueReference for n in inputs], case)
+                got = slave.getReal([fmu.variables[n].valueReference for n in outputs])
+                [saturated] = slave.getBoolean([fmu.variables["saturated"].valueReference])
                 wrench, tensions, tau, expected = rigid_body_torques(case[:6], case[15:], case[6:15], kp, kd, model,
                                                                      method)
                 assert got == [*tau, *wrench, *tensions] and saturated == expected, (name, method, case)

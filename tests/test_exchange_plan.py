@@ -17,7 +17,7 @@ from orchestrator.exchange import (
     jacobi_plan,
     ordered_plan,
 )
-from orchestrator.loading import load_units
+from orchestrator.loading import load_fmus
 from orchestrator.ssp import Connection, Endpoint, System, read_ssd, unpacked
 
 
@@ -60,8 +60,8 @@ def test_an_algebraic_loop_is_refused_naming_only_the_variables_in_the_loop():
 def test_the_shipped_closed_loop_sets_the_controller_first_then_the_plant(ncgpc_ssp):
     with unpacked(ncgpc_ssp) as folder:
         system = read_ssd(folder)
-        units = load_units(system)
-    levels = feedthrough_levels(system, direct_feedthrough({n: u.description for n, u in units.items()}))
+        fmus = load_fmus(system)
+    levels = feedthrough_levels(system, direct_feedthrough({n: u.description for n, u in fmus.items()}))
     assert [sorted({c.end.component for c in level}) for level in levels] == [["controller"], ["plant"]]
     assert sorted(_ends(levels)[1]) == [f"plant.tau[{i}]" for i in range(1, 5)]
     assert sum(map(len, levels)) == len(system.connections)
@@ -71,7 +71,7 @@ def _outputs(**names):
     """``a="y z", a_flags="f"``: the recorded outputs of each component, Real and Boolean."""
     def variables(text):
         return [SimpleNamespace(name=n) for n in text.split()]
-    return {c: Outputs(real=variables(names.get(c, "")), n_connected=0, boolean=variables(names.get(f"{c}_flags", "")))
+    return {c: Outputs(real=variables(names.get(c, "")), boolean=variables(names.get(f"{c}_flags", "")))
             for c in {k.removesuffix("_flags") for k in names}}
 
 
@@ -138,13 +138,13 @@ def test_a_boolean_connection_is_read_and_written_as_boolean_apart_from_the_real
 
 def test_a_connection_of_integers_is_refused_naming_it(ssp_folder):
     system = read_ssd(ssp_folder)
-    units = load_units(system)
+    fmus = load_fmus(system)
     first = system.connections[0]
     for end in first.start, first.end:
-        units[end.component].variables[end.connector].type = "Integer"
+        fmus[end.component].variables[end.connector].type = "Integer"
     with pytest.raises(SSPError, match=rf"{first.line}: connection {'.'.join(first.start)} -> {'.'.join(first.end)} "
                                        "joins Integer variables: the master exchanges Real and Boolean values only"):
-        connector_types(system, units)
+        connector_types(system, fmus)
 
 
 def _fmi_calls_per_step(ssp, scheme, monkeypatch):
@@ -153,13 +153,13 @@ def _fmi_calls_per_step(ssp, scheme, monkeypatch):
     counts = Counter()
     functions = exchange.fmi_functions
 
-    def counted(unit):
+    def counted(fmu):
         def counting(name, function):
             def call(*arguments):
-                counts[f"{unit.name}.{name}"] += 1
+                counts[f"{fmu.name}.{name}"] += 1
                 return function(*arguments)
             return call
-        return {name: counting(name, function) for name, function in functions(unit).items()}
+        return {name: counting(name, function) for name, function in functions(fmu).items()}
 
     monkeypatch.setattr(exchange, "fmi_functions", counted)
     runs = []

@@ -12,7 +12,9 @@ from fmpy.validation import validate_fmu
 import cdpr
 from fmus.build import COMPONENTS, split_fmu_name
 from helpers.commands import cli
-from orchestrator.build import fmu_sources, ssp_names
+from orchestrator import docs, simulate
+from orchestrator.build import fmu_sources
+from orchestrator.catalogue import ssp_names
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
 from ssp import SOURCES
@@ -132,23 +134,49 @@ def test_every_fmu_carries_the_package_version(built):
     assert {read_model_description(str(path)).version for path in built["fmus"].values()} == {cdpr.__version__}
 
 
-def test_every_fmu_carries_its_documentation(built):
-    # an FMU built for a shipped robot but in no shipped system has no reference run
-    used = {Path(source).stem for system in ssp_names() for source in fmu_sources(SOURCES / f"{system}.ssd")}
-    unused = set(built["fmus"]) - used
-    assert "paperB_CircleTrajectory" in unused and "paperA_PIDOffset" not in unused
+def test_every_fmu_carries_its_documentation_and_the_build_runs_nothing(built):
     for name, path in built["fmus"].items():
         with zipfile.ZipFile(path) as fmu:
             page = fmu.read("documentation/index.html").decode()
-            plot = b"" if name in unused else fmu.read("documentation/reference.png")
-            assert ("documentation/reference.png" in fmu.namelist()) == (name not in unused), name
+            assert [n for n in fmu.namelist() if n.startswith("documentation/")] == ["documentation/index.html"], name
         md = read_model_description(str(path))
         robot, model = split_fmu_name(name)
-        assert f"<h1>{model}</h1>" in page and (name in unused or plot.startswith(b"\x89PNG"))
+        assert f"<h1>{model}</h1>" in page
         cables = {"paperA": 4, "paperB": 4, "paperB_conventional": 4}[robot]
         assert f"Built for the robot {robot} (" in page and f"{cables} cables" in page
         for v in md.modelVariables:
             assert f"<code>{v.name}</code>" in page, (name, v.name)
+
+
+def test_the_docs_build_draws_each_used_fmu_in_the_first_system_that_uses_it(built, tmp_path, monkeypatch):
+    # an FMU built for a shipped robot but in no shipped system has no reference run
+    used = {Path(source).stem for system in ssp_names() for source in fmu_sources(SOURCES / f"{system}.ssd")}
+    assert "paperB_CircleTrajectory" not in used and "paperA_PIDOffset" in used
+    runs, drawn = [], {}
+
+    def run(ssp):
+        runs.append(Path(ssp).stem)
+        return simulate(ssp, stop_time=0.01)
+
+    def draw(result, units, component):
+        drawn[len(drawn)] = (runs[-1], component, sorted({n.partition(".")[0] for n in result.dtype.names[1:]}))
+        return plot(result, units, component)
+
+    plot = docs.reference_plot_png
+    monkeypatch.setattr(docs, "simulate", run)
+    monkeypatch.setattr(docs, "reference_plot_png", draw)
+    ssps = {name: built["ssps"][name] for name in ("paperB_case2", "paperB_case1", "paperA_pid_circle")}
+    plots = docs.reference_plots(ssps, tmp_path / "reference")
+    assert runs == ["paperA_pid_circle", "paperB_case1"]       # by name, each once; Case II adds no FMU
+    roles = {"paperA_CircleTrajectory": "trajectory", "paperA_PIDOffset": "controller", "paperA_PointMassCDPR": "plant",
+             "paperB_BezierTrajectory": "trajectory", "paperB_CarriageDynamics": "carriages",
+             "paperB_PIDOffset": "controller", "paperB_RigidBodyCDPR": "plant"}
+    assert list(plots) == sorted(roles)
+    for k, stem in enumerate(plots):
+        system, component, components = drawn[k]
+        assert system == ("paperA_pid_circle" if stem.startswith("paperA") else "paperB_case1")
+        assert component == roles[stem] and component in components
+        assert plots[stem] == tmp_path / "reference" / f"{stem}.png" and plots[stem].read_bytes().startswith(b"\x89PNG")
 
 
 def test_readme_catalogue_is_the_generated_one(built):

@@ -23,7 +23,7 @@ from helpers.interop import (
     runtime_environment,
 )
 from orchestrator import simulate
-from orchestrator.build import ssp_names
+from orchestrator.catalogue import ssp_names
 from orchestrator.export import export_fmu
 from tests.helpers.paper_fmus import paper_fmu
 

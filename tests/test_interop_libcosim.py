@@ -13,7 +13,7 @@ from lxml import etree
 
 from helpers.interop import STOP_TIME, assert_agree, per_system
 from orchestrator import simulate
-from orchestrator.build import ssp_names
+from orchestrator.catalogue import ssp_names
 from orchestrator.ssp import NS
 from ssp import SOURCES as SSP_SOURCES
 

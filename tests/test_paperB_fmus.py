@@ -4,7 +4,7 @@ import pytest
 from fmpy import read_model_description
 from test_fmu_state import test_state_restores_exactly_and_survives_serialization as restores_exactly
 
-from orchestrator.studies.paper_b import rendered, sources
+from orchestrator.studies.paper_b import conventional_cases, sources
 from orchestrator.studies.swap_matrix import cell_name, cells
 from ssp import SOURCES
 from tests.helpers.paper_fmus import paper_fmu
@@ -12,15 +12,15 @@ from tests.helpers.paper_fmus import paper_fmu
 PAPER_B_FMUS = ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset")
 
 
-def test_ssp_sources_are_what_paperB_cases_writes():
-    files, infeasible = sources()
-    for relative, (root, comment) in files.items():
-        assert (SOURCES / relative).read_bytes() == rendered(root, comment), \
+def test_ssp_sources_are_what_paperB_cases_writes(built):
+    files = sources(built["fmus"])
+    for relative, data in files.items():
+        assert (SOURCES / relative).read_bytes() == data, \
             f"{relative} is stale: run `python -m orchestrator.studies.paper_b`"
     matrix = {f"{cell_name(*cell)}.ssd" for cell in cells()}     # written by orchestrator.studies.swap_matrix
     shipped = {p.relative_to(SOURCES).as_posix() for p in SOURCES.glob("**/paperB_*.ss?")}
     assert shipped - matrix == set(files) - matrix
-    assert set(infeasible) == {"case1", "case3", "case4", "case5", "case6"}     # on the conventional scheme
+    assert set(conventional_cases()[1]) == {"case1", "case3", "case4", "case5", "case6"}    # the conventional robot
 
 
 @pytest.mark.parametrize("name", PAPER_B_FMUS)

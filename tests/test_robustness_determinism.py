@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from orchestrator import simulate
-from orchestrator.build import ssp_names
+from orchestrator.catalogue import ssp_names
 from orchestrator.results import write_csv
 from orchestrator.stepping import SCHEMES
 

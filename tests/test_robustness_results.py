@@ -161,8 +161,9 @@ def test_sweep_killed_halfway_resumes_without_redoing_or_losing_runs(ncgpc_ssp, 
         assert [row["status"] for row in csv.DictReader(summary)] == ["completed"] * 10
 
 
-@pytest.mark.xfail(strict=True, reason="orchestrator/sweep.py: each worker leaves its copy of the SSP (cdpr-sweep-*) "
-                                       "and dask its dask-scratch-space in the temporary directory: proposed in issue 6")
+@pytest.mark.xfail(strict=True, reason="orchestrator/parallel.py: each worker leaves its copy of the SSP "
+                                       "(cdpr-sweep-*) and dask its dask-scratch-space in the temporary directory: "
+                                       "proposed in issue 6")
 def test_sweep_leaves_no_temporary_files(ncgpc_ssp, tmp_path):
     sweep = tmp_path / "small.toml"
     sweep.write_text(SWEEP.format(ssp=ncgpc_ssp).replace("0.005, 0.006, 0.007, 0.008, 0.009, 0.010, 0.011, 0.012, "

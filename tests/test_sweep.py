@@ -11,8 +11,9 @@ import pytest
 
 from helpers.commands import cli
 from orchestrator import simulate
+from orchestrator.parallel import as_finished, engine
 from orchestrator.results import read_csv
-from orchestrator.sweep import SweepError, as_finished, engine, load_sweep, run_sweep, samples, statistics
+from orchestrator.sweep import SweepError, load_sweep, run_sweep, samples, statistics
 
 SWEEPS = os.path.join(os.path.dirname(__file__), "..", "sweeps")
 MONTE_CARLO_SAMPLES = 10

@@ -1,5 +1,5 @@
 """``cdpr-cosim workspace``: a robot's wrench-feasible workspace over a grid (paper B's Figure 3),
-computed by :mod:`cdpr.workspace` on the sweep engine (:func:`orchestrator.sweep.engine`), written as
+computed by :mod:`cdpr.workspace` on the engine of :mod:`orchestrator.parallel`, written as
 ``workspace.json`` and ``workspace.png``."""
 import argparse
 import json
@@ -11,7 +11,7 @@ from typing import Any
 
 from cdpr.robot import Robot, RobotError, load_robot
 from cdpr.workspace import default_tension_bounds, grid_axes, workspace_area, workspace_bounds, wrench_feasible_grid
-from orchestrator.sweep import add_engine_arguments, as_finished, engine
+from orchestrator.parallel import add_engine_arguments, as_finished, engine
 
 FIGURE_3_ORIENTATIONS = (0.0, 1.0, -1.0, 3.0, -3.0, 5.0, -5.0, 7.0, -7.0, 9.0, -9.0)   # deg
 ROWS_PER_TASK = 4   # grid rows per task: enough tasks to keep every worker busy to the end

@@ -2,7 +2,8 @@
 the paper's errors (Figures 9-10)."""
 from pathlib import Path
 
-from orchestrator.build import BUILD_DIR, build_all
+from orchestrator.build import build_all
+from orchestrator.catalogue import BUILD_DIR
 from orchestrator.run import run_and_write
 from orchestrator.studies.published import PAPER_A_RMS_CM, PAPER_A_WINDOWS
 

@@ -2,8 +2,10 @@
 where the trajectory generator finds them feasible, on the conventional one; the prototype's
 horizontal move (Section 6.2); the fast horizontal move of the ``T_o*`` sweep (Figure 8).
 
-``python -m orchestrator.studies.paper_b`` writes ``ssp/paperB_*.ssd`` and ``ssp/parameters/paperB_*.ssv``;
-the tests check that the shipped files are what it writes. Every system starts at rest in the
+``python -m orchestrator.studies.paper_b`` builds paper B's FMUs and writes ``ssp/paperB_*.ssd`` and
+``ssp/parameters/paperB_*.ssv`` from them: :mod:`orchestrator.systems` wires each system by the port
+contract and types its parameters as the FMUs declare them; the tests check that the shipped files are
+what it writes. Every system starts at rest in the
 static equilibrium of its first waypoint (plant, carriages and the PID's preloaded integral), which
 :func:`start_parameters` computes with the same statics as the trajectory generator. The conventional
 systems run the FMUs built for ``paperB_conventional`` (fixed anchors: no carriages component, no
@@ -18,38 +20,20 @@ above its bottom edge: there the mechanism mode (the carriages' sway, which no m
 peak speeds of 0.2-0.26 m/s (Cases I-VI), 0.47 m/s (prototype) and 0.75 m/s (the sweep's move).
 """
 import math
+import tempfile
 from collections import namedtuple
 from pathlib import Path
-
-from lxml import etree
 
 from cdpr.carriage import carriage_model
 from cdpr.pid_offset import FEEDFORWARD
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
-from fmus.base import UNITS
-from fmus.build import fmu_name
-from fmus.rigid_body_robot import (
-    CARRIAGE,
-    DYNAMICS,
-    GAINS,
-    GEOMETRY,
-    LIMITS,
-    MOTOR,
-    cable_count,
-    carriage_count,
-    values,
-)
-from orchestrator import systems
-from orchestrator.systems import parameter_set
+from fmus.build import COMPONENTS, fmu_name, models_for
+from fmus.rigid_body_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, MOTOR, carriage_count, values
+from orchestrator.build import build_fmus_of
+from orchestrator.systems import fmu_units, parameter_set, rendered, system_ssd, typed, wiring
 from ssp import SOURCES
 
-NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
-      "ssm": "http://ssp-standard.org/SSP1/SystemStructureParameterMapping",
-      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
-SSD, SSC, SSV, SSM, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "ssm", "osp"))
 Case = namedtuple("Case", "title waypoints durations hold", defaults=(1.0,))
 Case.__doc__ = """A paper B trajectory: ``waypoints`` ``(x m, y m, delta deg)``, segment ``durations`` (s), and
 the ``hold`` (s) at the last waypoint before the run stops."""
@@ -110,18 +94,6 @@ def start_parameters(robot, case, tension_offset, tension_max=None):
     return start
 
 
-def _parameter_set(parent, name, reals, others=()):
-    """:func:`orchestrator.systems.parameter_set` of Real parameters ``{name: (value, unit)}`` and
-    ``others`` ``(name, type, value)``, in fmus.base's units."""
-    return parameter_set(parent, name, {**reals, **{key: (value, kind) for key, kind, value in others}}, UNITS)
-
-
-def _units_of(name):
-    """Unit of a start parameter (``component.variable``) or setting, by name."""
-    return {"x0": "m", "y0": "m", "delta0": "rad", "x_c0": "m", SETTING: "N"}[
-        (name.partition(".")[2] or name).partition("[")[0]]
-
-
 def robot_parameters(robot):
     """``{"component.variable": (value, unit)}`` that set the components to ``robot`` (FMUs built for a
     robot of the same numbers of cables and carriages)."""
@@ -135,172 +107,147 @@ def robot_parameters(robot):
     return entries
 
 
-def connections(cables, carriages):
-    """``[(component, output, component, input)]`` of a system: the carriages' exchange with the plant
-    first (none for fixed anchors), then the loop of generator, PID and plant."""
-    indices, carried = range(1, cables + 1), range(1, carriages + 1)
-    exchange = ([("carriages", f"{n}[{k}]", "plant", f"{n}[{k}]") for n in ("x_c", "v_c", "a_c") for k in carried]
-                + ([("carriages", "t_c", "plant", "t_c")] if carriages else [])
-                + [("plant", f"{n}[{k}]", "carriages", f"{n}[{k}]") for n in ("F_c", "dF_c") for k in carried])
-    return (exchange
-            + [("trajectory", f"{n}[{i}]", "controller", f"{n}[{i}]")
-               for n in ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref") for i in indices]
-            + [("plant", f"{n}[{i}]", "controller", f"{n}[{i}]") for n in ("alpha", "alpha_dot") for i in indices]
-            + [("controller", f"tau[{i}]", "plant", f"tau[{i}]") for i in indices])
-
-
 SETTING = "T_offset"                  # T_o*: one setting of the system, mapped onto the components
 SET_BY_SETTING = ("trajectory", "controller", "plant")
-SOURCES_OF = {"trajectory": "BezierTrajectory", "controller": "PIDOffset", "plant": "RigidBodyCDPR",
-              "carriages": "CarriageDynamics"}
-CONNECTOR_UNITS = {"alpha_ref": "rad", "alpha_dot_ref": "rad/s", "alpha_ddot_ref": "rad/s2", "T_ref": "N", "alpha": "rad",
-                   "alpha_dot": "rad/s", "tau": "N.m", "x_c": "m", "v_c": "m/s", "a_c": "m/s2", "F_c": "N",
-                   "dF_c": "N/s", "t_c": "s"}
+LOOP = {"trajectory": "BezierTrajectory", "controller": "PIDOffset"}   # paper B's loop: the PID with offset
+WRITER = "written by orchestrator/studies/paper_b.py"
 
 
-def _connectors(element, component, connections):
-    """Declare the connectors ``component`` has in ``connections`` (libcosim connects only declared ones)."""
-    connectors = etree.SubElement(element, f"{SSD}Connectors")
-    for a, y, b, u in connections:
-        for owner, name, kind in ((a, y, "output"), (b, u, "input")):
-            if owner == component:
-                connector = etree.SubElement(connectors, f"{SSD}Connector", name=name, kind=kind)
-                etree.SubElement(connector, f"{SSC}Real", unit=CONNECTOR_UNITS[name.split("[")[0]])
+def loop_components(robot, fmus):
+    """``{role: .fmu path}`` of paper B's loop on the FMUs built for ``robot`` (a robot description),
+    in the SSD's order: :data:`LOOP`, the robot's plant and, where it has them, its carriages.
+
+    ``fmus`` maps ``<robot>_<model>`` to ``.fmu`` paths (:func:`fmus.build.build_fmus`)."""
+    robot_models = {COMPONENTS[m].role: m for m in models_for(robot) if COMPONENTS[m].role in ("plant", "carriages")}
+    models = {**LOOP, **robot_models}
+    return {role: fmus[fmu_name(robot["name"], model)] for role, model in models.items()}
 
 
-def system_ssd(name, description, case, start, robot, tension_max=None):
-    """The SSD of one system (an ``lxml`` root element) on the FMUs built for ``robot`` (a robot
-    description: its FMU names, its numbers of cables and carriages; no carriages component on fixed
-    anchors).
+def _typed_names(values, paths):
+    """:func:`orchestrator.systems.typed` of ``{"component.variable" or setting: value}``, each typed by its
+    component's FMU (``paths``), the setting as the plant declares it."""
+    found = {}
+    for key, value in values.items():
+        role, _, variable = key.partition(".") if "." in key else ("plant", "", key)
+        found[key] = typed({variable: value}, paths[role])[variable]
+    return found
+
+
+def system(name, description, comment, case, start, robot, fmus, tension_max=None):
+    """The SSD of one system (the file's bytes) on the FMUs built for ``robot`` (a robot description:
+    no carriages component on fixed anchors), wired by the port contract
+    (:func:`orchestrator.systems.wiring`).
 
     ``start`` holds ``{"component.variable": value or (value, unit)}``, bound inline on each
     component, one binding per component: libcosim applies only a component's first binding, and
     none on the System. Its :data:`SETTING` ``T_offset`` is bound on the System and mapped onto the
     generator's, the controller's and the plant's ``T_offset`` (one setting for the three, the plant
     starting at rest in the equilibrium it implies); each of them also carries the value in its own
-    binding, which is what libcosim runs. The carriages' connections come first: the master then
-    sets the plant's carriage inputs before it reads the plant's outputs for the controller.
+    binding, which is what libcosim runs.
     """
-    root = etree.Element(f"{SSD}SystemStructureDescription", nsmap=NS, version="1.0", name=name)
-    system = etree.SubElement(root, f"{SSD}System", name=name, description=description)
-    offset = start[SETTING]
-    binding = etree.SubElement(etree.SubElement(system, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
-    _parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_settings", {SETTING: (offset, "N")})
-    mapping = etree.SubElement(etree.SubElement(binding, f"{SSD}ParameterMapping"), f"{SSM}ParameterMapping",
-                               version="1.0")
-    for component in SET_BY_SETTING:
-        etree.SubElement(mapping, f"{SSM}MappingEntry", source=SETTING, target=f"{component}.{SETTING}")
-    elements = etree.SubElement(system, f"{SSD}Elements")
-    carriages = carriage_count(robot)
-    components = ["trajectory", "controller", "plant"] + (["carriages"] if carriages else [])
+    paths = loop_components(robot, fmus)
     waypoints = radians(case)
-    inline = {
-        "trajectory": ({"waypoint_x": ([w[0] for w in waypoints], "m"), "waypoint_y": ([w[1] for w in waypoints], "m"),
-                        "waypoint_delta": ([w[2] for w in waypoints], "rad"),
-                        "duration": (list(case.durations), "s"),
-                        **({"T_max": (tension_max, "N")} if tension_max else {})},
-                       [("waypoint_count", "Integer", len(waypoints))]),
-    }
-    wiring = connections(cable_count(robot), carriages)
-    for component in components:
-        element = etree.SubElement(elements, f"{SSD}Component", name=component,
-                                   type="application/x-fmu-sharedlibrary",
-                                   source=f"resources/{fmu_name(robot['name'], SOURCES_OF[component])}.fmu")
-        _connectors(element, component, wiring)
-        reals, others = inline.get(component, ({}, []))
-        reals = dict(reals)
-        if component in SET_BY_SETTING:
-            reals[SETTING] = (offset, "N")
-        for key, value in start.items():
-            owner, _, variable = key.partition(".")
-            if owner == component:
-                reals[variable] = value if isinstance(value, tuple) else (value, _units_of(key))
-        others = others + ([("start_at_rest", "Boolean", "true")] if component == "plant" else [])
-        if reals or others:
-            binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"),
-                                       f"{SSD}ParameterBinding")
-            _parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_{component}",
-                           reals, others)
-    listed = etree.SubElement(system, f"{SSD}Connections")
-    for a, y, b, u in wiring:
-        etree.SubElement(listed, f"{SSD}Connection", startElement=a, startConnector=y, endElement=b, endConnector=u)
-    stop = sum(case.durations) + case.hold
-    experiment = etree.SubElement(root, f"{SSD}DefaultExperiment", startTime="0", stopTime=f"{stop:g}")
-    annotation = etree.SubElement(etree.SubElement(experiment, f"{SSD}Annotations"), f"{SSC}Annotation",
-                                  type="com.opensimulationplatform")
-    etree.SubElement(etree.SubElement(annotation, f"{OSP}Algorithm"), f"{OSP}FixedStepAlgorithm",
-                     baseStepSize="0.001")
-    return root
+    parameters = {role: {} for role in paths}
+    parameters["trajectory"] = {"waypoint_x": [w[0] for w in waypoints], "waypoint_y": [w[1] for w in waypoints],
+                                "waypoint_delta": [w[2] for w in waypoints], "duration": list(case.durations),
+                                **({"T_max": tension_max} if tension_max else {})}
+    for role in SET_BY_SETTING:
+        parameters[role][SETTING] = start[SETTING]
+    for key, value in start.items():
+        role, _, variable = key.partition(".")
+        if role in parameters:
+            parameters[role][variable] = value
+    parameters["trajectory"]["waypoint_count"] = len(waypoints)
+    parameters["plant"]["start_at_rest"] = True
+    settings = {SETTING: (_typed_names({SETTING: start[SETTING]}, paths)[SETTING],
+                          [f"{role}.{SETTING}" for role in SET_BY_SETTING])}
+    return system_ssd(name, description, {role: f"resources/{Path(path).name}" for role, path in paths.items()},
+                      paths, wiring(paths), sum(case.durations) + case.hold,
+                      {role: typed(values, paths[role]) for role, values in parameters.items() if values},
+                      settings=settings, comment=f"{comment} ({WRITER})")
 
 
-def rendered(root, comment):
-    """The bytes of a source file: XML declaration, a comment naming this module, the document."""
-    return systems.rendered(root, f"{comment} (written by orchestrator/studies/paper_b.py)")
-
-
-def sources(folder=SOURCES):
-    """``{relative path: (root element, comment)}`` of every paper B source file, and the cases
-    the conventional scheme cannot run, ``{case: reason}``."""
-    files, infeasible = {}, {}
-    table1, conventional, prototype = (load_robot(n) for n in ("paperB", "paperB_conventional", "paperB_prototype"))
-    offset = table1["controller"]["tension_offset"]
+def conventional_cases():
+    """The cases the conventional robot runs with Table 1's T_o*, ``{case: start parameters}``
+    (:func:`start_parameters`), and those its trajectory generator refuses, ``{case: reason}``."""
+    conventional = load_robot("paperB_conventional")
+    offset = load_robot("paperB")["controller"]["tension_offset"]
+    runnable, infeasible = {}, {}
     for key, case in CASES.items():
-        files[f"paperB_{key}.ssd"] = (system_ssd(f"paperB_{key}", f"Paper B {case.title}, novel scheme, "
-                                                 f"Table 1, T_o* = {offset:g} N", case,
-                                                 start_parameters(table1, case, offset), table1),
-                                      f"Paper B {case.title}: novel scheme")
         try:
             start = start_parameters(conventional, case, offset)
             plan_trajectory(radians(case), case.durations, carriage_model(conventional), offset)
         except WaypointError as exc:
             infeasible[key] = str(exc)
             continue
-        files[f"paperB_conventional_{key}.ssd"] = (
-            system_ssd(f"paperB_conventional_{key}", f"Paper B {case.title}, conventional scheme, Table 1, "
-                       f"T_o* = {offset:g} N", case, start, conventional),
-            f"Paper B {case.title}: conventional scheme (fixed corner anchors)")
+        runnable[key] = start
+    return runnable, infeasible
+
+
+def _parameter_file(name, values, comment, paths):
+    """The bytes of an SSV of ``{"component.variable": (value, unit or type)}``, units as the FMUs define them."""
+    units = {unit: base for path in paths.values() for unit, base in fmu_units(path).items()}
+    return rendered(parameter_set(None, name, values, units), f"{comment} ({WRITER})")
+
+
+def sources(fmus):
+    """``{relative path: bytes}`` of every paper B source file (:data:`ssp.SOURCES`), written on ``fmus``:
+    ``<robot>_<model>`` -> ``.fmu`` path of the FMUs built for paperB and paperB_conventional."""
+    files = {}
+    table1, conventional, prototype = (load_robot(n) for n in ("paperB", "paperB_conventional", "paperB_prototype"))
+    offset = table1["controller"]["tension_offset"]
+    runnable, _ = conventional_cases()
+    for key, case in CASES.items():
+        files[f"paperB_{key}.ssd"] = system(
+            f"paperB_{key}", f"Paper B {case.title}, novel scheme, Table 1, T_o* = {offset:g} N",
+            f"Paper B {case.title}: novel scheme", case, start_parameters(table1, case, offset), table1, fmus)
+        if key in runnable:
+            files[f"paperB_conventional_{key}.ssd"] = system(
+                f"paperB_conventional_{key}", f"Paper B {case.title}, conventional scheme, Table 1, "
+                f"T_o* = {offset:g} N", f"Paper B {case.title}: conventional scheme (fixed corner anchors)", case,
+                runnable[key], conventional, fmus)
+    paths = loop_components(table1, fmus)          # the prototype's values are for the FMUs built for paperB
     whole_robot = robot_parameters(prototype)
-    files["parameters/paperB_robot_prototype.ssv"] = (
-        _parameter_set(None, "paperB_robot_prototype", whole_robot),
-        "Paper B prototype, Table 2 and Section 6.1, for the four components built for paperB")
+    files["parameters/paperB_robot_prototype.ssv"] = _parameter_file(
+        "paperB_robot_prototype", whole_robot,
+        "Paper B prototype, Table 2 and Section 6.1, for the four components built for paperB", paths)
     for t in PROTOTYPE_OFFSETS:
-        start = start_parameters(prototype, PROTOTYPE_MOVE, t)
-        files[f"parameters/paperB_prototype_T{t:g}.ssv"] = (
-            _parameter_set(None, f"paperB_prototype_T{t:g}", {k: (v, _units_of(k)) for k, v in start.items()}),
-            f"Paper B prototype move with T* = {t:g} N: the setting T_offset, and the start at rest it implies")
+        files[f"parameters/paperB_prototype_T{t:g}.ssv"] = _parameter_file(
+            f"paperB_prototype_T{t:g}", _typed_names(start_parameters(prototype, PROTOTYPE_MOVE, t), paths),
+            f"Paper B prototype move with T* = {t:g} N: the setting T_offset, and the start at rest it implies", paths)
     for reading, (what, _) in FEEDFORWARD.items():
-        files[f"parameters/paperB_feedforward{reading}.ssv"] = (
-            _parameter_set(None, f"paperB_feedforward{reading}", {}, [("controller.feedforward", "Integer", reading)]),
-            f"Paper B offset, reading {reading}: {what}")
-    files["paperB_prototype_horizontal.ssd"] = (
-        system_ssd("paperB_prototype_horizontal", "Paper B prototype (Table 2): 0.5 m horizontal move, "
-                   f"T* = {PROTOTYPE_OFFSETS[0]:g} N (paperB_prototype_T85.ssv for 85 N)", PROTOTYPE_MOVE,
-                   {**whole_robot, **start_parameters(prototype, PROTOTYPE_MOVE, PROTOTYPE_OFFSETS[0])}, table1),
-        "Paper B prototype, horizontal move (Section 6.2)")
-    files["paperB_vibration.ssd"] = (
-        system_ssd("paperB_vibration", f"Paper B fast horizontal move for the T_o* sweep, Table 1, tensions "
-                   f"up to {VIBRATION_TENSION_MAX:g} N", VIBRATION_MOVE,
-                   start_parameters(table1, VIBRATION_MOVE, offset), table1, tension_max=VIBRATION_TENSION_MAX),
-        "Paper B fast horizontal move, T_o* sweep of Figure 8")
-    return files, infeasible
+        files[f"parameters/paperB_feedforward{reading}.ssv"] = _parameter_file(
+            f"paperB_feedforward{reading}", _typed_names({"controller.feedforward": reading}, paths),
+            f"Paper B offset, reading {reading}: {what}", paths)
+    files["paperB_prototype_horizontal.ssd"] = system(
+        "paperB_prototype_horizontal", "Paper B prototype (Table 2): 0.5 m horizontal move, "
+        f"T* = {PROTOTYPE_OFFSETS[0]:g} N (paperB_prototype_T85.ssv for 85 N)",
+        "Paper B prototype, horizontal move (Section 6.2)", PROTOTYPE_MOVE,
+        {**whole_robot, **start_parameters(prototype, PROTOTYPE_MOVE, PROTOTYPE_OFFSETS[0])}, table1, fmus)
+    files["paperB_vibration.ssd"] = system(
+        "paperB_vibration", f"Paper B fast horizontal move for the T_o* sweep, Table 1, tensions "
+        f"up to {VIBRATION_TENSION_MAX:g} N", "Paper B fast horizontal move, T_o* sweep of Figure 8", VIBRATION_MOVE,
+        start_parameters(table1, VIBRATION_MOVE, offset), table1, fmus, tension_max=VIBRATION_TENSION_MAX)
+    return files
+
 
 
 def write_parameter_set(path, values):
-    """Write an SSV of ``{"component.variable": value}`` (a float, bool or str; no units) to ``path``."""
+    """Write an SSV of ``{"component.variable": value}`` (a float, bool, int or str; no units) to ``path``."""
     kinds = {bool: "Boolean", str: "String", int: "Integer"}
     reals = {k: (v, "1") for k, v in values.items() if isinstance(v, float)}
-    others = [(k, kinds[type(v)], str(v).lower() if isinstance(v, bool) else v)
-              for k, v in values.items() if not isinstance(v, float)]
-    Path(path).write_bytes(rendered(_parameter_set(None, Path(path).stem, reals, others), "a parameter set"))
+    others = {k: (v, kinds[type(v)]) for k, v in values.items() if not isinstance(v, float)}
+    Path(path).write_bytes(rendered(parameter_set(None, Path(path).stem, {**reals, **others}, {}), "a parameter set"))
     return path
 
 
 def write_sources(folder=SOURCES):
-    """Write every paper B source file into ``folder``; returns :func:`sources`' infeasible cases."""
-    files, infeasible = sources()
-    for relative, (root, comment) in files.items():
-        (Path(folder) / relative).write_bytes(rendered(root, comment))
-    return infeasible
+    """Build paper B's FMUs into a temporary folder and write every paper B source file into ``folder``;
+    returns :func:`conventional_cases`' refused cases."""
+    with tempfile.TemporaryDirectory(prefix="paper-b-fmus-") as built:
+        for relative, data in sources(build_fmus_of(("paperB", "paperB_conventional"), built)).items():
+            (Path(folder) / relative).write_bytes(data)
+    return conventional_cases()[1]
 
 
 if __name__ == "__main__":

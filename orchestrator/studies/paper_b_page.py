@@ -22,7 +22,14 @@ from orchestrator.analyses.reference_loops import carriage_loop
 from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.build import build_all
 from orchestrator.results import metrics, read_csv
-from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, radians, sources, start_equilibrium, write_parameter_set
+from orchestrator.studies.paper_b import (
+    CASES,
+    VIBRATION_MOVE,
+    conventional_cases,
+    radians,
+    start_equilibrium,
+    write_parameter_set,
+)
 from orchestrator.studies.paper_b_readings import (
     ATTRIBUTION_CASES,
     ATTRIBUTION_READING,
@@ -56,13 +63,13 @@ def cases_table(ssps, cold, entries):
     lines = [_row(["case", "waypoints (x m, y m, delta deg)", "durations (s)", "e_a ours", "e_a cold start",
                    "e_a paper", "max position error (mm)", "max delta error (mrad)", "tensions (N)"]),
              _row(["---"] * 9)]
-    for key, scheme, entry in case_entries(entries):
+    for key, design, entry in case_entries(entries):
         if entry["feedforward"] != 0:
             continue
         case, summary = CASES[key], entry["metrics"]
         cold_ea = metrics(*simulate(ssps[entry["system"]], ssv=[cold]))["pose_error"]["mean_norm"]
         waypoints = " -> ".join(f"({x:g}, {y:g}, {d:g})" for x, y, d in case.waypoints)
-        lines.append(_row([f"{case.title.split(':')[0]} ({scheme})", waypoints,
+        lines.append(_row([f"{case.title.split(':')[0]} ({design})", waypoints,
                            " + ".join(f"{d:g}" for d in case.durations) + f", hold {case.hold:g}",
                            f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}", f"{PAPER_B_CASES_EA[key][1]:.3g}",
                            f"{summary['pose_error']['position_max_norm'] * 1e3:.2f}",
@@ -170,8 +177,8 @@ def what_is_left(ssps, scratch, folder, entries, robot):
     model = carriage_model(robot)
     interpolation = ", ".join(f"{CASES[c].title.split(':')[0]} {reference_interpolation_error(model, CASES[c], 50.0) * 1e6:.2g} µm"
                               for c in ATTRIBUTION_CASES)
-    case4 = next(e for key, scheme, e in case_entries(entries)
-                 if key == "case4" and scheme == "novel" and e["feedforward"] == ATTRIBUTION_READING)
+    case4 = next(e for key, design, e in case_entries(entries)
+                 if key == "case4" and design == "novel" and e["feedforward"] == ATTRIBUTION_READING)
     segments = _markdown(["segment (Case IV, reading 2)", "mean orientation error (mrad)", "strongest oscillation"],
                          [[f"{a:g}-{b:g} s", f"{m * 1e3:.3f}", f"{f:.2f} Hz, {amp * 1e3:.3f} mrad"]
                           for a, b, m, (f, amp) in orientation_by_segment(folder, case4, CASES["case4"])])
@@ -240,7 +247,7 @@ def main(argv=None):
                     "split": split_figures(ssps, robot, zoh), "sweep": sweep(scratch / "readings", entries, args.out),
                     "prototype": prototype(entries), "wall": wall_times(ssps)}
     workspace_figure(robot, args.out)
-    refused = "\n".join(f"- {CASES[k].title.split(':')[0]}: {reason}" for k, reason in sources()[1].items())
+    refused = "\n".join(f"- {CASES[k].title.split(':')[0]}: {reason}" for k, reason in conventional_cases()[1].items())
     template = (Path(__file__).parent / "paper_b_page.md.in").read_text()
     (args.out / "paperB_results.md").write_text(template.format(refused=refused, **sections))
     return 0

@@ -22,10 +22,11 @@ from cdpr.pid_offset import FEEDFORWARD
 from cdpr.statics import static_equilibrium
 from cdpr.trajectory_generation import plan_trajectory, reference
 from orchestrator.analyses.vibration import spectral_peaks
+from orchestrator.parallel import run_many
 from orchestrator.results import read_csv
 from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, radians
 from orchestrator.studies.published import PAPER_B_CASES_EA, PAPER_B_PROTOTYPE_MAX_ERROR_MM
-from orchestrator.sweep import load_sweep, run_many, run_sweep
+from orchestrator.sweep import load_sweep, run_sweep
 
 SWEEPS = Path(__file__).resolve().parents[2] / "sweeps"
 READING_SWEEPS = ("paperB_readings", "paperB_prototype_readings", "paperB_vibration_readings")
@@ -54,7 +55,8 @@ def run_readings(resolve, out, workers=None, scheduler=None):
 
 
 def _case(system):
-    """``(case key, scheme)`` of a paper B case system, None for the others."""
+    """``(case key, design)`` of a paper B case system, None for the others: its robot, the paper's novel
+    design (passive carriages) or the conventional one (fixed anchors)."""
     for key in CASES:
         if system == f"paperB_{key}":
             return key, "novel"
@@ -64,7 +66,7 @@ def _case(system):
 
 
 def case_entries(entries):
-    """The runs of Cases I-VI, ``[(case key, scheme, entry)]`` in case, scheme and reading order."""
+    """The runs of Cases I-VI, ``[(case key, design, entry)]`` in case, design and reading order."""
     found = [(*_case(e["system"]), e) for e in entries if _case(e["system"])]
     order = list(CASES)
     return sorted(found, key=lambda f: (order.index(f[0]), f[1] != "novel", f[2]["feedforward"]))
@@ -77,16 +79,16 @@ def case_rows(entries):
     Returns
     -------
     list of dict
-        ``case`` (roman numeral), ``scheme``, ``feedforward``, ``e_a`` and ``paper`` (m-rad),
+        ``case`` (roman numeral), ``design`` (novel or conventional), ``feedforward``, ``e_a`` and ``paper`` (m-rad),
         ``ratio`` (ours / paper), ``position`` (m) and ``orientation`` (rad) parts, ``max_position``
         (m), ``max_orientation`` (rad), ``tensions`` (min, max; N), ``source`` (the metrics file).
     """
     rows = []
-    for key, scheme, entry in case_entries(entries):
+    for key, design, entry in case_entries(entries):
         m = entry["metrics"]
         roman, paper = PAPER_B_CASES_EA[key]
         pose = m["pose_error"]
-        rows.append({"case": roman, "scheme": scheme, "feedforward": entry["feedforward"], "e_a": pose["mean_norm"],
+        rows.append({"case": roman, "design": design, "feedforward": entry["feedforward"], "e_a": pose["mean_norm"],
                      "paper": paper, "ratio": pose["mean_norm"] / paper, "position": pose["position_mean_norm"],
                      "orientation": pose["orientation_mean_abs"], "max_position": pose["position_max_norm"],
                      "max_orientation": m["tracking_error"]["delta"]["max_abs"],
@@ -101,7 +103,7 @@ CASE_HEADER = ("case", "reading", "e_a ours (m-rad)", "e_a paper", "ours / paper
 
 def case_table(rows):
     """:data:`CASE_HEADER` and the formatted rows of :func:`case_rows`."""
-    return CASE_HEADER, [(f"{r['case']}" + (" (conventional)" if r["scheme"] != "novel" else ""), f"{r['feedforward']}",
+    return CASE_HEADER, [(f"{r['case']}" + (" (conventional)" if r["design"] != "novel" else ""), f"{r['feedforward']}",
                           f"{r['e_a']:.3e}", f"{r['paper']:.3g}", f"{r['ratio']:.2f}", f"{r['position']:.3e}",
                           f"{r['orientation']:.3e}", f"{r['max_position'] * 1e3:.2f}",
                           f"{r['max_orientation'] * 1e3:.2f}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]")
@@ -109,11 +111,11 @@ def case_table(rows):
 
 
 def closeness(rows):
-    """Per reading, over the novel scheme's Cases I-VI: ``{reading: (geometric mean, lowest, highest)}``
+    """Per reading, over the novel design's Cases I-VI: ``{reading: (geometric mean, lowest, highest)}``
     of ours / paper."""
     found = {}
     for reading in FEEDFORWARD:
-        ratios = [r["ratio"] for r in rows if r["feedforward"] == reading and r["scheme"] == "novel"]
+        ratios = [r["ratio"] for r in rows if r["feedforward"] == reading and r["design"] == "novel"]
         if ratios:
             found[reading] = (math.exp(sum(map(math.log, ratios)) / len(ratios)), min(ratios), max(ratios))
     return found

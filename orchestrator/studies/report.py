@@ -8,7 +8,6 @@ column names: a run's ``metrics.json`` (``runs/<paper>/<run>/metrics.json``), th
 followed by the key path and the scale applied (``x 100``: m to cm). The rest are computed from a
 run's ``results.csv`` and say so.
 """
-import copy
 import html
 import json
 import math
@@ -19,16 +18,14 @@ import numpy as np
 
 from cdpr.control import ncgpc_gains
 from cdpr.pid_offset import FEEDFORWARD
-from cdpr.pid_tuning import pid_gains
-from cdpr.robot import load_robot
-from cdpr.stiffness import x_stiffness_map
-from cdpr.workspace import grid_axes, workspace_bounds
-from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace, plot_workspaces
+from orchestrator.analyses.workspace import plot_workspaces
 from orchestrator.animation import animate
 from orchestrator.build import build_all
 from orchestrator.errors import ResultsError
+from orchestrator.parallel import add_engine_arguments, run_many
 from orchestrator.results import read_csv
 from orchestrator.studies import swap_matrix
+from orchestrator.studies.paper_b_analyses import area_ratios, figure_3_workspaces, figure_4_stiffness, table_1_gains
 from orchestrator.studies.paper_b_readings import (
     case_entries,
     case_rows,
@@ -56,12 +53,11 @@ from orchestrator.studies.published import (
     PAPER_B_TENSION_BOUNDS_N,
     PAPER_B_VIBRATION_TREND,
 )
-from orchestrator.sweep import add_engine_arguments, load_sweep, run_many, run_sweep, statistics
+from orchestrator.sweep import load_sweep, run_sweep, statistics
 
 SWEEPS = Path(__file__).parents[2] / "sweeps"   # the repository's sweeps/ folder
 HORIZONS = (0.005, 0.01, 0.02, 0.05)     # s, NCGPC prediction horizons of the Figures 5-6 runs
 TABLE_4 = ("Lb-5", "Lb+10")
-PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
 WORKSPACE_RESOLUTION = 0.025   # m
 ANIMATION_DPI = 60             # 360 pixels wide: the report's animations are small
 STIFFNESS_RESOLUTION = 0.025   # m
@@ -368,15 +364,29 @@ def _plot_paper_a_compare(folder, runs, figures):
 
 # -- paper B ------------------------------------------------------------------------------------
 def paper_b_section(report, workers, scheduler):
+    """Paper B's analyses (:mod:`orchestrator.studies.paper_b_analyses`, recorded in ``workspace/*.json``
+    and ``stiffness.json``) and its cases under the readings of the offset (:func:`run_readings`)."""
     folder = report.folder
     report.heading("Paper B: the passive-carriage robot (Juárez-Pérez et al. 2022)")
-    robot, conventional = load_robot("paperB"), load_robot("paperB_conventional")
-    parallel = copy.deepcopy(conventional)
-    parallel["cables"]["distal_anchors"] = PARALLEL
-    parallel["name"] = "paperB_conventional (parallel attachment)"
+    _tuning_paragraphs(report, *table_1_gains())
+    workspaces = figure_3_workspaces(WORKSPACE_RESOLUTION, workers, scheduler)
+    (folder / "workspace").mkdir(exist_ok=True)
+    for key, data in workspaces.items():
+        (folder / "workspace" / f"{key}.json").write_text(json.dumps(data) + "\n")
+    _workspace_paragraphs(report, workspaces, area_ratios(workspaces))
+    maps = figure_4_stiffness(STIFFNESS_RESOLUTION)
+    (folder / "stiffness.json").write_text(json.dumps(maps) + "\n")
+    _stiffness_paragraphs(report, maps)
+    if not any(name.startswith("paperB_") for name in report.ssps):
+        report.paragraph("No paper B system (ssp/paperB_*.ssd) exists yet: its cases are not run.")
+        return
+    entries = run_readings(_resolver(report.ssps), folder, workers, scheduler)
+    rows = case_rows(entries)
+    _readings_paragraphs(report, entries, rows, prototype_rows(entries), vibration_rows(folder, entries),
+                         closeness(rows))
 
-    winches = robot["winches"]
-    kp, kd = pid_gains(winches["inertia"][0], winches["damping"][0], 40.0, math.radians(60.0), 0.55)
+
+def _tuning_paragraphs(report, kp, kd):
     report.heading("Tuning (Section 4.4, Table 1)", 3)
     report.numbers([
         ("K_p from eq. 21, G(s) = 1/(J s^2 + b_m s) (N m/rad)", f"{PAPER_B_KP:g}", (kp, "cdpr.pid_tuning.pid_gains"), ""),
@@ -384,30 +394,20 @@ def paper_b_section(report, workers, scheduler):
          "close, not exact: the paper's G may hold more than the motor"),
     ])
 
+
+def _workspace_paragraphs(report, workspaces, ratios):
     report.heading("Wrench-feasible workspace (Section 2.3, Figure 3)", 3)
-    workspaces = []
-    (folder / "workspace").mkdir(exist_ok=True)
-    for key, model in (("carriages", robot), ("conventional_crossed", conventional), ("conventional_parallel", parallel)):
-        data = compute_workspace(model, FIGURE_3_ORIENTATIONS, resolution=WORKSPACE_RESOLUTION, workers=workers,
-                                 scheduler=scheduler)
-        (folder / "workspace" / f"{key}.json").write_text(json.dumps(data) + "\n")
-        workspaces.append((key, data))
     report.paragraph(f"Tensions in [10, 100] N, a {WORKSPACE_RESOLUTION * 1000:g} mm grid of the end-effector's "
                      "centre over the frame, every corner inside it. The carriage scheme holds its end-effector "
                      "only over the carriages' travel (|x| <= 0.45 m, our choice: the paper gives none); the "
                      "conventional scheme is computed with both ways of attaching the cables to the end-effector "
                      "corners: crossed (each cable to the far corner, the bundled paperB_conventional and the "
                      "larger workspace) and parallel (each to the corner on its own side).")
-    rows, against_crossed, against_parallel = [], [], []
-    for k, degrees in enumerate(FIGURE_3_ORIENTATIONS):
-        carriages, crossed, own_side = (lookup(folder, f"workspace/{key}.json: orientations/{k}/area")
-                                        for key, _ in workspaces)
-        against_crossed.append(carriages / crossed)
-        against_parallel.append(carriages / own_side)
-        rows.append((f"{degrees:+g}", _number(carriages), _number(crossed), _number(own_side),
-                     f"{against_crossed[-1]:.3f}", f"{against_parallel[-1]:.2f}"))
     report.table(("delta (deg)", "carriages (m^2)", "conventional, crossed (m^2)", "conventional, parallel (m^2)",
-                  "carriages / crossed", "carriages / parallel"), rows)
+                  "carriages / crossed", "carriages / parallel"),
+                 [(f"{r['degrees']:+g}", _number(r["carriages"]), _number(r["crossed"]), _number(r["parallel"]),
+                   f"{r['against_crossed']:.3f}", f"{r['against_parallel']:.2f}") for r in ratios])
+    against_crossed, against_parallel = [r["against_crossed"] for r in ratios], [r["against_parallel"] for r in ratios]
     report.paragraph("Areas from workspace/carriages.json, workspace/conventional_crossed.json and "
                      "workspace/conventional_parallel.json (orientations.k.area). The paper's claim, a much larger "
                      "workspace with carriages at every orientation, holds against the parallel attachment "
@@ -416,19 +416,13 @@ def paper_b_section(report, workers, scheduler):
                      "reach the whole frame, and the carriages' area is "
                      f"{100 * (1 - max(against_crossed)):.0f}-{100 * (1 - min(against_crossed)):.0f} % smaller, "
                      "bounded by their travel. Figure 1a, which would settle the attachment, is not in the text.")
-    plot_workspaces(folder / "paperB_fig3_workspace.png", [d for _, d in workspaces],
+    plot_workspaces(report.folder / "paperB_fig3_workspace.png", list(workspaces.values()),
                     ["(b) passive carriages", "(a) conventional, crossed", "(a') conventional, parallel"])
     report.figure("paperB_fig3_workspace.png", "Figure 3 re-made: workspace outlines at each orientation")
 
+
+def _stiffness_paragraphs(report, maps):
     report.heading("Stiffness along x (Section 2.3, Figure 4)", 3)
-    maps = {}
-    for key, model in (("carriages", robot), ("conventional_crossed", conventional)):
-        xs, ys = grid_axes(workspace_bounds(model), STIFFNESS_RESOLUTION)
-        values = x_stiffness_map(model, xs, ys, 10.0, 100.0)
-        finite = [v for row in values for v in row if v is not None]
-        maps[key] = {"x": xs, "y": ys, "stiffness": values, "median": float(np.median(finite)),
-                     "min": float(np.min(finite)), "max": float(np.max(finite))}
-    (folder / "stiffness.json").write_text(json.dumps(maps) + "\n")
     report.paragraph("Pott's stiffness matrix K = J^T k J + sum T_i d2L_i/dq2 (EA = 1e5 N, our choice), tensions "
                      "by Pott's closed form in [10, 100] N (for carriages: where the closed-form tensions leave them "
                      "in balance), the carriages free to slide (Schur complement), directional stiffness "
@@ -437,15 +431,12 @@ def paper_b_section(report, workers, scheduler):
         (f"{key}: x-stiffness {stat} (N/m)", "much lower with carriages" if key == "carriages" else "—",
          f"stiffness.json: {key}/{stat}", "negative: unstable along x there" if maps[key][stat] < 0 else "")
         for key in maps for stat in ("median", "min", "max")])
-    _plot_stiffness(folder, maps)
+    _plot_stiffness(report.folder, maps)
     report.figure("paperB_fig4_stiffness.png", "Figure 4 re-made: x-stiffness maps (log scale); blank where the "
                   "closed form leaves [10, 100] N or, for the carriages next to the lower guide, the stiffness is negative")
 
-    if not any(name.startswith("paperB_") for name in report.ssps):
-        report.paragraph("No paper B system (ssp/paperB_*.ssd) exists yet: its cases are not run.")
-        return
-    entries = run_readings(_resolver(report.ssps), folder, workers, scheduler)
-    rows = case_rows(entries)
+
+def _readings_paragraphs(report, entries, rows, prototype, vibration, found):
     report.heading("Cases I-VI under the three readings of the offset (Sections 4.3 and 5)", 3)
     report.paragraph("The offset tau_o of eq. 18, per reading (PIDOffset feedforward): 0, r_w T_o* on every motor, "
                      "eq. 19 as printed ('in a first approach'); 1, the trajectory generator's static tensions "
@@ -461,14 +452,12 @@ def paper_b_section(report, workers, scheduler):
     report.paragraph(f"Tensions inside [{low:g}, {high:g}] N in every case under every reading."
                      if not outside else f"Tensions leave [{low:g}, {high:g}] N in: "
                      + ", ".join(f"Case {r['case']} reading {r['feedforward']}" for r in outside))
-    prototype = prototype_rows(entries)
     if prototype:
         report.heading("Prototype move, T* = 50 and 85 N, under each reading (Section 6.2, Figures 15-16)", 3)
         report.table(("T* (N)", "reading", "max position error ours (mm)", "paper, experiment (mm)", "e_a (m-rad)",
                       "tensions (N)", "source"),
                      [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}", f"about {r['paper_mm']:g}",
                        f"{r['e_a']:.3e}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]", r["source"]) for r in prototype])
-    vibration = vibration_rows(folder, entries)
     if vibration:
         report.heading("Vibration against T_o*, under each reading (Section 4.3, Figure 8)", 3)
         report.paragraph(f"The sway after the move, read from plant.x's spectrum (computed from each run's results.csv); "
@@ -477,11 +466,11 @@ def paper_b_section(report, workers, scheduler):
                       "source"),
                      [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['frequency']:.2f}", f"{r['amplitude'] * 1e3:.3f}",
                        f"{r['max_x_error'] * 1e3:.2f}", r["source"]) for r in vibration])
-    report.figure(_plot_paper_b_cases(folder, entries), "Cases I-VI: pose error |Q* - Q| per reading of the offset")
+    report.figure(_plot_paper_b_cases(report.folder, entries),
+                  "Cases I-VI: pose error |Q* - Q| per reading of the offset")
     case_iv = next(e for e in entries if e["system"] == "paperB_case4" and e["feedforward"] == 2)
     _animation(report, case_iv["folder"], "paperB_case4.gif", 4.0, 20,
                f"Case IV under reading 2 of the offset, drawn from {case_iv['folder']}")
-    found = closeness(rows)
     printed, best = found[0], min(found.values(), key=lambda f: abs(math.log(f[0])))
     report.paragraph("What we cannot reproduce, and why. (1) The cases' average errors e_a: with the offset as eq. 19 "
                      f"prints it, ours are {printed[1]:.0f}-{printed[2]:.0f} times the paper's; every change of the "
@@ -523,11 +512,11 @@ def _plot_paper_b_cases(folder, entries):
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(FEEDFORWARD), figsize=(15, 4), sharey=True)
     for ax, reading in zip(axes, FEEDFORWARD):
-        for key, scheme, entry in case_entries(entries):
+        for key, design, entry in case_entries(entries):
             if entry["feedforward"] == reading:
                 result = read_csv(folder / entry["folder"] / "results.csv")
                 error = np.sqrt(sum((result[f"trajectory.{a}_ref"] - result[f"plant.{a}"]) ** 2 for a in ("x", "y", "delta")))
-                ax.plot(result["time"], error, lw=0.8, label=f"{key}" + (" conventional" if scheme != "novel" else ""))
+                ax.plot(result["time"], error, lw=0.8, label=f"{key}" + (" conventional" if design != "novel" else ""))
         ax.set(xlabel="time (s)", yscale="log", title=f"reading {reading}: {FEEDFORWARD[reading][0].split(',')[0]}")
     axes[0].set(ylabel="|Q* - Q| (m-rad, eq. 24)")
     axes[-1].legend(fontsize=7)

@@ -28,28 +28,27 @@ import numpy as np
 
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation import WaypointError
-from fmus.build import fmu_name
-from orchestrator.build import build_all
+from fmus.build import COMPONENTS, fmu_name, models_for
+from orchestrator.build import build_fmus_of, shipped_robots
 from orchestrator.results import read_csv, tracking_errors
 from orchestrator.studies.paper_b import CASES, radians, start_parameters
-from orchestrator.systems import WiringError, system_ssd, wiring
+from orchestrator.systems import SHORT_NAMES, WiringError, system_ssd, typed, wiring
 from ssp import SOURCES
 
 SCENARIOS = {"paperA": ("circle",), "paperB": ("case1", "case2", "case3"),
              "paperB_conventional": ("case1", "case2", "case3")}
-CONTROLLERS = {"ncgpc": "NCGPC", "ctc": "CTC", "pid": "PIDOffset"}
+CONTROLLERS = {short: model for model, short in SHORT_NAMES.items() if COMPONENTS[model].role == "controller"}
 PUBLISHED = {("paperA", "ncgpc", "circle"): "paperA_ncgpc_circle", ("paperA", "ctc", "circle"): "paperA_ctc_circle",
              **{("paperB", "pid", f"case{k}"): f"paperB_case{k}" for k in (1, 2, 3)},
              ("paperB_conventional", "pid", "case2"): "paperB_conventional_case2"}
 HORIZON_B = 0.05                                  # s, NCGPC on paper B's robots
 CTC_B = (10 / (3 * HORIZON_B ** 2), 2 * math.sqrt(10 / 3) / HORIZON_B)   # Kp 1/s2, Kd 1/s: critically damped
 GAINS = {
-    "paperA": {"pid": {"feedforward": (2, "Integer")}},
-    "paperB": {"ncgpc": {"horizon": (HORIZON_B, "s")},
-               "ctc": {"Kp": ([CTC_B[0]] * 3, "1/s2"), "Kd": ([CTC_B[1]] * 3, "1/s")},
-               "pid": {"feedforward": (2, "Integer")}},
+    "paperA": {"pid": {"feedforward": 2}},
+    "paperB": {"ncgpc": {"horizon": HORIZON_B}, "ctc": {"Kp": [CTC_B[0]] * 3, "Kd": [CTC_B[1]] * 3},
+               "pid": {"feedforward": 2}},
 }
-CIRCLE_A = {"angular_acceleration": (8 * math.pi, "rad/s2")}     # paper A's eq. 37
+CIRCLE_A = {"angular_acceleration": 8 * math.pi}     # rad/s2, paper A's eq. 37
 OVERRIDES = {"pid": {"controller.feedforward": 2}}               # the published PID systems, run under reading 2
 
 
@@ -64,8 +63,8 @@ def cells():
 
 
 def _bezier(robot, case, controller):
-    """``{component: {variable: (value, unit)}}`` of a paper B case on ``robot``: waypoints, the plant
-    and carriages at rest in the first waypoint's statics. T_o* is the paper's 50 N; where its statics
+    """``{component: {variable: value}}`` of a paper B case on ``robot``: waypoints, the plant and
+    carriages at rest in the first waypoint's statics. T_o* is the paper's 50 N; where its statics
     do not hold the case, NCGPC and CTC (which read no static tensions) take the nearest T_1 that does,
     the PID is refused."""
     described = load_robot(robot)
@@ -79,18 +78,28 @@ def _bezier(robot, case, controller):
     else:
         raise WaypointError(f"{robot} {case}: {reason}")
     waypoints = radians(CASES[case])
-    values = {"trajectory": {"waypoint_count": (len(waypoints), "Integer"),
-                             "waypoint_x": ([w[0] for w in waypoints], "m"), "waypoint_y": ([w[1] for w in waypoints], "m"),
-                             "waypoint_delta": ([w[2] for w in waypoints], "rad"),
-                             "duration": (list(CASES[case].durations), "s"), "T_offset": (offset, "N")},
-              "plant": {"start_at_rest": ("true", "Boolean"), "T_offset": (offset, "N")}, "carriages": {}}
+    values = {"trajectory": {"waypoint_count": len(waypoints), "waypoint_x": [w[0] for w in waypoints],
+                             "waypoint_y": [w[1] for w in waypoints], "waypoint_delta": [w[2] for w in waypoints],
+                             "duration": list(CASES[case].durations), "T_offset": offset},
+              "plant": {"start_at_rest": True, "T_offset": offset}, "carriages": {}}
     for key, value in start.items():
         component, _, variable = key.partition(".")
         if component in values:
-            values[component][variable] = (value, "rad" if variable == "delta0" else "m")
+            values[component][variable] = value
     if controller == "pid":
-        values["controller"] = {"T_offset": (offset, "N")}
+        values["controller"] = {"T_offset": offset}
     return values, sum(CASES[case].durations) + CASES[case].hold
+
+
+def cell_models(robot, controller, scenario):
+    """``{role: model}`` of a cell: the trajectory of the scenario, the controller, the robot's plant and
+    carriages (those :func:`fmus.build.models_for` builds for it)."""
+    models = {"trajectory": "CircleTrajectory" if scenario == "circle" else "BezierTrajectory",
+              "controller": CONTROLLERS[controller]}
+    for model in models_for(load_robot(robot)):
+        if COMPONENTS[model].role in ("plant", "carriages"):
+            models[COMPONENTS[model].role] = model
+    return models
 
 
 def sources(fmus):
@@ -99,18 +108,14 @@ def sources(fmus):
     Parameters
     ----------
     fmus : dict
-        ``<robot>_<model>`` -> ``.fmu`` path, as :func:`orchestrator.build.build_all` builds them.
+        ``<robot>_<model>`` -> ``.fmu`` path, as :func:`orchestrator.build.build_fmus_of` builds them.
     """
     files, refused = {}, {}
     for robot, controller, scenario in cells():
         name = cell_name(robot, controller, scenario)
         if name in PUBLISHED.values():
             continue
-        trajectory = "CircleTrajectory" if scenario == "circle" else "BezierTrajectory"
-        plant = "PointMassCDPR" if robot == "paperA" else "RigidBodyCDPR"
-        models = {"trajectory": trajectory, "controller": CONTROLLERS[controller], "plant": plant}
-        if robot == "paperB":
-            models["carriages"] = "CarriageDynamics"
+        models = cell_models(robot, controller, scenario)
         paths = {role: fmus[fmu_name(robot, model)] for role, model in models.items()}
         gains = GAINS["paperA" if robot == "paperA" else "paperB"].get(controller, {})
         try:
@@ -124,7 +129,7 @@ def sources(fmus):
             continue
         values["controller"] = {**values.get("controller", {}), **gains}
         bindings = {"plant": "resources/paperA_plant_nominal.ssv"} if robot == "paperA" else {}
-        values = {role: v for role, v in values.items() if v and role not in bindings}
+        values = {role: typed(v, paths[role]) for role, v in values.items() if v and role not in bindings}
         files[f"{name}.ssd"] = system_ssd(
             name, f"Swap matrix: {CONTROLLERS[controller]} on {robot}, {scenario} (orchestrator/studies/swap_matrix.py)",
             {role: f"resources/{fmu_name(robot, model)}.fmu" for role, model in models.items()}, paths, connections,
@@ -133,7 +138,7 @@ def sources(fmus):
 
 
 def runs(ssps, refused=()):
-    """The matrix's runs for :func:`orchestrator.sweep.run_many`: every cell with a system (the PID
+    """The matrix's runs for :func:`orchestrator.parallel.run_many`: every cell with a system (the PID
     under reading 2), ids ``swap/<system>``."""
     listed = []
     for robot, controller, scenario in cells():
@@ -180,8 +185,9 @@ def markdown_table(header, table_rows):
 
 
 def write_sources(folder=SOURCES, build_dir=Path("build")):
-    """Build the shipped FMUs into ``build_dir`` and write the matrix's systems into ``folder``; print the refusals."""
-    files, refused = sources(build_all(build_dir)["fmus"])
+    """Build the shipped FMUs into ``build_dir/fmus``, write the matrix's systems into ``folder``, print the
+    refusals."""
+    files, refused = sources(build_fmus_of(shipped_robots(), build_dir / "fmus"))
     for name, data in files.items():
         (Path(folder) / name).write_bytes(data)
     for name, reason in refused.items():

@@ -16,7 +16,7 @@ import sys
 
 from fmpy.fmi1 import FMICallException
 
-from orchestrator.loading import Unit
+from orchestrator.loading import LoadedFMU
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal"}
 H = 1e-3
@@ -82,7 +82,7 @@ def _bad_calls(unit, scenario):
 
 
 def main(fmu, mode):
-    good = Unit("good", fmu)
+    good = LoadedFMU("good", fmu)
     good.instantiate()
     _initialized(good)
     inputs = _of(good, "input")
@@ -97,7 +97,7 @@ def main(fmu, mode):
             good.slave.doStep(t, H)
             t += H
         if mode == "hostile":
-            bad = Unit(f"bad{i}", fmu)
+            bad = LoadedFMU(f"bad{i}", fmu)
             bad.instantiate()
             calls[scenario] = _bad_calls(bad, scenario)
     outputs = good.slave.getReal([v.valueReference for v in _of(good, "output")])
