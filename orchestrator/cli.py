@@ -192,7 +192,7 @@ COMMANDS = {
     "run": ("co-simulate an SSP", _run_arguments, _run),
     "validate": ("validate FMUs and SSPs (exit 0 only if all are valid)", _validate_arguments, _validate),
     "demo": DEMO,
-    "catalogue": ("print (or --update README.md with) the catalogue of FMUs and systems",
+    "catalogue": ("print (or --update README.md with) the catalogue of FMUs and systems; --plots: reference plots",
                   _catalogue_arguments, _catalogue),
     "tune-pid": TUNE_PID,
     "export": EXPORT,

@@ -22,6 +22,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import NamedTuple
 
 import fmpy.ssp
+import numpy as np
 from lxml import etree
 
 from orchestrator.errors import OrchestratorError, SSPError
@@ -234,7 +235,7 @@ def typed_value(kind: str, value: object) -> float | int | bool | str:
     """``value`` as a value of the FMI type ``kind`` (one of :data:`FMI_TYPES`): text as FMI and SSV
     write values (``"0.25"``, ``"2"``, ``"true"`` or ``"1"``, ``"false"`` or ``"0"``, any text for a
     String), or a Python value of that type (a number for a Real, a whole number for an Integer, a bool
-    for a Boolean, a str for a String).
+    or a number 0 or 1 for a Boolean, a str for a String).
 
     Raises
     ------
@@ -246,10 +247,10 @@ def typed_value(kind: str, value: object) -> float | int | bool | str:
             raise ValueError(f"{value!r} is not text")
         return value
     if kind == "Boolean":
-        if isinstance(value, bool):
-            return value
         if isinstance(value, str) and value.strip() in BOOLEAN_TEXT:
             return BOOLEAN_TEXT[value.strip()]
+        if isinstance(value, numbers.Number | np.bool_) and value in (0, 1):
+            return bool(value)
         raise ValueError(f"{value!r} is not true, false, 1 or 0")
     if isinstance(value, bool) or not isinstance(value, str | numbers.Real):
         raise ValueError(f"{value!r} is not a number")

@@ -3,8 +3,10 @@
 Every component of the library names its ports by one contract (README, "Port contract"): an input
 is fed by the one output of the same name in another component of the system. :func:`wiring` reads
 those connections off the FMUs' model descriptions and refuses, before anything runs, a system in
-which an input has no source, saying what the input means; :func:`system_ssd` writes the SSD.
-A user's FMU that names its ports by the contract is wired the same way.
+which an input has no source, saying what the input means; :func:`loops` makes every loop a robot's
+FMUs make; :func:`system_ssd` writes the SSD, the one writer of the library's systems (the swap
+matrix's, paper B's, ``cdpr-cosim build --robot``'s), its parameters typed as the FMUs declare them
+(:func:`typed`). A user's FMU that names its ports by the contract is wired the same way.
 """
 import os
 from collections.abc import Mapping, Sequence
@@ -248,7 +250,6 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
     comment : str, optional
         Put before the document (which program wrote the file).
     """
-    variables = {c: {v.name: v for v in read_model_description(str(fmus[c])).modelVariables} for c in sources}
     prefixes = ("ssd", "ssc", "ssv") + (("ssm",) if settings else ()) + ("osp",)
     root = etree.Element(f"{SSD}SystemStructureDescription", nsmap={k: NS[k] for k in prefixes}, version="1.0",
                          name=name)
@@ -257,27 +258,8 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
         _settings(system, name, settings, fmus)
     elements = etree.SubElement(system, f"{SSD}Elements")
     for component, source in sources.items():
-        element = etree.SubElement(elements, f"{SSD}Component", name=component,
-                                   type="application/x-fmu-sharedlibrary", source=source)
-        connectors = etree.SubElement(element, f"{SSD}Connectors")
-        for start, output, end, input_ in connections:
-            for owner, variable, kind in ((start, output, "output"), (end, input_, "input")):
-                if owner == component:
-                    v = variables[component][variable]
-                    connector = etree.SubElement(connectors, f"{SSD}Connector", name=variable, kind=kind)
-                    typed = etree.SubElement(connector, f"{SSC}{v.type}")
-                    if v.type == "Real" and v.unit:
-                        typed.set("unit", v.unit)
-        values, bound = (parameters or {}).get(component), (bindings or {}).get(component)
-        if values and bound:
-            raise ValueError(f"{component}: inline parameters and the binding {bound}: libcosim applies only one")
-        if values or bound:
-            binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
-            if bound:
-                binding.set("source", bound)
-            else:
-                parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_{component}", values,
-                              fmu_units(fmus[component]))
+        _component(elements, component, source, fmus[component], connections,
+                   (parameters or {}).get(component), (bindings or {}).get(component), f"{name}_{component}")
     listed = etree.SubElement(system, f"{SSD}Connections")
     for start, output, end, input_ in connections:
         etree.SubElement(listed, f"{SSD}Connection", startElement=start, startConnector=output, endElement=end,
@@ -288,6 +270,32 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
     etree.SubElement(etree.SubElement(annotation, f"{OSP}Algorithm"), f"{OSP}FixedStepAlgorithm",
                      baseStepSize=f"{step_size:g}")
     return rendered(root, comment)
+
+
+def _component(elements, component, source, fmu, connections, values, bound, set_name):
+    """The element of one component: its connectors in ``connections``, typed as its FMU declares
+    them (libcosim connects only declared ones), and its parameters: ``values`` inline (the set
+    ``set_name``) or the parameter set ``bound``, not both (libcosim applies one binding)."""
+    variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    element = etree.SubElement(elements, f"{SSD}Component", name=component, type="application/x-fmu-sharedlibrary",
+                               source=source)
+    connectors = etree.SubElement(element, f"{SSD}Connectors")
+    for start, output, end, input_ in connections:
+        for owner, variable, kind in ((start, output, "output"), (end, input_, "input")):
+            if owner == component:
+                v = variables[variable]
+                connector = etree.SubElement(connectors, f"{SSD}Connector", name=variable, kind=kind)
+                typed_connector = etree.SubElement(connector, f"{SSC}{v.type}")
+                if v.type == "Real" and v.unit:
+                    typed_connector.set("unit", v.unit)
+    if values and bound:
+        raise ValueError(f"{component}: inline parameters and the binding {bound}: libcosim applies only one")
+    if values or bound:
+        binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
+        if bound:
+            binding.set("source", bound)
+        else:
+            parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), set_name, values, fmu_units(fmu))
 
 
 def _settings(system, name, settings, fmus):

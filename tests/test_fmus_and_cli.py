@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 import cdpr
 from fmus.build import COMPONENTS, split_fmu_name
 from helpers.commands import cli
-from orchestrator import docs, simulate
+from orchestrator import SSPError, docs, simulate
 from orchestrator.build import fmu_sources
 from orchestrator.catalogue import ssp_names
 from orchestrator.docs import update_catalogue
@@ -184,3 +184,73 @@ def test_readme_catalogue_is_the_generated_one(built):
     generated = (Path(built["fmus"]["paperA_NCGPC"]).parent.parent / "catalogue.md").read_text()
     assert update_catalogue(readme, generated) == readme, \
         "README catalogue is stale: run `cdpr-cosim catalogue --update README.md`"
+
+
+# -- --set for every FMI type: typed as the FMU declares the variable, before the run ----------------
+def _run_case1(tmp_path, name, *options, cwd=None):
+    out = tmp_path / name
+    run = cli("run", *options, "--no-plots", "--out", out, cwd=cwd)
+    return run, out
+
+
+def test_set_an_integer_runs_as_its_parameter_set_does_bit_for_bit(built, tmp_path):
+    # the shipped name, built on demand into the working folder's build/ (by cdpr-cosim build)
+    by_set, out = _run_case1(tmp_path, "set", "paperB_case1", "--set", "controller.feedforward=2", cwd=tmp_path)
+    assert by_set.returncode == 0, by_set.stderr
+    assert (tmp_path / "build" / "ssp" / "paperB_case1.ssp").is_file()
+    with zipfile.ZipFile(built["ssps"]["paperB_case1"]) as archive:
+        assert "resources/paperB_feedforward2.ssv" in archive.namelist()
+    by_ssv, ssv_out = _run_case1(tmp_path, "ssv", built["ssps"]["paperB_case1"],
+                                 "--ssv", "resources/paperB_feedforward2.ssv")
+    plain, plain_out = _run_case1(tmp_path, "plain", built["ssps"]["paperB_case1"])
+    assert by_ssv.returncode == plain.returncode == 0, by_ssv.stderr + plain.stderr
+    assert json.loads((out / "parameters.json").read_text())["components"]["controller"]["feedforward"] == 2
+    assert (out / "results.csv").read_bytes() == (ssv_out / "results.csv").read_bytes()
+    assert (out / "results.csv").read_bytes() != (plain_out / "results.csv").read_bytes()    # reading 0 by default
+
+
+def test_set_a_boolean_takes_what_fmi_and_ssv_write_as_python_does(built, tmp_path):
+    ssp = built["ssps"]["paperB_case1"]
+    runs = {value: _run_case1(tmp_path, value, ssp, "--stop-time", "0.5", "--set", f"controller.preload={value}")
+            for value in ("false", "0", "true")}
+    assert all(run.returncode == 0 for run, _ in runs.values()), [run.stderr for run, _ in runs.values()]
+    cold = read_csv(runs["false"][1] / "results.csv")
+    assert (runs["0"][1] / "results.csv").read_bytes() == (runs["false"][1] / "results.csv").read_bytes()
+    result, info = simulate(ssp, stop_time=0.5, overrides={"controller.preload": False})    # or 0, or "0"
+    assert info["parameters"]["controller"]["preload"] is False
+    assert all(np.array_equal(result[name], cold[name]) for name in cold.dtype.names)
+    # the preload holds the static torques from the start: without it the end-effector sags
+    warm = read_csv(runs["true"][1] / "results.csv")
+    assert abs(cold["plant.y"][-1] - warm["plant.y"][-1]) > 1e-4
+
+
+def test_set_a_string_is_given_as_text(built, tmp_path):
+    run, out = _run_case1(tmp_path, "qp", built["ssps"]["paperB_ncgpc_case1"], "--stop-time", "0.05",
+                          "--set", "controller.tension_solver=qp")
+    assert run.returncode == 0, run.stderr
+    assert json.loads((out / "parameters.json").read_text())["components"]["controller"]["tension_solver"] == "qp"
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("controller.feedforward=2.5",
+     "--set: controller.feedforward is an Integer parameter of paperB_PIDOffset.fmu; '2.5' is not a whole number"),
+    ("plant.start_at_rest=maybe",
+     "--set: plant.start_at_rest is a Boolean parameter of paperB_RigidBodyCDPR.fmu; 'maybe' is not true, false, 1 or 0"),
+    ("plant.m_e=heavy", "--set: plant.m_e is a Real parameter of paperB_RigidBodyCDPR.fmu; 'heavy' is not a number"),
+    ("controller.feedforward=3000000000", "--set: controller.feedforward is an Integer parameter of "
+     "paperB_PIDOffset.fmu; '3000000000' is outside the 32-bit Integer range"),
+    ("controller.feedfwd=2", "--set: controller.feedfwd is not a variable of paperB_PIDOffset.fmu"),
+])
+def test_set_a_value_not_of_the_declared_type_is_refused_in_one_message(built, tmp_path, setting, message):
+    run, out = _run_case1(tmp_path, "out", built["ssps"]["paperB_case1"], "--set", setting)
+    assert run.returncode == 1
+    assert run.stderr == f"error: {message}\n"
+    assert not (out / "results.csv").exists()
+
+
+def test_an_override_of_the_wrong_type_is_refused_before_any_fmu_is_instantiated(built, no_fmu_stepped):
+    with pytest.raises(SSPError, match=r"^--set: controller.feedforward is an Integer parameter of "
+                                       r"paperB_PIDOffset.fmu; 2.5 is not a whole number$"):
+        simulate(built["ssps"]["paperB_case1"], overrides={"controller.feedforward": 2.5})
+    with pytest.raises(SSPError, match=r"plant.start_at_rest is a Boolean .*; 2 is not true, false, 1 or 0$"):
+        simulate(built["ssps"]["paperB_case1"], overrides={"plant.start_at_rest": 2})
