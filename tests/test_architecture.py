@@ -95,9 +95,9 @@ def imported(graph, module):
 
 
 PACKAGER = {"orchestrator.build", "fmus.build"}
-# running and sweeping a system: what `cdpr-cosim run` and `cdpr-cosim sweep` need, without the packager
-RUNNING = ("orchestrator.run", "orchestrator.sweep", "orchestrator.catalogue", "orchestrator.parallel",
-           "orchestrator.stepping")
+# running, sweeping and exporting a system (`cdpr-cosim run`, `sweep`, `export`) need no packager
+RUNNING = ("orchestrator.run", "orchestrator.sweep", "orchestrator.export", "orchestrator.catalogue",
+           "orchestrator.parallel", "orchestrator.stepping")
 
 
 def test_every_import_follows_the_diagram():
