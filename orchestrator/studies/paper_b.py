@@ -138,8 +138,9 @@ def system(name, description, comment, case, start, robot, fmus, tension_max=Non
     no carriages component on fixed anchors), wired by the port contract
     (:func:`orchestrator.systems.wiring`).
 
-    ``start`` holds ``{"component.variable": value or (value, unit)}``, bound inline on each
-    component, one binding per component: libcosim applies only a component's first binding, and
+    ``start`` holds ``{"component.variable": value or (value, unit)}`` (a bare value typed as its FMU
+    declares the variable, :func:`orchestrator.systems.typed`), bound inline on each component, one
+    binding per component: libcosim applies only a component's first binding, and
     none on the System. Its :data:`SETTING` ``T_offset`` is bound on the System and mapped onto the
     generator's, the controller's and the plant's ``T_offset`` (one setting for the three, the plant
     starting at rest in the equilibrium it implies); each of them also carries the value in its own
