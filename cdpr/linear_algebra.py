@@ -1,15 +1,13 @@
 """Small dense linear solves on plain floats, for the code that runs inside the FMUs (which carry only
 the standard library): the statics' Newton steps (5 x 5), the conventional scheme's tensions (3 x 3)
-and the least-norm solves of the tension distribution (2 or 3 rows, up to 8 columns).
+and the least-norm solves of the tension solvers' closed forms (2 or 3 rows, up to 8 columns).
 """
 import math
 
+from cdpr.errors import SingularMatrixError
+
 # a row whose part independent of the rows before is below this fraction of the largest row adds no rank
 RANK_CUT = 1e-12
-
-
-class SingularMatrixError(ArithmeticError):
-    """A linear system without a unique solution (a zero pivot after partial pivoting)."""
 
 
 def solve(matrix, rhs):

@@ -11,7 +11,7 @@ same shape (every key: ``docs/robot_files.md``). :func:`load_robot` takes a bund
   (``[[carriages]]`` and ``cables.carriage``).
 
 At least DOF + 1 cables hold an end-effector; the components are built for at most :data:`MAX_CABLES`.
-A file that cannot work is refused with one :class:`RobotError` naming the file, the key and why,
+A file that cannot work is refused with one :class:`cdpr.errors.RobotError` naming the file, the key and why,
 unknown keys included.
 """
 import difflib
@@ -21,7 +21,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from cdpr.errors import CDPRError
+from cdpr.errors import RobotError
 from cdpr.pid_tuning import pid_gains
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
@@ -34,10 +34,6 @@ DERIVED_PHASE_MARGIN = math.pi / 3            # rad, phi_m = 60 deg
 INTEGRAL_DECADE = 10.0                        # K_i = K_p omega_c / INTEGRAL_DECADE
 
 Robot = dict[str, Any]   # a checked robot description, as load_robot returns it
-
-
-class RobotError(CDPRError, ValueError):
-    """A robot description is incomplete or unphysical; the message names the file and field."""
 
 
 def bundled_robots() -> list[str]:

@@ -3,14 +3,14 @@ the directional stiffness along x, and its map over the frame with Pott's force 
 
 With the motors locked, cable ``i`` is a spring on its unstretched length ``l_i``: ``T_i = EA (L_i - l_i)
 / l_i``, so ``dT_i/dL_i = k_i = EA / l_i``, where ``l_i = L_i / (1 + T_i / EA)`` is the length that carries
-``T_i`` (as :func:`cdpr.carriage.pretensioned_joint_angles`). The cables exert ``-J_L^T T`` on the
+``T_i`` (as :func:`cdpr.rigid_body.model.pretensioned_joint_angles`). The cables exert ``-J_L^T T`` on the
 mechanism; the stiffness is the negative of its derivative along ``q``::
 
     K = J_L^T diag(k) J_L + sum_i T_i d^2 L_i / dq^2
 
 Pott's ``K = A^T k A + sum_i T_i dA_i/dq`` in our sign convention (his structure matrix ``A^T`` is
 ``-J_L^T``): the first term is the cable stiffness, the second the geometric stiffness, which the
-tensions alone set (:func:`cdpr.carriage.length_hessians`).
+tensions alone set (:func:`cdpr.rigid_body.geometry.length_hessians`).
 
 Passive carriages are free to slide: under a slowly applied load on the end-effector they move until
 they feel no net force again, so the end-effector feels the Schur complement of the carriage block
@@ -26,17 +26,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import root
 
-from cdpr.carriage import (
-    CarriageModel,
-    cable_lengths,
-    carriage_model,
-    length_hessians,
-    length_jacobian,
-    structure_matrices,
-)
-from cdpr.point_mass import DomainError
+from cdpr.rigid_body.errors import DomainError
+from cdpr.rigid_body.geometry import cable_lengths, length_hessians, length_jacobian, structure_matrices
+from cdpr.rigid_body.model import RigidBodyModel, rigid_body_model
 from cdpr.robot import Robot
-from cdpr.tension_solvers import solve_tensions
+from cdpr.tension_distribution.analysis import solve_tensions
 from cdpr.workspace import inside_frame
 
 
@@ -73,9 +67,9 @@ def stiffness_matrix(jacobian: ArrayLike, hessians: ArrayLike, tensions: ArrayLi
         np.asarray(tensions, dtype=float), np.asarray(hessians, dtype=float), axes=1)
 
 
-def carriage_stiffness_matrix(q: Sequence[float], tensions: Sequence[float],
-                              model: CarriageModel) -> NDArray[np.float64]:
-    """Pott's stiffness matrix of a :class:`cdpr.carriage.CarriageModel` at ``q`` under ``tensions`` (N).
+def rigid_body_stiffness_matrix(q: Sequence[float], tensions: Sequence[float],
+                              model: RigidBodyModel) -> NDArray[np.float64]:
+    """Pott's stiffness matrix of a :class:`cdpr.rigid_body.model.RigidBodyModel` at ``q`` under ``tensions`` (N).
 
     Needs the elastic cable's ``axial_stiffness``; every coordinate of ``q`` (carriages too) is kept.
     """
@@ -111,12 +105,12 @@ def directional_stiffness(matrix: ArrayLike, direction: ArrayLike) -> float:
     return float(1.0 / (d @ np.linalg.solve(np.asarray(matrix, dtype=float), d)))
 
 
-def pott_equilibrium(pose: Sequence[float], model: CarriageModel, tension_min: float,
+def pott_equilibrium(pose: Sequence[float], model: RigidBodyModel, tension_min: float,
                      tension_max: float) -> tuple[tuple[float, ...], list[float]] | None:
     """Carriage positions and tensions at ``pose`` from Pott's closed-form force distribution.
 
     For fixed anchors the tensions are Pott's closed form for the end-effector's structure matrix
-    (:func:`cdpr.tension_solvers.solve_tensions`, ``"closed_form"``). Passive carriages must be in
+    (:func:`cdpr.tension_distribution.analysis.solve_tensions`, ``"closed_form"``). Passive carriages must be in
     balance too: they sit where the closed-form tensions for the structure matrix at their positions
     leave no force along their guides (a root in the carriage positions, from under the end-effector).
 
@@ -124,7 +118,7 @@ def pott_equilibrium(pose: Sequence[float], model: CarriageModel, tension_min: f
     ----------
     pose : sequence of 3 float
         ``(x, y, delta)`` (m, m, rad).
-    model : cdpr.carriage.CarriageModel
+    model : cdpr.rigid_body.model.RigidBodyModel
     tension_min, tension_max : float
         The bounds (N); their middle is where the closed form starts.
 
@@ -195,7 +189,7 @@ def x_stiffness_map(robot: Robot, xs: Sequence[float], ys: Sequence[float], tens
         (:func:`cdpr.workspace.inside_frame`) or :func:`pott_equilibrium` finds no tensions.
         Carriages move freely (:func:`reduced_stiffness`).
     """
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     inside = inside_frame(robot, orientation)
     along_x = [1.0, 0.0, 0.0]
     rows = []
@@ -206,7 +200,7 @@ def x_stiffness_map(robot: Robot, xs: Sequence[float], ys: Sequence[float], tens
             if found is None:
                 row.append(None)
                 continue
-            K = reduced_stiffness(carriage_stiffness_matrix(*found, model), range(3))
+            K = reduced_stiffness(rigid_body_stiffness_matrix(*found, model), range(3))
             value = directional_stiffness(K, along_x)
             row.append(value if math.isfinite(value) else None)
         rows.append(row)

@@ -4,11 +4,11 @@
 Fixed anchors (paper A's point mass, paper B's conventional scheme)
     A pose is wrench-feasible when some ``T`` within the bounds solves ``A T = -W``, ``A`` the structure
     matrix (paper A's ``S``, paper B's ``A_e^T``) and ``W`` the weight: a linear feasibility problem,
-    decided exactly by :func:`cdpr.tension_solvers.solve_tensions` (``"lp"``).
+    decided exactly by :func:`cdpr.tension_distribution.analysis.solve_tensions` (``"lp"``).
 Passive carriages (paper B's proposal)
     The carriage positions ``x_c`` are unknowns too: the pose is feasible when some ``x_c`` within the
     guides' travel and some ``T`` within the bounds satisfy all the rows of ``W - J_L(q)^T T = 0``, the
-    end-effector's and each carriage's (:mod:`cdpr.statics`). ``x_c`` enters non-linearly, so no LP
+    end-effector's and each carriage's (:mod:`cdpr.rigid_body.statics`). ``x_c`` enters non-linearly, so no LP
     decides it. Each carriage carries two cables and feels no weight along its horizontal guide, so its
     balance ``a_i T_i + a_j T_j = 0`` fixes the ratio ``T_j / T_i = -a_i / a_j`` at each position: with
     it the carriage's two cables act on the end-effector as one wrench ``T_i g(x_c)``. Over a grid of
@@ -17,7 +17,7 @@ Passive carriages (paper B's proposal)
     bounded least squares in two unknowns, exact and vectorised. From the grid points nearest to
     balance, Newton's method on the full statics walks the curve of balanced configurations (5
     equations in 6 unknowns) to a point within every bound (:func:`_refined`); the pose is feasible
-    when it balances to the tolerance of :func:`cdpr.statics.static_equilibrium`. A balanced
+    when it balances to the tolerance of :func:`cdpr.rigid_body.statics.static_equilibrium`. A balanced
     configuration lies within half a grid cell of some grid point, whose residual is then below the
     largest difference between neighbouring grid points: where every residual exceeds twice that, the
     pose is declared infeasible without refining.
@@ -31,11 +31,15 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from cdpr.carriage import carriage_model, length_hessians, length_jacobian, structure_matrices
-from cdpr.point_mass import DomainError, point_mass_model, structure_matrix
+from cdpr.point_mass import errors as point_mass_errors
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import point_mass_model
+from cdpr.rigid_body.errors import DomainError
+from cdpr.rigid_body.geometry import length_hessians, length_jacobian, structure_matrices
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import net_force
 from cdpr.robot import Robot, tension_range
-from cdpr.statics import net_force
-from cdpr.tension_solvers import solve_tensions
+from cdpr.tension_distribution.analysis import solve_tensions
 
 CARRIAGE_GRID = 31   # carriage positions tried per guide before refining (5.3 deg steps of the cable angle)
 GRID_ANGLE = 80.0    # deg, the largest cable angle from the vertical that the grid tries
@@ -163,12 +167,12 @@ def _feasibility_function(robot, tension_min, tension_max):
         def point_mass(pose):
             try:
                 ux, uy, _ = structure_matrix(pose[0], pose[1], model.anchors_x, model.anchors_y)
-            except DomainError:
+            except point_mass_errors.DomainError:
                 return Feasibility(False, None, None, math.inf)
             return _linear(tuple(pose), [ux, uy], -weight, tension_min, tension_max)
         return point_mass
 
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     if not model.travel:
         def conventional(pose):
             try:
@@ -334,7 +338,7 @@ def _refined(pose, model, start, lower, upper):
     again after it was held means two bounds that the curve cannot meet together.
     """
     n = len(model.coordinate)
-    tolerance = 1e-9 * (np.linalg.norm(model.gravity) + upper[0])   # that of cdpr.statics
+    tolerance = 1e-9 * (np.linalg.norm(model.gravity) + upper[0])   # that of cdpr.rigid_body.statics
     width = upper - lower
     z, held, pushed = np.array(start, dtype=float), 0, set()
     for _ in range(len(z)):

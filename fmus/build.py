@@ -2,8 +2,9 @@
 
 pythonfmu imports an FMU's entry module by its file name, once per process: each FMU gets an
 entry module named after the model and a digest of everything bundled, whose imports go through
-:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`) is compiled for the platform built on
-into the bundled ``cdpr/native/``; without a C compiler the FMUs run the plain-float code.
+:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`: every C twin of the bundled ``cdpr``,
+``cdpr/<package>/*.c``) is compiled for the platform built on into the bundled ``cdpr/native/``; without
+a C compiler the FMUs run the plain-float code.
 """
 import hashlib
 import importlib.util
@@ -71,9 +72,9 @@ def _copy_package(source, destination):
 
 
 def _compile_kernels(native):
-    """Compile the kernel library of the staging copy ``native`` of ``cdpr/native`` into it, by that
-    copy's own ``compile_library`` (loaded from its file: the packager packs ``cdpr``, imports none of
-    it); log which code the FMUs will run."""
+    """Compile the kernel library of the staging copy of ``cdpr`` into its ``native`` folder, from that
+    copy's kernel sources, by that copy's own ``compile_library`` (loaded from its file: the packager packs
+    ``cdpr``, imports none of it); log which code the FMUs will run."""
     spec = importlib.util.spec_from_file_location("cdpr_native_staged", native / "__init__.py")
     staged = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(staged)
@@ -106,7 +107,7 @@ def split_fmu_name(stem):
 
 def robot_names(robots):
     """The names of robot descriptions (bundled names or files), every one loaded and checked first:
-    a description that cannot work raises :class:`cdpr.robot.RobotError` before anything is built."""
+    a description that cannot work raises :class:`cdpr.errors.RobotError` before anything is built."""
     return [load_robot(robot)["name"] for robot in robots]
 
 

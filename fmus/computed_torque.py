@@ -6,12 +6,12 @@ swap in an SSD.
 Both ask for the acceleration ``a = X_r'' + K_D e' + K_P e`` (``e = X_r - X``, diagonal gains per axis)
 of their own nominal model of the robot:
 
-- point mass (2-DOF, ``X = (x, y)``): ``F_V = M_eq(X) a + N(X, X')`` (:func:`cdpr.control.distributed_torques`),
+- point mass (2-DOF, ``X = (x, y)``): ``F_V = M_eq(X) a + N(X, X')`` (:func:`cdpr.point_mass.control.distributed_torques`),
   distributed over the motor torques within ``[tau_min, tau_max]``;
 - rigid body (3-DOF, ``X = (x, y, delta)``): the wrench ``W = M_e a - W_g`` distributed over the
   cable tensions ``T_set`` within ``[T_min, T_max]`` by the solver ``tension_solver``, and the motor
   torques that deliver them as the winches turn along the commanded motion
-  (:func:`cdpr.control.rigid_body_torques`).
+  (:func:`cdpr.rigid_body.control.rigid_body_torques`).
 
 On a robot with carriages the rigid-body law takes the carriages as measured and at rest (their
 velocity and acceleration are not inputs): the torques then omit the winch terms of the carriage
@@ -22,9 +22,9 @@ the winch damping). The tensions are Pott's improved closed form by default, abo
 import math
 from operator import attrgetter
 
-from cdpr import native
-from cdpr.control import distributed_torques, rigid_body_torques
-from cdpr.native import point_mass as kernels
+from cdpr.native import implementation
+from cdpr.point_mass import distributed_torques
+from cdpr.rigid_body.control import rigid_body_torques
 from fmus.base import Component
 from fmus.errors import InputError
 from fmus.point_mass_robot import STATE as POINT_MASS_STATE
@@ -48,7 +48,7 @@ PORTS = {
     "ax_ref": ("m/s2", "Reference acceleration, x"), "ay_ref": ("m/s2", "Reference acceleration, y"),
     "omega_dot_ref": ("rad/s2", "Reference angular acceleration"),
 }
-# the tension solvers offered (cdpr.tension_floats.METHODS but "lp", whose tensions are any vertex of the
+# the tension solvers offered (cdpr.tension_distribution.solvers.METHODS but "lp", whose tensions are any vertex of the
 # feasible set: they jump between vertices from one step to the next, and the torques with them)
 TENSION_SOLVERS = ("closed_form", "improved_closed_form", "qp")
 # about the middle of [T_min, T_max]: a margin for what the law does not model (carriage motion, elastic
@@ -76,7 +76,7 @@ class ComputedTorqueController(Component):
             declare(self, LIMITS, robot)
             self.routing = tuple(robot["cables"]["carriage"]) if k else ()   # structure, fixed when built
             self.choice_parameter("tension_solver", TENSION_SOLVER, TENSION_SOLVERS, "Distribution of the wrench "
-                                  "over the cable tensions (cdpr.tension_floats): closed_form (Pott: about the middle "
+                                  "over the cable tensions (cdpr.tension_distribution.solvers): closed_form (Pott: about the middle "
                                   "of [T_min, T_max]), improved_closed_form (Pott's improved: the same, holding a "
                                   "cable on its bound where the middle cannot; the default, a margin from the bounds "
                                   "for what the law does not model), qp (bounded minimum 2-norm: cables on T_min); "
@@ -108,8 +108,8 @@ class ComputedTorqueController(Component):
         self._state, self._reference = attrgetter(*state), attrgetter(*reference)   # a tuple in one call
         self._names = state + reference + tuple(f"x_c[{i + 1}]" for i in range(k))
         self.carried = k > 0
-        self.distributed_torques = kernels.distributed_torques or distributed_torques
-        self.log(native.implementation())
+        self.distributed_torques = distributed_torques
+        self.log(implementation())
 
     def gains(self):
         """``(kp, kd)``: proportional (1/s²) and derivative (1/s) gains, one per axis (``self.axes``)."""

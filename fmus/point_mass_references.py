@@ -2,16 +2,17 @@
 parameters, outputs and values, one definition for every trajectory.
 
 From the pose references the component has set, ``x_ref .. ay_ref``: ``alpha_ref[i] = -L_i / r`` and its
-two derivatives by the robot's inverse kinematics with rigid cables (:func:`cdpr.point_mass.joint_references`,
+two derivatives by the robot's inverse kinematics with rigid cables (:func:`cdpr.point_mass.references.joint_references`,
 exact to the second derivative); ``T_ref[i]``, the tensions the reference needs, ``S T = m (a_ref - g)``
 distributed within ``[T_min, T_max]`` by the bounded minimum-norm solver of paper A's controllers
-(:mod:`cdpr.tension_distribution`; the winches' inertia is not in them); ``shortfall`` (N), the part of that
+(:mod:`cdpr.tension_distribution.minimum_norm`; the winches' inertia is not in them); ``shortfall`` (N), the part of that
 force no tensions within the bounds give (0 unless the reference is infeasible there, where ``T_ref`` is
 the nearest). They are set on demand: a system that reads none of them does not compute them.
 """
 from functools import partial
 
-from cdpr.point_mass import PointMassModel, force_shortfall, joint_references
+from cdpr.point_mass.model import PointMassModel
+from cdpr.point_mass.references import force_shortfall, joint_references
 from cdpr.robot import tension_range
 from fmus.point_mass_robot import declare_point_mass_geometry
 
@@ -41,7 +42,7 @@ def declare_joint_references(component, on_demand=True):
 
 def initialize_joint_references(component):
     """At initialization: refuse ``T_min >= T_max``; set ``component.model``, the reference's
-    :class:`cdpr.point_mass.PointMassModel`, and the bounds per cable ``lower``, ``upper`` (N)."""
+    :class:`cdpr.point_mass.model.PointMassModel`, and the bounds per cable ``lower``, ``upper`` (N)."""
     component.require_below("T_min", "T_max")
     n = len(component.T_ref)
     component.lower, component.upper = [component.T_min] * n, [component.T_max] * n

@@ -2,7 +2,7 @@
 as FMI parameters (the plant's, each controller's nominal model (:mod:`fmus.computed_torque`), the
 circle's inverse kinematics), start values from the robot the FMU is built for.
 """
-from cdpr.point_mass import PointMassModel
+from cdpr.point_mass.model import PointMassModel
 
 STATE = ("x", "y", "vx", "vy")
 
@@ -42,7 +42,7 @@ def declare_point_mass_parameters(component, what=""):
 
 
 def point_mass_model_of(component):
-    """The :class:`cdpr.point_mass.PointMassModel` of the parameters declared above."""
+    """The :class:`cdpr.point_mass.model.PointMassModel` of the parameters declared above."""
     return PointMassModel(component.m, component.r, tuple(component.A_x), tuple(component.A_y),
                           tuple(component.J), tuple(component.C), (component.g_x, component.g_y))
 

@@ -13,7 +13,7 @@ paper: proximal anchors ``A_i`` (the winches, or the fixed anchors), distal anch
 Fixed when an FMU is built, as FMI variables are: the counts ``n`` and ``k``, and the routing, which
 carriage each cable runs over (``cables.carriage``): structure, not a parameter.
 """
-from cdpr.carriage import carriage_model
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import tension_range
 
 CABLE_MODELS = ("elastic", "rigid")
@@ -160,7 +160,7 @@ def declare_robot(component, robot):
 
 
 def robot_model(component, travel, tension_range, dynamics=None):
-    """The :class:`cdpr.carriage.CarriageModel` of the declared parameters.
+    """The :class:`cdpr.rigid_body.model.RigidBodyModel` of the declared parameters.
 
     Parameters
     ----------
@@ -198,4 +198,4 @@ def robot_model(component, travel, tension_range, dynamics=None):
         },
         "winches": {"inertia": list(dynamics["J"]), "damping": list(dynamics["b_m"]), "drum_radius": c.r_w},
     }
-    return carriage_model(robot)
+    return rigid_body_model(robot)

@@ -6,9 +6,9 @@ import tempfile
 
 import pytest
 
-import cdpr.native.point_mass
+import cdpr.point_mass.kernels
 from cdpr import native
-from cdpr.point_mass import point_mass_model
+from cdpr.point_mass.model import point_mass_model
 from cdpr.robot import load_robot
 from helpers.commands import cli
 from helpers.hostile import unpack
@@ -59,20 +59,21 @@ def triangle_build(triangle, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def kernels(tmp_path_factory):
-    """:mod:`cdpr.native.point_mass` on a kernel library compiled beside a copy of the kernel
-    sources, as an FMU's copy of ``cdpr/native`` holds them."""
-    folder = tmp_path_factory.mktemp("native")
-    for source in native.FOLDER.glob("*.c"):
-        shutil.copy(source, folder)
-    saved = native.FOLDER, native._loaded
-    native.FOLDER, native._loaded = folder, None
+    """:mod:`cdpr.point_mass.kernels` on a kernel library compiled from a copy of the kernel sources
+    (every package's ``*.c`` and ``*.h``) into its ``native`` folder, as an FMU's copy of ``cdpr`` holds them."""
+    root = tmp_path_factory.mktemp("cdpr")
+    for source in (*native.ROOT.glob("*/*.c"), *native.ROOT.glob("*/*.h")):
+        (root / source.parent.name).mkdir(exist_ok=True)
+        shutil.copy(source, root / source.parent.name)
+    saved = native.ROOT, native.FOLDER, native._loaded
+    native.ROOT, native.FOLDER, native._loaded = root, root / "native", None
     try:
-        assert native.compile_library(folder) is not None, native.compile_library.failure
+        assert native.compile_library(native.FOLDER) is not None, native.compile_library.failure
         assert native.implementation() == f"native kernels {native.library_name()}"
-        yield importlib.reload(cdpr.native.point_mass)
+        yield importlib.reload(cdpr.point_mass.kernels)
     finally:
-        native.FOLDER, native._loaded = saved
-        importlib.reload(cdpr.native.point_mass)
+        native.ROOT, native.FOLDER, native._loaded = saved
+        importlib.reload(cdpr.point_mass.kernels)
 
 
 @pytest.fixture

@@ -1,5 +1,7 @@
 """The import direction of the README's architecture diagram, read from the code: which layer may import
-which, and no cycle between modules (imports inside functions count: that is where cycles hid)."""
+which, which of cdpr's packages may import which (a model's package knows no other model, the tension
+distribution no model, the kernel loader nothing of cdpr), where the kernels-or-plain choice is made, and
+no cycle between modules (imports inside functions count: that is where cycles hid)."""
 import ast
 from pathlib import Path
 
@@ -32,21 +34,59 @@ def layer(module):
     return "engine"
 
 
-def import_graph(root=ROOT):
-    """``{module: {first-party module it imports}}`` for every module of the project's packages."""
-    graph = {}
+# cdpr's packages -> the cdpr packages each may not import, or (ONLY) the only ones it may
+SEPARATE = {
+    "cdpr.point_mass": ("cdpr.rigid_body",),            # a model's package knows no other model
+    "cdpr.rigid_body": ("cdpr.point_mass",),
+    # structure matrices and bounds in, tensions out: no robot, no model
+    "cdpr.tension_distribution": ("cdpr.point_mass", "cdpr.rigid_body", "cdpr.trajectory_generation", "cdpr.robot"),
+}
+ONLY = {"cdpr.native": ("cdpr.native",)}                 # the kernels' loader, below every package
+
+
+def _modules(root):
+    """``{dotted module name: path}`` of every module of the project's packages."""
+    found = {}
     for package in PACKAGES:
         for path in sorted((root / package).rglob("*.py")):
             parts = path.relative_to(root).with_suffix("").parts
-            module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-            imported = set()
-            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-                if isinstance(node, ast.Import):
-                    imported |= {alias.name for alias in node.names}
-                elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
-                    imported.add(node.module)
-            graph[module] = {m for m in imported if m.split(".")[0] in PACKAGES and m != module}
+            found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return found
+
+
+def import_graph(root=ROOT):
+    """``{module: {first-party module it imports}}`` for every module of the project's packages; ``from
+    package import module`` counts as importing that module."""
+    modules = _modules(root)
+    graph = {}
+    for module, path in modules.items():
+        imported = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                imported |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                imported |= {f"{node.module}.{alias.name}" if f"{node.module}.{alias.name}" in modules else node.module
+                             for alias in node.names}
+        graph[module] = {m for m in imported if m.split(".")[0] in PACKAGES and m != module}
     return graph
+
+
+def _within(module, package):
+    return module == package or module.startswith(package + ".")
+
+
+def cdpr_violations(graph, separate=SEPARATE, only=ONLY):
+    """``[(module, imported module)]`` where one of cdpr's packages imports one it may not."""
+    found = []
+    for module, imports in graph.items():
+        for target in sorted(imports):
+            refused = any(_within(module, p) and any(_within(target, q) for q in others)
+                          for p, others in separate.items())
+            refused |= any(_within(module, p) and _within(target, "cdpr") and not any(_within(target, q) for q in allowed)
+                           for p, allowed in only.items())
+            if refused:
+                found.append((module, target))
+    return found
 
 
 def violations(graph, allowed=ALLOWED):
@@ -92,6 +132,37 @@ def test_every_module_has_a_layer_in_the_diagram():
     assert {layer(m) for m in import_graph()} <= set(ALLOWED)
 
 
+def test_cdpr_packages_import_only_what_they_may():
+    graph = import_graph()
+    assert cdpr_violations(graph) == []
+    assert {p for p in (*SEPARATE, *ONLY) if not any(_within(m, p) for m in graph)} == set()   # none misspelt
+
+
+def test_the_kernels_or_the_plain_code_is_chosen_in_cdpr_packages_only():
+    """Only the package of a C twin imports its binding (``cdpr.<package>.kernels``), in its ``__init__``,
+    which exports the function that runs: a component imports that one name."""
+    importers = {(module, target) for module, imports in import_graph().items()
+                 for target in imports if target.startswith("cdpr.") and target.endswith(".kernels")}
+    assert importers == {("cdpr.point_mass", "cdpr.point_mass.kernels"), ("cdpr.rigid_body", "cdpr.rigid_body.kernels"),
+                         ("cdpr.trajectory_generation", "cdpr.trajectory_generation.kernels")}
+
+
+def test_every_error_of_cdpr_derives_from_cdpr_error():
+    """Each package's errors live in its errors module, every one a CDPRError."""
+    import importlib
+    import inspect
+
+    from cdpr.errors import CDPRError
+
+    errors = [(module, cls) for module, path in _modules(ROOT).items() if _within(module, "cdpr")
+              for node in ast.parse(path.read_text(encoding="utf-8")).body
+              if isinstance(node, ast.ClassDef) and node.name.endswith("Error")
+              for cls in [getattr(importlib.import_module(module), node.name)]]
+    assert {module for module, _ in errors} == {"cdpr.errors", "cdpr.point_mass.errors", "cdpr.rigid_body.errors",
+                                                 "cdpr.trajectory_generation.errors"}
+    assert [cls for _, cls in errors if not (inspect.isclass(cls) and issubclass(cls, CDPRError))] == []
+
+
 @pytest.mark.parametrize("graph, broken", [
     # the cycle before the split: the CLI imported the sweep and the report, which imported back from it
     ({"orchestrator.cli": {"orchestrator.sweep", "orchestrator.report"},
@@ -103,6 +174,19 @@ def test_every_module_has_a_layer_in_the_diagram():
 ])
 def test_the_checks_catch_what_the_tree_once_had(graph, broken):
     assert sorted(violations(graph)) == sorted(broken)
+
+
+@pytest.mark.parametrize("graph, broken", [
+    # the rigid body's statics on the point mass's DomainError, the split plant on the point mass
+    ({"cdpr.rigid_body.statics": {"cdpr.point_mass.errors", "cdpr.rigid_body.geometry"}},
+     [("cdpr.rigid_body.statics", "cdpr.point_mass.errors")]),
+    # the tension distribution reading a model, the loader a binding
+    ({"cdpr.tension_distribution.solvers": {"cdpr.rigid_body.geometry"},
+      "cdpr.native": {"cdpr.point_mass.kernels", "cdpr.native.packing"}},
+     [("cdpr.tension_distribution.solvers", "cdpr.rigid_body.geometry"), ("cdpr.native", "cdpr.point_mass.kernels")]),
+])
+def test_the_cdpr_checks_catch_what_the_tree_once_had(graph, broken):
+    assert sorted(cdpr_violations(graph)) == sorted(broken)
 
 
 def test_the_cycle_check_finds_the_old_cycle():

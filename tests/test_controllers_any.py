@@ -11,11 +11,14 @@ import pytest
 from fmpy import read_model_description
 from test_robot_files import BASES
 
-from cdpr import tension_solvers
-from cdpr.carriage import carriage_model, structure_matrices
-from cdpr.control import ncgpc_gains, rigid_body_torques
-from cdpr.point_mass import point_mass_model, structure_matrix
+from cdpr.control import ncgpc_gains
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import point_mass_model
+from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.rigid_body.geometry import structure_matrices
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot, tension_range
+from cdpr.tension_distribution import analysis
 from cdpr.trajectory import circle_reference
 from fmus.computed_torque import TENSION_SOLVER, TENSION_SOLVERS
 from fmus.controllers.ncgpc import HORIZON_POINT_MASS, HORIZON_RIGID_BODY
@@ -108,7 +111,7 @@ def test_point_mass_at_rest_holds_the_static_tensions(triangle):
     n = len(ux)
     weight = -robot["mass"] * np.array(robot["gravity"])
     low, high = tension_range(robot)
-    static = tension_solvers.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
+    static = analysis.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
     # the cable below on its lowest tension, the two above carrying the weight and it
     assert static.solved and static.tensions[2] == low and static.tensions[:2].min() > 20.0
     np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result), 1)),
@@ -132,7 +135,7 @@ def _nominal(robot):
     """The controller FMU's model of a rigid-body robot: its tensions within :func:`cdpr.robot.tension_range`
     (the octagon's 200 N of cables.tension_max are 100 N within its torques over the drum)."""
     low, high = tension_range(robot)
-    return carriage_model(robot)._replace(tension_min=low, tension_max=high)
+    return rigid_body_model(robot)._replace(tension_min=low, tension_max=high)
 
 
 def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
@@ -162,7 +165,7 @@ def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
     for name, value in zip(("x", "y", "delta"), pose):
         assert np.abs(result[f"plant.{name}"] - value).max() < 1e-13, name
     n = len(model.inertia)
-    static = tension_solvers.solve_tensions(np.array(structure_matrices(pose, model)[0]), -np.array(model.gravity),
+    static = analysis.solve_tensions(np.array(structure_matrices(pose, model)[0]), -np.array(model.gravity),
                                             np.full(n, model.tension_min), np.full(n, model.tension_max),
                                             TENSION_SOLVER)
     assert static.solved
@@ -196,7 +199,7 @@ def test_paper_b_controller_fmus_evaluate_the_law_with_the_carriages_measured(bu
     """paperB_NCGPC and paperB_CTC driven through FMI at poses about Case I's start, carriages within
     5 cm of the end-effector, every tension solver: the outputs are :func:`cdpr.control.rigid_body_torques`
     of the robot file's model, bit for bit, and a reference acceleration beyond the tensions is flagged."""
-    model = carriage_model(load_robot("paperB"))
+    model = rigid_body_model(load_robot("paperB"))
     rng = np.random.default_rng(12)
     cases = []
     for _ in range(10):

@@ -7,11 +7,11 @@ import random
 import numpy as np
 import pytest
 
-from cdpr.carriage import carriage_model
-from cdpr.cubic_spline import linspace, not_a_knot_spline
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot
-from cdpr.statics import static_equilibrium
-from cdpr.trajectory_generation import plan_trajectory, reference
+from cdpr.trajectory_generation.cubic_spline import linspace, not_a_knot_spline
+from cdpr.trajectory_generation.plan import plan_trajectory, reference
 from helpers import scipy_statics
 from orchestrator.studies.paper_b import CASES, PROTOTYPE_MOVE, PROTOTYPE_OFFSETS, radians
 
@@ -50,7 +50,7 @@ def test_three_knots_give_scipys_parabola():
 
 @pytest.mark.parametrize("robot, case, offset", RUNS)
 def test_statics_at_every_waypoint_equal_scipys(robot, case, offset):
-    model = carriage_model(load_robot(robot))
+    model = rigid_body_model(load_robot(robot))
     for pose in radians(case):
         ours = static_equilibrium(pose, model, offset)
         q, tensions = scipy_statics.equilibrium(pose, model, offset)
@@ -62,7 +62,7 @@ def test_statics_at_every_waypoint_equal_scipys(robot, case, offset):
 def scipy_plan(robot, case, offset):
     """The generator's plan with scipy's statics and splines in place of ours (the samples of each
     segment warm-started along the path as :func:`cdpr.trajectory_generation.plan_trajectory` does)."""
-    model = carriage_model(load_robot(robot))
+    model = rigid_body_model(load_robot(robot))
     plan = plan_trajectory(radians(case), case.durations, model, offset, samples=SAMPLES)
     segments, guess = [], None
     for segment, pose0, pose1 in zip(plan.segments, radians(case), radians(case)[1:]):

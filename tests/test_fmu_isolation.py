@@ -10,7 +10,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-import cdpr.tension_distribution
+import cdpr.tension_distribution.minimum_norm
 import cdpr.trajectory
 import fmus.build
 
@@ -36,11 +36,11 @@ def _close(slave):
 
 @pytest.fixture(scope="module")
 def altered_trajectory(tmp_path_factory, monkeypatch_module):
-    """A CircleTrajectory FMU built from a copy of cdpr whose circle (in the kernel's wrapper, what a
+    """A CircleTrajectory FMU built from a copy of cdpr whose circle (in the kernel's binding, what a
     point-mass robot's circle runs) has twice the radius."""
     root = tmp_path_factory.mktemp("altered")
     shutil.copytree(fmus.build.CDPR_DIR, root / "cdpr", ignore=shutil.ignore_patterns("__pycache__"))
-    source = root / "cdpr" / "native" / "point_mass.py"
+    source = root / "cdpr" / "point_mass" / "kernels.py"
     text = source.read_text()
     line = "    k.circle_inputs.pack_into(a.circle_inputs, 0, t, *circle, *lower, *upper)\n"
     assert line in text
@@ -102,9 +102,9 @@ def test_fmu_modules_live_under_a_name_of_their_own(built):
     with zipfile.ZipFile(fmu) as archive:
         [entry] = [Path(n).stem for n in archive.namelist() if re.fullmatch(r"resources/cdpr_cosim_NCGPC_\w+\.py", n)]
     private = [name for name in sys.modules
-               if name.startswith(f"{entry}.") and name.endswith(".cdpr.tension_distribution")]
+               if name.startswith(f"{entry}.") and name.endswith(".cdpr.tension_distribution.minimum_norm")]
     assert len(private) == 1
     assert "/resources/cdpr/" in sys.modules[private[0]].__file__
-    assert sys.modules["cdpr.tension_distribution"] is cdpr.tension_distribution
-    assert "/resources/" not in cdpr.tension_distribution.__file__
+    assert sys.modules["cdpr.tension_distribution.minimum_norm"] is cdpr.tension_distribution.minimum_norm
+    assert "/resources/" not in cdpr.tension_distribution.minimum_norm.__file__
     _close(slave)

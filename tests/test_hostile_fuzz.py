@@ -19,7 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
-from cdpr.robot import RobotError, bundled_robots, load_robot, robot_path
+from cdpr.errors import RobotError
+from cdpr.robot import bundled_robots, load_robot, robot_path
 from helpers.hostile import files_below, unpack
 from orchestrator import SSPError, loading
 from orchestrator.binding import check_ssp

@@ -1,6 +1,6 @@
-"""Paper B's native kernels (cdpr/native/carriage.c, trajectory.c) against the plain-float code they
-replace, to 1e-12 relative: on random states of random robots (3 to 6 cables, 0 to 3 carriages,
-pulleys or fixed anchors, slack and taut cables), on random plans, and in every shipped paper B
+"""Paper B's native kernels (cdpr/rigid_body/kernels.c, cdpr/trajectory_generation/kernels.c) against the
+plain-float code they replace, to 1e-12 relative: on random states of random robots (3 to 6 cables, 0 to 3
+carriages, pulleys or fixed anchors, slack and taut cables), on random plans, and in every shipped paper B
 system under both schemes, FMUs with the kernels against FMUs run with ``CDPR_NATIVE=0``.
 
 The kernels called directly are this tree's sources, compiled for the test."""
@@ -16,13 +16,19 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from cdpr import carriage_split, trajectory_generation
-from cdpr.carriage_split import SplitPlant
-from cdpr.native import carriage, compile_library, trajectory
-from cdpr.point_mass import DomainError
-from cdpr.trajectory_generation import Plan, Segment
+from cdpr.native import compile_library
+from cdpr.rigid_body import kernels as split_kernels
+from cdpr.rigid_body import layout as split_layout
+from cdpr.rigid_body import split
+from cdpr.rigid_body.errors import DomainError
+from cdpr.rigid_body.split import SplitPlant
+from cdpr.trajectory_generation import kernels as trajectory_kernels
+from cdpr.trajectory_generation import layout as trajectory_layout
+from cdpr.trajectory_generation import plan as plans
+from cdpr.trajectory_generation.plan import Plan, Segment
 from orchestrator import loading, simulate
 from orchestrator.stepping import SCHEMES
+from tests.helpers.refusing_library import RefusingLibrary
 
 RELATIVE = 1e-12
 CASES = 3000
@@ -34,12 +40,12 @@ STOP_TIME = 0.6      # s: 600 steps of each system in the time budget; the rando
 
 @pytest.fixture(scope="module")
 def native(tmp_path_factory):
-    """The kernels of ``cdpr/native/*.c`` as they are, with the wrappers' signatures."""
+    """The kernels of ``cdpr/<package>/*.c`` as they are, with the bindings' signatures."""
     path = compile_library(tmp_path_factory.mktemp("kernels"))
     assert path is not None, compile_library.failure
     lib = ctypes.PyDLL(str(path))
-    cable_state, force_rates, plant_step = carriage.kernels(lib)
-    reference, accelerations = trajectory.kernels(lib)
+    cable_state, force_rates, plant_step = split_kernels.kernels(lib)
+    reference, accelerations = trajectory_kernels.kernels(lib)
     return SimpleNamespace(cable_state=cable_state, force_rates=force_rates, plant_step=plant_step,
                            reference=reference, accelerations=accelerations)
 
@@ -82,7 +88,7 @@ def _random_plant(rng):
                        n_c)
     try:
         details = []
-        carriage_split._evaluate([0.0] * (6 + 2 * n), [0.0] * n, 0.0, [0.0] * (3 * n_c), plant, details)
+        split._evaluate([0.0] * (6 + 2 * n), [0.0] * n, 0.0, [0.0] * (3 * n_c), plant, details)
     except DomainError:
         return None
     for cable, detail in zip(cables, details):
@@ -118,7 +124,7 @@ def test_plant_kernels_are_the_plain_float_code_on_random_robots_and_states(nati
         if plant is None:
             continue
         state, carriages, tau, lag = _random_motion(rng, plant)
-        plain = _outcome(carriage_split.cable_state, state, carriages, plant, lag)
+        plain = _outcome(split.cable_state, state, carriages, plant, lag)
         ours = _outcome(native.cable_state, state, carriages, plant, lag)
         what = f"case {evaluated + failed}: {plant}, {state}, {carriages}, lag {lag}"
         if not isinstance(plain[0], list):
@@ -129,8 +135,8 @@ def test_plant_kernels_are_the_plain_float_code_on_random_robots_and_states(nati
         tensions.extend(plain[0])
         assert_matches(ours[:3], plain[:3], f"cable_state, {what}")
         assert_matches(native.force_rates(ours[3], state, tau, carriages, plant),
-                       carriage_split.force_rates(plain[3], state, tau, carriages, plant), f"force_rates, {what}")
-        step = carriage_split.plant_step(state, tau, carriages, H, plant, plain[3], lag)
+                       split.force_rates(plain[3], state, tau, carriages, plant), f"force_rates, {what}")
+        step = split.plant_step(state, tau, carriages, H, plant, plain[3], lag)
         assert_matches(native.plant_step(state, tau, carriages, H, plant, ours[3], lag), step,
                        f"plant_step from the cable state, {what}")
         assert_matches(native.plant_step(state, tau, carriages, H, plant, None, lag), step, f"plant_step, {what}")
@@ -152,8 +158,29 @@ def test_a_kernel_refusing_a_state_raises_what_the_plain_float_code_raises(nativ
     state = change(state)
     for name, args in (("cable_state", (state, carriages, plant, lag)),
                        ("plant_step", (state, tau, carriages, H, plant, None, lag))):
-        plain = _outcome(getattr(carriage_split, name), *args)
+        plain = _outcome(getattr(split, name), *args)
         assert message in plain[1] and _outcome(getattr(native, name), *args) == plain, name
+
+
+def test_a_kernel_refusing_what_the_plain_float_code_accepts_is_an_error():
+    """The bindings' one answer (:func:`cdpr.native.raise_as_plain`): the plain-float code's error where it
+    raises one (above), a RuntimeError naming the kernel where it accepts the inputs, never its result."""
+    rng = random.Random(5)
+    while (plant := _random_plant(rng)) is None:
+        pass
+    state, carriages, tau, lag = _random_motion(rng, plant)
+    assert len(split.cable_state(state, carriages, plant, lag)[0]) == len(plant.cables)     # accepted
+    cable_state, _, plant_step = split_kernels.kernels(RefusingLibrary(split_layout.DOMAIN_ERROR))
+    with pytest.raises(RuntimeError, match="the kernel of cdpr.rigid_body.split.cable_state refused its inputs, "
+                                           "the plain-float code did not"):
+        cable_state(state, carriages, plant, lag)
+    with pytest.raises(RuntimeError, match="the kernel of cdpr.rigid_body.split.plant_step refused"):
+        plant_step(state, tau, carriages, H, plant, None, lag)
+    plan = _random_plan(rng)
+    for name, kernel in zip(("reference", "accelerations"),
+                            trajectory_kernels.kernels(RefusingLibrary(trajectory_layout.DOMAIN_ERROR))):
+        with pytest.raises(RuntimeError, match=f"the kernel of cdpr.trajectory_generation.plan.{name} refused"):
+            kernel(plan, plan.starts[0])
 
 
 def _random_plan(rng):
@@ -173,7 +200,7 @@ def _random_plan(rng):
 @pytest.mark.parametrize("name", ["reference", "accelerations"])
 def test_trajectory_kernels_are_the_plain_float_code_on_random_plans_and_times(native, name):
     rng = random.Random(17)
-    ours, plain = getattr(native, name), getattr(trajectory_generation, name)
+    ours, plain = getattr(native, name), getattr(plans, name)
     for case in range(CASES // 10):
         plan = _random_plan(rng)
         edges = [*plan.starts, plan.end_time]
@@ -192,6 +219,7 @@ import json, sys
 import numpy as np
 from orchestrator import loading, simulate
 from orchestrator.stepping import SCHEMES
+from tests.helpers.refusing_library import RefusingLibrary
 out, stop_time, runs = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3])
 for name, ssp, scheme in runs:
     np.save(f"{out}/{name}-{scheme}.npy", simulate(ssp, stop_time=stop_time, scheme=scheme)[0])

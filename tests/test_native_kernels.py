@@ -1,6 +1,8 @@
-"""The native kernels (cdpr/native) give the plain-float code's results to 1e-12 relative: on random
-states of random robots with 3 to 8 cables, and in every shipped paper A system, both schemes, as
-FMUs built with kernels, the same FMUs told CDPR_NATIVE=0, and FMUs built without a C compiler."""
+"""The point-mass kernels (cdpr/point_mass/kernels.c) and the bounded minimum-norm distribution's C twin
+(cdpr/tension_distribution/minimum_norm.c) give the plain-float code's results to 1e-12 relative: on random
+states of random robots with 3 to 8 cables, on random structure matrices of 1 to 3 rows, and in every
+shipped paper A system, both schemes, as FMUs built with kernels, the same FMUs told CDPR_NATIVE=0, and
+FMUs built without a C compiler."""
 import json
 import logging
 import math
@@ -15,14 +17,22 @@ import numpy as np
 import pytest
 
 import fmus.build
-from cdpr import control, native, point_mass
-from cdpr.point_mass import DomainError, PointMassModel
-from cdpr.tension_distribution import active_sets
+from cdpr import native
+from cdpr.point_mass import control
+from cdpr.point_mass import kernels as point_mass_kernels
+from cdpr.point_mass import model as point_mass
+from cdpr.point_mass.errors import DomainError
+from cdpr.point_mass.layout import DOMAIN_ERROR
+from cdpr.point_mass.model import PointMassModel
+from cdpr.tension_distribution import kernels as tension_kernels
+from cdpr.tension_distribution import minimum_norm
+from cdpr.tension_distribution.minimum_norm import active_sets
 from orchestrator import loading, simulate
 from orchestrator.build import pack_ssp
 from orchestrator.stepping import SCHEMES
 from ssp import SOURCES as SSP_SOURCES
 from tests.helpers.paper_fmus import paper_fmu
+from tests.helpers.refusing_library import RefusingLibrary
 
 RANDOM_CASES = 3000
 PAPER_A_SYSTEMS = ("paperA_ncgpc_circle", "paperA_ctc_circle")
@@ -174,8 +184,50 @@ def test_values_beyond_floats_come_out_as_from_the_plain_float_code(kernels, pap
     _assert_same(kernels.distributed_torques(*args), plain, args)
 
 
+@pytest.mark.parametrize("rows", [1, 2, 3])
+def test_the_distributions_c_twin_gives_the_plain_float_results(kernels, rows):
+    """:func:`cdpr.tension_distribution.minimum_norm.tension_distribution` and its C twin on random
+    structure matrices of 1 to 3 rows and 4 to 8 columns, feasible and not, cold and from hints."""
+    twin = tension_kernels.kernels(native.library())
+    rng = random.Random(rows)
+    saturated = hinted = 0
+    for case in range(1500):
+        n = rng.randint(rows + 1, 8)
+        structure = [[rng.uniform(-1.0, 1.0) for _ in range(n)] for _ in range(rows)]
+        lower, upper = [rng.uniform(0.0, 0.5) for _ in range(n)], [rng.uniform(1.0, 10.0) for _ in range(n)]
+        wrench = [rng.uniform(-6.0, 6.0) for _ in range(rows)]
+        plain = minimum_norm.tension_distribution(structure, wrench, lower, upper)
+        _assert_same(twin(structure, wrench, lower, upper), plain, (case, structure, wrench))
+        for hint in (plain[2], tuple(rng.choice((-1, 0, 1)) for _ in range(n))):
+            _assert_same(twin(structure, wrench, lower, upper, hint),
+                         minimum_norm.tension_distribution(structure, wrench, lower, upper, hint), (case, hint))
+        saturated += plain[1]
+        hinted += twin(structure, wrench, lower, upper, plain[2])[2] is plain[2]
+    assert 0.1 * 1500 < saturated < 0.9 * 1500 and hinted == 1500
+    with pytest.raises(ValueError, match="a structure matrix of 4 rows"):
+        twin([[1.0] * 5] * 4, [0.0] * 4, [0.0] * 5, [1.0] * 5)
+
+
+def test_a_kernel_refusing_what_the_plain_float_code_accepts_is_an_error(paper_a_model, monkeypatch):
+    """The one behaviour of every binding (:func:`cdpr.native.raise_as_plain`): where the kernel refuses its
+    inputs, the plain-float code's error with its message (above); where that code accepts them, a
+    RuntimeError naming the kernel, never the plain-float result in its place."""
+    refusing = RefusingLibrary(DOMAIN_ERROR)
+    monkeypatch.setattr(point_mass_kernels, "_kernels", lambda n: point_mass_kernels._Kernels(refusing, n))
+    monkeypatch.setattr(point_mass_kernels, "_arrays", {})
+    state, tau = (0.0, 0.1, 0.0, 0.0), [1.0] * 4
+    with pytest.raises(RuntimeError, match="the kernel of cdpr.point_mass.model.step_state refused its inputs, "
+                                           "the plain-float code did not"):
+        point_mass_kernels._step_state(state, tau, 1e-3, paper_a_model)
+    with pytest.raises(RuntimeError, match="the kernel of cdpr.point_mass.control.distributed_torques refused"):
+        point_mass_kernels._distributed_torques(state, (0.0, 0.1, 0.0, 0.0, 0.0, 0.0), (1e3, 1e3), (60.0, 60.0),
+                                                paper_a_model, [0.01] * 4, [10.0] * 4)
+    with pytest.raises(RuntimeError, match="the kernel of cdpr.point_mass.references.circle_references refused"):
+        point_mass_kernels._circle_references(0.0, (0.2, 1.0, 0.0, 0.0, 0.0), paper_a_model, [0.01] * 4, [10.0] * 4)
+
+
 def test_without_a_compiler_the_build_says_why(tmp_path, monkeypatch):
-    monkeypatch.setattr(native, "FOLDER", Path(native.__file__).parent)   # the sources, whatever a fixture chose
+    monkeypatch.setattr(native, "ROOT", Path(native.__file__).parent.parent)   # the sources, whatever a fixture chose
     monkeypatch.setenv("CC", "/bin/false")
     assert native.compile_library(tmp_path) is None
     assert native.compile_library.failure.startswith("/bin/false -O2 -fPIC -shared -std=c99 -ffp-contract=off failed")

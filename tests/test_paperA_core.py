@@ -7,18 +7,15 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import linprog, lsq_linear, minimize
 
-from cdpr.control import computed_torque_force, error_dynamics_poles, ncgpc_gains
+from cdpr.control import error_dynamics_poles, ncgpc_gains
+from cdpr.errors import RobotError
 from cdpr.integrators import rk4_step
-from cdpr.point_mass import (
-    DomainError,
-    acceleration,
-    cable_tensions,
-    derivative,
-    mass_matrix_and_drift,
-    structure_matrix,
-)
-from cdpr.robot import RobotError, load_robot, robot_path
-from cdpr.tension_distribution import tension_distribution
+from cdpr.point_mass.control import computed_torque_force
+from cdpr.point_mass.errors import DomainError
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import acceleration, cable_tensions, derivative, mass_matrix_and_drift
+from cdpr.robot import load_robot, robot_path
+from cdpr.tension_distribution.minimum_norm import tension_distribution
 from cdpr.trajectory import circle_reference
 
 
@@ -126,7 +123,7 @@ def test_tension_distribution_is_the_bounded_minimum_norm_solution(seed):
     for _ in range(60):
         ux, uy = _unit_vectors(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), anchors)
         w = np.array([rng.uniform(-20, 20), rng.uniform(-20, 20)])
-        forces, saturated, _ = tension_distribution(ux, uy, w[0], w[1], lo, hi)
+        forces, saturated, _ = tension_distribution((ux, uy), w, lo, hi)
         s = np.array([ux, uy])
         feasible = linprog(np.zeros(4), A_eq=s, b_eq=w, bounds=list(zip(lo, hi)), method="highs").status == 0
         assert saturated == (not feasible)
@@ -149,12 +146,12 @@ def test_tension_distribution_is_the_bounded_minimum_norm_solution(seed):
 def test_tension_distribution_warm_start_gives_the_same_answer(w, saturated):
     anchors = load_robot("paperA")["anchors"]
     ux, uy = _unit_vectors(0.1, 0.05, anchors)
-    cold, flag, active = tension_distribution(ux, uy, *w, [0.01] * 4, [10.0] * 4)
+    cold, flag, active = tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4)
     assert flag == saturated and active.count(0) == (1 if saturated else 2)
-    assert tension_distribution(ux, uy, *w, [0.01] * 4, [10.0] * 4, active) == (cold, saturated, active)
+    assert tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4, active) == (cold, saturated, active)
     # a stale hint from the other regime, or a wrong one, still ends at the same answer
     for hint in ((0, 0, -1, -1), (0, 1, 1, 1), tuple(-a for a in active)):
-        assert tension_distribution(ux, uy, *w, [0.01] * 4, [10.0] * 4, hint)[:2] == (pytest.approx(cold, abs=1e-12), saturated)
+        assert tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4, hint)[:2] == (pytest.approx(cold, abs=1e-12), saturated)
 
 
 def test_computed_torque_force_cancels_the_dynamics(paper_a_model):
@@ -163,7 +160,7 @@ def test_computed_torque_force_cancels_the_dynamics(paper_a_model):
     reference = (0.04, 0.09, 0.25, -0.12, 1.0, -2.0)
     kp, kd = (400.0, 300.0), (40.0, 30.0)
     (f1, f2), ux, uy = computed_torque_force(state, reference, kp, kd, paper_a_model)
-    tau, saturated, _ = tension_distribution(ux, uy, f1, f2, [-1e9] * 4, [1e9] * 4)
+    tau, saturated, _ = tension_distribution((ux, uy), (f1, f2), [-1e9] * 4, [1e9] * 4)
     assert not saturated
     expected = [kp[i] * (reference[i] - state[i]) + kd[i] * (reference[i + 2] - state[i + 2]) + reference[i + 4]
                 for i in range(2)]

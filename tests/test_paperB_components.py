@@ -5,8 +5,12 @@ import math
 
 import pytest
 
-from cdpr.carriage import cable_lengths, carriage_model, elastic_derivative, pretensioned_joint_angles
-from cdpr.carriage_split import (
+from cdpr.integrators import rk4_step
+from cdpr.pid_offset import filter_rates, integrate, pid_torques, preloaded_integrals
+from cdpr.pid_tuning import motor_for_gains, open_loop_margins, pid_gains, printed_eq23_kd
+from cdpr.rigid_body.geometry import cable_lengths
+from cdpr.rigid_body.model import elastic_derivative, pretensioned_joint_angles, rigid_body_model
+from cdpr.rigid_body.split import (
     cable_state,
     carriage_coefficients,
     carriage_step,
@@ -15,12 +19,10 @@ from cdpr.carriage_split import (
     plant_step,
     split_plant,
 )
-from cdpr.integrators import rk4_step
-from cdpr.pid_offset import filter_rates, integrate, pid_torques, preloaded_integrals
-from cdpr.pid_tuning import motor_for_gains, open_loop_margins, pid_gains, printed_eq23_kd
+from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot
-from cdpr.statics import static_equilibrium
-from cdpr.trajectory_generation import WaypointError, plan_trajectory, quintic_blend, reference
+from cdpr.trajectory_generation.errors import WaypointError
+from cdpr.trajectory_generation.plan import plan_trajectory, quintic_blend, reference
 
 ZEROS = [0.0] * 4
 TAU = [2.0, 2.1, 2.2, 1.9]
@@ -28,7 +30,7 @@ TAU = [2.0, 2.1, 2.2, 1.9]
 
 @pytest.fixture(scope="module")
 def model():
-    return carriage_model(load_robot("paperB"))
+    return rigid_body_model(load_robot("paperB"))
 
 
 @pytest.fixture(scope="module")

@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from cdpr.carriage import carriage_model
+from cdpr.rigid_body.errors import StaticsError
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot
-from cdpr.statics import StaticsError, static_equilibrium
-from cdpr.trajectory_generation import plan_trajectory
+from cdpr.trajectory_generation.plan import plan_trajectory
 from helpers.commands import cli
 from orchestrator import SimulationError, simulate
-from orchestrator.analyses.reference_loops import carriage_loop
+from orchestrator.analyses.reference_loops import pid_offset_loop
 from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.studies.paper_b import (
     CASES,
@@ -44,8 +45,8 @@ def _monolithic(robot, case, stop_time, tension_offset=50.0):
     gains = robot["controller"]
     controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4,
                   "tension_offset": tension_offset, "tau_min": -10.0, "tau_max": 10.0, "preload": True}
-    plan = plan_trajectory(radians(case), case.durations, carriage_model(robot), tension_offset)
-    return carriage_loop(carriage_model(robot), plan, controller, start, 1e-3, round(stop_time / 1e-3))
+    plan = plan_trajectory(radians(case), case.durations, rigid_body_model(robot), tension_offset)
+    return pid_offset_loop(rigid_body_model(robot), plan, controller, start, 1e-3, round(stop_time / 1e-3))
 
 
 @pytest.mark.slow
@@ -94,7 +95,7 @@ def test_cases_average_error_beside_the_papers_and_tensions_inside_the_range(pap
 def test_cases_iv_to_vi_run_near_the_limits_of_the_computed_wfw(robot, case):
     """Every waypoint is feasible for the generator (T_1 = 50 N), and 6 cm further out along its edge
     (sideways, and up at the top) it is not: the multi-line paths sit near the WFW's limits."""
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     for x, y, degrees in CASES[case].waypoints:
         delta = math.radians(degrees)
         static_equilibrium((x, y, delta), model, 50.0)

@@ -11,25 +11,28 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cdpr.carriage import (
-    DomainError,
+from cdpr.errors import RobotError
+from cdpr.integrators import rk4_step
+from cdpr.pid_tuning import open_loop_margins, pid_gains
+from cdpr.rigid_body.errors import DomainError, StaticsError
+from cdpr.rigid_body.geometry import (
     cable_geometry,
     cable_lengths,
-    carriage_model,
-    elastic_derivative,
-    elastic_tensions,
     joint_angles,
     length_hessians,
     length_jacobian,
-    pretensioned_joint_angles,
-    rigid_derivative,
-    rigid_tensions,
     structure_matrices,
 )
-from cdpr.integrators import rk4_step
-from cdpr.pid_tuning import open_loop_margins, pid_gains
-from cdpr.robot import RobotError, load_robot, robot_path
-from cdpr.statics import StaticsError, static_equilibrium
+from cdpr.rigid_body.model import (
+    elastic_derivative,
+    elastic_tensions,
+    pretensioned_joint_angles,
+    rigid_body_model,
+    rigid_derivative,
+    rigid_tensions,
+)
+from cdpr.rigid_body.statics import static_equilibrium
+from cdpr.robot import load_robot, robot_path
 
 CASE_I_START, CASE_I_END = (-0.2, 0.3, 0.0), (0.2, 0.5, 0.0)
 GENERAL_Q = (0.05, 0.35, 0.07, -0.03, 0.1)   # off-centre, rotated, carriages off the end-effector
@@ -45,12 +48,12 @@ def robot_b():
 
 @pytest.fixture(scope="module")
 def model_b(robot_b):
-    return carriage_model(robot_b)
+    return rigid_body_model(robot_b)
 
 
 @pytest.fixture(scope="module")
 def model_conventional():
-    return carriage_model(load_robot("paperB_conventional"))
+    return rigid_body_model(load_robot("paperB_conventional"))
 
 
 def _rotate(delta, point):
@@ -186,7 +189,7 @@ def test_conventional_lengths_are_straight_lines(model_conventional):
 @pytest.mark.parametrize("model_name, q", [("paperB", GENERAL_Q), ("paperB_conventional", GENERAL_Q[:3]),
                                            ("paperB_prototype", (0.3, 0.7, -0.1, 0.2, 0.45))])
 def test_jacobian_and_hessians_match_finite_differences(model_name, q):
-    model = carriage_model(load_robot(model_name))
+    model = rigid_body_model(load_robot(model_name))
     q = np.array(q)
     h = 1e-6
     steps = np.eye(len(q)) * h
@@ -236,7 +239,7 @@ def _undamped(robot):
     for c in robot["carriages"]:
         c["damping"] = 0.0
     robot["winches"]["damping"] = [0.0] * 4
-    return carriage_model(robot)
+    return rigid_body_model(robot)
 
 
 def test_rigid_dynamics_conserve_energy_minus_motor_work(robot_b):
@@ -273,7 +276,7 @@ def test_rigid_tensions_balance_the_mechanism_in_motion(model_b):
 
 @pytest.mark.parametrize("model_name", ["paperB", "paperB_conventional"])
 def test_static_tensions_as_torques_hold_the_robot_at_rest(model_name):
-    model = carriage_model(load_robot(model_name))
+    model = rigid_body_model(load_robot(model_name))
     equilibrium = static_equilibrium(CASE_I_START, model, 50.0)
     state = (*equilibrium.q, *[0.0] * len(equilibrium.q))
     tau = [model.drum_radius * t for t in equilibrium.tensions]
@@ -358,7 +361,7 @@ def test_conventional_case_i_start_tensions_balance_straight_cables(model_conven
     ("paperB", (0.0, 0.7, 0.0), r"T_3 = 168.313 N is outside \[10, 100\] N; T_4 = 168.313 N"),
 ])
 def test_infeasible_pose_raises_a_statics_error_naming_pose_and_reason(model_name, pose, reason):
-    model = carriage_model(load_robot(model_name))
+    model = rigid_body_model(load_robot(model_name))
     with pytest.raises(StaticsError, match=reason) as info:
         static_equilibrium(pose, model, 50.0)
     assert f"pose (x, y, delta) = ({pose[0]:.6g} m, {pose[1]:.6g} m" in str(info.value)
@@ -371,7 +374,7 @@ def test_routing_reading_decides_the_oriented_workspace(robot_b):
     within 10-100 N."""
     parallel_robot = copy.deepcopy(robot_b)
     parallel_robot["cables"]["distal_anchors"] = PARALLEL
-    parallel = carriage_model(parallel_robot)
+    parallel = rigid_body_model(parallel_robot)
     static_equilibrium((0.0, 0.4, math.radians(2.0)), parallel, 50.0)
     with pytest.raises(StaticsError, match=r"T_2 = .* is outside"):
         static_equilibrium((0.0, 0.4, math.radians(2.5)), parallel,
@@ -380,7 +383,7 @@ def test_routing_reading_decides_the_oriented_workspace(robot_b):
         static_equilibrium((0.0, 0.4, math.radians(6.0)), parallel, 50.0)
     assert robot_b["cables"]["distal_anchors"] == CROSSED
     for degrees in (6.0, 9.0, -15.0, 15.0):
-        equilibrium = static_equilibrium((0.0, 0.4, math.radians(degrees)), carriage_model(robot_b), 50.0)
+        equilibrium = static_equilibrium((0.0, 0.4, math.radians(degrees)), rigid_body_model(robot_b), 50.0)
         assert all(10.0 <= t <= 100.0 for t in equilibrium.tensions)
 
 

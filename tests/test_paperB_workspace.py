@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from cdpr.carriage import carriage_model, structure_matrices
+from cdpr.rigid_body.geometry import structure_matrices
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot
-from cdpr.tension_solvers import solve_tensions
+from cdpr.tension_distribution.analysis import solve_tensions
 
 PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
 
@@ -30,5 +31,5 @@ def test_crossed_attachment_gives_the_conventional_scheme_its_larger_wfw(degrees
     parallel = copy.deepcopy(robot)
     parallel["cables"]["distal_anchors"] = PARALLEL
     delta = math.radians(degrees)
-    assert _wfw_count(carriage_model(robot), delta, weight) == crossed_count
-    assert _wfw_count(carriage_model(parallel), delta, weight) == parallel_count
+    assert _wfw_count(rigid_body_model(robot), delta, weight) == crossed_count
+    assert _wfw_count(rigid_body_model(parallel), delta, weight) == parallel_count

@@ -12,12 +12,14 @@ import sys
 import numpy as np
 import pytest
 
-from cdpr import point_mass
 from cdpr.control import ncgpc_gains
 from cdpr.pid_tuning import open_loop_margins
-from cdpr.point_mass import PointMassModel, point_mass_model, structure_matrix
+from cdpr.point_mass.errors import DomainError
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import PointMassModel, cable_kinematics, point_mass_model
+from cdpr.point_mass.references import circle_references, force_shortfall, joint_references
 from cdpr.robot import initial_position, load_robot, proximal_anchors, tension_range
-from cdpr.tension_distribution import active_sets
+from cdpr.tension_distribution.minimum_norm import active_sets
 from cdpr.trajectory import circle_reference, circle_through_start
 from helpers.commands import cli
 from helpers.interop import run_fmu
@@ -48,7 +50,7 @@ def _static_tensions(robot, model, x, y):
     """The tensions of the reference at rest at ``(x, y)``: the bounded minimum-norm static solution
     within the robot's tensions at rest."""
     lower, upper = tension_range(robot)
-    return point_mass.joint_references((x, y, 0.0, 0.0, 0.0, 0.0), model, [lower] * 3, [upper] * 3)[3]
+    return joint_references((x, y, 0.0, 0.0, 0.0, 0.0), model, [lower] * 3, [upper] * 3)[3]
 
 
 # --- the circle of a robot -----------------------------------------------------------------------------
@@ -84,7 +86,7 @@ def test_joint_references_are_the_derivatives_of_each_other_along_the_circle(mod
     assert np.abs((vx * vx + vy * vy - along ** 2) / np.array(lengths) / model.drum_radius).max() > 10.0
 
     def joints(t):
-        return [np.array(v) for v in point_mass.joint_references(_reference(t, *circle), model, lower, upper)[:3]]
+        return [np.array(v) for v in joint_references(_reference(t, *circle), model, lower, upper)[:3]]
 
     for t in (0.3, 0.9):
         alpha, rate, acceleration = joints(t)
@@ -101,17 +103,17 @@ def test_the_reference_tensions_produce_its_force_within_the_bounds(model):
     lower, upper = [10.0] * 3, [400.0] * 3
     for t in (0.0, 0.4, 0.8):
         reference = _reference(t, *circle)
-        *_, tensions, saturated, _ = point_mass.joint_references(reference, model, lower, upper)
+        *_, tensions, saturated, _ = joint_references(reference, model, lower, upper)
         ux, uy, _ = structure_matrix(*reference[:2], model.anchors_x, model.anchors_y)
         force = np.array([ux, uy]) @ tensions
         assert force == pytest.approx(model.mass * (np.array(reference[4:]) - model.gravity), abs=1e-12)
         assert not saturated and min(tensions) >= 10.0 and max(tensions) <= 400.0
-        assert point_mass.force_shortfall(reference, tensions, model) < 1e-12
+        assert force_shortfall(reference, tensions, model) < 1e-12
     # beyond the bounds: the nearest tensions, and the force they miss
     reference = (*START, 0.0, 0.0, 0.0, 200.0)
-    *_, tensions, saturated, _ = point_mass.joint_references(reference, model, lower, upper)
+    *_, tensions, saturated, _ = joint_references(reference, model, lower, upper)
     assert saturated and max(tensions) == 400.0
-    assert point_mass.force_shortfall(reference, tensions, model) > 100.0
+    assert force_shortfall(reference, tensions, model) > 100.0
 
 
 def test_the_kernels_give_the_plain_float_circle_references_and_encoders(kernels):
@@ -131,17 +133,17 @@ def test_the_kernels_give_the_plain_float_circle_references_and_encoders(kernels
         t = rng.uniform(0.0, 1.0)
         lower, upper = [rng.uniform(0.0, 5.0) for _ in range(n)], [rng.uniform(20.0, 100.0) for _ in range(n)]
         hint = rng.choice((None, rng.choice(active_sets(n))))
-        plain = point_mass.circle_references(t, circle, model, lower, upper, hint)
+        plain = circle_references(t, circle, model, lower, upper, hint)
         reference = circle_reference(t, *circle)
-        *joint, saturated_there, active_set = point_mass.joint_references(reference, model, lower, upper, hint)
+        *joint, saturated_there, active_set = joint_references(reference, model, lower, upper, hint)
         assert plain == ((*reference, *(v for values in joint for v in values)), saturated_there, active_set), case
         assert kernels.circle_references(t, circle, model, lower, upper, hint) == plain, case
-        kinematics = point_mass.cable_kinematics(*state, model)
+        kinematics = cable_kinematics(*state, model)
         assert kernels.cable_outputs(*state, tau, model)[n:] == tuple(v for values in kinematics for v in values), case
         saturated += saturated_there
     assert 0.05 * 2000 < saturated < 0.95 * 2000                          # both branches covered
     on_anchor = (0.0, 0.0, 0.5, 0.0, 0.0)                  # radius 0 about the first anchor
-    with pytest.raises(point_mass.DomainError, match=r"end-effector at \(0.5, 0\) m is on anchor"):
+    with pytest.raises(DomainError, match=r"end-effector at \(0.5, 0\) m is on anchor"):
         kernels.circle_references(0.0, on_anchor, model._replace(anchors_x=(0.5,) + model.anchors_x[1:],
                                                                  anchors_y=(0.0,) + model.anchors_y[1:]),
                                   lower, upper)
@@ -195,7 +197,7 @@ def test_the_triangle_circle_gives_joint_references_that_match_finite_difference
     k = 700
     reference = [result[n][k] for n in ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")]
     tensions = [result[f"T_ref[{i}]"][k] for i in (1, 2, 3)]
-    assert point_mass.force_shortfall(reference, tensions, model) < 1e-9
+    assert force_shortfall(reference, tensions, model) < 1e-9
     assert result["shortfall"].max() == 0.0 and min(tensions) >= 10.0
 
 

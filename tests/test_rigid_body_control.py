@@ -5,23 +5,22 @@ import math
 import numpy as np
 import pytest
 
-from cdpr import tension_solvers
-from cdpr.carriage import (
-    CarriageModel,
-    carriage_model,
-    elastic_tensions,
-    length_hessians,
-    length_jacobian,
-    pretensioned_joint_angles,
-    rigid_derivative,
-    rigid_tensions,
-    structure_matrices,
-)
-from cdpr.control import ncgpc_gains, rigid_body_torques
+from cdpr.control import ncgpc_gains
 from cdpr.integrators import rk4_step
 from cdpr.linear_algebra import least_norm
+from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.rigid_body.geometry import length_hessians, length_jacobian, structure_matrices
+from cdpr.rigid_body.model import (
+    RigidBodyModel,
+    elastic_tensions,
+    pretensioned_joint_angles,
+    rigid_body_model,
+    rigid_derivative,
+    rigid_tensions,
+)
 from cdpr.robot import load_robot
-from cdpr.tension_floats import METHODS, solve_tensions
+from cdpr.tension_distribution import analysis
+from cdpr.tension_distribution.solvers import METHODS, solve_tensions
 from cdpr.trajectory import circle_reference
 from orchestrator.analyses.reference_loops import rigid_body_loop
 
@@ -35,7 +34,7 @@ def eight_cable_body():
     distal = [(-0.05, -0.04), (-0.04, -0.05), (0.04, -0.05), (0.05, -0.04),
               (0.05, 0.04), (0.04, 0.05), (-0.04, 0.05), (-0.05, 0.04)]
     mass = 1.5
-    return CarriageModel(
+    return RigidBodyModel(
         mass=(mass, mass, 4e-3), damping=(0.0, 0.0, 0.0), gravity=(0.0, -9.81 * mass, 0.0), coordinate=(-1,) * 8,
         pulley_x=tuple(a[0] for a in anchors), pulley_y=tuple(a[1] for a in anchors),
         winch_x=tuple(a[0] for a in anchors), run_direction=(1.0,) * 8, run_side=(1.0,) * 8, pulley_radius=0.0,
@@ -46,7 +45,7 @@ def eight_cable_body():
 
 # robot -> (model, circle centre (m), circle radius (m)) inside its wrench-feasible workspace
 ROBOTS = {
-    "paperB_conventional": (carriage_model(load_robot("paperB_conventional")), (-0.2, 0.3), 0.05),
+    "paperB_conventional": (rigid_body_model(load_robot("paperB_conventional")), (-0.2, 0.3), 0.05),
     "eight_cables": (eight_cable_body(), (0.0, 0.0), 0.1),
 }
 
@@ -60,7 +59,7 @@ def compare_with_numpy(A, w, t_min, t_max):
     solved = {}
     for method in METHODS:
         ours, ok = solve_tensions(*floats(A, w, t_min, t_max), method)
-        theirs = tension_solvers.solve_tensions(A, w, t_min, t_max, method)
+        theirs = analysis.solve_tensions(A, w, t_min, t_max, method)
         assert ok == theirs.solved, (method, theirs.reason)
         ours = np.array(ours)
         assert np.all(ours >= t_min) and np.all(ours <= t_max), method
@@ -140,7 +139,7 @@ def test_every_method_agrees_with_numpy_on_random_problems():
 
 @pytest.mark.parametrize("robot", ["paperB_conventional", "paperB"])
 def test_every_method_agrees_with_numpy_on_paper_b_poses(robot):
-    model = carriage_model(load_robot(robot))
+    model = rigid_body_model(load_robot(robot))
     rng = np.random.default_rng(11)
     outcomes = set()
     for _ in range(150):
@@ -184,7 +183,7 @@ def asked_acceleration(reference, q, rates, kp, kd):
 
 
 # the law's robots: those of the loops and paper B's, on carriages, about its Case I start
-LAW_ROBOTS = {**ROBOTS, "paperB": (carriage_model(load_robot("paperB")), (0.0, 0.3), None)}
+LAW_ROBOTS = {**ROBOTS, "paperB": (rigid_body_model(load_robot("paperB")), (0.0, 0.3), None)}
 
 
 @pytest.mark.parametrize("robot", LAW_ROBOTS)
@@ -326,7 +325,7 @@ def test_saturation_is_flagged_with_a_best_effort_within_the_bounds():
         assert saturated, method
         assert min(tensions) >= model.tension_min and max(tensions) <= model.tension_max
         assert np.abs(A @ tensions - wrench).max() > 1.0
-        assert tension_solvers.solve_tensions(A, wrench, model.tension_min, model.tension_max, "lp").excess == \
+        assert analysis.solve_tensions(A, wrench, model.tension_min, model.tension_max, "lp").excess == \
             pytest.approx(43.0, abs=0.01)
         # the torques still make the winches turn as commanded: the plant's cables carry the tensions
         assert rigid_tensions((*q, *rates), tau, model) == pytest.approx(tensions, abs=1e-9)

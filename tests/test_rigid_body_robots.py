@@ -9,9 +9,10 @@ import pytest
 from fmpy import read_model_description
 from test_robot_files import BASES
 
-from cdpr.carriage import carriage_model, length_jacobian
+from cdpr.rigid_body.geometry import length_jacobian
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot, tension_range
-from cdpr.statics import static_equilibrium
 from fmus.base import ROBOT_FILE
 from fmus.build import build_fmus
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
@@ -109,7 +110,7 @@ def _start(fmu, name):
 
 def _min_norm_tensions(robot, q):
     """numpy's tensions nearest T_o* holding every coordinate of ``q`` at rest: ``J_L^T T = W``."""
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     matrix = np.array(length_jacobian(q, model)).T
     offset = np.full(matrix.shape[1], robot["controller"]["tension_offset"])
     tensions = offset + np.linalg.lstsq(matrix, np.array(model.gravity) - matrix @ offset, rcond=None)[0]
@@ -177,15 +178,15 @@ def test_more_than_four_cables_take_the_tensions_nearest_the_offset(robots):
     solution about T_o*; over carriages, with the carriages held where given, else refused saying why."""
     octagon, six = (load_robot(robots[name][0]) for name in ("octagon", "six"))
     pose = octagon["end_effector"]["initial_pose"]
-    equilibrium = static_equilibrium(pose, carriage_model(octagon), octagon["controller"]["tension_offset"])
+    equilibrium = static_equilibrium(pose, rigid_body_model(octagon), octagon["controller"]["tension_offset"])
     assert equilibrium.tensions == pytest.approx(_min_norm_tensions(octagon, pose), abs=1e-10)
     assert _start(robots["octagon"][1]["RigidBodyCDPR"], "T0") == pytest.approx(equilibrium.tensions, abs=1e-12)
     # over carriages (a symmetric pose: the statics lose rank) they hold the carriages where they are put
     pose = six["end_effector"]["initial_pose"]
     with pytest.raises(ValueError, match="6 cables over 3 carriages: the statics leave the carriage positions free "
                                          "besides 3 tensions"):
-        static_equilibrium(pose, carriage_model(six), 50.0)
-    held = static_equilibrium(pose, carriage_model(six), six["controller"]["tension_offset"], carriages=[0.0] * 3)
+        static_equilibrium(pose, rigid_body_model(six), 50.0)
+    held = static_equilibrium(pose, rigid_body_model(six), six["controller"]["tension_offset"], carriages=[0.0] * 3)
     assert held.tensions == pytest.approx(_min_norm_tensions(six, [*pose, 0.0, 0.0, 0.0]), abs=1e-10)
     plant = robots["six"][1]["RigidBodyCDPR"]
     assert _start(plant, "T0") == pytest.approx(held.tensions, abs=1e-12) and _start(plant, "x_c0") == [0.0] * 3

@@ -7,11 +7,13 @@ import re
 import numpy as np
 import pytest
 
-from cdpr import control, point_mass
-from cdpr.carriage import carriage_model
+from cdpr.errors import RobotError
 from cdpr.pid_tuning import open_loop_margins, pid_gains
-from cdpr.point_mass import motor_angles, point_mass_model, structure_matrix
-from cdpr.robot import RobotError, load_robot, robot_path, tension_range
+from cdpr.point_mass import control
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import acceleration, cable_outputs, motor_angles, point_mass_model, step_state
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.robot import load_robot, robot_path, tension_range
 from cdpr.workspace import wrench_feasible
 from helpers.commands import cli
 from helpers.robot_files import TRIANGLE
@@ -95,7 +97,7 @@ def test_an_eight_cable_rigid_body_on_fixed_anchors_loads_and_holds_its_weight(t
     low, high = tension_range(robot)
     assert (low, high) == pytest.approx((5.0, 100.0), rel=1e-15)      # 0.1/0.03 < 5 N; 3/0.03 = 100 N < 200 N
     assert robot["controller"]["tension_offset"] == pytest.approx(52.5, rel=1e-15)
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     assert len(model.distal_x) == 8 and model.coordinate == (-1,) * 8
     found = wrench_feasible(robot, (0.0, 1.0, 0.0), low, high)
     assert found.feasible and all(low - 1e-9 <= t <= high + 1e-9 for t in found.tensions)
@@ -204,10 +206,10 @@ def _triangle_model(tmp_path, **changes):
 @pytest.mark.parametrize("gravity", [(0.0, -9.81), (3.0, -4.0)])
 def test_with_zero_torques_and_massless_winches_the_point_mass_falls_at_g(tmp_path, kernels, gravity):
     model = _triangle_model(tmp_path, inertia=(0.0,) * 3, damping=(0.0,) * 3, gravity=gravity)
-    assert point_mass.acceleration(0.1, 0.05, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(gravity, rel=1e-14)
+    assert acceleration(0.1, 0.05, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(gravity, rel=1e-14)
     h = 0.01
     expected = (0.1 + 0.5 * gravity[0] * h * h, 0.05 + 0.5 * gravity[1] * h * h, gravity[0] * h, gravity[1] * h)
-    for step in (point_mass.step_state, kernels.step_state):
+    for step in (step_state, kernels.step_state):
         assert step((0.1, 0.05, 0.0, 0.0), (0.0,) * 3, h, model) == pytest.approx(expected, rel=1e-13, abs=1e-16)
 
 
@@ -220,10 +222,10 @@ def test_with_zero_torques_the_winches_inertia_slows_the_fall(tmp_path, kernels)
     s = np.array([ux, uy])
     r, m = model.drum_radius, model.mass
     expected = np.linalg.solve(r * m * np.eye(2) + s @ np.diag(model.inertia) @ s.T / r, r * m * np.array([0.0, -9.81]))
-    assert point_mass.acceleration(x, y, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(tuple(expected), rel=1e-12)
+    assert acceleration(x, y, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(tuple(expected), rel=1e-12)
     assert -9.0 < expected[1] < -8.0 and expected[0] > 0.1
     h = 1e-6                                 # short enough that the damping of the rates gained is below 1e-6
-    for step in (point_mass.step_state, kernels.step_state):
+    for step in (step_state, kernels.step_state):
         assert step((x, y, 0.0, 0.0), (0.0,) * 3, h, model)[2:] == pytest.approx(tuple(h * expected), rel=1e-6)
 
 
@@ -242,7 +244,7 @@ def test_energy_with_gravity_is_lost_only_to_the_winch_damping(tmp_path):
     state, h, dissipated = (0.05, 0.1, 0.2, -0.1), 1e-5, 0.0
     e0, loss = energy_and_loss(state)
     for _ in range(2000):
-        new = point_mass.step_state(state, (0.0,) * 3, h, model)
+        new = step_state(state, (0.0,) * 3, h, model)
         dissipated += 0.5 * h * (loss + energy_and_loss(new)[1])
         state, loss = new, energy_and_loss(new)[1]
     assert e0 - energy_and_loss(state)[0] == pytest.approx(dissipated, rel=1e-6)
@@ -263,13 +265,12 @@ def test_at_rest_under_gravity_the_static_tensions_as_torques_hold_the_point_mas
     model = _triangle_model(tmp_path)
     start = (0.1, 0.05, 0.0, 0.0)
     tau, tensions = _static_torques(model, *start[:2], 20.0)
-    for step, cable_outputs in ((point_mass.step_state, point_mass.cable_outputs),
-                                (kernels.step_state, kernels.cable_outputs)):
+    for step, outputs in ((step_state, cable_outputs), (kernels.step_state, kernels.cable_outputs)):
         state = start
         for _ in range(1000):
             state = step(state, tau, 1e-3, model)
         assert max(abs(a - b) for a, b in zip(state, start)) < 1e-12
-        assert cable_outputs(*state, tau, model)[:3] == pytest.approx(tensions, rel=1e-12)
+        assert outputs(*state, tau, model)[:3] == pytest.approx(tensions, rel=1e-12)
 
 
 def test_the_computed_torque_law_holds_the_nominal_weight(tmp_path, kernels):
@@ -283,7 +284,7 @@ def test_the_computed_torque_law_holds_the_nominal_weight(tmp_path, kernels):
         force, tau, saturated, _ = distributed_torques(state, reference, (100.0, 100.0), (20.0, 20.0), model,
                                                        [0.0] * 3, [20.0] * 3)
         assert force == pytest.approx((0.0, weight), rel=1e-15, abs=1e-15) and not saturated
-        assert point_mass.acceleration(*state, tau, model) == pytest.approx((0.0, 0.0), abs=1e-12)
+        assert acceleration(*state, tau, model) == pytest.approx((0.0, 0.0), abs=1e-12)
 
 
 # --- motor angles of rigid cables --------------------------------------------------------------------

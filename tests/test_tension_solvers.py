@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from cdpr.point_mass import point_mass_model, structure_matrix
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import point_mass_model
 from cdpr.robot import load_robot
-from cdpr.tension_distribution import tension_distribution
-from cdpr.tension_solvers import METHODS, solve_tensions
+from cdpr.tension_distribution.analysis import METHODS, solve_tensions
+from cdpr.tension_distribution.minimum_norm import tension_distribution
 
 PAPER_A = point_mass_model(load_robot("paperA"))
 TAU_MIN, TAU_MAX = 0.01, 10.0          # N m, paper A's torque range
@@ -102,7 +103,7 @@ def test_symmetric_point_mass_at_the_centre_by_hand():
     # least norm: S^+ w has t_0, t_3 < 0, so they sit at 0.01; t_1 = t_2 = (1 + 0.01 sqrt 2) / sqrt 2
     least = solve_tensions(S, [1.0, 0.0], TAU_MIN, TAU_MAX, "qp").tensions
     np.testing.assert_allclose(least, [0.01, root + 0.01, root + 0.01, 0.01], rtol=0, atol=1e-12)
-    hot, saturated, _ = tension_distribution(S[0], S[1], 1.0, 0.0, [TAU_MIN] * 4, [TAU_MAX] * 4)
+    hot, saturated, _ = tension_distribution(S, (1.0, 0.0), [TAU_MIN] * 4, [TAU_MAX] * 4)
     assert not saturated
     np.testing.assert_allclose(least, hot, rtol=0, atol=1e-12)
 
@@ -138,7 +139,7 @@ def test_methods_agree_with_each_other_and_the_hot_path_for_paper_a():
         x, y = rng.uniform(-0.25, 0.25, 2)
         S = paper_a_matrix(x, y)
         w = rng.uniform(-14.0, 14.0, 2)
-        hot, saturated, _ = tension_distribution(S[0], S[1], w[0], w[1], lo, hi)
+        hot, saturated, _ = tension_distribution(S, w, lo, hi)
         results = {method: solve_tensions(S, w, TAU_MIN, TAU_MAX, method) for method in METHODS}
         for result in results.values():
             if result.solved:

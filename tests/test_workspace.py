@@ -10,9 +10,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cdpr.carriage import carriage_model, length_jacobian, structure_matrices
-from cdpr.robot import RobotError, load_robot, robot_path
-from cdpr.statics import StaticsError, static_equilibrium
+from cdpr.errors import RobotError
+from cdpr.rigid_body.errors import StaticsError
+from cdpr.rigid_body.geometry import length_jacobian, structure_matrices
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import static_equilibrium
+from cdpr.robot import load_robot, robot_path
 from cdpr.workspace import (
     default_tension_bounds,
     grid_axes,
@@ -74,7 +77,7 @@ def _null_space_feasible(structure, wrench, low, high):
 
 
 def test_conventional_scheme_lp_agrees_with_the_null_space_interval(conventional):
-    model = carriage_model(conventional)
+    model = rigid_body_model(conventional)
     weight = -np.asarray(model.gravity)
     xs, ys = grid_axes(workspace_bounds(conventional), 0.05)
     delta = math.radians(7.0)
@@ -90,7 +93,7 @@ def test_conventional_scheme_lp_agrees_with_the_null_space_interval(conventional
 def test_carriage_search_agrees_with_the_statics_swept_over_the_first_tension(robot_b, degrees):
     """The reference: cdpr.statics.static_equilibrium (Newton's method with T_1 held, carriages from
     under the end-effector) at T_1 = 10, 11, ..., 100 N; feasible when any holds within every bound."""
-    model = carriage_model(robot_b)
+    model = rigid_body_model(robot_b)
     delta = math.radians(degrees)
     xs, ys = grid_axes(workspace_bounds(robot_b), 0.1)
     inside = inside_frame(robot_b, delta)

@@ -5,17 +5,18 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from cdpr.carriage import cable_lengths, carriage_model, length_jacobian, structure_matrices
+from cdpr.rigid_body.geometry import cable_lengths, length_jacobian, structure_matrices
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot
 from cdpr.stiffness import (
     cable_stiffness,
-    carriage_stiffness_matrix,
     directional_stiffness,
     pott_equilibrium,
     reduced_stiffness,
+    rigid_body_stiffness_matrix,
     x_stiffness_map,
 )
-from cdpr.tension_solvers import solve_tensions
+from cdpr.tension_distribution.analysis import solve_tensions
 from cdpr.workspace import grid_axes, workspace_bounds
 
 POSES = [(0.0, 0.4, 0.0), (0.2, 0.3, 0.05), (-0.15, 0.5, -0.05)]
@@ -23,7 +24,7 @@ POSES = [(0.0, 0.4, 0.0), (0.2, 0.3, 0.05), (-0.15, 0.5, -0.05)]
 
 @pytest.fixture(scope="module", params=["paperB", "paperB_conventional"])
 def model(request):
-    return carriage_model(load_robot(request.param))
+    return rigid_body_model(load_robot(request.param))
 
 
 def _spring_force(model, q0, tensions0):
@@ -41,7 +42,7 @@ def _spring_force(model, q0, tensions0):
 @pytest.mark.parametrize("pose", POSES)
 def test_stiffness_matrix_is_minus_the_derivative_of_the_cable_wrench(model, pose):
     q0, tensions = pott_equilibrium(pose, model, 10.0, 100.0)
-    K = carriage_stiffness_matrix(q0, tensions, model)
+    K = rigid_body_stiffness_matrix(q0, tensions, model)
     force = _spring_force(model, q0, tensions)
     assert np.abs(force(q0)).max() < 1e-8                  # Pott's tensions balance the robot at q0
     h = 1e-6
@@ -57,10 +58,10 @@ def test_stiffness_matrix_is_minus_the_derivative_of_the_cable_wrench(model, pos
 def test_free_carriages_give_the_schur_complement():
     """Push the end-effector by dx with the motors locked, let the carriages slide until they feel no
     force again, measure the force on the end-effector: that is the reduced stiffness."""
-    model = carriage_model(load_robot("paperB"))
+    model = rigid_body_model(load_robot("paperB"))
     q0, tensions = pott_equilibrium((0.1, 0.35, 0.03), model, 10.0, 100.0)
     force = _spring_force(model, q0, tensions)
-    reduced = reduced_stiffness(carriage_stiffness_matrix(q0, tensions, model), range(3))
+    reduced = reduced_stiffness(rigid_body_stiffness_matrix(q0, tensions, model), range(3))
     h = 1e-5
     columns = []
     for e in np.eye(3):
@@ -71,7 +72,7 @@ def test_free_carriages_give_the_schur_complement():
             pushed.append(force((*pose, *carriages))[:3])
         columns.append(-(pushed[0] - pushed[1]) / (2 * h))
     assert np.allclose(reduced, np.array(columns).T, rtol=1e-5, atol=1e-5 * np.abs(reduced).max())
-    held = carriage_stiffness_matrix(q0, tensions, model)[:3, :3]
+    held = rigid_body_stiffness_matrix(q0, tensions, model)[:3, :3]
     assert directional_stiffness(reduced, [1, 0, 0]) < 0.05 * directional_stiffness(held, [1, 0, 0])
 
 
@@ -99,7 +100,7 @@ def test_pott_tensions_are_the_closed_form_with_carriages_in_balance(model, pose
 def test_x_stiffness_rises_with_pretension(model, pose):
     def x_stiffness(low, high):
         q, tensions = pott_equilibrium(pose, model, low, high)
-        K = carriage_stiffness_matrix(q, tensions, model)
+        K = rigid_body_stiffness_matrix(q, tensions, model)
         return directional_stiffness(reduced_stiffness(K, range(3)), [1, 0, 0])
 
     stiffness = [x_stiffness(low, low + 90.0) for low in (10.0, 20.0, 30.0)]

@@ -1,13 +1,16 @@
-"""Typed kernels of the per-step physics: the C sources beside this file, called through ctypes.
+"""Typed kernels of the per-step physics: compiling and loading the C twins of the ``cdpr`` packages.
 
-Every ``*.c`` here (plain C99, no Python headers, so the library depends on no Python version) is
-compiled by :func:`compile_library` into one shared library named for the platform; the FMU build
-does that into each FMU's copy of this folder. :func:`library` loads the library of the running
-platform from the folder of the ``cdpr`` package imported, once; where there is none, or
-``CDPR_NATIVE=0`` is set, it is None and the plain-float code runs. A wrapper module per family of
-kernels (``cdpr/native/<family>.py``) exposes each kernel with the signature and return values of
-the plain-float function it replaces, or None without the library; :func:`implementation` says which
-runs, for a component to log once.
+Each C twin lies beside the plain-float code it follows, in its package (``cdpr/<package>/*.c``, with
+the header its ``layout.py`` writes, :mod:`cdpr.native.layout`): plain C99, no Python headers, so the
+library depends on no Python version. :func:`compile_library` compiles every one of them into one
+shared library named for the platform; the FMU build does that into each FMU's copy of this folder.
+:func:`library` loads the library of the running platform from the folder of the ``cdpr`` package
+imported, once; where there is none, or ``CDPR_NATIVE=0`` is set, it is None and the plain-float code
+runs. A binding per twin (``cdpr/<package>/kernels.py``) exposes each kernel with the signature and
+return values of the plain-float function it replaces, or None without the library; its package
+exports the one that runs (``cdpr.point_mass.step_state``), and :func:`implementation` says which, for
+a component to log once. A kernel that refuses its inputs (a state out of the model's domain) is
+answered by :func:`raise_as_plain`, in every binding alike.
 """
 import ctypes
 import os
@@ -19,7 +22,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-FOLDER = Path(__file__).parent
+FOLDER = Path(__file__).parent       # where the library lies
+ROOT = FOLDER.parent                 # the cdpr package, whose sub-packages hold the kernel sources
 LIBRARY_STEM = "cdpr_kernels"
 # IEEE semantics, no fused multiply-add: the kernels then round as the plain-float code does
 FLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
@@ -45,8 +49,13 @@ def library_name():
     return f"{LIBRARY_STEM}-{platform_tag()}{suffix}"
 
 
+def kernel_sources():
+    """The kernel sources of the ``cdpr`` package at :data:`ROOT`: ``<package>/*.c``, relative to it, sorted."""
+    return sorted(p.relative_to(ROOT).as_posix() for p in ROOT.glob("*/*.c"))
+
+
 def compile_library(destination, compiler=None):
-    """Compile every kernel source (``*.c``) of this folder into one shared library in ``destination``.
+    """Compile every kernel source (:func:`kernel_sources`) into one shared library in ``destination``.
 
     Parameters
     ----------
@@ -64,11 +73,11 @@ def compile_library(destination, compiler=None):
     """
     destination = Path(destination)
     compile_library.failure = None
-    files = sorted(p.name for p in FOLDER.glob("*.c"))
+    files = kernel_sources()
     command = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
     command = shlex.split(command, posix=os.name != "nt") if command else None   # CC="ccache gcc"
     if not files:
-        compile_library.failure = f"no kernel sources in {FOLDER}"
+        compile_library.failure = f"no kernel sources in {ROOT}"
     elif command is None:
         compile_library.failure = f"no C compiler found (CC is not set, none of {', '.join(COMPILERS)} on the PATH)"
     if compile_library.failure:
@@ -77,7 +86,7 @@ def compile_library(destination, compiler=None):
     target = destination.resolve() / library_name()
     # relative source names, compiled where they lie: the library's bytes do not depend on the folder
     try:
-        run = subprocess.run([*command, *FLAGS, "-o", str(target), *files, *LIBRARIES], cwd=FOLDER,
+        run = subprocess.run([*command, *FLAGS, "-o", str(target), *files, *LIBRARIES], cwd=ROOT,
                              capture_output=True, text=True)
     except OSError as exc:
         compile_library.failure = f"C compiler {shlex.join(command)!r} could not run: {exc}"
@@ -122,3 +131,12 @@ def _open(path):
         return ctypes.PyDLL(str(path)), f"native kernels {path.name}"
     except OSError as exc:
         return None, f"plain-float code: {path.name} does not load ({exc})"
+
+
+def raise_as_plain(plain, *args):
+    """Where a kernel refused its inputs: run the plain-float function it replaces, which raises the
+    error the plain-float code raises there, with its message; a RuntimeError naming both if it does not
+    (the kernel and its twin disagree)."""
+    plain(*args)
+    raise RuntimeError(f"the kernel of {plain.__module__}.{plain.__name__} refused its inputs, the plain-float "
+                       f"code did not: {args}")

@@ -3,7 +3,7 @@ number, fixed when the FMU is built), ``m_c x'' + b_c x' = F`` along their guide
 the horizontal cable forces the plant computes.
 
 The force is a first-order hold, ``F + (dF/dt) s`` over a step, and the step is solved exactly
-(:func:`cdpr.carriage_split.carriage_step`). The accelerations ``a_c`` are the hold's prediction for the
+(:func:`cdpr.rigid_body.split.carriage_step`). The accelerations ``a_c`` are the hold's prediction for the
 end of the step: a function of the state alone, so no output depends directly on an input.
 With ``first_order_hold = false`` the force is held constant and the accelerations read 0: the plain
 zero-order coupling, to measure what the hold buys.
@@ -11,7 +11,7 @@ A carriage that ends a step beyond its guide limit stops the run: the step fails
 naming the carriage, its position, the limit and the time (an end stop is a hard contact the model
 does not describe; a flag would let the run continue with a meaningless state).
 """
-from cdpr.carriage_split import carriage_coefficients, carriage_step
+from cdpr.rigid_body.split import carriage_coefficients, carriage_step
 from fmus.base import Component
 from fmus.errors import ParameterError, StateError
 from fmus.rigid_body_robot import CARRIAGE, carriage_count, declare

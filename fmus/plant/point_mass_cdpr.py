@@ -6,12 +6,12 @@ the anchors ``A_x[i], A_y[i]``, mass, winches and gravity are parameters, their 
 robot file's. State ``(x, y, vx, vy)`` integrated by RK4 (ode4) over each communication step, torques
 held; the tensions follow from the rigid-cable model and depend directly on the torque inputs. The
 motor encoders of rigid cables read ``alpha_i = -L_i / r`` and ``alpha_i' = u_i . X' / r``
-(:func:`cdpr.point_mass.cable_kinematics`). The cable outputs come from one call
-(:func:`cdpr.point_mass.cable_outputs`) when a host first reads one of them.
+(:func:`cdpr.point_mass.model.cable_kinematics`). The cable outputs come from one call
+(:func:`cdpr.point_mass.model.cable_outputs`) when a host first reads one of them.
 """
-from cdpr import native
-from cdpr.native import point_mass as kernels
-from cdpr.point_mass import cable_outputs, step_state, structure_matrix
+from cdpr.native import implementation
+from cdpr.point_mass import cable_outputs, step_state
+from cdpr.point_mass.geometry import structure_matrix
 from fmus.base import Component
 from fmus.point_mass_robot import STATE, declare_point_mass_parameters, point_mass_model_of
 
@@ -39,10 +39,10 @@ class PointMassCDPR(Component):
         self.output("alpha", [0.0] * n, "rad", "Motor angle alpha_i = -L_i / r (rigid cable, positive winding in)",
                     on_demand=self.cables)
         self.output("alpha_dot", [0.0] * n, "rad/s", "Motor angular velocity", on_demand=self.cables)
-        self.step_state = kernels.step_state or step_state
-        self.cable_outputs = kernels.cable_outputs or cable_outputs
+        self.step_state = step_state
+        self.cable_outputs = cable_outputs
         self.set_cable_outputs = self.outputs_writer("T", "L", "alpha", "alpha_dot")
-        self.log(native.implementation())
+        self.log(implementation())
 
     def initialize(self):
         self.model = point_mass_model_of(self)

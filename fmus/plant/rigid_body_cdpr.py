@@ -4,11 +4,11 @@ from fixed anchors (``k = 0``): paper B's robot and any other rigid_body robot f
 which carriage each cable runs over are fixed when the FMU is built (FMI variables are).
 
 Elastic cables (the default where the robot gives ``cables.axial_stiffness``, and the only model that
-splits from the carriages, see :mod:`cdpr.carriage_split`): state ``(pose, rates, alpha, alpha')``, RK4
+splits from the carriages, see :mod:`cdpr.rigid_body.split`): state ``(pose, rates, alpha, alpha')``, RK4
 over each communication step with the torques held and the carriages moving along
 ``x_c + v_c s + a_c s^2 / 2``. Rigid cables (fixed anchors only): state ``(pose, rates)``,
-:func:`cdpr.carriage.rigid_derivative`. Motor angles ``alpha_i = -l_i / r_w`` for a free (unstretched)
-cable length ``l_i``: the encoder zero of :mod:`cdpr.trajectory_generation`; ``L_i`` is the cable's
+:func:`cdpr.rigid_body.model.rigid_derivative`. Motor angles ``alpha_i = -l_i / r_w`` for a free (unstretched)
+cable length ``l_i``: the encoder zero of :mod:`cdpr.trajectory_generation.plan`; ``L_i`` is the cable's
 length. The plant starts at rest at ``(x0, y0, delta0)`` with the carriages at ``x_c0[1..k]`` and the
 elastic cables stretched to carry ``T0``; the start values are the static equilibrium of the robot
 file's initial pose. With ``start_at_rest`` the start is derived at initialization instead: the static
@@ -16,27 +16,20 @@ equilibrium of ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (the trajectory gene
 the tensions and the carriages' positions, so that ``T_offset`` alone sets the start; ``T0`` is then
 not read, and ``x_c0`` (where the carriages component starts them) is checked against that
 equilibrium: a difference is logged as a warning naming both. On more than four cables the statics
-take the tensions nearest ``T_offset`` (:func:`cdpr.statics.rest_tensions`), which leave the carriages'
+take the tensions nearest ``T_offset`` (:func:`cdpr.rigid_body.statics.rest_tensions`), which leave the carriages'
 positions free: they are held at ``x_c0`` (by default under the end-effector).
 """
 import math
 
 from pythonfmu.enums import Fmi2Status
 
-from cdpr import carriage_split
-from cdpr.carriage import (
-    cable_lengths,
-    carriage_model,
-    length_jacobian,
-    pretensioned_joint_angles,
-    rigid_derivative,
-    rigid_tensions,
-)
-from cdpr.carriage_split import split_plant
 from cdpr.integrators import rk4_step
-from cdpr.native import carriage as kernels
 from cdpr.native import implementation
-from cdpr.statics import static_equilibrium
+from cdpr.rigid_body import cable_state, force_rates, plant_step
+from cdpr.rigid_body.geometry import cable_lengths, length_jacobian
+from cdpr.rigid_body.model import pretensioned_joint_angles, rigid_body_model, rigid_derivative, rigid_tensions
+from cdpr.rigid_body.split import split_plant
+from cdpr.rigid_body.statics import static_equilibrium
 from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import DYNAMICS, cable_count, carriage_count, declare, declare_robot, robot_model
@@ -60,7 +53,7 @@ class RigidBodyCDPR(Component):
         declare(self, DYNAMICS, robot)
         # start values: the rest at the robot file's initial pose (T_1 = T_o* on four cables)
         pose, offset = robot["end_effector"]["initial_pose"], robot["controller"]["tension_offset"]
-        model = carriage_model(robot)
+        model = rigid_body_model(robot)
         under = [min(max(pose[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]]
         q0, tensions = static_equilibrium(pose, model, offset, carriages=under)[:2]
         self.parameter("x0", pose[0], "m", "Initial end-effector position, x")
@@ -110,9 +103,9 @@ class RigidBodyCDPR(Component):
         self.carriage_names = tuple(c["name"] for c in robot["carriages"])
         self._elastic_state = RIGID_STATE + tuple(f"{name}[{i}]" for name in ("alpha", "alpha_dot")
                                                   for i in range(1, n + 1))
-        self._cable_state = kernels.cable_state or carriage_split.cable_state
-        self._force_rates = kernels.force_rates or carriage_split.force_rates
-        self._plant_step = kernels.plant_step or carriage_split.plant_step
+        self._cable_state = cable_state
+        self._force_rates = force_rates
+        self._plant_step = plant_step
         self.log(implementation())
 
     # -- initialization ------------------------------------------------------------------------

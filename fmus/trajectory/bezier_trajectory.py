@@ -7,7 +7,7 @@ Waypoints are fixed-size parameter arrays, ``waypoint_x[k]``, ``waypoint_y[k]`` 
 the count are ignored), and ``duration[k]``, the time from waypoint ``k`` to ``k + 1``. Between two
 waypoints the pose runs the straight segment by the quintic blend
 ``sigma = 10 tau^3 - 15 tau^4 + 6 tau^5`` (one function for both models,
-:func:`cdpr.trajectory_generation.path_reference`): velocity and acceleration zero at every waypoint,
+:func:`cdpr.trajectory_generation.plan.path_reference`): velocity and acceleration zero at every waypoint,
 the pose accelerations ``ax_ref, ay_ref`` (``omega_dot_ref``) exact. The first waypoint is held before
 the motion starts at ``start_time``, the last one after it ends. A waypoint or path outside the
 workspace refuses initialization, naming it and why.
@@ -19,24 +19,23 @@ body; in 5 s on a rigid body, in 1 s (the default experiment) on a point mass.
 On a rigid body, at initialization the statics of every path are solved on ``samples`` intervals of
 the Bezier parameter per segment; a step only interpolates. The statics: on four cables
 ``T_1 = T_offset`` (paper B's); on more cables from fixed anchors the tensions nearest ``T_offset`` on
-every cable (the minimum-norm distribution about it, :func:`cdpr.statics.rest_tensions`); more than four
+every cable (the minimum-norm distribution about it, :func:`cdpr.rigid_body.statics.rest_tensions`); more than four
 cables over carriages are refused at initialization: the carriage references would need a tension
-distribution that also places the carriages, which the tension solvers (:mod:`cdpr.tension_floats`, for
+distribution that also places the carriages, which the tension solvers (:mod:`cdpr.tension_distribution.solvers`, for
 a given structure matrix) do not.
 
 On a point mass the joint references ``alpha_ref``, ``alpha_dot_ref``, ``alpha_ddot_ref`` and the
 tensions ``T_ref`` (with ``shortfall``) are those of every point-mass trajectory, exact at every step
 (:mod:`fmus.point_mass_references`): rigid-cable inverse kinematics and ``S T = m (a_ref - g)`` within
 ``[T_min, T_max]``, minimum norm. At initialization each waypoint, at rest, and ``samples`` instants of
-each segment must have such tensions (:func:`cdpr.trajectory_generation.plan_point_mass_path`):
+each segment must have such tensions (:func:`cdpr.trajectory_generation.plan.plan_point_mass_path`):
 otherwise the waypoint is outside the workspace, or the segment leaves it or runs too fast for the
 bounds, and the message says which.
 """
-from cdpr import trajectory_generation
 from cdpr.native import implementation
-from cdpr.native import trajectory as kernels
 from cdpr.robot import initial_position, proximal_anchors
-from cdpr.trajectory_generation import path_reference, plan_point_mass_path, plan_trajectory
+from cdpr.trajectory_generation import accelerations, reference
+from cdpr.trajectory_generation.plan import path_reference, plan_point_mass_path, plan_trajectory
 from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
@@ -114,8 +113,8 @@ class BezierTrajectory(Component):
         self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (for the "
                     "controller's motor-model feed-forward)")
         self.output("T_ref", [robot["cables"]["tension_min"]] * n, "N", "Static cable tension at the reference pose")
-        self._reference = kernels.reference or trajectory_generation.reference
-        self._accelerations = kernels.accelerations or trajectory_generation.accelerations
+        self._reference = reference
+        self._accelerations = accelerations
 
     def initialize(self):
         if not 2 <= self.waypoint_count <= MAX_WAYPOINTS:

@@ -10,13 +10,13 @@ over the 1 s default experiment; paper A's 8 pi rad/s² (two) is bound in paper 
 
 On a point-mass robot the circle also gives the joint references the PID with offset reads, as
 BezierTrajectory does (:mod:`fmus.point_mass_references`), by the robot's inverse kinematics with
-rigid cables (:func:`cdpr.point_mass.joint_references`, exact to the second derivative):
+rigid cables (:func:`cdpr.point_mass.references.joint_references`, exact to the second derivative):
 ``alpha_ref[i] = -L_i / r`` and its two derivatives; and ``T_ref[i]``, the tensions the reference
 needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded minimum-norm solver
-of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia is not in them).
+of paper A's controllers (:mod:`cdpr.tension_distribution.minimum_norm`; the winches' inertia is not in them).
 ``shortfall`` (N) is the part of that force no tensions within the bounds give: 0 unless the
 reference is infeasible there, where ``T_ref`` is the nearest. The pose and the joint references come
-from one call a step (:func:`cdpr.point_mass.circle_references`). The number of cables is the robot's,
+from one call a step (:func:`cdpr.point_mass.references.circle_references`). The number of cables is the robot's,
 fixed when the FMU is built.
 
 On a rigid-body robot it gives the pose references with the orientation held: ``delta_ref`` the
@@ -26,8 +26,9 @@ circle is refused by the wiring, which says so.
 """
 import math
 
-from cdpr.native import point_mass as kernels
-from cdpr.point_mass import circle_references, force_shortfall, structure_matrix
+from cdpr.point_mass import circle_references
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.references import force_shortfall
 from cdpr.robot import initial_position, proximal_anchors
 from cdpr.trajectory import circle_reference, circle_through_start
 from fmus.base import Component
@@ -71,7 +72,7 @@ class CircleTrajectory(Component):
                 self.output(name, start.get(name, 0.0), unit, f"Reference {what}")
         if not self.rigid:
             declare_joint_references(self, on_demand=False)      # set with the pose, in one call a step
-            self.circle_references = kernels.circle_references or circle_references
+            self.circle_references = circle_references
             self.set_references = self.outputs_writer("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref",
                                                       "alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref")
 

@@ -9,14 +9,15 @@ from typing import Any
 
 import numpy as np
 
-from cdpr.carriage import CarriageModel, elastic_derivative, pretensioned_joint_angles, rigid_derivative
-from cdpr.control import computed_torque_force, rigid_body_torques
 from cdpr.integrators import rk4_step
 from cdpr.pid_offset import integrate, pid_torques, preloaded_integrals
-from cdpr.point_mass import PointMassModel, derivative
-from cdpr.tension_distribution import tension_distribution
+from cdpr.point_mass.control import computed_torque_force
+from cdpr.point_mass.model import PointMassModel, derivative
+from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.rigid_body.model import RigidBodyModel, elastic_derivative, pretensioned_joint_angles, rigid_derivative
+from cdpr.tension_distribution.minimum_norm import tension_distribution
 from cdpr.trajectory import circle_reference
-from cdpr.trajectory_generation import Plan, reference
+from cdpr.trajectory_generation.plan import Plan, reference
 
 
 def sampled_loop(control: Callable[[float, tuple], tuple[Sequence[float], Any]],
@@ -76,7 +77,7 @@ def point_mass_loop(plant: PointMassModel, controller: PointMassModel, kp: Seque
 
     Parameters
     ----------
-    plant, controller : cdpr.point_mass.PointMassModel
+    plant, controller : cdpr.point_mass.model.PointMassModel
         The simulated robot and the controller's own model of it.
     kp, kd : sequence of 2 float
         Gains per axis (1/s², 1/s); NCGPC's come from :func:`cdpr.control.ncgpc_gains`.
@@ -107,7 +108,7 @@ def point_mass_loop(plant: PointMassModel, controller: PointMassModel, kp: Seque
     def control(time, state):
         nonlocal hint
         force, ux, uy = computed_torque_force(state, circle_reference(time, *circle), kp, kd, controller)
-        tau, saturated, hint = tension_distribution(ux, uy, force[0], force[1], lower, upper, hint)
+        tau, saturated, hint = tension_distribution((ux, uy), force, lower, upper, hint)
         return tau, saturated
 
     loop = sampled_loop(control, lambda state, tau, h: rk4_step(derivative, state, h, tau, plant),
@@ -116,21 +117,21 @@ def point_mass_loop(plant: PointMassModel, controller: PointMassModel, kp: Seque
             "saturated": np.array(loop["outputs"])}
 
 
-def carriage_loop(model: CarriageModel, plan: Plan, controller: dict[str, Any],
+def pid_offset_loop(model: RigidBodyModel, plan: Plan, controller: dict[str, Any],
                   start: tuple[Sequence[float], Sequence[float]], step: float, n_steps: int,
                   start_time: float = 0.0) -> dict[str, np.ndarray]:
     """Paper B's loop monolithic: the trajectory generator, the PID with offset and the whole robot
     (end-effector, winches and both carriages) under one RK4, elastic cables.
 
-    The robot is :func:`cdpr.carriage.elastic_derivative` on ``(q, q', alpha, alpha')`` with the
+    The robot is :func:`cdpr.rigid_body.model.elastic_derivative` on ``(q, q', alpha, alpha')`` with the
     carriages among ``q``: the equations the co-simulation splits between the plant and carriage
     FMUs, integrated here without a split.
 
     Parameters
     ----------
-    model : cdpr.carriage.CarriageModel
+    model : cdpr.rigid_body.model.RigidBodyModel
         With carriage masses, damping and elastic cables (or without carriages).
-    plan : cdpr.trajectory_generation.Plan
+    plan : cdpr.trajectory_generation.plan.Plan
     controller : dict
         ``kp``, ``ki``, ``kd`` (per motor), ``tension_offset`` (N), ``tau_min``, ``tau_max`` (N m),
         ``preload`` (bool), as the PIDOffset parameters (no derivative filter).
@@ -175,28 +176,28 @@ def carriage_loop(model: CarriageModel, plan: Plan, controller: dict[str, Any],
     return {"time": loop["time"], "state": loop["state"], "tau": loop["inputs"]}
 
 
-def rigid_body_loop(plant: CarriageModel, controller: CarriageModel, kp: Sequence[float], kd: Sequence[float],
+def rigid_body_loop(plant: RigidBodyModel, controller: RigidBodyModel, kp: Sequence[float], kd: Sequence[float],
                     method: str, trajectory: Callable[[float], Sequence[float]], initial_state: Sequence[float],
                     step: float, n_steps: int, start_time: float = 0.0, elastic: bool = False,
                     delay: int = 0) -> dict[str, np.ndarray]:
-    """NCGPC or CTC on a rigid-body robot: the trajectory, :func:`cdpr.control.rigid_body_torques` and
+    """NCGPC or CTC on a rigid-body robot: the trajectory, :func:`cdpr.rigid_body.control.rigid_body_torques` and
     the plant under RK4, sample and hold (:func:`sampled_loop`).
 
     The controller measures the pose and its rate, and the carriage positions where there are
-    carriages; the plant is :func:`cdpr.carriage.rigid_derivative` on ``(q, q')`` or, with ``elastic``,
-    :func:`cdpr.carriage.elastic_derivative` on ``(q, q', alpha, alpha')`` with the encoder zero at a
+    carriages; the plant is :func:`cdpr.rigid_body.model.rigid_derivative` on ``(q, q')`` or, with ``elastic``,
+    :func:`cdpr.rigid_body.model.elastic_derivative` on ``(q, q', alpha, alpha')`` with the encoder zero at a
     free cable length of 0 (``alpha = -l / r``). With fixed anchors this is the co-simulated loop; with
     carriages, the carriages move under the same RK4 as the end-effector, where the co-simulation splits
-    them off (:mod:`cdpr.carriage_split`).
+    them off (:mod:`cdpr.rigid_body.split`).
 
     Parameters
     ----------
-    plant, controller : cdpr.carriage.CarriageModel
+    plant, controller : cdpr.rigid_body.model.RigidBodyModel
         The simulated robot and the controller's own model of it (same cables and carriages).
     kp, kd : sequence of 3 float
         Gains per axis x, y, delta (1/s^2, 1/s); NCGPC's are ``ncgpc_gains(T, 2)[:2]`` on each axis.
     method : str
-        Tension solver, one of :data:`cdpr.tension_floats.METHODS`.
+        Tension solver, one of :data:`cdpr.tension_distribution.solvers.METHODS`.
     trajectory : callable
         ``trajectory(time) -> (x_ref, y_ref, delta_ref, vx_ref, vy_ref, omega_ref, ax_ref, ay_ref,
         omega_dot_ref)`` (m, rad, m/s, rad/s, m/s^2, rad/s^2) at ``time`` (s).

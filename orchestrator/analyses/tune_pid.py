@@ -11,8 +11,9 @@ motor that would explain them at the requested specification is reported.
 import argparse
 import math
 
+from cdpr.errors import RobotError
 from cdpr.pid_tuning import motor_for_gains, open_loop_margins, pid_gains, printed_eq23_kd
-from cdpr.robot import RobotError, load_robot, winches
+from cdpr.robot import load_robot, winches
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

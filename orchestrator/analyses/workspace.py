@@ -9,7 +9,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from cdpr.robot import Robot, RobotError, load_robot
+from cdpr.errors import RobotError
+from cdpr.robot import Robot, load_robot
 from cdpr.workspace import default_tension_bounds, grid_axes, workspace_area, workspace_bounds, wrench_feasible_grid
 from orchestrator.sweep import add_engine_arguments, as_finished, engine
 

@@ -23,10 +23,11 @@ from pathlib import Path
 
 from lxml import etree
 
-from cdpr.carriage import carriage_model
 from cdpr.pid_offset import FEEDFORWARD
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot
-from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
+from cdpr.trajectory_generation.errors import WaypointError
+from cdpr.trajectory_generation.plan import plan_trajectory, reference
 from fmus.base import UNITS
 from fmus.build import fmu_name
 from fmus.rigid_body_robot import (
@@ -88,12 +89,12 @@ def start_equilibrium(robot, case, tension_offset, tension_max=None):
 
     Raises
     ------
-    cdpr.trajectory_generation.WaypointError
+    cdpr.trajectory_generation.errors.WaypointError
         When the case is not feasible for ``robot``.
     """
     if tension_max is not None:
         robot = {**robot, "cables": {**robot["cables"], "tension_max": tension_max}}
-    plan = plan_trajectory(radians(case)[:2], case.durations[:1], carriage_model(robot), tension_offset,
+    plan = plan_trajectory(radians(case)[:2], case.durations[:1], rigid_body_model(robot), tension_offset,
                            samples=2)
     pose, _, carriages, tensions, _, _ = reference(plan, 0.0)
     return (*pose, *carriages), tensions
@@ -251,7 +252,7 @@ def sources(folder=SOURCES):
                                       f"Paper B {case.title}: novel scheme")
         try:
             start = start_parameters(conventional, case, offset)
-            plan_trajectory(radians(case), case.durations, carriage_model(conventional), offset)
+            plan_trajectory(radians(case), case.durations, rigid_body_model(conventional), offset)
         except WaypointError as exc:
             infeasible[key] = str(exc)
             continue

@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cdpr.carriage import carriage_model
+from cdpr.rigid_body.errors import StaticsError
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot
-from cdpr.statics import StaticsError, static_equilibrium
-from cdpr.trajectory_generation import plan_trajectory
+from cdpr.trajectory_generation.plan import plan_trajectory
 from orchestrator import simulate
-from orchestrator.analyses.reference_loops import carriage_loop
+from orchestrator.analyses.reference_loops import pid_offset_loop
 from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.build import build_all
 from orchestrator.results import metrics, read_csv
@@ -86,8 +87,8 @@ def split_figures(ssps, robot, zoh):
     gains = robot["controller"]
     controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4, "tension_offset": 50.0,
                   "tau_min": -10.0, "tau_max": 10.0, "preload": True}
-    plan = plan_trajectory(radians(case), case.durations, carriage_model(robot), 50.0)
-    monolithic = carriage_loop(carriage_model(robot), plan, controller, start, 1e-3, 10000)["state"]
+    plan = plan_trajectory(radians(case), case.durations, rigid_body_model(robot), 50.0)
+    monolithic = pid_offset_loop(rigid_body_model(robot), plan, controller, start, 1e-3, 10000)["state"]
     names = ("plant.x", "plant.y", "plant.delta", "carriages.x_c[1]", "carriages.x_c[2]")
     rows = [_row(["run (Case I, 10 s, 1 ms)", "x (m)", "y (m)", "delta (rad)", "x_c[1] (m)", "x_c[2] (m)"]),
             _row(["---"] * 6)]
@@ -167,7 +168,7 @@ def what_is_left(ssps, scratch, folder, entries, robot):
             cells.append("run failed" if pose is None else f"{pose['mean_norm']:.3e}, {pose['orientation_mean_abs']:.3e}")
         rows.append(cells)
     variants = _markdown(header, rows)
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     interpolation = ", ".join(f"{CASES[c].title.split(':')[0]} {reference_interpolation_error(model, CASES[c], 50.0) * 1e6:.2g} µm"
                               for c in ATTRIBUTION_CASES)
     case4 = next(e for key, scheme, e in case_entries(entries)
@@ -184,7 +185,7 @@ def workspace_figure(robot, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     xs, ys = np.arange(-0.55, 0.5501, 0.01), np.arange(0.03, 0.77, 0.01)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for ax, (key, degrees) in zip(axes, WFW_ORIENTATIONS.items()):

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cdpr.carriage import pretensioned_joint_angles
 from cdpr.pid_offset import FEEDFORWARD
-from cdpr.statics import static_equilibrium
-from cdpr.trajectory_generation import plan_trajectory, reference
+from cdpr.rigid_body.model import pretensioned_joint_angles
+from cdpr.rigid_body.statics import static_equilibrium
+from cdpr.trajectory_generation.plan import plan_trajectory, reference
 from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.results import read_csv
 from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, radians

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from cdpr.robot import load_robot
-from cdpr.trajectory_generation import WaypointError
+from cdpr.trajectory_generation.errors import WaypointError
 from fmus.build import fmu_name
 from orchestrator.build import build_all
 from orchestrator.results import read_csv, tracking_errors

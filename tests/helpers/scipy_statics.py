@@ -5,7 +5,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares
 
-from cdpr.carriage import length_hessians, length_jacobian, pretensioned_joint_angles
+from cdpr.rigid_body.geometry import length_hessians, length_jacobian
+from cdpr.rigid_body.model import pretensioned_joint_angles
 
 
 def net_force(q, tensions, model):

@@ -5,7 +5,7 @@ wrench they exert on the end-effector. The tensions must produce the wrench ``w`
 
     A t = w,   t_min <= t <= t_max
 
-the convention of the hot path :func:`cdpr.tension_distribution.tension_distribution` (``S f = w``). Pott
+the convention of :func:`cdpr.tension_distribution.minimum_norm.tension_distribution` (``A f = w``). Pott
 writes ``A^T f + w = 0`` with ``w`` the external wrench on the platform: his ``w`` is our ``-w``. When any
 tensions exist they form a polytope of dimension up to ``n - m``; :func:`solve_tensions` picks one of them
 by one of four methods (:data:`METHODS`):
@@ -19,8 +19,9 @@ by one of four methods (:data:`METHODS`):
     robots": while the closed form leaves the bounds, hold the worst violating cable at the bound it
     crossed and solve again for the remaining cables, down to redundancy 0 (one square solve).
 ``"qp"``
-    The bounded minimum-2-norm tensions, ``min ||t||^2`` subject to ``A t = w`` and the bounds: the hot
-    path's solution for any ``m``. Exact (see :func:`_active_set`); unsolved exactly when ``"lp"`` is.
+    The bounded minimum-2-norm tensions, ``min ||t||^2`` subject to ``A t = w`` and the bounds, by the
+    library's one algorithm for it (:mod:`cdpr.tension_distribution.minimum_norm`, exact, for ``m`` up
+    to 3: a planar robot); unsolved exactly when ``"lp"`` is.
 ``"lp"``
     The feasibility test: is there any ``t`` within the bounds with ``A t = w`` (HiGHS)? It returns some
     such ``t`` (a vertex of the polytope, optimal in no sense), or a certificate that there is none.
@@ -28,7 +29,8 @@ by one of four methods (:data:`METHODS`):
 An infeasible wrench is an answer, not an error: every method returns a :data:`TensionResult` that says
 why it found no tensions. ``ValueError`` is kept for malformed input.
 
-numpy throughout, for analysis and robots of any size; paper A's 1 ms loop uses the hot path on floats.
+numpy throughout, for analysis; the 1 ms loops use :mod:`cdpr.tension_distribution.minimum_norm` and
+:mod:`cdpr.tension_distribution.solvers` on floats.
 """
 from collections import namedtuple
 
@@ -36,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 
-from cdpr.tension_distribution import FREE, LOWER, UPPER
+from cdpr.tension_distribution.minimum_norm import tension_distribution
 
 TensionResult = namedtuple("TensionResult", "tensions solved reason cable bound excess")
 TensionResult.__doc__ = """What a tension-distribution method found.
@@ -85,8 +87,8 @@ def solve_tensions(structure_matrix: ArrayLike, wrench: ArrayLike, t_min: ArrayL
     Raises
     ------
     ValueError
-        On an unknown method, mismatched shapes, values that are not finite, ``t_min >= t_max``, or a
-        structure matrix of rank below ``m`` (a singular pose).
+        On an unknown method, mismatched shapes, values that are not finite, ``t_min >= t_max``, a
+        structure matrix of rank below ``m`` (a singular pose), or ``"qp"`` on more than 3 rows.
     """
     if method not in _SOLVERS:
         raise ValueError(f"method {method!r} is not one of {', '.join(METHODS)}")
@@ -236,65 +238,20 @@ def _feasibility(A, w, t_min, t_max, tol):
 
 
 def _minimum_norm(A, w, t_min, t_max, tol):
-    """The bounded minimum-2-norm tensions: :func:`_active_set` from the improved closed form's
-    tensions, or from the LP's when the closed form finds none (the LP then also decides feasibility).
+    """The bounded minimum-2-norm tensions (:func:`cdpr.tension_distribution.minimum_norm.tension_distribution`);
+    where it finds the wrench outside what the bounded tensions produce, HiGHS decides and says why
+    (:func:`_feasibility`).
 
-    Why our own active set and not a general solver, measured for n = 4, m = 2 on one machine: it takes
-    about 0.25-0.35 ms a call, scipy's SLSQP about 0.4 ms, trust-constr about 20 ms for 1e-6 and the
-    HiGHS LP alone about 1.5 ms. SLSQP is as exact as its ``ftol`` (1e-7 apart from the exact answer
+    Why an exact active set and not a general solver, measured for n = 4, m = 2 on one machine: an active
+    set took about 0.25-0.35 ms a call, scipy's SLSQP about 0.4 ms, trust-constr about 20 ms for 1e-6 and
+    the HiGHS LP alone about 1.5 ms. SLSQP is as exact as its ``ftol`` (1e-7 apart from the exact answer
     on 6 cables, 3 DOF, at ftol 1e-12; tighter, it stops on line-search failures) and says nothing
-    useful when the wrench is infeasible; the active set is exact to rounding.
+    useful when the wrench is infeasible; the active sets are exact to rounding.
     """
-    start = _improved_closed_form(A, w, t_min, t_max, tol)
-    if not start.solved:
-        start = _feasibility(A, w, t_min, t_max, tol)
-        if not start.solved:
-            return start
-    return _solved(_active_set(A, w, t_min, t_max, start.tensions, tol[0]), t_min, t_max)
-
-
-def _active_set(A, w, t_min, t_max, t, tol):
-    """Primal active-set method for ``min ||t||^2`` s.t. ``A t = w``, bounds (Nocedal and Wright,
-    *Numerical Optimization*, Algorithm 16.3), from tensions ``t`` within the bounds.
-
-    Each iteration solves the problem with the held cables fixed at their bounds and the bounds of the
-    others ignored (a least-norm solve), then moves towards that solution until a free cable meets a
-    bound (held next), or, once there, releases the held cable with the most negative multiplier. The
-    held bounds stay independent of the rows of ``A``: a cable is held only when the step, which lies
-    in the null space of the free columns, moves it. The objective is strictly convex, so every
-    non-zero step lowers it and no active set comes back, save by cycling through zero-length steps on
-    a degenerate vertex (possible in theory, reported by the iteration cap). It ends where the KKT
-    conditions hold: the unique solution, exact to rounding. Returns that ``t``; the held cables are
-    exactly on their bounds, the free ones within ``tol``.
-    """
-    n = A.shape[1]
-    held = np.full(n, FREE)         # and LOWER or UPPER, as in cdpr.tension_distribution
-    for _ in range(50 * n):
-        free = held == FREE
-        target = t.copy()
-        target[free], nu = _least_norm(A[:, free], w - A[:, ~free] @ t[~free])
-        step = target - t
-        if np.abs(step).max() <= tol:
-            # KKT: t = A^T nu - multiplier at t_max, + multiplier at t_min; multipliers >= 0
-            multipliers = held * (A.T @ nu - target)
-            release = int(np.argmin(multipliers))
-            if multipliers[release] >= -tol:
-                return target
-            held[release] = FREE
-            continue
-        with np.errstate(divide="ignore", invalid="ignore"):
-            room = np.where(step > 0.0, (t_max - t) / step,
-                            np.where(step < 0.0, (t_min - t) / step, np.inf))
-        room[~free] = np.inf
-        blocking = int(np.argmin(room))
-        if room[blocking] >= 1.0:
-            t = target
-        else:
-            t = t + room[blocking] * step
-            held[blocking] = UPPER if step[blocking] > 0.0 else LOWER
-            t[blocking] = t_max[blocking] if step[blocking] > 0.0 else t_min[blocking]
-    raise RuntimeError(f"the active-set method did not settle in {50 * n} iterations (cycling on a "
-                       f"degenerate vertex?) for A = {A.tolist()}, w = {w.tolist()}")
+    tensions, saturated, _ = tension_distribution(A.tolist(), w.tolist(), t_min.tolist(), t_max.tolist())
+    if not saturated:
+        return _solved(np.array(tensions), t_min, t_max)
+    return _feasibility(A, w, t_min, t_max, tol)
 
 
 _SOLVERS = {

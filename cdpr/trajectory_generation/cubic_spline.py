@@ -7,7 +7,8 @@ partial pivoting in the order of LAPACK's ``dgtsv``, which scipy calls: the coef
 scipy's, bit for bit (``tests/test_float_statics.py``). Three knots make the two conditions one: the
 spline is then the parabola through them.
 """
-from cdpr.linear_algebra import SingularMatrixError, solve
+from cdpr.errors import SingularMatrixError
+from cdpr.linear_algebra import solve
 
 
 def linspace(count):

@@ -1,5 +1,6 @@
-"""Paper B's robot split in two at the carriages, for co-simulation: the plant (end-effector and
-winches on elastic cables) and the carriages (``m_c x'' + b_c x' = F`` along their guides).
+"""A rigid-body robot with carriages (paper B's) split in two at the carriages, for co-simulation: the
+plant (end-effector and winches on elastic cables) and the carriages (``m_c x'' + b_c x' = F`` along
+their guides).
 
 Why elastic cables
 ------------------
@@ -33,16 +34,18 @@ before the new carriage values are set, a lag of one step, which uncorrected fee
 force computed at its previous position: with ``EA / l`` that stiff, a negative damping of about
 ``K h`` that the run does not survive (a carriage reaches its guide limit within a second).
 
-The cable model is :func:`cdpr.carriage.elastic_derivative`'s; :func:`plant_derivative` evaluates it
-for the end-effector and winches on plain floats in one pass over the cables (it runs at every RK4
-stage).
+The cable model is :func:`cdpr.rigid_body.model.elastic_derivative`'s; :func:`plant_derivative` evaluates
+it for the end-effector and winches on plain floats in one pass over the cables (it runs at every RK4
+stage). Its C twin is ``kernels.c`` (arrays as :mod:`cdpr.rigid_body.layout` lays them out);
+:mod:`cdpr.rigid_body` exports the one that runs.
 """
 import math
 from collections import namedtuple
 from math import atan2, cos, sin, sqrt
 
 from cdpr.integrators import rk4_step_from
-from cdpr.point_mass import DomainError
+from cdpr.rigid_body.errors import DomainError
+from cdpr.rigid_body.layout import ON_PULLEY
 
 SplitPlant = namedtuple("SplitPlant", "cables mass inertia gravity_x gravity_y pulley_radius drum_radius "
                                       "axial_stiffness axial_damping n_carriages")
@@ -56,11 +59,11 @@ fixed anchor) and ``unstretched0`` the unstretched length at ``alpha = 0`` (m); 
 
 
 def split_plant(model, lengths0):
-    """The :class:`SplitPlant` of a :class:`cdpr.carriage.CarriageModel` with elastic cables.
+    """The :class:`SplitPlant` of a :class:`cdpr.rigid_body.model.RigidBodyModel` with elastic cables.
 
     Parameters
     ----------
-    model : cdpr.carriage.CarriageModel
+    model : cdpr.rigid_body.model.RigidBodyModel
         With ``axial_stiffness`` and ``axial_damping``.
     lengths0 : sequence of float
         Unstretched cable lengths at ``alpha = 0`` (m).
@@ -108,13 +111,13 @@ def _evaluate(state, tau, s, carriages, plant, details=None):
         dy = y + rby - py
         d2 = dx * dx + dy * dy
         tangent2 = d2 - radius2
-        if not tangent2 > 1e-18:
+        if not tangent2 > ON_PULLEY:
             raise DomainError(f"distal anchor ({x + rbx:.6g}, {y + rby:.6g}) m is on the pulley "
                               f"or anchor at ({cx:.6g}, {py:.6g}) m")
         tangent = sqrt(tangent2)
         length = sd * (cx - wx) + tangent
         if radius > 0.0:
-            # wrap = asin(r_p / |d|) + atan2(-n_i d_y, s_i d_x) (cdpr.carriage), as one atan2
+            # wrap = asin(r_p / |d|) + atan2(-n_i d_y, s_i d_x) (cdpr.rigid_body.geometry), as one atan2
             sdx, ndy = sd * dx, side * dy
             wrap = atan2(radius * sdx - tangent * ndy, tangent * sdx + radius * ndy)
             if wrap < 0.0:

@@ -10,15 +10,15 @@ poses of any size: ``(x, y, delta)`` of a rigid body, ``(x, y)`` of a point mass
 
 (b)-(c) At every reference pose, ``T_1 = T_o*`` and the static equilibrium of the end-effector and the
 carriages gives ``T_2, T_3, T_4`` and the carriage references ``x_c*`` (Newton's method,
-:func:`cdpr.statics.static_equilibrium`; on more than four cables from fixed anchors, the tensions
+:func:`cdpr.rigid_body.statics.static_equilibrium`; on more than four cables from fixed anchors, the tensions
 nearest ``T_o*``).
 A segment is a straight line in pose space, so its statics are functions of ``sigma`` alone: they are
 solved once, at initialization, on a grid of ``sigma`` (each solve warm-started from the previous one)
-and interpolated by not-a-knot cubic splines in ``sigma`` (:mod:`cdpr.cubic_spline`); the time rates
+and interpolated by not-a-knot cubic splines in ``sigma`` (:mod:`cdpr.trajectory_generation.cubic_spline`); the time rates
 follow by the chain rule through ``d sigma/dt``.
 
 On a point mass (:func:`plan_point_mass_path`) the joint references and tensions are exact at every
-instant, not interpolated (:func:`cdpr.point_mass.joint_references`): the plan holds the path only,
+instant, not interpolated (:func:`cdpr.point_mass.references.joint_references`): the plan holds the path only,
 checked at initialization against the tension bounds (the reference's force ``m (Q*'' - g)``).
 
 (d) Joint references ``alpha* = (L_ref - l*) / r_w`` (eq. 8, positive winding in) with ``l*`` the
@@ -26,15 +26,21 @@ unstretched length that carries the static tension: ``L(q*) / (1 + T*/EA)`` for 
 stretch is compensated), ``L(q*)`` for rigid ones. The encoder zero ``L_ref`` is a free cable length
 of 0 for every cable, so the joint angles of the plant and of the generator agree whatever pose
 either starts from (the paper zeroes them at the start pose, which differs by a constant).
+
+:func:`reference` and :func:`accelerations` run at every step; their C twin is ``kernels.c`` beside this
+module, and :mod:`cdpr.trajectory_generation` exports the one that runs.
 """
 import bisect
 from collections import namedtuple
 
-from cdpr.carriage import joint_angles, pretensioned_joint_angles
-from cdpr.cubic_spline import linspace, not_a_knot_spline
-from cdpr.errors import CDPRError
-from cdpr.point_mass import DomainError, force_shortfall, joint_references
-from cdpr.statics import StaticsError, static_equilibrium
+from cdpr.point_mass.errors import DomainError
+from cdpr.point_mass.references import force_shortfall, joint_references
+from cdpr.rigid_body.errors import StaticsError
+from cdpr.rigid_body.geometry import joint_angles
+from cdpr.rigid_body.model import pretensioned_joint_angles
+from cdpr.rigid_body.statics import static_equilibrium
+from cdpr.trajectory_generation.cubic_spline import linspace, not_a_knot_spline
+from cdpr.trajectory_generation.errors import WaypointError
 
 Segment = namedtuple("Segment", "start duration pose delta_pose coefficients")
 Segment.__doc__ = """One Bezier segment: ``start`` time and ``duration`` (s), start ``pose`` and its change
@@ -47,10 +53,6 @@ Plan = namedtuple("Plan", "segments starts end_time n_carriages n_cables interva
 Path = namedtuple("Path", "segments starts end_time")
 Path.__doc__ = """The segments through the waypoints (:class:`Segment`, no coefficients), their start
 times (s) and the end of the last (s): a :class:`Plan` without statics."""
-
-
-class WaypointError(CDPRError, ValueError):
-    """A waypoint or a path between two is outside the workspace; the message names it and why."""
 
 
 def quintic_blend(tau):
@@ -131,7 +133,7 @@ def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, sa
         At least two poses (m, m, rad).
     durations : sequence of float
         Time of each segment (s), one fewer than the waypoints, each > 0.
-    model : cdpr.carriage.CarriageModel
+    model : cdpr.rigid_body.model.RigidBodyModel
         The generator's model of the robot (with or without carriages).
     tension_fixed : float
         ``T_1 = T_o*`` (N).
@@ -228,7 +230,7 @@ def plan_point_mass_path(waypoints, durations, model, tension_min, tension_max, 
 
     At every waypoint (at rest) and at ``samples`` instants of each segment's time, some tensions
     within the bounds must give the force the reference needs, ``S T = m (X*'' - g)``: the test of
-    :func:`cdpr.point_mass.joint_references`, whose tensions the reference then carries.
+    :func:`cdpr.point_mass.references.joint_references`, whose tensions the reference then carries.
 
     Parameters
     ----------
@@ -236,7 +238,7 @@ def plan_point_mass_path(waypoints, durations, model, tension_min, tension_max, 
         At least two positions (m).
     durations : sequence of float
         Time of each segment (s), one fewer than the waypoints, each > 0.
-    model : cdpr.point_mass.PointMassModel
+    model : cdpr.point_mass.model.PointMassModel
         Its mass, anchors and gravity (the winches are not used).
     tension_min, tension_max : float
         Bounds of every cable's tension (N), ``tension_min < tension_max``.

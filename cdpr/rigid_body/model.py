@@ -1,40 +1,12 @@
-"""Paper B's robot: a rigid rectangle in the vertical plane on four cables driven by frame winches,
-each cable either over a pulley on a passive carriage (the novel scheme, Figure 1b) or straight from a
-fixed anchor (the conventional scheme, Figure 1a).
+"""A planar rigid body on 4 to 8 cables driven by frame winches (paper B's robot, and any rigid_body
+robot file), each cable either over a pulley on a passive carriage (paper B's novel scheme, Figure 1b)
+or straight from a fixed anchor (the conventional scheme, Figure 1a).
 
 Generalized coordinates ``q = (x, y, delta, x_c1, ...)``: the end-effector pose, then the position of
 each carriage along its horizontal guide (the FMUs' ``x_c[1..k]``: lower, upper for paper B; none for
 the conventional scheme). A cable enters the model only through its length ``L_i(q)`` and the Jacobian ``J_L = dL/dq``:
 the cable forces on the mechanism are ``-J_L^T T``, whose end-effector rows are the structure matrix
-``A_e^T`` of eq. (12) and whose carriage rows are ``A_c`` of eq. (15).
-
-Cable geometry (eq. 2-7)
-------------------------
-Distal anchor ``B_i = p + R(delta) b_i``; pulley centre ``c_i = (x_c + v_ix, y_guide + v_iy)``. The
-cable runs along the guide from the winch ``A_i`` towards the pulley, in the direction
-``s_i = sign(c_ix - A_ix)``, tangent to the pulley on its side ``n_i = sign(A_iy - c_iy)`` (the side
-away from the end-effector: below the lower pulleys, above the upper ones). It touches the pulley at
-the point straight above or below ``c_i``, so ``L_i1 = |A_ix - c_ix|``. It then wraps around the pulley,
-turning towards the end-effector, and leaves along the tangent through ``B_i``. With ``d = B_i - c_i``,
-``D = |d|``:
-
-- tangent length ``L_i2 = sqrt(D^2 - r_p^2)`` (right triangle: centre, tangent point, ``B_i``);
-- the leaving direction makes the angle ``psi = asin(r_p / D) = acos(L_i2 / D)`` with ``d``, on the
-  far side from the centre;
-- ``d`` makes the angle ``theta = atan2(-n_i d_y, s_i d_x)`` with the incoming direction ``(s_i, 0)``,
-  measured in the sense the cable turns;
-- the cable direction turns by the wrap angle ``beta_i = theta + psi`` and ``L_p = beta_i r_p``.
-
-Where ``B_i`` is on the end-effector side of the pulley centre (``-n_i d_y >= 0``), ``theta =
-acos(s_i d_x / D)``, so ``beta_i = acos(L_i2 / D) + acos(sign(c_ix - A_ix) d_x / D)``: the printed
-eq. (7) with its second term read as ``acos(sign(c_ix - A_ix) d_x / BC_i)``.
-
-Differentiating, ``dL_i/dB_i = u_i = (L_i2 d + r_p s_i n_i (d_y, -d_x)) / D^2``, a unit vector: the
-direction of the straight segment from the tangent point to ``B_i`` (sliding the tangent point round
-the pulley changes the wrap and the tangent by equal and opposite amounts). Hence the Jacobian row
-``[u_x, u_y, (R b_i) x u_i, ..., s_i - u_x (own carriage), ...]``, and, because ``u_i`` turns at the
-rate of the transverse motion of ``B_i`` over ``L_i2``, the Hessian in ``d`` is
-``u_perp u_perp^T / L_i2``. A fixed anchor is the same formulae with ``r_p = 0`` and no carriage.
+``A_e^T`` of eq. (12) and whose carriage rows are ``A_c`` of eq. (15) (:mod:`cdpr.rigid_body.geometry`).
 
 Dynamics
 --------
@@ -50,19 +22,21 @@ otherwise.
 
 Everything below runs at every integrator stage, so it is written on plain floats: numpy's call
 overhead dominates on these 4x5 matrices (measured: the rigid-cable derivative takes 22 us on floats,
-48 us vectorised with numpy).
+48 us vectorised with numpy). The co-simulation splits this model at the carriages
+(:mod:`cdpr.rigid_body.split`, whose C twin is ``kernels.c``).
 """
 import math
 from collections import namedtuple
 
-from cdpr.point_mass import DomainError
+from cdpr.rigid_body.errors import DomainError
+from cdpr.rigid_body.geometry import cable_geometry, cable_lengths, cable_motion, jacobian_entries
 
-CarriageModel = namedtuple("CarriageModel", (
+RigidBodyModel = namedtuple("RigidBodyModel", (
     "mass damping gravity "
     "coordinate pulley_x pulley_y winch_x run_direction run_side pulley_radius distal_x distal_y "
     "inertia motor_damping drum_radius "
     "tension_min tension_max travel axial_stiffness axial_damping"))
-CarriageModel.__doc__ = """Parameters of the carriage robot, flattened for the hot path.
+RigidBodyModel.__doc__ = """Parameters of a rigid-body robot, with or without carriages, flattened for the hot path.
 
 Per generalized coordinate of ``q``: ``mass`` (kg, kg m^2 for delta), viscous ``damping`` (N s/m),
 ``gravity`` (generalized weight, N). Per cable: ``coordinate`` (index of its carriage in ``q``, -1 for a
@@ -74,8 +48,8 @@ distal anchor ``distal_x, distal_y`` (m, end-effector frame). Per winch: ``inert
 (N s/m), None for rigid-only robots."""
 
 
-def carriage_model(robot):
-    """Build the :class:`CarriageModel` of a ``model = "rigid_body"`` robot from :func:`cdpr.robot.load_robot`
+def rigid_body_model(robot):
+    """Build the :class:`RigidBodyModel` of a ``model = "rigid_body"`` robot from :func:`cdpr.robot.load_robot`
     (passive carriages when its ``carriages`` list is not empty, fixed anchors otherwise)."""
     ee, carriages, cables, winches = (robot[key] for key in ("end_effector", "carriages", "cables", "winches"))
     gx, gy = robot["gravity"]
@@ -97,7 +71,7 @@ def carriage_model(robot):
         pulley_y = tuple(a[1] for a in cables["anchors"])
         run_direction = run_side = (1.0,) * n
         pulley_radius = 0.0
-    return CarriageModel(
+    return RigidBodyModel(
         mass=(ee["mass"], ee["mass"], ee["inertia"], *(c["mass"] for c in carriages)),
         damping=(0.0, 0.0, 0.0, *(c["damping"] for c in carriages)),
         gravity=(ee["mass"] * gx, ee["mass"] * gy, 0.0, *(c["mass"] * gx for c in carriages)),
@@ -110,123 +84,6 @@ def carriage_model(robot):
         tension_min=cables["tension_min"], tension_max=cables["tension_max"],
         travel=tuple(tuple(c["travel"]) for c in carriages),
         axial_stiffness=cables["axial_stiffness"], axial_damping=cables["axial_damping"])
-
-
-def cable_geometry(q, model):
-    """Length and leaving direction of every cable at ``q``.
-
-    Parameters
-    ----------
-    q : sequence of float
-        Generalized coordinates ``(x, y, delta, x_c...)`` (m, m, rad, m).
-    model : CarriageModel
-
-    Returns
-    -------
-    list of tuple
-        Per cable ``(L, u_x, u_y, rb_x, rb_y, L_2)``: the length ``L_i1 + beta_i r_p + L_i2`` (m), the
-        unit vector ``u_i = dL_i/dB_i`` of the straight segment towards ``B_i``, the rotated distal anchor
-        ``R(delta) b_i`` (m) and the tangent length ``L_i2`` (m).
-
-    Raises
-    ------
-    DomainError
-        If a distal anchor is inside a pulley, or on the winch side of the run (the cable would leave
-        the pulley): the geometry of eq. (6) does not hold there.
-    """
-    x, y, delta = q[0], q[1], q[2]
-    cos, sin = math.cos(delta), math.sin(delta)
-    radius = model.pulley_radius
-    geometry = []
-    for k, px, py, wx, sd, side, bx0, by0 in zip(
-            model.coordinate, model.pulley_x, model.pulley_y, model.winch_x,
-            model.run_direction, model.run_side, model.distal_x, model.distal_y):
-        rbx = cos * bx0 - sin * by0
-        rby = sin * bx0 + cos * by0
-        cx = px + q[k] if k >= 0 else px
-        dx = x + rbx - cx
-        dy = y + rby - py
-        d2 = dx * dx + dy * dy
-        tangent2 = d2 - radius * radius
-        if not tangent2 > 1e-18:
-            raise DomainError(f"distal anchor ({x + rbx:.6g}, {y + rby:.6g}) m is on the pulley "
-                              f"or anchor at ({cx:.6g}, {py:.6g}) m")
-        tangent = math.sqrt(tangent2)
-        wrap = math.asin(radius / math.sqrt(d2)) + math.atan2(-side * dy, sd * dx)
-        if radius > 0.0 and wrap < 0.0:
-            raise DomainError(f"distal anchor ({x + rbx:.6g}, {y + rby:.6g}) m is behind the run of "
-                              f"its cable onto the pulley at ({cx:.6g}, {py:.6g}) m")
-        turn = radius * sd * side
-        geometry.append((sd * (cx - wx) + radius * wrap + tangent,
-                         (tangent * dx + turn * dy) / d2, (tangent * dy - turn * dx) / d2, rbx, rby, tangent))
-    return geometry
-
-
-def cable_lengths(q, model):
-    """Cable lengths ``L(q)`` (m), eq. (5)-(7)."""
-    return [g[0] for g in cable_geometry(q, model)]
-
-
-def _jacobian_entries(g, k, run_direction):
-    """Non-zero entries ``(coordinate, dL_i/dq)`` of one cable's Jacobian row, from its geometry tuple."""
-    _, ux, uy, rbx, rby, _ = g
-    entries = [(0, ux), (1, uy), (2, rbx * uy - rby * ux)]
-    if k >= 0:
-        entries.append((k, run_direction - ux))
-    return entries
-
-
-def length_jacobian(q, model):
-    """Jacobian ``J_L = dL/dq`` (list of n rows of ``len(q)`` floats; m/m, m/rad)."""
-    rows = []
-    for g, k, sd in zip(cable_geometry(q, model), model.coordinate, model.run_direction):
-        row = [0.0] * len(q)
-        for p, a in _jacobian_entries(g, k, sd):
-            row[p] = a
-        rows.append(row)
-    return rows
-
-
-def structure_matrices(q, model):
-    """The structure matrices ``A_e^T`` (3 x n, eq. 12) and ``A_c`` (carriages x n, eq. 15).
-
-    The rows of ``-J_L^T``: the end-effector wrench and the carriage forces along the guides are
-    ``A_e^T T`` and ``A_c T`` for cable tensions ``T``. Columns of ``A_e^T`` are ``(-u_i, -(R b_i) x u_i)``,
-    ``-u_i`` pointing from the distal anchor towards the pulley; entries of ``A_c`` are
-    ``u_ix - s_i``. Returned as lists of rows.
-    """
-    rows = length_jacobian(q, model)
-    transposed = [[-row[p] for row in rows] for p in range(len(q))]
-    return transposed[:3], transposed[3:]
-
-
-def length_hessians(q, model):
-    """Second derivatives ``d^2 L_i / dq^2`` (list of n symmetric ``len(q) x len(q)`` lists of rows).
-
-    ``H_i = G_i^T K_i G_i - (u_i . R b_i) e_delta e_delta^T`` with ``G_i = d(B_i - c_i)/dq`` and
-    ``K_i = u_perp u_perp^T / L_i2``. For the geometric stiffness and the statics' Jacobian.
-    """
-    n_q = len(q)
-    hessians = []
-    for (_, ux, uy, rbx, rby, tangent), k in zip(cable_geometry(q, model), model.coordinate):
-        # G^T u_perp with u_perp = (-u_y, u_x): the transverse motion of B_i - c_i per coordinate
-        transverse = [-uy, ux, ux * rbx + uy * rby] + [0.0] * (n_q - 3)
-        if k >= 0:
-            transverse[k] = uy
-        hessian = [[a * b / tangent for b in transverse] for a in transverse]
-        hessian[2][2] -= ux * rbx + uy * rby
-        hessians.append(hessian)
-    return hessians
-
-
-def joint_angles(q, lengths0, model):
-    """Motor angles ``alpha = (L0 - L(q)) / r`` (rad, positive winding in) for reference lengths ``L0`` (m).
-
-    The printed eq. (8) has ``(L - L0) / r_w`` (positive paying out); we keep winding in positive, as
-    the torque in ``J alpha'' + b alpha' = tau - r T``.
-    """
-    r = model.drum_radius
-    return [(l0 - length) / r for l0, length in zip(lengths0, cable_lengths(q, model))]
 
 
 def solve_spd(matrix, rhs):
@@ -258,38 +115,6 @@ def solve_spd(matrix, rhs):
             s -= lower[p][i] * z[p]
         z[i] = s / lower[i][i]
     return z
-
-
-def cable_motion(q, qd, model):
-    """Per cable the Jacobian row, the length rate and the convective term of the length acceleration.
-
-    Parameters
-    ----------
-    q, qd : sequence of float
-        Generalized coordinates ``(x, y, delta, x_c...)`` (m, m, rad, m) and their rates (m/s, rad/s).
-    model : CarriageModel
-
-    Returns
-    -------
-    list of tuple
-        Per cable ``(entries, rate, convective)``: the non-zero entries ``(coordinate, dL_i/dq)`` of its
-        row of ``J_L``, ``L_i' = J_L q'`` (m/s) and ``q'^T H_i q' = J_L' q'`` (m/s^2, ``H_i`` as
-        :func:`length_hessians`), so that ``L_i'' = J_L q'' + q'^T H_i q'``.
-    """
-    omega = qd[2]
-    motion = []
-    for g, k, sd in zip(cable_geometry(q, model), model.coordinate, model.run_direction):
-        entries = _jacobian_entries(g, k, sd)
-        _, ux, uy, rbx, rby, tangent = g
-        rate = 0.0
-        for p, a in entries:
-            rate += a * qd[p]
-        # the transverse speed of B_i - c_i turns u_i; the rotation of b_i adds its centripetal term
-        vx = qd[0] - omega * rby - (qd[k] if k >= 0 else 0.0)
-        vy = qd[1] + omega * rbx
-        transverse = ux * vy - uy * vx
-        motion.append((entries, rate, transverse * transverse / tangent - (ux * rbx + uy * rby) * omega * omega))
-    return motion
 
 
 def _rigid_acceleration(q, qd, tau, model):
@@ -354,7 +179,7 @@ def _elastic_tensions(q, qd, alpha, alpha_rate, lengths0, model):
     tensions, slack, jacobian = [], [], []
     for g, k, sd, a, a_rate, l0 in zip(cable_geometry(q, model), model.coordinate, model.run_direction,
                                        alpha, alpha_rate, lengths0):
-        entries = _jacobian_entries(g, k, sd)
+        entries = jacobian_entries(g, k, sd)
         unstretched = l0 - r * a
         if not unstretched > 0.0:
             raise DomainError(f"unstretched cable length {unstretched:.6g} m: "
@@ -390,7 +215,7 @@ def elastic_tensions(state, lengths0, model):
         ``q``, ``q'``, motor angles ``alpha`` (rad, positive winding in) and rates (rad/s).
     lengths0 : sequence of float
         Unstretched cable lengths at ``alpha = 0`` (m).
-    model : CarriageModel
+    model : RigidBodyModel
         With ``axial_stiffness`` and ``axial_damping``.
 
     Returns

@@ -1,25 +1,26 @@
-"""The tension solvers of :mod:`cdpr.tension_solvers` on plain floats, for the controllers inside the
-FMUs (which carry only the standard library): the same four methods, the same decisions, the same
-tensions to rounding, for a structure matrix ``A`` of a few rows (2 or 3: the degrees of freedom) and
+"""The tension solvers of :mod:`cdpr.tension_distribution.analysis` on plain floats, for the controllers
+inside the FMUs (which carry only the standard library): the same four methods, the same decisions, the
+same tensions to rounding, for a structure matrix ``A`` of a few rows (2 or 3: the degrees of freedom) and
 up to a few more columns (the cables)::
 
     A t = w,   t_min <= t <= t_max
 
-``A``'s columns are the wrenches of unit tensions (the rows of ``-J_L^T``, :func:`cdpr.carriage.structure_matrices`);
-the methods are :mod:`cdpr.tension_solvers`' (see its docstring): Pott's closed form, his improved closed
-form, the bounded minimum-2-norm tensions (``"qp"``, the active set :func:`cdpr.tension_solvers._active_set`
-ported line for line) and any tensions at all (``"lp"``). The least-norm solves are
-:func:`cdpr.linear_algebra.least_norm`; the feasibility LP, which numpy's code hands to HiGHS, is a
-bounded-variable primal simplex here (:func:`_nearest_producible`), on the same phase-1 problem.
+``A``'s columns are the wrenches of unit tensions (the rows of ``-J_L^T``,
+:func:`cdpr.rigid_body.geometry.structure_matrices`); the methods are the analysis' (see its docstring):
+Pott's closed form, his improved closed form, the bounded minimum-2-norm tensions (``"qp"``, the one
+algorithm of :mod:`cdpr.tension_distribution.minimum_norm`) and any tensions at all (``"lp"``). The
+least-norm solves of the closed forms are :func:`cdpr.linear_algebra.least_norm`; the feasibility LP,
+which the analysis hands to HiGHS, is a bounded-variable primal simplex here (:func:`_nearest_producible`),
+on the same phase-1 problem.
 
-Where the numpy code returns no tensions, these functions return the best effort a controller can
+Where the analysis returns no tensions, these functions return the best effort a controller can
 apply, with ``solved`` False: the closed forms, their last tensions clipped to the bounds; ``"qp"`` and
-``"lp"``, tensions within the bounds whose wrench misses ``w`` by the least 1-norm.
+``"lp"``, tensions within the bounds whose wrench misses ``w`` by the least 1-norm (the LP's).
 """
 import math
 
 from cdpr.linear_algebra import dot, least_norm, solve
-from cdpr.tension_distribution import FREE, LOWER, UPPER
+from cdpr.tension_distribution.minimum_norm import tension_distribution
 
 METHODS = ("closed_form", "improved_closed_form", "qp", "lp")
 
@@ -46,7 +47,7 @@ def solve_tensions(structure_matrix, wrench, t_min, t_max, method="qp"):
     tensions : list of n float
         Within the bounds; ``A t = w`` when ``solved``, else the best effort (module docstring).
     solved : bool
-        As :func:`cdpr.tension_solvers.solve_tensions`' ``solved``: False from a closed form does not
+        As :func:`cdpr.tension_distribution.analysis.solve_tensions`' ``solved``: False from a closed form does not
         prove the wrench infeasible, False from ``"qp"`` or ``"lp"`` does.
 
     Raises
@@ -60,7 +61,7 @@ def solve_tensions(structure_matrix, wrench, t_min, t_max, method="qp"):
 
 
 def _tolerances(A, t_min, t_max):
-    """Slack on a tension and on a wrench, as :func:`cdpr.tension_solvers._tolerances`."""
+    """Slack on a tension and on a wrench, as :func:`cdpr.tension_distribution.analysis._tolerances`."""
     tension = 1e-10 * max(1.0, max(abs(v) for v in t_min), max(abs(v) for v in t_max))
     return tension, tension * max(sum(abs(a) for a in row) for row in A)
 
@@ -113,59 +114,19 @@ def _feasibility(A, w, t_min, t_max, tol):
 
 
 def _minimum_norm(A, w, t_min, t_max, tol):
-    """The bounded minimum-2-norm tensions: :func:`_active_set` from the improved closed form's
-    tensions, or from the LP's when the closed form finds none (the LP then decides feasibility)."""
-    start, solved = _improved_closed_form(A, w, t_min, t_max, tol)
-    if not solved:
-        start, solved = _feasibility(A, w, t_min, t_max, tol)
-        if not solved:
-            return start, False
-    return _clipped(_active_set(A, w, t_min, t_max, start, tol[0]), t_min, t_max), True
-
-
-def _active_set(A, w, t_min, t_max, t, tol):
-    """:func:`cdpr.tension_solvers._active_set` on floats: the primal active-set method for
-    ``min ||t||^2`` subject to ``A t = w`` and the bounds, from tensions ``t`` within them."""
-    n = len(t)
-    held = [FREE] * n
-    for _ in range(50 * n):
-        free = [i for i in range(n) if held[i] == FREE]
-        fixed = [i for i in range(n) if held[i] != FREE]
-        target = list(t)
-        rest = [wr - sum(row[i] * t[i] for i in fixed) for row, wr in zip(A, w)]
-        solution, nu, _ = least_norm(_columns(A, free), rest)
-        for i, v in zip(free, solution):
-            target[i] = v
-        step = [a - b for a, b in zip(target, t)]
-        if max(abs(s) for s in step) <= tol:
-            # KKT: t = A^T nu - multiplier at t_max, + multiplier at t_min; multipliers >= 0
-            multipliers = [h * (sum(row[i] * v for row, v in zip(A, nu)) - target[i]) for i, h in enumerate(held)]
-            release = min(range(n), key=multipliers.__getitem__)
-            if multipliers[release] >= -tol:
-                return target
-            held[release] = FREE
-            continue
-        room = [math.inf] * n
-        for i in free:
-            if step[i] > 0.0:
-                room[i] = (t_max[i] - t[i]) / step[i]
-            elif step[i] < 0.0:
-                room[i] = (t_min[i] - t[i]) / step[i]
-        blocking = min(range(n), key=room.__getitem__)
-        if room[blocking] >= 1.0:
-            t = target
-        else:
-            t = [v + room[blocking] * s for v, s in zip(t, step)]
-            held[blocking] = UPPER if step[blocking] > 0.0 else LOWER
-            t[blocking] = t_max[blocking] if step[blocking] > 0.0 else t_min[blocking]
-    raise RuntimeError(f"the active-set method did not settle in {50 * n} iterations (cycling on a "
-                       f"degenerate vertex?) for A = {A}, w = {w}")
+    """The bounded minimum-2-norm tensions (:func:`cdpr.tension_distribution.minimum_norm.tension_distribution`);
+    where it finds the wrench outside what the bounded tensions produce, the LP decides, and gives its
+    best effort when it agrees."""
+    tensions, saturated, _ = tension_distribution(A, w, t_min, t_max)
+    if not saturated:
+        return tensions, True
+    return _feasibility(A, w, t_min, t_max, tol)
 
 
 def _nearest_producible(A, w, t_min, t_max):
     """Tensions within the bounds whose wrench misses ``w`` by the least 1-norm, and that 1-norm.
 
-    The phase-1 LP of :func:`cdpr.tension_solvers._feasibility`: minimise ``sum(e+ + e-)`` subject to
+    The phase-1 LP of :func:`cdpr.tension_distribution.analysis._feasibility`: minimise ``sum(e+ + e-)`` subject to
     ``A t + e+ - e- = w``, bounds on ``t``, ``e+, e- >= 0``. Bounded-variable primal simplex: every
     variable outside the basis sits on one of its bounds; it starts with every tension at ``t_min`` and
     the excess or shortfall of each row in the basis. Bland's rule (the first variable that improves

@@ -1,22 +1,36 @@
-"""The point-mass kernels (``point_mass.c``) with the signatures of the plain-float code they
-replace: :func:`step_state`, :func:`cable_outputs` and :func:`circle_references` of
-:mod:`cdpr.point_mass`, :func:`distributed_torques` of :mod:`cdpr.control`; each is None without the
-kernel library.
+"""The point-mass kernels (``kernels.c``) with the signatures of the plain-float code they replace:
+:func:`step_state` and :func:`cable_outputs` of :mod:`cdpr.point_mass.model`, :func:`distributed_torques`
+of :mod:`cdpr.point_mass.control`, :func:`circle_references` of :mod:`cdpr.point_mass.references`; each is
+None without the kernel library.
 
 A model's parameters are packed into C arrays at its first call, beside the arrays its calls fill
-in: calls with one model object must not run at the same time in two threads (each FMU instance
-builds its own model). A state the kernel finds out of the domain is handed to the plain-float
-code, which raises the error with its message. Inputs go in by one ``struct.pack_into`` and outputs
-come out by one ``struct.unpack_from``: assigning or taking a slice of a ctypes array converts each
-value on its own, about twice as slow.
+in, every array laid out by :mod:`cdpr.point_mass.layout`: calls with one model object must not run at
+the same time in two threads (each FMU instance builds its own model). A state the kernel finds out of
+the domain is answered by :func:`cdpr.native.raise_as_plain`. Inputs go in by one ``struct.pack_into``
+and outputs come out by one ``struct.unpack_from``: assigning or taking a slice of a ctypes array
+converts each value on its own, about twice as slow.
 """
 import ctypes
 from functools import lru_cache
 
-from cdpr import control, point_mass
-from cdpr.native import library
+from cdpr.native import library, raise_as_plain
+from cdpr.native.layout import size
 from cdpr.native.packing import Doubles, function
-from cdpr.tension_distribution import active_sets
+from cdpr.point_mass import control, references
+from cdpr.point_mass import model as models
+from cdpr.point_mass.layout import (
+    CABLE_INPUTS,
+    CABLE_OUTPUTS,
+    CIRCLE_INPUTS,
+    CIRCLE_OUTPUTS,
+    DOMAIN_ERROR,
+    MODEL,
+    STEP_INPUTS,
+    TORQUE_INPUTS,
+    TORQUE_OUTPUTS,
+)
+from cdpr.tension_distribution.layout import HINTED, SATURATED
+from cdpr.tension_distribution.minimum_norm import active_sets
 
 _MODELS_KEPT = 64                         # packed models kept before the cache starts afresh
 
@@ -26,11 +40,12 @@ class _Kernels:
     :mod:`cdpr.native.packing`)."""
 
     def __init__(self, lib, n):
-        self.model = ctypes.c_double * (4 + 4 * n)
-        self.step_inputs, self.state = Doubles(5 + n), Doubles(4)
-        self.cable_inputs, self.cable_outputs = Doubles(4 + n), Doubles(4 * n)
-        self.torque_inputs, self.torque_outputs = Doubles(14 + 2 * n), Doubles(2 + n)
-        self.circle_inputs, self.circle_outputs = Doubles(6 + 2 * n), Doubles(6 + 4 * n)
+        self.model = ctypes.c_double * size(MODEL, n=n)
+        self.step_inputs, self.state = Doubles(size(STEP_INPUTS, n=n)), Doubles(4)
+        self.cable_inputs, self.cable_outputs = Doubles(size(CABLE_INPUTS, n=n)), Doubles(size(CABLE_OUTPUTS, n=n))
+        self.torque_inputs = Doubles(size(TORQUE_INPUTS, n=n))
+        self.torque_outputs = Doubles(size(TORQUE_OUTPUTS, n=n))
+        self.circle_inputs, self.circle_outputs = Doubles(size(CIRCLE_INPUTS, n=n)), Doubles(size(CIRCLE_OUTPUTS, n=n))
         self.pattern, sets = ctypes.c_byte * n, active_sets(n)
         self.n_sets, self.sets = len(sets), (ctypes.c_byte * (n * len(sets)))(*(s for p in sets for s in p))
         # PyDLL's functions keep the GIL over a call, shorter than releasing and taking it again
@@ -87,19 +102,12 @@ def _hint(a, hint):
     return a.hint
 
 
-def _raise_as_plain(plain, *args):
-    """Run the plain-float function where its kernel reported a domain error: it raises it."""
-    plain(*args)
-    raise RuntimeError(f"the kernel of {plain.__module__}.{plain.__name__} found the state out of the domain, "
-                       f"the plain-float code did not: {args}")
-
-
 def _step_state(state, tau, h, model):
     a = _arrays_of(model)
     k = a.kernels
     k.step_inputs.pack_into(a.step_inputs, 0, *state, *tau, h)
-    if k.step(a.n, a.parameters, a.step_inputs, a.next):
-        _raise_as_plain(point_mass.step_state, state, tau, h, model)
+    if k.step(a.n, a.parameters, a.step_inputs, a.next) == DOMAIN_ERROR:
+        raise_as_plain(models.step_state, state, tau, h, model)
     return k.state.unpack_from(a.next)
 
 
@@ -107,8 +115,8 @@ def _cable_outputs(x, y, vx, vy, tau, model):
     a = _arrays_of(model)
     k, n = a.kernels, a.n
     k.cable_inputs.pack_into(a.cable_inputs, 0, x, y, vx, vy, *tau)
-    if k.cables(n, a.parameters, a.cable_inputs, a.cable_outputs):
-        _raise_as_plain(point_mass.cable_outputs, x, y, vx, vy, tau, model)
+    if k.cables(n, a.parameters, a.cable_inputs, a.cable_outputs) == DOMAIN_ERROR:
+        raise_as_plain(models.cable_outputs, x, y, vx, vy, tau, model)
     return k.cable_outputs.unpack_from(a.cable_outputs)
 
 
@@ -118,11 +126,10 @@ def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=Non
     k.torque_inputs.pack_into(a.torque_inputs, 0, *state, *reference, *kp, *kd, *lower, *upper)
     found = k.torques(a.n, a.parameters, a.torque_inputs, k.n_sets, k.sets, None if hint is None else _hint(a, hint),
                       a.torque_outputs, a.active_set)
-    if found < 0:
-        _raise_as_plain(control.distributed_torques, state, reference, kp, kd, model, lower, upper, hint)
+    if found == DOMAIN_ERROR:
+        raise_as_plain(control.distributed_torques, state, reference, kp, kd, model, lower, upper, hint)
     outputs = k.torque_outputs.unpack_from(a.torque_outputs)
-    # found: bit 0 saturated, bit 1 the active set is the hint
-    return outputs[:2], list(outputs[2:]), bool(found & 1), hint if found & 2 else tuple(a.active_set[:])
+    return outputs[:2], list(outputs[2:]), bool(found & SATURATED), hint if found & HINTED else tuple(a.active_set[:])
 
 
 def _circle_references(t, circle, model, lower, upper, hint=None):
@@ -131,11 +138,10 @@ def _circle_references(t, circle, model, lower, upper, hint=None):
     k.circle_inputs.pack_into(a.circle_inputs, 0, t, *circle, *lower, *upper)
     found = k.circle_references(n, a.parameters, a.circle_inputs, k.n_sets, k.sets,
                                 None if hint is None else _hint(a, hint), a.circle_outputs, a.active_set)
-    if found < 0:
-        _raise_as_plain(point_mass.circle_references, t, circle, model, lower, upper, hint)
-    # found: bit 0 saturated, bit 1 the active set is the hint
-    return (k.circle_outputs.unpack_from(a.circle_outputs), bool(found & 1),
-            hint if found & 2 else tuple(a.active_set[:]))
+    if found == DOMAIN_ERROR:
+        raise_as_plain(references.circle_references, t, circle, model, lower, upper, hint)
+    return (k.circle_outputs.unpack_from(a.circle_outputs), bool(found & SATURATED),
+            hint if found & HINTED else tuple(a.active_set[:]))
 
 
 if library() is None:

@@ -9,7 +9,7 @@ whose end-effector rows are eq. (1)/(10) at rest and whose carriage rows are eq.
 four cables and two carriages that is 5 equations in 6 unknowns; fixing ``T_1 = T_o*`` (Section 4.2 b)
 leaves ``T_2, T_3, T_4`` and the carriage positions ``x_c``, which Newton's method finds (the carriages
 enter non-linearly). Without carriages (the conventional scheme) the 3 equations are linear in
-``T_2, T_3, T_4``. The joint references then follow from :func:`cdpr.carriage.joint_angles`.
+``T_2, T_3, T_4``. The joint references then follow from :func:`cdpr.rigid_body.geometry.joint_angles`.
 
 More than four cables leave more than one tension free (redundancy ``n - 3``): the statics take the
 tensions nearest ``T_o*`` on every cable (:func:`rest_tensions`, the minimum-norm distribution about
@@ -23,10 +23,10 @@ library. ``tests/test_float_statics.py`` checks the solutions against scipy's Le
 import math
 from collections import namedtuple
 
-from cdpr.carriage import length_hessians, length_jacobian
-from cdpr.errors import CDPRError
-from cdpr.linear_algebra import SingularMatrixError, least_norm, solve
-from cdpr.point_mass import DomainError
+from cdpr.errors import SingularMatrixError
+from cdpr.linear_algebra import least_norm, solve
+from cdpr.rigid_body.errors import DomainError, StaticsError
+from cdpr.rigid_body.geometry import length_hessians, length_jacobian
 
 # Newton steps: the shipped trajectories' solves take 1-10 (the last finding no decrease)
 MAX_ITERATIONS = 50
@@ -37,10 +37,6 @@ Equilibrium = namedtuple("Equilibrium", "q tensions residual")
 Equilibrium.__doc__ = """A static equilibrium: ``q`` (pose and carriage positions; m, m, rad, m...), cable
 ``tensions`` (N, ``tensions[0]`` the fixed one) and the 2-norm of the force/moment ``residual``
 (N and N m)."""
-
-
-class StaticsError(CDPRError, ValueError):
-    """No feasible static equilibrium at a pose; the message names the pose and the reason."""
 
 
 def _pose_text(pose):
@@ -60,7 +56,7 @@ def static_equilibrium(pose, model, tension_fixed, guess=None, carriages=None):
     ----------
     pose : sequence of 3 float
         End-effector pose ``(x, y, delta)`` (m, m, rad).
-    model : cdpr.carriage.CarriageModel
+    model : cdpr.rigid_body.model.RigidBodyModel
         Four cables or more, with or without carriages.
     tension_fixed : float
         ``T_1 = T_o*`` (N); on more than four cables, the tension every cable is held nearest to
@@ -125,7 +121,7 @@ def rest_tensions(q, model, tension_offset):
     ----------
     q : sequence of float
         Pose and carriage positions (m, m, rad, m...).
-    model : cdpr.carriage.CarriageModel
+    model : cdpr.rigid_body.model.RigidBodyModel
         At least as many cables as coordinates.
     tension_offset : float
         ``T_o`` (N).
