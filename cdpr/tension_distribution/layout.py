@@ -10,6 +10,9 @@ TOLERANCE = 1e-12
 # a Gram matrix of the free columns whose determinant is below this fraction of trace^rows is singular:
 # those cables cannot produce every wrench
 DEGENERATE = 1e-12
+# the dual ascent that finds the active set: its Newton steps, and the halvings of a step that does not
+# raise the dual; past either the active sets are searched one by one
+ASCENT_STEPS, ASCENT_HALVINGS = 30, 30
 SATURATED, HINTED = 1, 2         # bits of the C function's result: no bounded forces give w; the hint held
 
 HEADER = Header(
@@ -19,5 +22,6 @@ doubles (minimum_norm.c): forces f with A f = w within [lo, hi], ||f|| least, fo
 `rows` rows (1 to MAX_ROWS) and n columns, passed row after row. An active set holds a code per cable
 (FREE, LOWER, UPPER); `sets` are the n_sets active sets of active_sets(n, rows), row after row.""",
     constants={"FREE": FREE, "LOWER": LOWER, "UPPER": UPPER, "MAX_ROWS": MAX_ROWS, "TOLERANCE": TOLERANCE,
-               "DEGENERATE": DEGENERATE, "SATURATED": SATURATED, "HINTED": HINTED},
+               "DEGENERATE": DEGENERATE, "ASCENT_STEPS": ASCENT_STEPS, "ASCENT_HALVINGS": ASCENT_HALVINGS,
+               "SATURATED": SATURATED, "HINTED": HINTED},
     layouts={})

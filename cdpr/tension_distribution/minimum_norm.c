@@ -93,37 +93,147 @@ static void held_residual(const Problem *p, const signed char *pattern, double *
         }
 }
 
-/* _kkt_solution(): 1 with the forces when the pattern's minimum-norm solution is optimal, else 0. */
-static int kkt_solution(const Problem *p, const signed char *pattern, double tol, double *forces)
+/* _multipliers(): nu with A_F A_F^T nu = w - A_H t_H; 0 where the free columns do not span the rows. */
+static int multipliers(const Problem *p, const signed char *pattern, double *nu)
 {
-    double gram[ROWS][ROWS] = {{0.0}}, residual[ROWS], nu[ROWS], u[ROWS];
+    double gram[ROWS][ROWS] = {{0.0}}, residual[ROWS];
     for (int i = 0; i < p->n; i++)
         if (pattern[i] == FREE)
             for (int a = 0; a < p->rows; a++)
                 for (int b = a; b < p->rows; b++)
                     gram[a][b] += entry(p, a, i) * entry(p, b, i);
     held_residual(p, pattern, residual);
-    if (!solve(p->rows, gram, residual, nu))
-        return 0;
+    return solve(p->rows, gram, residual, nu);
+}
+
+/* (A^T nu)_i per cable. */
+static void along(const Problem *p, const double *nu, double *projected)
+{
+    double u[ROWS] = {0.0};
     for (int i = 0; i < p->n; i++) {
-        double projected;
         column(p, i, u);
-        projected = dot(p->rows, u, nu);
+        projected[i] = dot(p->rows, u, nu);
+    }
+}
+
+/* _projections(): (A^T nu)_i per cable with the pattern's multipliers; 0 where they have none. */
+static int projections(const Problem *p, const signed char *pattern, double *projected)
+{
+    double nu[ROWS];
+    if (!multipliers(p, pattern, nu))
+        return 0;
+    along(p, nu, projected);
+    return 1;
+}
+
+/* _kkt_solution() of the pattern's projections: 1 with the forces when they are optimal, else 0. */
+static int kkt_check(const Problem *p, const signed char *pattern, const double *projected, double tol, double *forces)
+{
+    for (int i = 0; i < p->n; i++) {
         if (pattern[i] == FREE) {
-            if (projected < p->lo[i] - tol || projected > p->hi[i] + tol)
+            if (projected[i] < p->lo[i] - tol || projected[i] > p->hi[i] + tol)
                 return 0;
-            forces[i] = clipped(projected, p->lo[i], p->hi[i]);
+            forces[i] = clipped(projected[i], p->lo[i], p->hi[i]);
         } else if (pattern[i] == LOWER) {
-            if (projected > p->lo[i] + tol)
+            if (projected[i] > p->lo[i] + tol)
                 return 0;
             forces[i] = p->lo[i];
         } else {
-            if (projected < p->hi[i] - tol)
+            if (projected[i] < p->hi[i] - tol)
                 return 0;
             forces[i] = p->hi[i];
         }
     }
     return 1;
+}
+
+/* _kkt_solution(): 1 with the forces when the pattern's minimum-norm solution is optimal, else 0. */
+static int kkt_solution(const Problem *p, const signed char *pattern, double tol, double *forces)
+{
+    double projected[p->n];
+    return projections(p, pattern, projected) && kkt_check(p, pattern, projected, tol, forces);
+}
+
+/* _pattern_of(): the active set of the multipliers nu, the least far across kept free so that `rows` are. */
+static void pattern_of(const Problem *p, const double *nu, signed char *pattern)
+{
+    double projected[p->n];
+    int free = 0;
+    along(p, nu, projected);
+    for (int i = 0; i < p->n; i++) {
+        pattern[i] = projected[i] < p->lo[i] ? LOWER : (projected[i] > p->hi[i] ? UPPER : FREE);
+        free += pattern[i] == FREE;
+    }
+    for (; free < p->rows; free++) {     /* sorted((violation, i))[:short]: the least violation, then index */
+        int least = -1;
+        double smallest = 0.0;
+        for (int i = 0; i < p->n; i++)
+            if (pattern[i] != FREE) {
+                double below = p->lo[i] - projected[i], above = projected[i] - p->hi[i];
+                double violation = above > below ? above : below;
+                if (least < 0 || violation < smallest)
+                    least = i, smallest = violation;
+            }
+        pattern[least] = FREE;
+    }
+}
+
+/* _dual(): w . nu - sum_i (s_i c_i - c_i^2 / 2), s = A^T nu, c_i the clipped s_i. */
+static double dual(const Problem *p, const double *nu)
+{
+    double total = dot(p->rows, p->w, nu), u[ROWS] = {0.0};
+    for (int i = 0; i < p->n; i++) {
+        double s, c;
+        column(p, i, u);
+        s = dot(p->rows, u, nu);
+        c = clipped(s, p->lo[i], p->hi[i]);
+        total -= s * c - 0.5 * c * c;
+    }
+    return total;
+}
+
+/* _dual_ascent(): from the multipliers of `pattern` (overwritten), Newton's method on the dual; 1 with the
+ * forces and the active set in `pattern` once it meets the KKT conditions, else 0. */
+static int dual_ascent(const Problem *p, signed char *pattern, double tol, double *forces)
+{
+    double nu[ROWS], target[ROWS], trial[ROWS], projected[p->n];
+    signed char stepped[p->n];                  /* the active set a whole step was taken from */
+    int whole = 0;
+    if (!multipliers(p, pattern, nu))
+        for (int k = 0; k < p->rows; k++)
+            nu[k] = 0.0;
+    for (int step = 0; step < CDPR_TENSION_DISTRIBUTION_ASCENT_STEPS; step++) {
+        double start, fraction = 1.0;
+        int raised = 0, same = whole;
+        pattern_of(p, nu, pattern);
+        for (int i = 0; i < p->n && same; i++)
+            same = pattern[i] == stepped[i];
+        if (same)                               /* a whole step led back to its set */
+            return 0;
+        if (!multipliers(p, pattern, target))
+            return 0;
+        along(p, target, projected);
+        if (kkt_check(p, pattern, projected, tol, forces))
+            return 1;
+        start = dual(p, nu);
+        for (int halving = 0; halving < CDPR_TENSION_DISTRIBUTION_ASCENT_HALVINGS; halving++) {
+            for (int k = 0; k < p->rows; k++)
+                trial[k] = nu[k] + fraction * (target[k] - nu[k]);
+            if (dual(p, trial) > start) {
+                raised = 1;
+                break;
+            }
+            fraction *= 0.5;
+        }
+        if (!raised)
+            return 0;
+        for (int k = 0; k < p->rows; k++)
+            nu[k] = trial[k];
+        whole = fraction == 1.0;
+        for (int i = 0; i < p->n; i++)
+            stepped[i] = pattern[i];
+    }
+    return 0;
 }
 
 /* _box_least_squares(), one column: the clipped projection of r on u; r then less u times it. */
@@ -317,6 +427,10 @@ int cdpr_tension_distribution(int rows, int n, const double *structure, const do
                 return CDPR_TENSION_DISTRIBUTION_HINTED | CDPR_TENSION_DISTRIBUTION_SATURATED;
         }
     }
+    for (int i = 0; i < n; i++)
+        pattern[i] = hint && hint_free >= rows ? hint[i] : FREE;
+    if (dual_ascent(&p, pattern, tol, forces))
+        return 0;
     if (nearest_producible(&p, tol, 0, forces, pattern))
         return CDPR_TENSION_DISTRIBUTION_SATURATED;
     for (int k = 0; k < n_sets; k++)

@@ -8,8 +8,13 @@ over the four motor torques so ("pseudo-inverse with the constraint of only posi
 
 The problem is a strictly convex QP, so its solution is the unique point satisfying the KKT
 conditions; it is found exactly by testing the KKT conditions on active sets (cables held at a
-bound), the previous call's set first. Along a trajectory the set rarely changes, so one small solve
-usually settles it.
+bound): the previous call's set first (along a trajectory the set rarely changes, so one small solve
+usually settles it), then the sets a damped Newton ascent of the dual walks through from there (the
+set of the multipliers ``nu`` holds the cables whose ``(A^T nu)_i`` leaves their bounds: a few small
+solves), and should that not settle, every set, fewest bounds first, once the zonotope's facets show
+that some bounded forces give ``w``. Where the KKT conditions hold with a margin the active set is
+unique, so the order only decides between sets that meet them within rounding, and the forces are
+those of the set found, however it was found.
 
 When no ``f`` within the bounds produces ``w`` (the wrench lies outside the zonotope ``A [lo, hi]``),
 the best effort is the bounded least-squares solution ``min ||A f - w||`` (the nearest producible
@@ -26,7 +31,16 @@ from collections.abc import Sequence
 from functools import lru_cache
 from itertools import combinations, product
 
-from cdpr.tension_distribution.layout import DEGENERATE, FREE, LOWER, MAX_ROWS, TOLERANCE, UPPER
+from cdpr.tension_distribution.layout import (
+    ASCENT_HALVINGS,
+    ASCENT_STEPS,
+    DEGENERATE,
+    FREE,
+    LOWER,
+    MAX_ROWS,
+    TOLERANCE,
+    UPPER,
+)
 
 
 @lru_cache(maxsize=None)
@@ -92,6 +106,10 @@ def tension_distribution(structure: Sequence[Sequence[float]], wrench: Sequence[
             slack += abs(v)
         if _least_squares_optimal(forces, residual, columns, lo, hi, tol * slack):
             return forces, True, hint
+    start = hint if hint is not None and hint.count(FREE) >= rows else (FREE,) * len(columns)
+    found = _dual_ascent(start, columns, wrench, lo, hi, tol)
+    if found is not None:
+        return found[0], False, found[1]
     violated = _violated_faces(columns, wrench, lo, hi, tol)
     if not violated:
         for pattern in active_sets(len(columns), rows):
@@ -155,8 +173,9 @@ def _held_residual(pattern, columns, wrench, lo, hi):
     return residual
 
 
-def _kkt_solution(pattern, columns, wrench, lo, hi, tol):
-    """The minimum-norm solution with ``pattern``'s cables at their bounds, or None if not optimal."""
+def _multipliers(pattern, columns, wrench, lo, hi):
+    """``nu`` with ``A_F A_F^T nu = w - A_H t_H``: the free cables ``F`` at ``A_F^T nu`` produce what the
+    held ones ``H`` at their bounds leave of ``w``; None where the free columns do not span the rows."""
     rows = len(wrench)
     gram = [[0.0] * rows for _ in range(rows)]
     for p, u in zip(pattern, columns):
@@ -165,12 +184,24 @@ def _kkt_solution(pattern, columns, wrench, lo, hi, tol):
                 row, ua = gram[a], u[a]
                 for b in range(a, rows):
                     row[b] += ua * u[b]
-    nu = _solve(gram, _held_residual(pattern, columns, wrench, lo, hi))
-    if nu is None:
-        return None
+    return _solve(gram, _held_residual(pattern, columns, wrench, lo, hi))
+
+
+def _projections(pattern, columns, wrench, lo, hi):
+    """``(A^T nu)_i`` per cable (:func:`_multipliers`): the unconstrained optimum of each, or None."""
+    nu = _multipliers(pattern, columns, wrench, lo, hi)
+    return None if nu is None else [_dot(u, nu) for u in columns]
+
+
+def _kkt_solution(pattern, columns, wrench, lo, hi, tol, projections=None):
+    """The minimum-norm solution with ``pattern``'s cables at their bounds, or None if not optimal
+    (``projections``: :func:`_projections` of ``pattern``, when the caller has them)."""
+    if projections is None:
+        projections = _projections(pattern, columns, wrench, lo, hi)
+        if projections is None:
+            return None
     forces = []
-    for p, u, low, high in zip(pattern, columns, lo, hi):
-        projected = _dot(u, nu)              # (A^T nu)_i, the unconstrained optimum of cable i
+    for p, projected, low, high in zip(pattern, projections, lo, hi):
         if p == FREE:
             if projected < low - tol or projected > high + tol:
                 return None
@@ -184,6 +215,64 @@ def _kkt_solution(pattern, columns, wrench, lo, hi, tol):
                 return None
             forces.append(high)
     return forces
+
+
+def _pattern_of(nu, columns, lo, hi):
+    """The active set of the multipliers ``nu``: each cable held at the bound ``(A^T nu)_i`` crosses, but
+    for the least far across, kept free so that ``rows`` are (fewer cannot produce every wrench)."""
+    along = [_dot(u, nu) for u in columns]
+    pattern = [LOWER if v < low else UPPER if v > high else FREE for v, low, high in zip(along, lo, hi)]
+    short = len(nu) - pattern.count(FREE)
+    if short > 0:
+        held = sorted((max(low - v, v - high), i) for i, (v, low, high, p) in enumerate(zip(along, lo, hi, pattern))
+                      if p != FREE)
+        for _, i in held[:short]:
+            pattern[i] = FREE
+    return tuple(pattern)
+
+
+def _dual(nu, columns, wrench, lo, hi):
+    """The dual function ``w . nu - sum_i (s_i c_i - c_i^2 / 2)``, ``s = A^T nu``, ``c_i`` the clipped
+    ``s_i``: concave, the most ``nu . (w - A t) + ||t||^2 / 2`` gives up over the bounded ``t``."""
+    total = _dot(wrench, nu)
+    for u, low, high in zip(columns, lo, hi):
+        along = _dot(u, nu)
+        clipped = min(max(along, low), high)
+        total -= along * clipped - 0.5 * clipped * clipped
+    return total
+
+
+def _dual_ascent(pattern, columns, wrench, lo, hi, tol):
+    """From ``pattern``'s multipliers, Newton's method on the dual, each step halved until it raises it:
+    the step leads to the multipliers of the current active set (:func:`_pattern_of`, :func:`_multipliers`),
+    and once that set meets the KKT conditions its forces are the answer. ``(forces, active set)``, or
+    None where an active set loses rank, a step raises the dual by no fraction or leads back to its set
+    (no bounded forces give ``w``, whose dual grows without bound, or that set was kept free to keep its
+    rank), or the ascent does not settle in :data:`ASCENT_STEPS` steps."""
+    nu = _multipliers(pattern, columns, wrench, lo, hi)
+    if nu is None:
+        nu = [0.0] * len(wrench)
+    stepped = None                      # the active set a whole step was taken from
+    for _ in range(ASCENT_STEPS):
+        pattern = _pattern_of(nu, columns, lo, hi)
+        if pattern == stepped:          # a whole step led back to its set: the ascent stands still there
+            return None
+        target = _multipliers(pattern, columns, wrench, lo, hi)
+        if target is None:
+            return None
+        forces = _kkt_solution(pattern, columns, wrench, lo, hi, tol, [_dot(u, target) for u in columns])
+        if forces is not None:
+            return forces, pattern
+        start, fraction = _dual(nu, columns, wrench, lo, hi), 1.0
+        for _ in range(ASCENT_HALVINGS):
+            trial = [a + fraction * (b - a) for a, b in zip(nu, target)]
+            if _dual(trial, columns, wrench, lo, hi) > start:
+                break
+            fraction *= 0.5
+        else:
+            return None
+        nu, stepped = trial, pattern if fraction == 1.0 else None
+    return None
 
 
 def _facets(columns):
