@@ -6,8 +6,9 @@ swap in an SSD.
 Both ask for the acceleration ``a = X_r'' + K_D e' + K_P e`` (``e = X_r - X``, diagonal gains per axis)
 of their own nominal model of the robot:
 
-- point mass (2-DOF, ``X = (x, y)``): ``F_V = M_eq(X) a + N(X, X')`` (:func:`cdpr.point_mass.control.distributed_torques`),
-  distributed over the motor torques within ``[tau_min, tau_max]``;
+- point mass (2-DOF, ``X = (x, y)``): ``F_V = M_eq(X) a + N(X, X')``
+  (:func:`cdpr.point_mass.control.distributed_torques`), distributed over the motor torques within
+  ``[tau_min, tau_max]``;
 - rigid body (3-DOF, ``X = (x, y, delta)``): the wrench ``W = M_e a - W_g`` distributed over the
   cable tensions ``T_set`` within ``[T_min, T_max]`` by the solver ``tension_solver``, and the motor
   torques that deliver them as the winches turn along the commanded motion
@@ -76,12 +77,12 @@ class ComputedTorqueController(Component):
             declare(self, LIMITS, robot)
             self.routing = tuple(robot["cables"]["carriage"]) if k else ()   # structure, fixed when built
             self.choice_parameter("tension_solver", TENSION_SOLVER, TENSION_SOLVERS, "Distribution of the wrench "
-                                  "over the cable tensions (cdpr.tension_distribution.solvers): closed_form (Pott: about the middle "
-                                  "of [T_min, T_max]), improved_closed_form (Pott's improved: the same, holding a "
-                                  "cable on its bound where the middle cannot; the default, a margin from the bounds "
-                                  "for what the law does not model), qp (bounded minimum 2-norm: cables on T_min); "
-                                  "lp is not offered: its tensions jump between vertices of the feasible set, and the "
-                                  "torques with them")
+                                  "over the cable tensions (cdpr.tension_distribution.solvers): closed_form (Pott: "
+                                  "about the middle of [T_min, T_max]), improved_closed_form (Pott's improved: the "
+                                  "same, holding a cable on its bound where the middle cannot; the default, a margin "
+                                  "from the bounds for what the law does not model), qp (bounded minimum 2-norm: "
+                                  "cables on T_min); lp is not offered: its tensions jump between vertices of the "
+                                  "feasible set, and the torques with them")
             state, reference, start = RIGID_BODY_STATE, RIGID_BODY_REFERENCE, robot["end_effector"]["initial_pose"]
         self.axes = len(start)
         for name in state + reference:

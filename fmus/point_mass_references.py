@@ -2,12 +2,13 @@
 parameters, outputs and values, one definition for every trajectory.
 
 From the pose references the component has set, ``x_ref .. ay_ref``: ``alpha_ref[i] = -L_i / r`` and its
-two derivatives by the robot's inverse kinematics with rigid cables (:func:`cdpr.point_mass.references.joint_references`,
-exact to the second derivative); ``T_ref[i]``, the tensions the reference needs, ``S T = m (a_ref - g)``
-distributed within ``[T_min, T_max]`` by the bounded minimum-norm solver of paper A's controllers
-(:mod:`cdpr.tension_distribution.minimum_norm`; the winches' inertia is not in them); ``shortfall`` (N), the part of that
-force no tensions within the bounds give (0 unless the reference is infeasible there, where ``T_ref`` is
-the nearest). They are set on demand: a system that reads none of them does not compute them.
+two derivatives by the robot's inverse kinematics with rigid cables
+(:func:`cdpr.point_mass.references.joint_references`, exact to the second derivative); ``T_ref[i]``, the
+tensions the reference needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded
+minimum-norm solver of paper A's controllers (:mod:`cdpr.tension_distribution.minimum_norm`; the winches'
+inertia is not in them); ``shortfall`` (N), the part of that force no tensions within the bounds give (0
+unless the reference is infeasible there, where ``T_ref`` is the nearest). They are set on demand: a system
+that reads none of them does not compute them.
 """
 from functools import partial
 

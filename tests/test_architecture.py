@@ -82,8 +82,8 @@ def cdpr_violations(graph, separate=SEPARATE, only=ONLY):
         for target in sorted(imports):
             refused = any(_within(module, p) and any(_within(target, q) for q in others)
                           for p, others in separate.items())
-            refused |= any(_within(module, p) and _within(target, "cdpr") and not any(_within(target, q) for q in allowed)
-                           for p, allowed in only.items())
+            refused |= any(_within(module, p) and _within(target, "cdpr")
+                           and not any(_within(target, q) for q in allowed) for p, allowed in only.items())
             if refused:
                 found.append((module, target))
     return found

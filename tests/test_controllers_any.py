@@ -197,7 +197,7 @@ def test_ncgpc_is_ctc_with_matched_gains_on_the_rigid_body(octagon, horizon):
 
 def test_paper_b_controller_fmus_evaluate_the_law_with_the_carriages_measured(built, tmp_path):
     """paperB_NCGPC and paperB_CTC driven through FMI at poses about Case I's start, carriages within
-    5 cm of the end-effector, every tension solver: the outputs are :func:`cdpr.control.rigid_body_torques`
+    5 cm of the end-effector, every tension solver: the outputs are :func:`cdpr.rigid_body.control.rigid_body_torques`
     of the robot file's model, bit for bit, and a reference acceleration beyond the tensions is flagged."""
     model = rigid_body_model(load_robot("paperB"))
     rng = np.random.default_rng(12)

@@ -1,7 +1,7 @@
-"""The trajectory generator's statics and splines on plain floats (:mod:`cdpr.statics`,
-:mod:`cdpr.cubic_spline`) against the numpy/scipy code they replace (``tests/helpers/scipy_statics.py``: scipy's
-Levenberg-Marquardt and ``CubicSpline``), on every waypoint and sample of Cases I-VI and the
-prototype's move, and through the built BezierTrajectory FMU."""
+"""The trajectory generator's statics and splines on plain floats (:mod:`cdpr.rigid_body.statics`,
+:mod:`cdpr.trajectory_generation.cubic_spline`) against the numpy/scipy code they replace
+(``tests/helpers/scipy_statics.py``: scipy's Levenberg-Marquardt and ``CubicSpline``), on every waypoint
+and sample of Cases I-VI and the prototype's move, and through the built BezierTrajectory FMU."""
 import random
 
 import numpy as np
@@ -61,7 +61,7 @@ def test_statics_at_every_waypoint_equal_scipys(robot, case, offset):
 
 def scipy_plan(robot, case, offset):
     """The generator's plan with scipy's statics and splines in place of ours (the samples of each
-    segment warm-started along the path as :func:`cdpr.trajectory_generation.plan_trajectory` does)."""
+    segment warm-started along the path as :func:`cdpr.trajectory_generation.plan.plan_trajectory` does)."""
     model = rigid_body_model(load_robot(robot))
     plan = plan_trajectory(radians(case), case.durations, model, offset, samples=SAMPLES)
     segments, guess = [], None

@@ -50,4 +50,5 @@ def test_offsets_count_every_field_before():
     assert size(rigid_body_layout.PLANT, n=4) == 10 + 11 * 4
     assert size(point_mass_layout.TORQUE_INPUTS, n=5) == 14 + 2 * 5
     assert "#define CDPR_POINT_MASS_TORQUE_INPUTS_UPPER(n) (14 + (n))\n" in header_text(point_mass_layout.HEADER)
-    assert "#define CDPR_SPLIT_CABLE_STATE_SIZE(n_c, n) (3 + (n_c) + 13 * (n))\n" in header_text(rigid_body_layout.HEADER)
+    assert "#define CDPR_SPLIT_CABLE_STATE_SIZE(n_c, n) (3 + (n_c) + 13 * (n))\n" in \
+        header_text(rigid_body_layout.HEADER)

@@ -151,7 +151,8 @@ def test_tension_distribution_warm_start_gives_the_same_answer(w, saturated):
     assert tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4, active) == (cold, saturated, active)
     # a stale hint from the other regime, or a wrong one, still ends at the same answer
     for hint in ((0, 0, -1, -1), (0, 1, 1, 1), tuple(-a for a in active)):
-        assert tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4, hint)[:2] == (pytest.approx(cold, abs=1e-12), saturated)
+        assert tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4, hint)[:2] == (pytest.approx(cold, abs=1e-12),
+                                                                                        saturated)
 
 
 def test_computed_torque_force_cancels_the_dynamics(paper_a_model):

@@ -189,7 +189,7 @@ LAW_ROBOTS = {**ROBOTS, "paperB": (rigid_body_model(load_robot("paperB")), (0.0,
 @pytest.mark.parametrize("robot", LAW_ROBOTS)
 def test_law_by_its_formula(robot):
     """W = M_e a - W_g, A_e T = W, and tau = r T - (J (J_L a + q'^T H q') + b_m J_L q') / r with the
-    carriages at rest, the Hessian term from :func:`cdpr.carriage.length_hessians`."""
+    carriages at rest, the Hessian term from :func:`cdpr.rigid_body.geometry.length_hessians`."""
     model, centre, _ = LAW_ROBOTS[robot]
     rng = np.random.default_rng(3)
     kp, kd = gains(0.1)

@@ -91,7 +91,7 @@ def test_conventional_scheme_lp_agrees_with_the_null_space_interval(conventional
 
 @pytest.mark.parametrize("degrees", [-5.0, 9.0])
 def test_carriage_search_agrees_with_the_statics_swept_over_the_first_tension(robot_b, degrees):
-    """The reference: cdpr.statics.static_equilibrium (Newton's method with T_1 held, carriages from
+    """The reference: cdpr.rigid_body.statics.static_equilibrium (Newton's method with T_1 held, carriages from
     under the end-effector) at T_1 = 10, 11, ..., 100 N; feasible when any holds within every bound."""
     model = rigid_body_model(robot_b)
     delta = math.radians(degrees)

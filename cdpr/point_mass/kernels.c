@@ -98,7 +98,8 @@ static int stage_derivative(int n, const double *model, const double *state, dou
 int cdpr_point_mass_step(int n, const double *model, const double *inputs, double *next)
 {
     const double *state = inputs + CDPR_POINT_MASS_STEP_INPUTS_STATE, *tau = inputs + CDPR_POINT_MASS_STEP_INPUTS_TAU;
-    double h = inputs[CDPR_POINT_MASS_STEP_INPUTS_H(n)], k1[4], k2[4], k3[4], k4[4], half = 0.5 * h, sixth = h / 6.0;
+    double h = inputs[CDPR_POINT_MASS_STEP_INPUTS_H(n)], k1[4], k2[4], k3[4], k4[4];
+    double half = 0.5 * h, sixth = h / 6.0;
     if (derivative(n, model, state, tau, k1) || stage_derivative(n, model, state, half, k1, tau, k2)
         || stage_derivative(n, model, state, half, k2, tau, k3) || stage_derivative(n, model, state, h, k3, tau, k4))
         return DOMAIN_ERROR;
@@ -111,10 +112,13 @@ int cdpr_point_mass_step(int n, const double *model, const double *inputs, doubl
  * rigid-cable model, the cable lengths and the motor encoders. */
 int cdpr_point_mass_cables(int n, const double *model, const double *inputs, double *outputs)
 {
-    const double *state = inputs + CDPR_POINT_MASS_CABLE_INPUTS_STATE, *tau = inputs + CDPR_POINT_MASS_CABLE_INPUTS_TAU;
+    const double *state = inputs + CDPR_POINT_MASS_CABLE_INPUTS_STATE;
+    const double *tau = inputs + CDPR_POINT_MASS_CABLE_INPUTS_TAU;
     double r = *MODEL(DRUM_RADIUS), vx = state[2], vy = state[3], acc[2], ux[n], uy[n];
-    double *tensions = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_TENSIONS, *lengths = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_LENGTHS(n);
-    double *alpha = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_ALPHA(n), *alpha_dot = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_ALPHA_DOT(n);
+    double *tensions = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_TENSIONS;
+    double *lengths = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_LENGTHS(n);
+    double *alpha = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_ALPHA(n);
+    double *alpha_dot = outputs + CDPR_POINT_MASS_CABLE_OUTPUTS_ALPHA_DOT(n);
     const double *inertia = MODEL(INERTIA(n)), *damping = MODEL(DAMPING(n));
     if (acceleration(n, model, state, tau, acc, ux, uy, lengths))
         return DOMAIN_ERROR;

@@ -101,8 +101,8 @@ def derivative(state: Sequence[float], tau: Sequence[float],
 def step_state(state: Sequence[float], tau: Sequence[float], h: float,
                model: PointMassModel) -> tuple[float, float, float, float]:
     """The state ``(x, y, vx, vy)`` after one RK4 step (:func:`cdpr.integrators.rk4_step`) of ``h``
-    (s) under the torques ``tau`` (N m) held. Raises :class:`cdpr.point_mass.errors.DomainError` where a stage leaves the
-    domain; a step ending on a value that is not finite is the caller's to refuse."""
+    (s) under the torques ``tau`` (N m) held. Raises :class:`cdpr.point_mass.errors.DomainError` where a
+    stage leaves the domain; a step ending on a value that is not finite is the caller's to refuse."""
     return rk4_step(derivative, state, h, tau, model)
 
 

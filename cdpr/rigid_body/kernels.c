@@ -166,7 +166,8 @@ int cdpr_split_cable_state(const double *plant, const double *inputs, double *de
         const double *d = details + DETAIL * i;
         int k = (int)d[CDPR_SPLIT_DETAIL_CARRIAGE];
         if (k >= 0)
-            forces[k] += (d[CDPR_SPLIT_DETAIL_UX] - d[CDPR_SPLIT_DETAIL_RUN_DIRECTION]) * d[CDPR_SPLIT_DETAIL_TENSION];
+            forces[k] += (d[CDPR_SPLIT_DETAIL_UX] - d[CDPR_SPLIT_DETAIL_RUN_DIRECTION])
+                         * d[CDPR_SPLIT_DETAIL_TENSION];
     }
     return 0;
 }
@@ -174,7 +175,8 @@ int cdpr_split_cable_state(const double *plant, const double *inputs, double *de
 void cdpr_split_force_rates(const double *plant, const double *detail, const double *inputs, double *rates)
 {
     int n = (int)PLANT(N), n_c = (int)PLANT(N_C), i;
-    const double *state = inputs + CDPR_SPLIT_FORCE_RATE_INPUTS_STATE, *tau = inputs + CDPR_SPLIT_FORCE_RATE_INPUTS_TAU(n);
+    const double *state = inputs + CDPR_SPLIT_FORCE_RATE_INPUTS_STATE;
+    const double *tau = inputs + CDPR_SPLIT_FORCE_RATE_INPUTS_TAU(n);
     const double *a_c = inputs + CDPR_SPLIT_FORCE_RATE_INPUTS_CARRIAGES(n) + CDPR_SPLIT_CARRIAGES_A_C(n_c);
     double r = PLANT(DRUM_RADIUS), stiffness = PLANT(AXIAL_STIFFNESS), damping = PLANT(AXIAL_DAMPING);
     const double *accelerations = detail + CDPR_SPLIT_CABLE_STATE_ACCELERATIONS;

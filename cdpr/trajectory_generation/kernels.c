@@ -80,7 +80,8 @@ int cdpr_trajectory_reference(const double *plan, double t, double *out)
     }
     for (q = 0; q < n_cables; q++) {
         const double *c = at.coefficients + 4 * (n_c + n_cables + q);
-        out[CDPR_TRAJECTORY_REFERENCE_ALPHA_RATE(n_c, n_cables) + q] = at.rate * ((3.0 * c[0] * u + 2.0 * c[1]) * u + c[2]);
+        out[CDPR_TRAJECTORY_REFERENCE_ALPHA_RATE(n_c, n_cables) + q]
+            = at.rate * ((3.0 * c[0] * u + 2.0 * c[1]) * u + c[2]);
     }
     return 0;
 }

@@ -14,8 +14,8 @@ carriages gives ``T_2, T_3, T_4`` and the carriage references ``x_c*`` (Newton's
 nearest ``T_o*``).
 A segment is a straight line in pose space, so its statics are functions of ``sigma`` alone: they are
 solved once, at initialization, on a grid of ``sigma`` (each solve warm-started from the previous one)
-and interpolated by not-a-knot cubic splines in ``sigma`` (:mod:`cdpr.trajectory_generation.cubic_spline`); the time rates
-follow by the chain rule through ``d sigma/dt``.
+and interpolated by not-a-knot cubic splines in ``sigma`` (:mod:`cdpr.trajectory_generation.cubic_spline`);
+the time rates follow by the chain rule through ``d sigma/dt``.
 
 On a point mass (:func:`plan_point_mass_path`) the joint references and tensions are exact at every
 instant, not interpolated (:func:`cdpr.point_mass.references.joint_references`): the plan holds the path only,

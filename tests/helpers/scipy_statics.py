@@ -1,5 +1,6 @@
 """The statics and splines of paper B's trajectory generator as they were computed with numpy and scipy
-(Levenberg-Marquardt, ``CubicSpline``) before :mod:`cdpr.statics` and :mod:`cdpr.cubic_spline` moved
+(Levenberg-Marquardt, ``CubicSpline``) before :mod:`cdpr.rigid_body.statics` and
+:mod:`cdpr.trajectory_generation.cubic_spline` moved
 to plain floats: the independent reference of ``tests/test_float_statics.py``."""
 import numpy as np
 from scipy.interpolate import CubicSpline
