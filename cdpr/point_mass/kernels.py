@@ -14,10 +14,10 @@ import ctypes
 from functools import lru_cache
 
 from cdpr.native import library, raise_as_plain
-from cdpr.native.layout import size
+from cdpr.native.layout import offsets, size
 from cdpr.native.packing import Doubles, function
 from cdpr.point_mass import control, references
-from cdpr.point_mass import model as models
+from cdpr.point_mass import model as dynamics
 from cdpr.point_mass.layout import (
     CABLE_INPUTS,
     CABLE_OUTPUTS,
@@ -44,7 +44,7 @@ class _Kernels:
         self.step_inputs, self.state = Doubles(size(STEP_INPUTS, n=n)), Doubles(4)
         self.cable_inputs, self.cable_outputs = Doubles(size(CABLE_INPUTS, n=n)), Doubles(size(CABLE_OUTPUTS, n=n))
         self.torque_inputs = Doubles(size(TORQUE_INPUTS, n=n))
-        self.torque_outputs = Doubles(size(TORQUE_OUTPUTS, n=n))
+        self.torque_outputs, self.tau_at = Doubles(size(TORQUE_OUTPUTS, n=n)), offsets(TORQUE_OUTPUTS, n=n)["tau"]
         self.circle_inputs, self.circle_outputs = Doubles(size(CIRCLE_INPUTS, n=n)), Doubles(size(CIRCLE_OUTPUTS, n=n))
         self.pattern, sets = ctypes.c_byte * n, active_sets(n)
         self.n_sets, self.sets = len(sets), (ctypes.c_byte * (n * len(sets)))(*(s for p in sets for s in p))
@@ -107,7 +107,7 @@ def _step_state(state, tau, h, model):
     k = a.kernels
     k.step_inputs.pack_into(a.step_inputs, 0, *state, *tau, h)
     if k.step(a.n, a.parameters, a.step_inputs, a.next) == DOMAIN_ERROR:
-        raise_as_plain(models.step_state, state, tau, h, model)
+        raise_as_plain(dynamics.step_state, state, tau, h, model)
     return k.state.unpack_from(a.next)
 
 
@@ -116,7 +116,7 @@ def _cable_outputs(x, y, vx, vy, tau, model):
     k, n = a.kernels, a.n
     k.cable_inputs.pack_into(a.cable_inputs, 0, x, y, vx, vy, *tau)
     if k.cables(n, a.parameters, a.cable_inputs, a.cable_outputs) == DOMAIN_ERROR:
-        raise_as_plain(models.cable_outputs, x, y, vx, vy, tau, model)
+        raise_as_plain(dynamics.cable_outputs, x, y, vx, vy, tau, model)
     return k.cable_outputs.unpack_from(a.cable_outputs)
 
 
@@ -128,8 +128,8 @@ def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=Non
                       a.torque_outputs, a.active_set)
     if found == DOMAIN_ERROR:
         raise_as_plain(control.distributed_torques, state, reference, kp, kd, model, lower, upper, hint)
-    outputs = k.torque_outputs.unpack_from(a.torque_outputs)
-    return outputs[:2], list(outputs[2:]), bool(found & SATURATED), hint if found & HINTED else tuple(a.active_set[:])
+    outputs, at = k.torque_outputs.unpack_from(a.torque_outputs), k.tau_at
+    return outputs[:at], list(outputs[at:]), bool(found & SATURATED), hint if found & HINTED else tuple(a.active_set[:])
 
 
 def _circle_references(t, circle, model, lower, upper, hint=None):
