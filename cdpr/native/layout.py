@@ -17,7 +17,6 @@ defines per layout and field ``<PREFIX>_<LAYOUT>_<FIELD>``, the field's offset, 
 ``CDPR_POINT_MASS_STEP_INPUTS_H(n)``.
 """
 import importlib
-import sys
 import textwrap
 from collections import namedtuple
 from pathlib import Path
@@ -134,5 +133,5 @@ def layout_modules():
 
 
 if __name__ == "__main__":
-    for written in map(write_header, layout_modules()):
-        sys.stdout.write(f"{written}\n")
+    for module in layout_modules():
+        write_header(module)
