@@ -24,10 +24,11 @@ import tempfile
 from collections import namedtuple
 from pathlib import Path
 
-from cdpr.carriage import carriage_model
 from cdpr.pid_offset import FEEDFORWARD
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot
-from cdpr.trajectory_generation import WaypointError, plan_trajectory, reference
+from cdpr.trajectory_generation.errors import WaypointError
+from cdpr.trajectory_generation.plan import plan_trajectory, reference
 from fmus.build import COMPONENTS, fmu_name, models_for
 from fmus.rigid_body_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, MOTOR, carriage_count, values
 from orchestrator.build import build_fmus_of
@@ -72,12 +73,12 @@ def start_equilibrium(robot, case, tension_offset, tension_max=None):
 
     Raises
     ------
-    cdpr.trajectory_generation.WaypointError
+    cdpr.trajectory_generation.errors.WaypointError
         When the case is not feasible for ``robot``.
     """
     if tension_max is not None:
         robot = {**robot, "cables": {**robot["cables"], "tension_max": tension_max}}
-    plan = plan_trajectory(radians(case)[:2], case.durations[:1], carriage_model(robot), tension_offset,
+    plan = plan_trajectory(radians(case)[:2], case.durations[:1], rigid_body_model(robot), tension_offset,
                            samples=2)
     pose, _, carriages, tensions, _, _ = reference(plan, 0.0)
     return (*pose, *carriages), tensions
@@ -177,7 +178,7 @@ def conventional_cases():
     for key, case in CASES.items():
         try:
             start = start_parameters(conventional, case, offset)
-            plan_trajectory(radians(case), case.durations, carriage_model(conventional), offset)
+            plan_trajectory(radians(case), case.durations, rigid_body_model(conventional), offset)
         except WaypointError as exc:
             infeasible[key] = str(exc)
             continue

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from cdpr.robot import load_robot
-from cdpr.trajectory_generation import WaypointError
+from cdpr.trajectory_generation.errors import WaypointError
 from fmus.build import COMPONENTS, fmu_name, models_for
 from orchestrator.build import build_fmus_of, shipped_robots
 from orchestrator.results import read_csv, tracking_errors
