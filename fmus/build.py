@@ -16,6 +16,7 @@ from pathlib import Path
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
+from cdpr.first_motion import default_circle, default_path_end
 from cdpr.robot import load_robot, robot_path
 from fmus.base import ROBOT_FILE
 
@@ -126,6 +127,14 @@ def built_for(robot):
             f"carriages): {described['description']}. The number of cables and carriages is fixed when an FMU "
             f"is built (FMI variables are); the robot's other values are parameters. For another robot: "
             f"cdpr-cosim build --robot FILE.")
+
+
+def motionless_defaults(robot):
+    """``{model: reason}`` for each trajectory model whose default motion on ``robot`` (a bundled name or a
+    file) does not move the end-effector (:mod:`cdpr.first_motion`): why, and which parameters to set."""
+    described = load_robot(robot)
+    reasons = {"CircleTrajectory": default_circle(described)[1], "BezierTrajectory": default_path_end(described)[1]}
+    return {model: reason for model, reason in reasons.items() if reason}
 
 
 def build_fmus(out_dir, robot, names=None):

@@ -5,7 +5,16 @@ import os
 # corrupt its heap at exit after loading pythonfmu FMUs (glibc TLS teardown): one thread.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from orchestrator.errors import OrchestratorError, SimulationError, SSPError
-from orchestrator.stepping import simulate
-
 __all__ = ["simulate", "OrchestratorError", "SimulationError", "SSPError"]
+
+
+def __getattr__(name):
+    # imported on first use: the pytest plugin (orchestrator.pytest_plugin) is loaded into every pytest
+    # session of an environment where the package is installed, and must not bring fmpy and numpy with it
+    if name == "simulate":
+        from orchestrator.stepping import simulate
+        return simulate
+    if name in __all__:
+        from orchestrator import errors
+        return getattr(errors, name)
+    raise AttributeError(f"module 'orchestrator' has no attribute {name!r}")

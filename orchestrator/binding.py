@@ -1,5 +1,6 @@
 """Binding a system's parameter values and checking the system against its FMUs' model
 descriptions, before anything is instantiated or stepped."""
+import numbers
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -22,12 +23,13 @@ def check_ssp(ssp: str | os.PathLike) -> list[str]:
 
 
 def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: ParameterSets,
-                     overrides: Mapping[str, float]) -> dict[str, dict[str, ParameterValue]]:
+                     overrides: Mapping[str, float | bool | str]) -> dict[str, dict[str, ParameterValue]]:
     """Parameter values per component: SSD bindings, then ``extra_sets``, then ``overrides``.
 
     ``extra_sets`` are parameter set files whose names are ``component.variable``, or
     ``(component, file)`` whose names are that component's; a relative file is looked up on disk,
-    then in ``folder`` (the SSP's). ``overrides`` are ``component.variable`` -> value (``--set``).
+    then in ``folder`` (the SSP's). ``overrides`` are ``component.variable`` -> value (``--set``), typed
+    by :func:`override_value`.
     A name that is one of the system's settings (:attr:`System.settings`) sets every variable it is
     mapped to.
     """
@@ -52,8 +54,38 @@ def bound_parameters(system: System, folder: str | os.PathLike, extra_sets: Para
         for name, value in read_ssv(_find_file(path, folder)).items():
             assign(name if component is None else f"{component}.{name}", value)
     for name, value in overrides.items():
-        assign(name, ParameterValue("Real", value, None, "--set"))
+        assign(name, override_value(value))
     return values
+
+
+def override_value(value: float | bool | str, origin: str = "--set") -> ParameterValue:
+    """An override's value as the FMI type its Python type names: a bool a Boolean, a str a String, any
+    other number a Real (which an Integer parameter takes when it is whole, set as the integer)."""
+    if isinstance(value, bool):
+        return ParameterValue("Boolean", value, None, origin)
+    if isinstance(value, str):
+        return ParameterValue("String", value, None, origin)
+    if isinstance(value, numbers.Real):
+        return ParameterValue("Real", float(value), None, origin)
+    raise SSPError(f"{origin}: {value!r} is not a number, a bool or a str")
+
+
+def parse_override(item: str) -> tuple[str, float | bool | str]:
+    """``"component.variable=VALUE"`` (the command line's ``--set``) -> ``(name, value)`` for
+    :func:`override_value`: ``true`` or ``false`` a bool, a number a float, anything else a str (quote it,
+    ``"1"``, for a String that reads as a number or a bool)."""
+    name, sep, text = item.partition("=")
+    name, text = name.strip(), text.strip()
+    if not sep or not name:
+        raise SSPError(f"--set {item!r}: expected COMPONENT.VARIABLE=VALUE")
+    if text.lower() in ("true", "false"):
+        return name, text.lower() == "true"
+    if len(text) >= 2 and text[0] == text[-1] and text[0] in "'\"":
+        return name, text[1:-1]
+    try:
+        return name, float(text)
+    except ValueError:
+        return name, text
 
 
 # a value as the FMU declares its type: the model description gives start values as text

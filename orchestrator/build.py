@@ -9,7 +9,7 @@ from pathlib import Path
 from fmpy import read_model_description
 from lxml import etree
 
-from fmus.build import COMPONENTS, build_fmus, built_for, fmu_name, robot_names, split_fmu_name
+from fmus.build import COMPONENTS, build_fmus, built_for, fmu_name, motionless_defaults, robot_names, split_fmu_name
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html, reference_plot_png
 from orchestrator.ssp import NS, SSPError
 from orchestrator.stepping import simulate
@@ -187,16 +187,21 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
     Returns
     -------
     dict
-        ``{"fmus": {stem: path}, "ssps": {system: path}, "refused": {system: reason}}``.
+        ``{"fmus": {stem: path}, "ssps": {system: path}, "refused": {system: reason}, "motionless": {system:
+        reason}}``, the last the built systems whose default run does not move the end-effector, saying why
+        and which parameters to set (:func:`fmus.build.motionless_defaults`).
     """
     robots = list(robots)
     names = robot_names(robots)
     out_dir = Path(out_dir)
-    fmus, ssps, refused = {}, {}, {}
+    fmus, ssps, refused, motionless = {}, {}, {}, {}
     for robot, robot_name in zip(robots, names):
         fmus |= build_fmus(out_dir / "fmus", robot)
         loops, refused_here = robot_loops(robot_name, fmus)
         refused |= refused_here
+        still = motionless_defaults(robot)
+        motionless |= {system: still[split_fmu_name(components["trajectory"])[1]] for system, (components, _)
+                       in loops.items() if split_fmu_name(components["trajectory"])[1] in still}
         for folder in (out_dir / "ssd" / "parameters", out_dir / "ssp"):
             folder.mkdir(parents=True, exist_ok=True)
         plant = fmus[fmu_name(robot_name, next(m for m in PLANTS if fmu_name(robot_name, m) in fmus))]
@@ -207,11 +212,23 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
         for system, (components, connections) in loops.items():
             paths = {role: fmus[stem] for role, stem in components.items()}
             ssd = out_dir / "ssd" / f"{system}.ssd"
-            stop = float(read_model_description(str(paths["trajectory"])).defaultExperiment.stopTime)
+            stop = _default_stop_time(paths["trajectory"])
             ssd.write_bytes(system_ssd(
                 system, f"{robot_name}: {split_fmu_name(components['controller'])[1]} on "
                 f"{split_fmu_name(components['trajectory'])[1]} (written by cdpr-cosim build, option robot)",
                 {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, connections,
                 stop, bindings={"plant": f"resources/{plant_set}"}))
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
-    return {"fmus": fmus, "ssps": ssps, "refused": refused}
+    return {"fmus": fmus, "ssps": ssps, "refused": refused, "motionless": motionless}
+
+
+def _default_stop_time(trajectory):
+    """The stop time (s) of a system on ``trajectory`` (an FMU): its default experiment's, or the end of its
+    default move where that is later (a Bezier move on a rigid body takes 5 s), so that a robot's first run
+    shows the whole move."""
+    stop = float(read_model_description(str(trajectory)).defaultExperiment.stopTime)
+    values = start_values(trajectory)
+    if "waypoint_count" not in values:
+        return stop
+    count = int(values["waypoint_count"][0])
+    return max(stop, values["start_time"][0] + sum(values[f"duration[{k}]"][0] for k in range(1, count)))

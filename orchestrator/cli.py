@@ -5,6 +5,7 @@ import os
 import sys
 from pathlib import Path
 
+from cdpr import __version__
 from cdpr.errors import CDPRError
 from orchestrator.analyses.tune_pid import COMMAND as TUNE_PID
 from orchestrator.analyses.workspace import COMMAND as WORKSPACE
@@ -76,6 +77,7 @@ def main(argv=None):
     """Parse ``argv`` and run one command; returns the exit code: 1 with one message on bad input,
     128 + the signal's number for a run stopped by SIGINT or SIGTERM (what was computed is kept)."""
     parser = argparse.ArgumentParser(prog="cdpr-cosim", description="Build, run, validate and study FMI co-simulations of planar cable-driven parallel robots.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True)
     for name, (summary, add_arguments, _) in COMMANDS.items():
         add_arguments(subparsers.add_parser(name, help=summary))
@@ -94,6 +96,8 @@ def _build(args):
             print(f"{kind[:-1]:4} {name:24} {path}")
     for name, reason in built.get("refused", {}).items():
         print(f"refused {name}: {reason}")
+    for name, reason in built.get("motionless", {}).items():
+        print(f"motionless {name}: its default run does not move: {reason}")
     return 0
 
 

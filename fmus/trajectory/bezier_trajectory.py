@@ -12,9 +12,10 @@ the pose accelerations ``ax_ref, ay_ref`` (``omega_dot_ref``) exact. The first w
 the motion starts at ``start_time``, the last one after it ends. A waypoint or path outside the
 workspace refuses initialization, naming it and why.
 
-The default path, for any robot (:func:`default_end`): from the initial position halfway to the
-centroid of the proximal anchors (the default circle's centre), at the initial orientation on a rigid
-body; in 5 s on a rigid body, in 1 s (the default experiment) on a point mass.
+The default path, for any robot (:func:`cdpr.first_motion.default_path_end`): from the initial position
+halfway to the centroid of the proximal anchors (the default circle's centre), at the initial orientation
+on a rigid body; in 5 s on a rigid body, in 1 s (the default experiment) on a point mass. A robot that
+starts on the centroid moves a fifth of its frame's size instead.
 
 On a rigid body, at initialization the statics of every path are solved on ``samples`` intervals of
 the Bezier parameter per segment; a step only interpolates. The statics: on four cables
@@ -33,9 +34,10 @@ otherwise the waypoint is outside the workspace, or the segment leaves it or run
 bounds, and the message says which.
 """
 from cdpr import trajectory_generation
+from cdpr.first_motion import POINT_MASS_DURATION, RIGID_BODY_DURATION, default_path_end
 from cdpr.native import implementation
 from cdpr.native import trajectory as kernels
-from cdpr.robot import initial_position, proximal_anchors
+from cdpr.robot import initial_position
 from cdpr.trajectory_generation import path_reference, plan_point_mass_path, plan_trajectory
 from fmus.base import Component
 from fmus.errors import ParameterError
@@ -43,16 +45,6 @@ from fmus.point_mass_references import declare_joint_references, initialize_join
 from fmus.rigid_body_robot import LIMITS, cable_count, carriage_count, declare, declare_robot, robot_model
 
 MAX_WAYPOINTS = 8
-POINT_MASS_DURATION = 1.0        # s: a point mass's default move fills the default experiment
-
-
-def default_end(robot):
-    """The default path's end: halfway from the robot's initial position to the centroid of its proximal
-    anchors, at the initial orientation on a rigid body (a move any robot whose start is held can
-    usually make; set the waypoints for another)."""
-    anchors, start = proximal_anchors(robot), initial_position(robot)
-    end = [0.5 * (start[i] + sum(a[i] for a in anchors) / len(anchors)) for i in (0, 1)]
-    return end + [robot["end_effector"]["initial_pose"][2]] if robot["model"] == "rigid_body" else end
 
 
 class BezierTrajectory(Component):
@@ -72,10 +64,12 @@ class BezierTrajectory(Component):
             self.parameter("T_offset", robot["controller"]["tension_offset"], "N",
                            "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b); on more than four "
                            "cables, the tension every cable is held nearest to", minimum=0.0)
-            start, durations = robot["end_effector"]["initial_pose"], [5.0] + [1.0] * (MAX_WAYPOINTS - 2)
+            start, durations = robot["end_effector"]["initial_pose"], [RIGID_BODY_DURATION] + [1.0] * (MAX_WAYPOINTS - 2)
         else:
             start, durations = initial_position(robot), [POINT_MASS_DURATION] * (MAX_WAYPOINTS - 1)
-        end, rest = default_end(robot), [0.0] * (MAX_WAYPOINTS - 2)
+        (end, still), rest = default_path_end(robot), [0.0] * (MAX_WAYPOINTS - 2)
+        if still:
+            self.log(f"the default move does not move: {still}")
         self.integer_parameter("waypoint_count", 2, f"Number of waypoints (2 to {MAX_WAYPOINTS})")
         self.parameter("waypoint_x", [start[0], end[0], *rest], "m", "Waypoint k, end-effector x")
         self.parameter("waypoint_y", [start[1], end[1], *rest], "m", "Waypoint k, end-effector y")

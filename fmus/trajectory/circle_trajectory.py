@@ -1,9 +1,10 @@
 """CircleTrajectory: paper A's reference (eq. 37), a circle run at constant angular acceleration, for any
 robot: ``x = c_x + R sin(a)``, ``y = c_y + R cos(a)``, ``a = a_0 + a'' t^2 / 2``, derivatives exact.
 
-Start values from the robot file the FMU is built for (:func:`cdpr.trajectory.circle_through_start`):
+Start values from the robot file the FMU is built for (:func:`cdpr.first_motion.default_circle`):
 the centre ``c`` is the centroid of the proximal anchors (fixed anchors, or winches), the radius ``R``
-the distance from it to the robot's initial position, and ``a_0`` puts the circle's start there. Paper
+the distance from it to the robot's initial position, and ``a_0`` puts the circle's start there; a robot
+that starts on the centroid gets a circle through its start of a tenth of its frame's size instead. Paper
 A's robot gets paper A's circle exactly (``c = (0, 0)``, ``R = 0.2165 m``, ``a_0 = 0``: straight above
 the centre). The angular acceleration ``a''`` defaults to :data:`ANGULAR_ACCELERATION`, one revolution
 over the 1 s default experiment; paper A's 8 pi rad/s² (two) is bound in paper A's SSDs.
@@ -26,10 +27,11 @@ circle is refused by the wiring, which says so.
 """
 import math
 
+from cdpr.first_motion import default_circle
 from cdpr.native import point_mass as kernels
 from cdpr.point_mass import circle_references, force_shortfall, structure_matrix
-from cdpr.robot import initial_position, proximal_anchors
-from cdpr.trajectory import circle_reference, circle_through_start
+from cdpr.robot import initial_position
+from cdpr.trajectory import circle_reference
 from fmus.base import Component
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
 
@@ -51,10 +53,11 @@ class CircleTrajectory(Component):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        radius, centre_x, centre_y, start_angle = circle_through_start(proximal_anchors(robot),
-                                                                       initial_position(robot))
+        (radius, centre_x, centre_y, start_angle), still = default_circle(robot)
+        if still:
+            self.log(f"the default circle does not move: {still}")
         self.parameter("radius", radius, "m", "Circle radius R (default: from the anchors' centroid to the "
-                       "initial position)", minimum=0.0)
+                       "initial position; a tenth of the frame when that is 0, cdpr.first_motion)", minimum=0.0)
         self.parameter("angular_acceleration", ANGULAR_ACCELERATION, "rad/s2", "Angular acceleration a''")
         self.parameter("centre_x", centre_x, "m", "Circle centre, x (default: the anchors' centroid)")
         self.parameter("centre_y", centre_y, "m", "Circle centre, y (default: the anchors' centroid)")
