@@ -18,15 +18,19 @@ ALLOWED = {
     "analyses": {"analyses", "engine", "cdpr"},
     "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.build", "ssp"},
     "cli": {"engine", "analyses", "studies", "cdpr"},
+    "testing": {"testing", "engine", "ssp", "fmus.build", "cdpr"},   # the pytest plugin and what it gives tests
 }
+LEAVES = ("cli", "testing")   # layers nothing outside them imports
 
 
 def layer(module):
     """The layer of a dotted module name: the engine is ``orchestrator`` less its sub-packages, and
-    ``fmus.build`` a layer of its own."""
+    ``fmus.build`` a layer of its own, and so are the pytest plugin and the package it gives tests."""
     parts = module.split(".")
     if parts[0] != "orchestrator":
         return "fmus.build" if module == "fmus.build" else parts[0]
+    if len(parts) > 1 and parts[1] in ("pytest_plugin", "testing"):
+        return "testing"
     if len(parts) > 1 and parts[1] in ("analyses", "studies", "cli"):
         return parts[1]
     return "engine"
@@ -51,11 +55,12 @@ def import_graph(root=ROOT):
 
 def violations(graph, allowed=ALLOWED):
     """``[(module, imported module)]`` where a layer imports one the diagram does not let it, and
-    every import of the command line (a leaf)."""
+    every import of a leaf (the command line, the pytest plugin) from outside it."""
     found = []
     for module, imports in graph.items():
         for target in sorted(imports):
-            if layer(target) == "cli" or layer(target) not in allowed[layer(module)]:
+            leaf = layer(target) in LEAVES and layer(target) != layer(module)
+            if leaf or layer(target) == "cli" or layer(target) not in allowed[layer(module)]:
                 found.append((module, target))
     return found
 
@@ -100,6 +105,10 @@ def test_every_module_has_a_layer_in_the_diagram():
     # the engine reading a paper's numbers, and the physics importing the FMU layer
     ({"orchestrator.results": {"orchestrator.studies.published"}, "cdpr.robot": {"fmus.base"}},
      [("orchestrator.results", "orchestrator.studies.published"), ("cdpr.robot", "fmus.base")]),
+    # the engine or the command line reaching into the pytest plugin, which is a leaf
+    ({"orchestrator.sweep": {"orchestrator.testing.runs"}, "orchestrator.cli": {"orchestrator.pytest_plugin"},
+      "orchestrator.pytest_plugin": {"orchestrator.testing.runs"}},
+     [("orchestrator.sweep", "orchestrator.testing.runs"), ("orchestrator.cli", "orchestrator.pytest_plugin")]),
 ])
 def test_the_checks_catch_what_the_tree_once_had(graph, broken):
     assert sorted(violations(graph)) == sorted(broken)

@@ -71,7 +71,8 @@ def assert_no_saturation(run: Run, before: float | None = None, bounds: tuple[fl
     Saturated means the controller's ``saturated`` flag is set, or, given ``bounds`` ``(tau_min, tau_max)``
     (N m), a torque ``*.tau[i]`` at or beyond a bound. Without ``bounds`` the flag is read where the run
     records one, else the bounds are the ``tau_min`` and ``tau_max`` parameters of the component giving the
-    torques.
+    torques. The flag is the better witness where there is one: a controller that distributes its torques
+    within the bounds (paper A's) may hold one on a bound while it still gives the wrench it wants.
     """
     __tracebackhide__ = True
     torques = [c for c in run.columns if MOTOR_TORQUE.match(c.partition(".")[2])]
@@ -98,20 +99,20 @@ def assert_no_saturation(run: Run, before: float | None = None, bounds: tuple[fl
             raise AssertionError(f"{flag} is set at t = {run.time[k]:.6g} s: the torques saturate{window}{detail}. "
                                  f"Plot: {plot}")
         return
-    if known is None:
+    if known is None or not torques:
         raise ValueError(f"the run of {run.system} records no saturated flag and its torques "
                          f"({', '.join(torques) or 'none'}) no tau_min, tau_max: give bounds=(tau_min, tau_max)")
     (low, high), names = known
-    for column in torques:
-        at = early & ((run[column] <= low) | (run[column] >= high))
-        if at.any():
-            k = int(np.argmax(at))
-            side = 0 if run[column][k] <= low else 1
-            plot = failure_plot(run, "saturation", [
-                {"title": "torques (N m)", "lines": torques, "band": (low, high), "span": (run.time[0], stop),
-                 "mark": (run.time[k], run[column][k])}])
-            raise AssertionError(f"{column} = {run[column][k]:.6g} N.m at t = {run.time[k]:.6g} s is at its bound "
-                                 f"{names[side]} = {(low, high)[side]:g} N.m: the torques saturate{window}. Plot: {plot}")
+    at = np.column_stack([early & ((run[c] <= low) | (run[c] >= high)) for c in torques])
+    if at.any():
+        k = int(np.flatnonzero(at.any(axis=1))[0])            # the first time, the first torque on a bound then
+        column = torques[int(np.argmax(at[k]))]
+        side = 0 if run[column][k] <= low else 1
+        plot = failure_plot(run, "saturation", [
+            {"title": "torques (N m)", "lines": torques, "band": (low, high), "span": (run.time[0], stop),
+             "mark": (run.time[k], run[column][k])}])
+        raise AssertionError(f"{column} = {run[column][k]:.6g} N.m at t = {run.time[k]:.6g} s is at its bound "
+                             f"{names[side]} = {(low, high)[side]:g} N.m: the torques saturate{window}. Plot: {plot}")
 
 
 def assert_tensions_within(run: Run, bounds: tuple[float, float] | None = None, until: float | None = None,
@@ -128,26 +129,25 @@ def assert_tensions_within(run: Run, bounds: tuple[float, float] | None = None, 
         if known is None:
             raise ValueError(f"no component of {run.system} gives both T_min and T_max: give bounds=(T_min, T_max)")
         (low, high), names = known
-        origin = f" (the bounds {names[0]}, {names[1]})"
+        origin = f" (the bounds are {names[0]} and {names[1]})"
     else:
         (low, high), names, origin = bounds, ("T_min", "T_max"), ""
     stop = run.time[-1] if until is None else until
     early = run.time <= stop + SLACK
-    for column in tensions:
-        outside = early & ~((run[column] >= low - tolerance) & (run[column] <= high + tolerance))
-        if outside.any():
-            k = int(np.argmax(outside))
-            side = 0 if run[column][k] < low - tolerance else 1
-            count = int(sum((early & ~((run[c] >= low - tolerance) & (run[c] <= high + tolerance))).sum()
-                            for c in tensions))
-            plot = failure_plot(run, "tensions", [
-                {"title": "cable tensions (N)", "lines": tensions, "band": (low, high), "span": (run.time[0], stop),
-                 "mark": (run.time[k], run[column][k])}])
-            raise AssertionError(
-                f"{column} = {run[column][k]:.6g} N at t = {run.time[k]:.6g} s is {('below', 'above')[side]} its bound "
-                f"{names[side].split('.')[-1]} = {(low, high)[side]:g} N{origin}"
-                f"{f' (tolerance {tolerance:g} N)' if tolerance else ''}; {count} samples of the tensions are "
-                f"outside [{low:g}, {high:g}] N up to t = {stop:g} s. Plot: {plot}")
+    outside = np.column_stack([early & ~((run[c] >= low - tolerance) & (run[c] <= high + tolerance)) for c in tensions])
+    if outside.any():
+        k = int(np.flatnonzero(outside.any(axis=1))[0])       # the first time, the first cable out then
+        column = tensions[int(np.argmax(outside[k]))]
+        side = 0 if run[column][k] < low - tolerance else 1
+        count = int(outside.sum())
+        plot = failure_plot(run, "tensions", [
+            {"title": "cable tensions (N)", "lines": tensions, "band": (low, high), "span": (run.time[0], stop),
+             "mark": (run.time[k], run[column][k])}])
+        raise AssertionError(
+            f"{column} = {run[column][k]:.6g} N at t = {run.time[k]:.6g} s is {('below', 'above')[side]} its bound "
+            f"{names[side].split('.')[-1]} = {(low, high)[side]:g} N{origin}"
+            f"{f' (tolerance {tolerance:g} N)' if tolerance else ''}; {count} samples of the tensions are "
+            f"outside [{low:g}, {high:g}] N up to t = {stop:g} s. Plot: {plot}")
 
 
 def assert_settles(run: Run, within: float, by: float, column: str | None = None,

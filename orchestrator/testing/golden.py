@@ -13,6 +13,7 @@ import re
 import warnings
 from collections.abc import Mapping, Sequence
 from fnmatch import fnmatchcase
+from pathlib import Path
 
 import numpy as np
 
@@ -96,7 +97,7 @@ def check(run: Run, num_regression, request, columns: Sequence[str] | None = Non
                                 basename=basename)
     identity_file = paths.source.with_suffix(".fmus.json")
     existed = paths.expected.is_file()
-    recorded = json.loads(identity_file.read_text())["components"] if identity_file.is_file() else None
+    recorded = json.loads(identity_file.read_text()) if identity_file.is_file() else None
     regenerate = request.config.getoption("force_regen") or request.config.getoption("regen_all")
     try:
         num_regression.check(dict(data), basename=basename, tolerances=chosen)
@@ -111,14 +112,37 @@ def check(run: Run, num_regression, request, columns: Sequence[str] | None = Non
         raise
     if request.config.getoption("regen_all") or recorded is None:
         _write_identities(identity_file, run)
-    elif changes := component_changes(recorded, run.fmus):
+    elif changes := component_changes(recorded["components"], run.fmus):
         warnings.warn(GoldenWarning(f"golden result {paths.source.name} still holds, though "
                                     f"{'; '.join(changes)}; --force-regen records the new components"), stacklevel=2)
 
 
 def _write_identities(path, run):
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"system": run.system, "components": run.fmus}, indent=1, sort_keys=True) + "\n")
+    path.write_text(json.dumps({"system": run.system, "settings": recorded_settings(run), "components": run.fmus},
+                               indent=1, sort_keys=True) + "\n")
+
+
+def recorded_settings(run: Run) -> dict:
+    """The settings of a run a golden file records: those that do not change when the same files are built again
+    elsewhere (no paths, no digests of archives, whose FMUs carry a new GUID at every build)."""
+    kept = {k: run.settings.get(k) for k in ("stop_time", "step", "scheme", "start_time", "set", "windows")}
+    kept["ssv"] = [[component, Path(path).name, sha] for component, path, sha in run.settings.get("ssv", [])]
+    kept["components"] = sorted(Path(path).name for path, _ in run.settings.get("components", {}).values())
+    return json.loads(json.dumps(kept))
+
+
+def setting_changes(recorded: Mapping, current: Mapping) -> list[str]:
+    """One line per setting that differs from the one the golden result was made with."""
+    lines = []
+    for name in sorted(set(recorded) | set(current)):
+        old, new = recorded.get(name), current.get(name)
+        if name == "set" and old is not None and new is not None:
+            lines += [f"setting set {v}: {old.get(v, '(not set)')} -> {new.get(v, '(not set)')}"
+                      for v in sorted(set(old) | set(new)) if old.get(v) != new.get(v)]
+        elif old != new:
+            lines.append(f"setting {name}: {old} -> {new}")
+    return lines
 
 
 def _evidence(run, expected_file, data, chosen, recorded):
@@ -126,11 +150,13 @@ def _evidence(run, expected_file, data, chosen, recorded):
     import pandas as pd
 
     golden = pd.read_csv(expected_file)
-    changes = component_changes(recorded, run.fmus) if recorded is not None else [
-        "(no record of the FMUs that made it: regenerate it with --force-regen to keep one)"]
-    lines = [f"the run of {run.system} differs from its golden result {expected_file.name}."]
-    lines += changes or ["No component changed since (the FMUs' files are those that made it): the difference "
-                         "comes from the master, the settings or the platform."]
+    if recorded is None:
+        changes = ["(no record of the FMUs that made it: regenerate it with --force-regen to keep one)"]
+    else:
+        changes = component_changes(recorded["components"], run.fmus) or [
+            "No component changed since (the FMUs' files are those that made it)."]
+        changes += setting_changes(recorded.get("settings", {}), recorded_settings(run))
+    lines = [f"the run of {run.system} differs from its golden result {expected_file.name}.", *changes]
     offending = []
     for name, values in data.items():
         if name not in golden or len(golden[name]) != len(values):
