@@ -59,7 +59,7 @@ def assert_tracks(run: Run, within: float | Mapping[str, float], window: tuple[f
                  "band": (-bound, bound), "span": (start, stop), "mark": (run.time[k], error[k])}])
             raise AssertionError(
                 f"{measured} does not track {reference} within {bound:g} {unit} over {start:g}-{stop:g} s: at "
-                f"t = {run.time[k]:.6g} s the error {reference} - {measured} = {error[k]:.6g} {unit} "
+                f"t = {run.time[k]:.6g} s the error {reference} - {measured} = {_shown(error[k], bound)} {unit} "
                 f"({measured} = {run[measured][k]:.10g}, {reference} = {run[reference][k]:.10g}), beyond the bound "
                 f"{bound:g} {unit}; the largest |error| is {abs(error[worst]):.4g} {unit} at t = {run.time[worst]:.6g} s. "
                 f"Plot: {plot}")
@@ -80,7 +80,8 @@ def assert_no_saturation(run: Run, before: float | None = None, bounds: tuple[fl
     stop = run.time[-1] + 1.0 if before is None else before
     early = run.time < stop
     window = "" if before is None else f" before {before:g} s"
-    known = bounds if bounds is not None else _parameter_pair(run, torques, "tau_min", "tau_max")
+    known = ((tuple(bounds), ("tau_min", "tau_max")) if bounds is not None
+             else _parameter_pair(run, torques, "tau_min", "tau_max"))
     if bounds is None and flags:
         flag = flags[0]
         hits = early & (run[flag] > 0.5)
@@ -111,7 +112,8 @@ def assert_no_saturation(run: Run, before: float | None = None, bounds: tuple[fl
         plot = failure_plot(run, "saturation", [
             {"title": "torques (N m)", "lines": torques, "band": (low, high), "span": (run.time[0], stop),
              "mark": (run.time[k], run[column][k])}])
-        raise AssertionError(f"{column} = {run[column][k]:.6g} N.m at t = {run.time[k]:.6g} s is at its bound "
+        raise AssertionError(f"{column} = {_shown(run[column][k], (low, high)[side])} N.m at t = {run.time[k]:.6g} s "
+                             f"is at or beyond its bound "
                              f"{names[side]} = {(low, high)[side]:g} N.m: the torques saturate{window}. Plot: {plot}")
 
 
@@ -144,7 +146,8 @@ def assert_tensions_within(run: Run, bounds: tuple[float, float] | None = None, 
             {"title": "cable tensions (N)", "lines": tensions, "band": (low, high), "span": (run.time[0], stop),
              "mark": (run.time[k], run[column][k])}])
         raise AssertionError(
-            f"{column} = {run[column][k]:.6g} N at t = {run.time[k]:.6g} s is {('below', 'above')[side]} its bound "
+            f"{column} = {_shown(run[column][k], (low, high)[side])} N at t = {run.time[k]:.6g} s is "
+            f"{('below', 'above')[side]} its bound "
             f"{names[side].split('.')[-1]} = {(low, high)[side]:g} N{origin}"
             f"{f' (tolerance {tolerance:g} N)' if tolerance else ''}; {count} samples of the tensions are "
             f"outside [{low:g}, {high:g}] N up to t = {stop:g} s. Plot: {plot}")
@@ -190,8 +193,17 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
                  "span": (by, run.time[-1]), "mark": (run.time[k], error[k])}])
             raise AssertionError(
                 f"{measured} has not settled within {within:g} {unit} of {name} by t = {by:g} s: at t = "
-                f"{run.time[k]:.6g} s {measured} - {name} = {error[k]:.6g} {unit} ({measured} = {run[measured][k]:.10g}), "
+                f"{run.time[k]:.6g} s {measured} - {name} = {_shown(error[k], within)} {unit} "
+                f"({measured} = {run[measured][k]:.10g}), "
                 f"beyond the bound {within:g} {unit}; {since}. Plot: {plot}")
+
+
+def _shown(value, bound):
+    """``value`` with the fewest significant digits (6 at least) that tell it from ``bound``."""
+    for digits in range(6, 18):
+        if f"{value:.{digits}g}" != f"{bound:.{digits}g}":
+            return f"{value:.{digits}g}"
+    return f"{value:.17g}"
 
 
 def _tracked_axes(run):
