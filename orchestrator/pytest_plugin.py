@@ -11,6 +11,7 @@ temporary folder, which pytest-xdist's workers share, and in each process's memo
 This module is loaded into every pytest session of an environment that has the package: it imports only
 pytest and the standard library, and the engine when a fixture is first used.
 """
+import atexit
 import os
 import sys
 from pathlib import Path
@@ -61,6 +62,26 @@ def _sweep_file(given, here, root):
         if candidate.is_file():
             return candidate
     raise pytest.UsageError(f"{MARKER}({given!r}): no such sweep file here ({here}) or in the rootdir ({root})")
+
+
+_EXIT_STATUS = []   # of every session this process ran, the outermost last
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS.append(int(exitstatus))
+    if len(_EXIT_STATUS) == 1 and "orchestrator.loading" in sys.modules:
+        atexit.register(_exit_without_native_teardown)
+
+
+def _exit_without_native_teardown():
+    """Leave with pytest's exit status, skipping the native teardown, once FMUs ran in this process: pythonfmu's
+    binaries start a thread per loaded library, and glibc was seen to abort freeing their storage at exit
+    ("corrupted double-linked list", status -6) after every test had passed (as orchestrator.cli.console_main).
+    The unpacked FMUs are removed first, as their own exit handler would."""
+    sys.modules["orchestrator.loading"].remove_unpacked_fmus()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS[-1])
 
 
 def pytest_terminal_summary(terminalreporter):

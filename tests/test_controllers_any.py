@@ -24,6 +24,7 @@ from orchestrator.analyses.reference_loops import point_mass_loop, rigid_body_lo
 from orchestrator.build import pack_ssp
 from orchestrator.loading import Unit
 from orchestrator.systems import system_ssd, wiring
+from orchestrator.testing import assert_no_saturation, assert_tensions_within
 from tests.helpers.commands import cli
 
 STEPS = 1000                    # 1 s at 1 ms
@@ -96,12 +97,12 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
     np.testing.assert_allclose(_columns(result, "controller.tau", 3), loop["tau"], rtol=0, atol=1e-9)
 
 
-def test_point_mass_at_rest_holds_the_static_tensions(triangle):
+def test_point_mass_at_rest_holds_the_static_tensions(triangle, cosim):
     robot_file, out = triangle
     robot = load_robot(robot_file)
     x0, y0 = robot["initial_position"]
-    result, _ = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
-                         overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
+    result = cosim(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
+                   set=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
     assert np.abs(result["plant.x"] - x0).max() < 1e-13 and np.abs(result["plant.y"] - y0).max() < 1e-13
     # the bounded minimum-norm tensions that hold the weight: S T = -m g
     ux, uy, _ = structure_matrix(x0, y0, *zip(*robot["anchors"]))
@@ -111,11 +112,11 @@ def test_point_mass_at_rest_holds_the_static_tensions(triangle):
     static = tension_solvers.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
     # the cable below on its lowest tension, the two above carrying the weight and it
     assert static.solved and static.tensions[2] == low and static.tensions[:2].min() > 20.0
-    np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result), 1)),
+    np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result.time), 1)),
                                rtol=0, atol=1e-9)
     np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot["drum_radius"],
-                               np.tile(static.tensions, (len(result), 1)), rtol=0, atol=1e-9)
-    assert not result["controller.saturated"].any()
+                               np.tile(static.tensions, (len(result.time), 1)), rtol=0, atol=1e-9)
+    assert_no_saturation(result)
 
 
 # --- the rigid body ---------------------------------------------------------------------------------
@@ -152,13 +153,13 @@ def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
     np.testing.assert_allclose(_columns(result, "controller.Fv", 3), loop["wrench"], rtol=0, atol=1e-9)
 
 
-def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
+def test_rigid_body_at_rest_holds_the_static_tensions(octagon, cosim):
     robot_file, out = octagon
     robot = load_robot(robot_file)
     model = _nominal(robot)
     pose = robot["end_effector"]["initial_pose"]
-    result, _ = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
-                         overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
+    result = cosim(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
+                   set=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
     for name, value in zip(("x", "y", "delta"), pose):
         assert np.abs(result[f"plant.{name}"] - value).max() < 1e-13, name
     n = len(model.inertia)
@@ -167,9 +168,10 @@ def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
                                             TENSION_SOLVER)
     assert static.solved
     for name in ("controller.T_set", "plant.T"):
-        np.testing.assert_allclose(_columns(result, name, n), np.tile(static.tensions, (len(result), 1)),
+        np.testing.assert_allclose(_columns(result, name, n), np.tile(static.tensions, (len(result.time), 1)),
                                    rtol=0, atol=1e-9, err_msg=name)
-    assert not result["controller.saturated"].any()
+    assert_no_saturation(result)
+    assert_tensions_within(result, bounds=(model.tension_min, model.tension_max))
 
 
 @pytest.mark.parametrize("horizon", [0.01, 0.05])
@@ -256,16 +258,15 @@ CASE_I = {"paperB": {"trajectory.duration[1]": 4.0},
 
 @pytest.mark.parametrize("robot", CASE_I)
 @pytest.mark.parametrize("controller", ["NCGPC", "CTC"])
-def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(built, tmp_path, robot, controller):
+def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(built, tmp_path, robot, controller,
+                                                                               cosim):
     """Case I through the FMUs, each controller at its defaults (NCGPC's horizon 0.05 s on the rigid body),
     the plant starting at rest in the generator's start equilibrium (T_1 = T_o* = 50 N)."""
-    result, _ = simulate(_system(built, robot, controller, tmp_path), overrides=CASE_I[robot])
+    result = cosim(_system(built, robot, controller, tmp_path), set=CASE_I[robot])
     model = load_robot(robot)["cables"]
     tensions, commanded = _columns(result, "plant.T", 4), _columns(result, "controller.T_set", 4)
-    saturated = result["controller.saturated"] > 0.5
-    assert not saturated.any()
-    within = (tensions >= model["tension_min"]) & (tensions <= model["tension_max"])
-    assert within[~saturated].all()
+    assert_no_saturation(result)                # never flagged: the bounds below hold at every sample
+    assert_tensions_within(result, bounds=(model["tension_min"], model["tension_max"]))
     assert commanded.min() >= model["tension_min"] and commanded.max() <= model["tension_max"]
     # Pott's tensions about the middle of [10, 100] N: measured 49.3 to 60.2 N (carriages), 30.7 to 71.7 N
     assert tensions.min() > 30.0 and tensions.max() < 72.0

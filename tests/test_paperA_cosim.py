@@ -6,6 +6,7 @@ from helpers.commands import CIRCLE, ncgpc_as_ctc_gains
 from orchestrator import simulate
 from orchestrator.analyses.reference_loops import point_mass_loop
 from orchestrator.results import metrics
+from orchestrator.testing import assert_no_saturation, assert_tracks
 
 SATURATION_TIME = 0.669   # s, where the circle's speed first asks for more than 10 N m
 
@@ -49,13 +50,16 @@ def test_jacobi_cosimulation_equals_the_loop_with_one_step_delay(ncgpc_ssp, pape
     assert np.max(np.abs(result["plant.x"][:600] - undelayed["state"][:600, 0])) > 1e-7
 
 
-def test_ncgpc_tracks_within_1e_4_m_until_torque_saturation(ncgpc_ssp):
-    result, info = simulate(ncgpc_ssp)
-    summary = metrics(result, info)
+def test_ncgpc_tracks_within_1e_4_m_until_torque_saturation(ncgpc_ssp, cosim):
+    result = cosim(ncgpc_ssp)
     saturated = result["controller.saturated"] > 0.5
-    first = summary["first_saturation_time"]
+    first = result.metrics["first_saturation_time"]
     assert first == pytest.approx(SATURATION_TIME, abs=0.002)
-    assert result["time"][np.argmax(saturated)] == first and not saturated[result["time"] < first].any()
+    assert result["time"][np.argmax(saturated)] == first
+    assert_no_saturation(result, before=first)
+    with pytest.raises(AssertionError, match=f"^controller.saturated is set at t = {first:g} s"):
+        assert_no_saturation(result, before=first + 1e-3)
+    assert_tracks(result, within=1e-4, window=(0.0, first - 1e-3))
     before = result["time"] < first
     error = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])
     assert np.max(error[before]) < 1e-4

@@ -267,7 +267,7 @@ def test_a_golden_file_is_written_then_holds_and_names_the_component_that_change
     version = read_model_description(str(fmu)).version
     assert (f"component controller changed: GUID {made} -> {changed}, version {version} -> {version} (UserPD.fmu -> "
             f"UserPD.fmu; files changed: resources/user_pd.py)") in failing.stdout, failing.stdout
-    assert re.search(r"\ncontroller.tau\[1\] first differs at t = 0.001 s: [\d.e-]+ against golden [\d.e-]+, "
+    assert re.search(r"E +controller.tau\[1\] first differs at t = 0.001 s: [\d.e-]+ against golden [\d.e-]+, "
                      r"\|difference\| [\d.e-]+ > [\d.e-]+ \(atol 1e-12 \+ rtol 1e-09 x \|golden\|\)", failing.stdout)
     _plot_in(failing.stdout)
     regenerated = _pytest(project, "--force-regen")
@@ -358,8 +358,8 @@ def test_the_docs_example_runs_as_shown(built, tmp_path):
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     first = _pytest(tmp_path, "--cosim-build", _shipped(built))
-    assert first.returncode == 1 and first.stdout.splitlines()[-1].startswith("1 failed, 5 passed"), first.stdout
+    assert first.returncode == 1 and " 1 failed, 5 passed in " in first.stdout.splitlines()[-1], first.stdout
     assert ("File not found in data directory, created:\n- "
             f"{tmp_path / 'test_my_loops' / 'test_ctc_is_its_golden_self.csv'}") in first.stdout
     again = _pytest(tmp_path, "--cosim-build", _shipped(built))
-    assert again.returncode == 0 and again.stdout.splitlines()[-1].startswith("6 passed"), again.stdout
+    assert again.returncode == 0 and " 6 passed in " in again.stdout.splitlines()[-1], again.stdout
