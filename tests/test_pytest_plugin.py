@@ -359,7 +359,8 @@ def test_the_docs_example_runs_as_shown(built, tmp_path):
         (tmp_path / name).write_text(text)
     first = _pytest(tmp_path, "--cosim-build", _shipped(built))
     assert first.returncode == 1 and " 1 failed, 5 passed in " in first.stdout.splitlines()[-1], first.stdout
-    assert ("File not found in data directory, created:\n- "
-            f"{tmp_path / 'test_my_loops' / 'test_ctc_is_its_golden_self.csv'}") in first.stdout
+    golden = tmp_path / "test_my_loops" / "test_ctc_is_its_golden_self.csv"
+    assert "File not found in data directory, created:" in first.stdout and f"- {golden}" in first.stdout
+    assert golden.is_file() and golden.with_suffix(".fmus.json").is_file()
     again = _pytest(tmp_path, "--cosim-build", _shipped(built))
     assert again.returncode == 0 and " 6 passed in " in again.stdout.splitlines()[-1], again.stdout
