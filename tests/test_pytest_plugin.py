@@ -72,6 +72,8 @@ def test_a_run_is_made_once_per_session_for_the_same_settings_and_is_the_masters
             == {k: v for k, v in first.metrics.items() if k not in timing})
     assert first.parameters == info["parameters"] and first.parameters["controller"]["horizon"] == 0.02
     assert first.units["plant.x"] == "m" and (first.folder / "metrics.json").is_file()
+    with pytest.raises(ValueError, match="read-only"):        # the tests reading one run share its columns
+        first["plant.x"][0] = 1.0
     with pytest.raises(KeyError, match="'plant.z' is not a column of the run of paperA_ncgpc_circle; its columns: "
                                        "time, trajectory.x_ref"):
         first["plant.z"]

@@ -14,6 +14,7 @@ import os
 import re
 import shutil
 import zipfile
+from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from fnmatch import fnmatchcase
@@ -30,7 +31,8 @@ from orchestrator.results import metrics, write_json
 from orchestrator.ssp import NS, extract, read_ssd, unpacked
 from orchestrator.stepping import SCHEMES, simulate
 
-_MEMORY: dict[str, "Run"] = {}    # key -> run, this process's
+_MEMORY: "OrderedDict[str, Run]" = OrderedDict()   # key -> run, this process's most recently read
+MEMORY_RUNS = 32                  # runs kept in memory; the others are read again from the cache folder
 IDENTITY_SKIPPED = ("documentation/",)   # FMU entries that do not change what it computes
 # attributes of a model description that change at every build of the same component
 BUILD_STAMPS = re.compile(r'\s(?:guid|generationDateAndTime)="[^"]*"')
@@ -188,6 +190,7 @@ def run(run_settings: Mapping[str, Any], cache: str | os.PathLike[str], name: st
     """
     run_key = key(run_settings)
     if run_key in _MEMORY:
+        _MEMORY.move_to_end(run_key)
         return _MEMORY[run_key]
     folder = Path(cache) / "runs" / run_key
     with locked(folder.with_suffix(".lock")):
@@ -195,6 +198,8 @@ def run(run_settings: Mapping[str, Any], cache: str | os.PathLike[str], name: st
             _simulate_into(folder, run_settings, name)
         found = read_run(folder)
     _MEMORY[run_key] = found
+    while len(_MEMORY) > MEMORY_RUNS:
+        _MEMORY.popitem(last=False)
     return found
 
 
@@ -225,7 +230,8 @@ def _simulate_into(folder, run_settings, name):
 
 
 def read_run(folder: str | os.PathLike[str]) -> Run:
-    """A run folder written by :func:`run` (``results.npy``) or by a sweep (``results.csv``) as a :class:`Run`."""
+    """A run folder written by :func:`run` (``results.npy``) or by a sweep (``results.csv``) as a :class:`Run`,
+    its columns read-only: the tests that read the same run share them."""
     folder = Path(folder)
     described = json.loads((folder / "run.json").read_text())
     if (folder / "results.npy").is_file():
@@ -233,6 +239,7 @@ def read_run(folder: str | os.PathLike[str]) -> Run:
     else:
         from orchestrator.results import read_csv
         data = read_csv(folder / "results.csv")
+    data.flags.writeable = False
     recorded = json.loads((folder / "parameters.json").read_text())
     return Run(system=described["system"], data=data, metrics=json.loads((folder / "metrics.json").read_text()),
                parameters=recorded["components"], settings=described["settings"], fmus=described["fmus"],

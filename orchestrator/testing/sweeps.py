@@ -71,10 +71,14 @@ def on_engine(batch: Iterable[Mapping[str, Any]], resolve: Callable[[str], Path]
             where = f"scheduler {scheduler}" if scheduler else f"{workers or os.cpu_count()} local workers"
             ENGINE_RUNS.append(f"{Path(batch[0]['sweep']).name}: {count} runs on dask ({where}) in "
                                f"{time.perf_counter() - started:.1f} s -> {folder}")
+        described = {}       # ssp -> (identities, units), read once per system
         for i, (c, s) in planned.items():
             if not (folder / i / "run.json").is_file():
+                if s["ssp"] not in described:
+                    described[s["ssp"]] = identities(s["ssp"]), _units(s["ssp"])
+                fmus, units = described[s["ssp"]]
                 write_json(folder / i / "run.json", {"system": Path(s["ssp"]).stem, "settings": {**s, "engine": engine},
-                                                     "fmus": identities(s["ssp"]), "units": _units(s["ssp"])})
+                                                     "fmus": fmus, "units": units})
     return {i: read_run(folder / i) for i in planned}
 
 
