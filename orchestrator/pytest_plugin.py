@@ -129,8 +129,8 @@ def cosim(cosim_systems, cosim_cache, _cosim_shipped, tmp_path):
     system and settings.
 
     ``system`` is a shipped system's name, an ``.ssp``, an unpacked SSP folder or a name of ``cosim_systems``;
-    ``set`` overrides parameters (``{"controller.horizon": 0.02, "plant.cable_model": "rigid"}``: a bool sets a
-    Boolean, a str a String, a number a Real or Integer; or ``["controller.horizon=0.02"]`` as ``--set``);
+    ``set`` overrides parameters (``{"controller.horizon": 0.02, "controller.preload": False, "plant.cable_model":
+    "rigid"}``: values of each variable's FMI type, or text as ``--set`` takes it, ``"false"``);
     ``ssv`` parameter sets as ``cdpr-cosim run --ssv`` (paths, or ``(component, path)``); ``components``
     ``{component: FMU path}`` runs one's own FMU in place of a component; ``windows`` adds metrics.json's error
     windows (s). A run that fails part-way fails the test, saying where and why, unless ``allow_failure``.

@@ -56,7 +56,7 @@ def test_a_run_is_made_once_per_session_for_the_same_settings_and_is_the_masters
     calls = []
     monkeypatch.setattr(runs, "simulate", lambda *a, **k: calls.append(k) or simulate(*a, **k))
     first = cosim(ncgpc_ssp, stop_time=0.123, set={"controller.horizon": 0.02})
-    again = cosim(ncgpc_ssp, stop_time=0.123, set=["controller.horizon=0.02"])    # --set style: the same run
+    again = cosim(ncgpc_ssp, stop_time=0.123, set={"controller.horizon": 0.02})
     assert len(calls) == 1 and again.folder == first.folder
     runs._MEMORY.clear()                                   # another process sharing the cache reads it from disk
     from_disk = cosim(ncgpc_ssp, stop_time=0.123, set={"controller.horizon": 0.02})
@@ -85,18 +85,23 @@ def test_overrides_of_every_fmi_type_are_the_parameters_as_run(cosim, built):
     assert nominal.parameters["controller"]["feedforward"] == 2 and nominal.parameters["controller"]["preload"] is True
     typed = cosim(pid, stop_time=0.05, set={"controller.feedforward": 1, "controller.preload": False})
     assert typed.parameters["controller"]["feedforward"] == 1 and typed.parameters["controller"]["preload"] is False
-    assert cosim(pid, stop_time=0.05, set=["controller.feedforward=1", "controller.preload=false"]).folder == typed.folder
+    as_text = cosim(pid, stop_time=0.05, set={"controller.feedforward": "1", "controller.preload": "false"})
+    assert as_text.parameters == typed.parameters and np.array_equal(as_text.data, typed.data)    # as --set
     assert any(not np.array_equal(typed[f"controller.tau[{i}]"], nominal[f"controller.tau[{i}]"]) for i in range(1, 5))
     qp = cosim(solver, stop_time=0.05, set={"controller.tension_solver": "qp"})
     assert qp.parameters["controller"]["tension_solver"] == "qp"
     improved = cosim(solver, stop_time=0.05)
     assert improved.parameters["controller"]["tension_solver"] == "improved_closed_form"
     assert not np.array_equal(qp["controller.T_set[1]"], improved["controller.T_set[1]"])
-    with pytest.raises(SSPError, match="controller.preload is a Boolean, the value given is a Real"):
-        cosim(pid, stop_time=0.05, set={"controller.preload": 1.0})
-    with pytest.raises(SSPError, match="controller.tension_solver is a String, the value given is a Real"):
-        cosim(solver, stop_time=0.05, set=["controller.tension_solver=1"])
-    assert cosim(solver, stop_time=0.05, set=['controller.tension_solver="qp"']).folder == qp.folder
+    with pytest.raises(SSPError, match="^--set: controller.preload is a Boolean parameter of paperA_PIDOffset.fmu; "
+                                       "'yes' is not true, false, 1 or 0$"):
+        cosim(pid, stop_time=0.05, set={"controller.preload": "yes"})
+    with pytest.raises(SSPError, match="^--set: controller.tension_solver is a String parameter of "
+                                       "paperB_NCGPC.fmu; 1 is not text$"):
+        cosim(solver, stop_time=0.05, set={"controller.tension_solver": 1})
+    with pytest.raises(SSPError, match="^--set: controller.feedforward is an Integer parameter of "
+                                       "paperA_PIDOffset.fmu; 1.5 is not a whole number$"):
+        cosim(pid, stop_time=0.05, set={"controller.feedforward": 1.5})
 
 
 def test_ones_own_fmu_runs_in_place_of_a_component_and_is_recorded(cosim, ncgpc_ssp, user_fmu):

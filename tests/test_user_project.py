@@ -6,6 +6,7 @@ time, the value and the bound, checked against the run's recorded results, and w
 file written, then holding; a sweep of the user's system on two dask workers."""
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -79,8 +80,13 @@ def user_python(tmp_path_factory):
     venv = tmp_path_factory.mktemp("user-venv")
     subprocess.run([sys._base_executable, "-m", "venv", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
+    # from a copy of the sources: setuptools builds in the tree, where a build/ left by an earlier install
+    # would bring files the sources no longer have
+    package = tmp_path_factory.mktemp("package") / "cdpr-cosim"
+    shutil.copytree(ROOT, package, ignore=shutil.ignore_patterns(".git", ".venv", "build", "results", "*.egg-info",
+                                                                 "__pycache__", "*.so"))
     done = subprocess.run([str(python), "-m", "pip", "install", "-q", "--disable-pip-version-check",
-                           f"{ROOT}[testing]"], capture_output=True, text=True, timeout=1800)
+                           f"{package}[testing]"], capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr
     return python
 

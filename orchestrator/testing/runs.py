@@ -25,7 +25,6 @@ import numpy as np
 from fmpy import read_model_description
 from lxml import etree
 
-from orchestrator.binding import parse_override
 from orchestrator.errors import SimulationError, SSPError
 from orchestrator.results import metrics, write_json
 from orchestrator.ssp import NS, extract, read_ssd, unpacked
@@ -102,15 +101,15 @@ def digest(path: str | os.PathLike[str]) -> str:
 
 def settings(ssp: str | os.PathLike[str], stop_time: float | None = None, step: float | None = None,
              scheme: str = "ordered", start_time: float | None = None, ssv: Sequence = (),
-             overrides: Mapping[str, float | bool | str] | Iterable[str] | None = None,
+             overrides: Mapping[str, float | bool | str] | None = None,
              components: Mapping[str, str | os.PathLike[str]] | None = None,
              windows: Iterable[tuple[float, float]] = ()) -> dict[str, Any]:
     """The settings of a run as plain data, checked: what it is keyed by and what :func:`run` runs.
 
-    ``overrides`` is ``{component.variable: value}`` (a bool sets a Boolean, a str a String, a number a Real
-    or Integer: :func:`orchestrator.binding.override_value`) or ``--set``-style ``"component.variable=VALUE"``
-    strings (:func:`orchestrator.binding.parse_override`); ``components`` ``{component: FMU path}`` replaces
-    those components' FMUs; ``windows`` are metrics.json's extra error windows (s).
+    ``overrides`` is ``{component.variable: value}``, each value a Python value of the variable's FMI type
+    or text as ``--set`` takes it, typed as the FMU declares the variable when it is bound
+    (:func:`orchestrator.binding.override`); ``components`` ``{component: FMU path}`` replaces those
+    components' FMUs; ``windows`` are metrics.json's extra error windows (s).
 
     Raises
     ------
@@ -119,10 +118,7 @@ def settings(ssp: str | os.PathLike[str], stop_time: float | None = None, step: 
     """
     if scheme not in SCHEMES:
         raise SSPError(f"scheme {scheme!r}: choose one of {', '.join(SCHEMES)}")
-    if overrides is None:
-        overrides = {}
-    elif not isinstance(overrides, Mapping):
-        overrides = dict(parse_override(item) for item in overrides)
+    overrides = overrides or {}
     for name, value in overrides.items():
         if not isinstance(value, (bool, str, int, float, np.integer, np.floating)):
             raise SSPError(f"set {name}={value!r}: a value is a number, a bool or a str")
@@ -152,9 +148,10 @@ def _seconds(value):
 
 
 def _plain(value):
+    """An override as JSON keeps it, as it was given (numpy's numbers as Python's)."""
     if isinstance(value, (bool, str)):
         return value
-    return float(value)
+    return int(value) if isinstance(value, (int, np.integer)) else float(value)
 
 
 def key(run_settings: Mapping[str, Any]) -> str:
@@ -316,7 +313,7 @@ def resolve(system: str | os.PathLike[str], named: Mapping[str, str | os.PathLik
     SSPError
         Naming what it is not.
     """
-    from orchestrator.build import ssp_names
+    from orchestrator.catalogue import ssp_names
 
     if str(system) in named:
         return Path(named[str(system)])
@@ -331,11 +328,11 @@ def resolve(system: str | os.PathLike[str], named: Mapping[str, str | os.PathLik
 
 def shipped_system(name: str, build_dir: str | os.PathLike[str]) -> Path:
     """``build_dir/ssp/<name>.ssp``, built unless it is there: the FMUs of the robots it uses (each robot's
-    once, into ``build_dir/fmus``) and the archive, as ``cdpr-cosim build`` packs it (without the FMUs'
-    documentation, which changes nothing they compute). Under a lock: one process of those sharing
-    ``build_dir`` builds."""
-    from fmus.build import build_fmus, split_fmu_name
-    from orchestrator.build import fmu_sources, pack_ssp, shipped_resources
+    once, into ``build_dir/fmus``) and the archive, as ``cdpr-cosim build`` packs it. Under a lock: one process
+    of those sharing ``build_dir`` builds."""
+    from fmus.build import split_fmu_name
+    from orchestrator.build import build_fmus_of, fmu_sources, pack_ssp
+    from orchestrator.catalogue import shipped_resources
     from ssp import SOURCES
 
     build_dir = Path(build_dir)
@@ -350,7 +347,7 @@ def shipped_system(name: str, build_dir: str | os.PathLike[str]) -> Path:
             if done.is_file():
                 fmus |= {p.stem: p for p in (build_dir / "fmus").glob(f"{robot}_*.fmu")}
             else:
-                fmus |= build_fmus(build_dir / "fmus", robot)
+                fmus |= build_fmus_of([robot], build_dir / "fmus")
                 done.write_text("")
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_suffix(".partial")

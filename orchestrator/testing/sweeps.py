@@ -4,7 +4,7 @@ A case is one sample on one of the sweep's systems, in the sweep's order (:func:
 seeded: every pytest-xdist worker collects the same cases). In process, each case is a run like the ``cosim``
 fixture's, with the sample's overrides. On dask (a worker count or a scheduler address), the first case a
 process asks for runs every case of the sweep that it collected, on the engine of ``cdpr-cosim sweep``
-(:func:`orchestrator.sweep.run_many`, into a folder of the cache keyed by the sweep and the SSPs' contents, under
+(:func:`orchestrator.parallel.run_many`, into a folder of the cache keyed by the sweep and the SSPs' contents, under
 a lock: the other processes sharing the cache find the runs written), and each case then reads its own.
 """
 import hashlib
@@ -16,8 +16,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from orchestrator.parallel import run_many
 from orchestrator.results import write_json
-from orchestrator.sweep import load_sweep, overrides, run_many, samples, system_values
+from orchestrator.sweep import load_sweep, overrides, samples, system_values
 from orchestrator.testing.runs import Run, digest, identities, locked, read_run, run, settings
 
 ENGINE_RUNS: list[str] = []     # one line per sweep run on dask in this process, for the session's summary
