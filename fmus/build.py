@@ -2,8 +2,9 @@
 
 pythonfmu imports an FMU's entry module by its file name, once per process: each FMU gets an
 entry module named after the model and a digest of everything bundled, whose imports go through
-:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`) is compiled for the platform built on
-into the bundled ``cdpr/native/``; without a C compiler the FMUs run the plain-float code.
+:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`: every C twin of the bundled ``cdpr``,
+``cdpr/<package>/*.c``) is compiled for the platform built on into the bundled ``cdpr/native/``; without
+a C compiler the FMUs run the plain-float code.
 """
 import hashlib
 import importlib.util
@@ -11,11 +12,13 @@ import logging
 import shutil
 import sys
 import tempfile
+from collections import namedtuple
 from pathlib import Path
 
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
+from cdpr.first_motion import default_circle, default_path_end
 from cdpr.robot import load_robot, robot_path
 from fmus.robot_component import ROBOT_FILE
 
@@ -23,16 +26,24 @@ FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
 LOG = logging.getLogger(__name__)
 
-# FMU model name -> the component's source file, which defines the class of that name
+# the roles a component plays in a system, in the order a system's connections go (orchestrator.systems.wiring):
+# the carriages' first, so that the ordered scheme sets the plant's carriage inputs before it reads the plant's
+# outputs for the controller; then the loop
+ROLES = ("carriages", "trajectory", "plant", "controller")
+Component = namedtuple("Component", "role source")
+Component.__doc__ = """A model of the library: its ``role`` (one of :data:`ROLES`) and its ``source`` file, which
+defines the class of the model's name."""
+
+# FMU model name -> its component: the one list of the library's models and their roles
 COMPONENTS = {
-    "PointMassCDPR": FMUS_DIR / "plant" / "point_mass_cdpr.py",
-    "CircleTrajectory": FMUS_DIR / "trajectory" / "circle_trajectory.py",
-    "NCGPC": FMUS_DIR / "controllers" / "ncgpc.py",
-    "CTC": FMUS_DIR / "controllers" / "ctc.py",
-    "RigidBodyCDPR": FMUS_DIR / "plant" / "rigid_body_cdpr.py",
-    "CarriageDynamics": FMUS_DIR / "plant" / "carriage_dynamics.py",
-    "BezierTrajectory": FMUS_DIR / "trajectory" / "bezier_trajectory.py",
-    "PIDOffset": FMUS_DIR / "controllers" / "pid_offset.py",
+    "PointMassCDPR": Component("plant", FMUS_DIR / "plant" / "point_mass_cdpr.py"),
+    "CircleTrajectory": Component("trajectory", FMUS_DIR / "trajectory" / "circle_trajectory.py"),
+    "NCGPC": Component("controller", FMUS_DIR / "controllers" / "ncgpc.py"),
+    "CTC": Component("controller", FMUS_DIR / "controllers" / "ctc.py"),
+    "RigidBodyCDPR": Component("plant", FMUS_DIR / "plant" / "rigid_body_cdpr.py"),
+    "CarriageDynamics": Component("carriages", FMUS_DIR / "plant" / "carriage_dynamics.py"),
+    "BezierTrajectory": Component("trajectory", FMUS_DIR / "trajectory" / "bezier_trajectory.py"),
+    "PIDOffset": Component("controller", FMUS_DIR / "controllers" / "pid_offset.py"),
 }
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
@@ -71,9 +82,9 @@ def _copy_package(source, destination):
 
 
 def _compile_kernels(native):
-    """Compile the kernel library of the staging copy ``native`` of ``cdpr/native`` into it, by that
-    copy's own ``compile_library`` (loaded from its file: the packager packs ``cdpr``, imports none of
-    it); log which code the FMUs will run."""
+    """Compile the kernel library of the staging copy of ``cdpr`` into its ``native`` folder, from that
+    copy's kernel sources, by that copy's own ``compile_library`` (loaded from its file: the packager packs
+    ``cdpr``, imports none of it); log which code the FMUs will run."""
     spec = importlib.util.spec_from_file_location("cdpr_native_staged", native / "__init__.py")
     staged = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(staged)
@@ -106,7 +117,7 @@ def split_fmu_name(stem):
 
 def robot_names(robots):
     """The names of robot descriptions (bundled names or files), every one loaded and checked first:
-    a description that cannot work raises :class:`cdpr.robot.RobotError` before anything is built."""
+    a description that cannot work raises :class:`cdpr.errors.RobotError` before anything is built."""
     return [load_robot(robot)["name"] for robot in robots]
 
 
@@ -126,6 +137,14 @@ def built_for(robot):
             f"carriages): {described['description']}. The number of cables and carriages is fixed when an FMU "
             f"is built (FMI variables are); the robot's other values are parameters. For another robot: "
             f"cdpr-cosim build --robot FILE.")
+
+
+def motionless_defaults(robot):
+    """``{model: reason}`` for each trajectory model whose default motion on ``robot`` (a bundled name or a
+    file) does not move the end-effector (:mod:`cdpr.first_motion`): why, and which parameters to set."""
+    described = load_robot(robot)
+    reasons = {"CircleTrajectory": default_circle(described)[1], "BezierTrajectory": default_path_end(described)[1]}
+    return {model: reason for model, reason in reasons.items() if reason}
 
 
 def build_fmus(out_dir, robot, names=None):
@@ -162,7 +181,7 @@ def build_fmus(out_dir, robot, names=None):
         shutil.copyfile(robot_path(robot), robot_file)
         digest = _digest(Path(staging))
         for name in names or models_for(described):
-            source = COMPONENTS[name]
+            source = COMPONENTS[name].source
             entry = Path(staging) / f"cdpr_cosim_{name}_{digest}.py"
             entry.write_text(ENTRY_PROLOGUE.format(model=name, source=source.relative_to(FMUS_DIR.parent))
                              + source.read_text() + ENTRY_EPILOGUE)

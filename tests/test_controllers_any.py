@@ -11,19 +11,23 @@ import pytest
 from fmpy import read_model_description
 from test_robot_files import BASES
 
-from cdpr import tension_solvers
-from cdpr.carriage import carriage_model, structure_matrices
-from cdpr.control import ncgpc_gains, rigid_body_torques
-from cdpr.point_mass import point_mass_model, structure_matrix
+from cdpr.control import ncgpc_gains
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import point_mass_model
+from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.rigid_body.geometry import structure_matrices
+from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot, tension_range
+from cdpr.tension_distribution import analysis
 from cdpr.trajectory import circle_reference
 from fmus.computed_torque import TENSION_SOLVER, TENSION_SOLVERS
 from fmus.controllers.ncgpc import HORIZON_POINT_MASS, HORIZON_RIGID_BODY
 from orchestrator import simulate
 from orchestrator.analyses.reference_loops import point_mass_loop, rigid_body_loop
 from orchestrator.build import pack_ssp
-from orchestrator.loading import Unit
+from orchestrator.loading import LoadedFMU
 from orchestrator.systems import system_ssd, wiring
+from orchestrator.testing import assert_no_saturation, assert_tensions_within
 from tests.helpers.commands import cli
 
 STEPS = 1000                    # 1 s at 1 ms
@@ -96,26 +100,26 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
     np.testing.assert_allclose(_columns(result, "controller.tau", 3), loop["tau"], rtol=0, atol=1e-9)
 
 
-def test_point_mass_at_rest_holds_the_static_tensions(triangle):
+def test_point_mass_at_rest_holds_the_static_tensions(triangle, cosim):
     robot_file, out = triangle
     robot = load_robot(robot_file)
     x0, y0 = robot["initial_position"]
-    result, _ = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
-                         overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
+    result = cosim(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
+                   set=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
     assert np.abs(result["plant.x"] - x0).max() < 1e-13 and np.abs(result["plant.y"] - y0).max() < 1e-13
     # the bounded minimum-norm tensions that hold the weight: S T = -m g
     ux, uy, _ = structure_matrix(x0, y0, *zip(*robot["anchors"]))
     n = len(ux)
     weight = -robot["mass"] * np.array(robot["gravity"])
     low, high = tension_range(robot)
-    static = tension_solvers.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
+    static = analysis.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
     # the cable below on its lowest tension, the two above carrying the weight and it
     assert static.solved and static.tensions[2] == low and static.tensions[:2].min() > 20.0
-    np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result), 1)),
+    np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result.time), 1)),
                                rtol=0, atol=1e-9)
     np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot["drum_radius"],
-                               np.tile(static.tensions, (len(result), 1)), rtol=0, atol=1e-9)
-    assert not result["controller.saturated"].any()
+                               np.tile(static.tensions, (len(result.time), 1)), rtol=0, atol=1e-9)
+    assert_no_saturation(result)
 
 
 # --- the rigid body ---------------------------------------------------------------------------------
@@ -132,7 +136,7 @@ def _nominal(robot):
     """The controller FMU's model of a rigid-body robot: its tensions within :func:`cdpr.robot.tension_range`
     (the octagon's 200 N of cables.tension_max are 100 N within its torques over the drum)."""
     low, high = tension_range(robot)
-    return carriage_model(robot)._replace(tension_min=low, tension_max=high)
+    return rigid_body_model(robot)._replace(tension_min=low, tension_max=high)
 
 
 def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
@@ -152,24 +156,25 @@ def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
     np.testing.assert_allclose(_columns(result, "controller.Fv", 3), loop["wrench"], rtol=0, atol=1e-9)
 
 
-def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
+def test_rigid_body_at_rest_holds_the_static_tensions(octagon, cosim):
     robot_file, out = octagon
     robot = load_robot(robot_file)
     model = _nominal(robot)
     pose = robot["end_effector"]["initial_pose"]
-    result, _ = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
-                         overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
+    result = cosim(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
+                   set=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
     for name, value in zip(("x", "y", "delta"), pose):
         assert np.abs(result[f"plant.{name}"] - value).max() < 1e-13, name
     n = len(model.inertia)
-    static = tension_solvers.solve_tensions(np.array(structure_matrices(pose, model)[0]), -np.array(model.gravity),
+    static = analysis.solve_tensions(np.array(structure_matrices(pose, model)[0]), -np.array(model.gravity),
                                             np.full(n, model.tension_min), np.full(n, model.tension_max),
                                             TENSION_SOLVER)
     assert static.solved
     for name in ("controller.T_set", "plant.T"):
-        np.testing.assert_allclose(_columns(result, name, n), np.tile(static.tensions, (len(result), 1)),
+        np.testing.assert_allclose(_columns(result, name, n), np.tile(static.tensions, (len(result.time), 1)),
                                    rtol=0, atol=1e-9, err_msg=name)
-    assert not result["controller.saturated"].any()
+    assert_no_saturation(result)
+    assert_tensions_within(result, bounds=(model.tension_min, model.tension_max))
 
 
 @pytest.mark.parametrize("horizon", [0.01, 0.05])
@@ -194,9 +199,9 @@ def test_ncgpc_is_ctc_with_matched_gains_on_the_rigid_body(octagon, horizon):
 
 def test_paper_b_controller_fmus_evaluate_the_law_with_the_carriages_measured(built, tmp_path):
     """paperB_NCGPC and paperB_CTC driven through FMI at poses about Case I's start, carriages within
-    5 cm of the end-effector, every tension solver: the outputs are :func:`cdpr.control.rigid_body_torques`
+    5 cm of the end-effector, every tension solver: the outputs are :func:`cdpr.rigid_body.control.rigid_body_torques`
     of the robot file's model, bit for bit, and a reference acceleration beyond the tensions is flagged."""
-    model = carriage_model(load_robot("paperB"))
+    model = rigid_body_model(load_robot("paperB"))
     rng = np.random.default_rng(12)
     cases = []
     for _ in range(10):
@@ -206,24 +211,24 @@ def test_paper_b_controller_fmus_evaluate_the_law_with_the_carriages_measured(bu
                       *rng.uniform(-1.0, 1.0, 3), *(pose[0] + rng.uniform(-0.05, 0.05, 2))])
     cases.append([-0.2, 0.3, 0.0, 0.0, 0.0, 0.0, -0.2, 0.3, 0.0, 0.0, 0.0, 0.0, 200.0, 0.0, 0.0, -0.2, -0.2])
     for name, kp, kd in (("paperB_NCGPC", *_gains(3, HORIZON_RIGID_BODY)), ("paperB_CTC", (1000.0,) * 3, (60.0,) * 3)):
-        unit = Unit("controller", built["fmus"][name])
+        fmu = LoadedFMU("controller", built["fmus"][name])
         names = [v.name for v in read_model_description(str(built["fmus"][name])).modelVariables]
-        inputs = [n for n in names if unit.variables[n].causality == "input"]
-        outputs = [n for n in names if unit.variables[n].causality == "output" and n != "saturated"]
+        inputs = [n for n in names if fmu.variables[n].causality == "input"]
+        outputs = [n for n in names if fmu.variables[n].causality == "output" and n != "saturated"]
         assert inputs == ["x", "y", "delta", "vx", "vy", "omega", "x_ref", "y_ref", "delta_ref", "vx_ref", "vy_ref",
                           "omega_ref", "ax_ref", "ay_ref", "omega_dot_ref", "x_c[1]", "x_c[2]"]
         for method in TENSION_SOLVERS:
-            unit.instantiate()
-            slave = unit.slave
+            fmu.instantiate()
+            slave = fmu.slave
             slave.setupExperiment(startTime=0.0)
             slave.enterInitializationMode()
-            slave.setString([unit.variables["tension_solver"].valueReference], [method])
+            slave.setString([fmu.variables["tension_solver"].valueReference], [method])
             slave.exitInitializationMode()
             flags = []
             for case in cases:
-                slave.setReal([unit.variables[n].valueReference for n in inputs], case)
-                got = slave.getReal([unit.variables[n].valueReference for n in outputs])
-                [saturated] = slave.getBoolean([unit.variables["saturated"].valueReference])
+                slave.setReal([fmu.variables[n].valueReference for n in inputs], case)
+                got = slave.getReal([fmu.variables[n].valueReference for n in outputs])
+                [saturated] = slave.getBoolean([fmu.variables["saturated"].valueReference])
                 wrench, tensions, tau, expected = rigid_body_torques(case[:6], case[15:], case[6:15], kp, kd, model,
                                                                      method)
                 assert got == [*tau, *wrench, *tensions] and saturated == expected, (name, method, case)
@@ -256,16 +261,15 @@ CASE_I = {"paperB": {"trajectory.duration[1]": 4.0},
 
 @pytest.mark.parametrize("robot", CASE_I)
 @pytest.mark.parametrize("controller", ["NCGPC", "CTC"])
-def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(built, tmp_path, robot, controller):
+def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(built, tmp_path, robot, controller,
+                                                                               cosim):
     """Case I through the FMUs, each controller at its defaults (NCGPC's horizon 0.05 s on the rigid body),
     the plant starting at rest in the generator's start equilibrium (T_1 = T_o* = 50 N)."""
-    result, _ = simulate(_system(built, robot, controller, tmp_path), overrides=CASE_I[robot])
+    result = cosim(_system(built, robot, controller, tmp_path), set=CASE_I[robot])
     model = load_robot(robot)["cables"]
     tensions, commanded = _columns(result, "plant.T", 4), _columns(result, "controller.T_set", 4)
-    saturated = result["controller.saturated"] > 0.5
-    assert not saturated.any()
-    within = (tensions >= model["tension_min"]) & (tensions <= model["tension_max"])
-    assert within[~saturated].all()
+    assert_no_saturation(result)                # never flagged: the bounds below hold at every sample
+    assert_tensions_within(result, bounds=(model["tension_min"], model["tension_max"]))
     assert commanded.min() >= model["tension_min"] and commanded.max() <= model["tension_max"]
     # Pott's tensions about the middle of [10, 100] N: measured 49.3 to 60.2 N (carriages), 30.7 to 71.7 N
     assert tensions.min() > 30.0 and tensions.max() < 72.0

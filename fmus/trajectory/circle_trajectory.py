@@ -1,22 +1,23 @@
 """CircleTrajectory: paper A's reference (eq. 37), a circle run at constant angular acceleration, for any
 robot: ``x = c_x + R sin(a)``, ``y = c_y + R cos(a)``, ``a = a_0 + a'' t^2 / 2``, derivatives exact.
 
-Start values from the robot file the FMU is built for (:func:`cdpr.trajectory.circle_through_start`):
+Start values from the robot file the FMU is built for (:func:`cdpr.first_motion.default_circle`):
 the centre ``c`` is the centroid of the proximal anchors (fixed anchors, or winches), the radius ``R``
-the distance from it to the robot's initial position, and ``a_0`` puts the circle's start there. Paper
+the distance from it to the robot's initial position, and ``a_0`` puts the circle's start there; a robot
+that starts on the centroid gets a circle through its start of a tenth of its frame's size instead. Paper
 A's robot gets paper A's circle exactly (``c = (0, 0)``, ``R = 0.2165 m``, ``a_0 = 0``: straight above
 the centre). The angular acceleration ``a''`` defaults to :data:`ANGULAR_ACCELERATION`, one revolution
 over the 1 s default experiment; paper A's 8 pi rad/s² (two) is bound in paper A's SSDs.
 
 On a point-mass robot the circle also gives the joint references the PID with offset reads, as
 BezierTrajectory does (:mod:`fmus.point_mass_references`), by the robot's inverse kinematics with
-rigid cables (:func:`cdpr.point_mass.joint_references`, exact to the second derivative):
+rigid cables (:func:`cdpr.point_mass.references.joint_references`, exact to the second derivative):
 ``alpha_ref[i] = -L_i / r`` and its two derivatives; and ``T_ref[i]``, the tensions the reference
 needs, ``S T = m (a_ref - g)`` distributed within ``[T_min, T_max]`` by the bounded minimum-norm solver
-of paper A's controllers (:mod:`cdpr.tension_distribution`; the winches' inertia is not in them).
+of paper A's controllers (:mod:`cdpr.tension_distribution.minimum_norm`; the winches' inertia is not in them).
 ``shortfall`` (N) is the part of that force no tensions within the bounds give: 0 unless the
 reference is infeasible there, where ``T_ref`` is the nearest. The pose and the joint references come
-from one call a step (:func:`cdpr.point_mass.circle_references`). The number of cables is the robot's,
+from one call a step (:func:`cdpr.point_mass.references.circle_references`). The number of cables is the robot's,
 fixed when the FMU is built.
 
 On a rigid-body robot it gives the pose references with the orientation held: ``delta_ref`` the
@@ -26,10 +27,12 @@ circle is refused by the wiring, which says so.
 """
 import math
 
-from cdpr.native import point_mass as kernels
-from cdpr.point_mass import circle_references, force_shortfall, structure_matrix
-from cdpr.robot import initial_position, proximal_anchors
-from cdpr.trajectory import circle_reference, circle_through_start
+from cdpr.first_motion import default_circle
+from cdpr.point_mass import circle_references
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.references import force_shortfall
+from cdpr.robot import initial_position
+from cdpr.trajectory import circle_reference
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
 from fmus.robot_component import RobotComponent
 
@@ -51,10 +54,11 @@ class CircleTrajectory(RobotComponent):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        radius, centre_x, centre_y, start_angle = circle_through_start(proximal_anchors(robot),
-                                                                       initial_position(robot))
+        (radius, centre_x, centre_y, start_angle), still = default_circle(robot)
+        if still:
+            self.log(f"the default circle does not move: {still}")
         self.parameter("radius", radius, "m", "Circle radius R (default: from the anchors' centroid to the "
-                       "initial position)", minimum=0.0)
+                       "initial position; a tenth of the frame when that is 0, cdpr.first_motion)", minimum=0.0)
         self.parameter("angular_acceleration", ANGULAR_ACCELERATION, "rad/s2", "Angular acceleration a''")
         self.parameter("centre_x", centre_x, "m", "Circle centre, x (default: the anchors' centroid)")
         self.parameter("centre_y", centre_y, "m", "Circle centre, y (default: the anchors' centroid)")
@@ -71,7 +75,7 @@ class CircleTrajectory(RobotComponent):
                 self.output(name, start.get(name, 0.0), unit, f"Reference {what}")
         if not self.rigid:
             declare_joint_references(self, on_demand=False)      # set with the pose, in one call a step
-            self.circle_references = kernels.circle_references or circle_references
+            self.circle_references = circle_references
             self.set_references = self.outputs_writer("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref",
                                                       "alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref")
 
