@@ -9,16 +9,20 @@ import pytest
 
 ROOT = Path(__file__).parent.parent
 PACKAGES = ("cdpr", "fmus", "ssp", "orchestrator")
+# the FMI plumbing: what a component hands it, it does not import (fmus/base.py's docstring)
+PLUMBING = {"fmus.base", "fmus.declarations", "fmus.accessors", "fmus.fmu_state", "fmus.model_description",
+            "fmus.errors"}
 
 # layer -> the layers it may import (itself included where its modules import each other)
 ALLOWED = {
     "cdpr": {"cdpr"},
-    "fmus": {"fmus", "cdpr"},
+    "fmus.plumbing": {"fmus.plumbing"},
+    "fmus": {"fmus", "fmus.plumbing", "cdpr"},
     "fmus.build": {"fmus", "cdpr"},  # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
     "ssp": set(),
     "engine": {"engine", "ssp", "fmus.build"},
     "analyses": {"analyses", "engine", "cdpr"},
-    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.build", "ssp"},
+    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.plumbing", "fmus.build", "ssp"},
     "cli": {"engine", "analyses", "studies", "cdpr"},
     "testing": {"testing", "engine", "ssp", "fmus.build", "cdpr"},   # the pytest plugin and what it gives tests
 }
@@ -27,10 +31,11 @@ LEAVES = ("cli", "testing")   # layers nothing outside them imports
 
 def layer(module):
     """The layer of a dotted module name: the engine is ``orchestrator`` less its sub-packages, and
-    ``fmus.build`` a layer of its own, and so are the pytest plugin and the package it gives tests."""
+    ``fmus.build`` and the FMI plumbing (:data:`PLUMBING`) layers of their own, and so are the pytest plugin
+    and the package it gives tests."""
     parts = module.split(".")
     if parts[0] != "orchestrator":
-        return "fmus.build" if module == "fmus.build" else parts[0]
+        return "fmus.build" if module == "fmus.build" else "fmus.plumbing" if module in PLUMBING else parts[0]
     if len(parts) > 1 and parts[1] in ("pytest_plugin", "testing"):
         return "testing"
     if len(parts) > 1 and parts[1] in ("analyses", "studies", "cli"):
@@ -196,6 +201,9 @@ def test_every_error_of_cdpr_derives_from_cdpr_error():
     # the engine reading a paper's numbers, and the physics importing the FMU layer
     ({"orchestrator.results": {"orchestrator.studies.published"}, "cdpr.robot": {"fmus.base"}},
      [("orchestrator.results", "orchestrator.studies.published"), ("cdpr.robot", "fmus.base")]),
+    # the FMI plumbing loading the robot file and reading the version itself, and reaching up to a component
+    ({"fmus.base": {"cdpr", "cdpr.robot", "fmus.robot_component"}, "fmus.robot_component": {"fmus.base", "cdpr"}},
+     [("fmus.base", "cdpr"), ("fmus.base", "cdpr.robot"), ("fmus.base", "fmus.robot_component")]),
     # the engine or the command line reaching into the pytest plugin, which is a leaf
     ({"orchestrator.sweep": {"orchestrator.testing.runs"}, "orchestrator.cli": {"orchestrator.pytest_plugin"},
       "orchestrator.pytest_plugin": {"orchestrator.testing.runs"}},

@@ -13,8 +13,8 @@ from cdpr.rigid_body.geometry import length_jacobian
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot, tension_range
-from fmus.base import ROBOT_FILE
 from fmus.build import build_fmus
+from fmus.robot_component import ROBOT_FILE
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
 from helpers.interop import run_fmu
 

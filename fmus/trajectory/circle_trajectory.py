@@ -33,8 +33,8 @@ from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.references import force_shortfall
 from cdpr.robot import initial_position
 from cdpr.trajectory import circle_reference
-from fmus.base import Component
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
+from fmus.robot_component import RobotComponent
 
 ANGULAR_ACCELERATION = 4 * math.pi   # rad/s²: a = 2 pi (one revolution) at t = 1 s
 # the pose references in the port contract's order: name, unit, what, only on a rigid body
@@ -46,7 +46,7 @@ POSE = (("x_ref", "m", "position, x", False), ("y_ref", "m", "position, y", Fals
         ("omega_dot_ref", "rad/s2", "angular acceleration (0)", True))
 
 
-class CircleTrajectory(Component):
+class CircleTrajectory(RobotComponent):
     description = ("Circle at constant angular acceleration, x = xc + R sin(a), y = yc + R cos(a), "
                    "a = a0 + a'' t^2 / 2, exact derivatives; joint references and tensions on a point mass")
     state_attributes = ("active_set",)
