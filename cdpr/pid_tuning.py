@@ -21,6 +21,13 @@ end-effector, 0.45 kg, gives ``K_p = 1.93``). At 40 rad/s and 60 deg the gains n
 import cmath
 import math
 
+from cdpr.robot import Controller, Robot
+
+# a robot file without [controller]: paper B's specification (Table 1), the integral zero a decade below it
+DERIVED_CROSSOVER = 40.0                      # rad/s, omega_c
+DERIVED_PHASE_MARGIN = math.pi / 3            # rad, phi_m = 60 deg
+INTEGRAL_DECADE = 10.0                        # K_i = K_p omega_c / INTEGRAL_DECADE
+
 
 def motor_response(inertia: float, damping: float, omega: float) -> complex:
     """``G(j omega) = 1 / (J (j omega)^2 + b j omega)`` (rad/(N m)) of a winch motor."""
@@ -59,7 +66,7 @@ def open_loop_margins(kp: float, ki: float, kd: float, inertia: float, damping: 
     gain (double integrator with integral action) to zero (``K_d / (J w)``), found by bisection on a
     bracket from 1e-6 to 1e6 rad/s; the margin is ``pi + arg(R G)`` there.
     """
-    from scipy.optimize import brentq  # analysis only: the robot loader (run in FMUs) imports this module
+    from scipy.optimize import brentq  # analysis only: the FMUs import this module for pid_settings
 
     def loop(omega):
         return (kp + ki / (1j * omega) + kd * 1j * omega) * motor_response(inertia, damping, omega)
@@ -86,3 +93,43 @@ def motor_for_gains(kp: float, ki: float, kd: float, crossover: float,
     real, imag = kp, kd * w - ki / w
     # [[w^2 c, w s], [w^2 s, -w c]] (J, b) = (real, imag); determinant -w^3
     return (real * w * c + imag * w * s) / (w ** 3), (real * w * w * s - imag * w * w * c) / (w ** 3)
+
+
+def pid_settings(robot: Robot) -> Controller:
+    """The PID with offset's settings for ``robot``: the file's ``[controller]``, or designed for its motor.
+
+    Without ``[controller]``: ``T_o*`` the middle of :attr:`cdpr.robot.Robot.tension_range`, omega_c =
+    :data:`DERIVED_CROSSOVER` and phi_m = :data:`DERIVED_PHASE_MARGIN` (paper B's specification),
+    ``K_i = K_p omega_c /`` :data:`INTEGRAL_DECADE` (the integral zero a decade below the crossover),
+    ``K_p`` and ``K_d`` by eq. 21 (:func:`pid_gains`) for the winch motor, the same on every cable
+    (:func:`cdpr.robot.load_robot` refuses a file without ``[controller]`` whose motors differ).
+
+    Parameters
+    ----------
+    robot : cdpr.robot.Robot
+        From :func:`cdpr.robot.load_robot`, of either model.
+
+    Returns
+    -------
+    cdpr.robot.Controller
+        ``tension_offset`` (N), ``crossover_frequency`` (rad/s), ``phase_margin`` (rad), ``kp``
+        (N m/rad), ``ki`` (N m/(rad s)), ``kd`` (N m s/rad).
+    """
+    if robot.controller is not None:
+        return robot.controller
+    low, high = robot.tension_range
+    inertia, damping = robot.winches.inertia[0], robot.winches.damping[0]
+    kp, _ = pid_gains(inertia, damping, DERIVED_CROSSOVER, DERIVED_PHASE_MARGIN, 0.0)
+    ki = kp * DERIVED_CROSSOVER / INTEGRAL_DECADE
+    return Controller(tension_offset=0.5 * (low + high), crossover_frequency=DERIVED_CROSSOVER,
+                      phase_margin=DERIVED_PHASE_MARGIN, kp=kp, ki=ki,
+                      kd=pid_gains(inertia, damping, DERIVED_CROSSOVER, DERIVED_PHASE_MARGIN, ki)[1])
+
+
+def designed_gains(robot: Robot) -> tuple[float, float]:
+    """``(K_p N m/rad, K_d N m s/rad)`` that eq. 21 gives for ``robot``'s winch motor (that of its first
+    cable) at the crossover, phase margin and ``K_i`` of its :func:`pid_settings`: what the robot's gains
+    would be if designed exactly (for paper B's Table 1, against the printed 0.6357 and 0.0121)."""
+    settings = pid_settings(robot)
+    return pid_gains(robot.winches.inertia[0], robot.winches.damping[0], settings.crossover_frequency,
+                     settings.phase_margin, settings.ki)

@@ -1,14 +1,19 @@
-"""Robot descriptions: TOML files loaded into plain dictionaries, checked field by field.
+"""Robot descriptions: TOML files loaded into frozen dataclasses, checked field by field.
 
 A robot is data. The bundled files live in ``cdpr/robots/``; a user's robot is another file of the
 same shape (every key: ``docs/robot_files.md``). :func:`load_robot` takes a bundled name
-(``"paperA"``) or a path. One description covers every planar robot of the library, in two models:
+(``"paperA"``) or a path. One description covers every planar robot of the library, in two models,
+one type each:
 
-- ``robot.model = "point_mass"`` (2-DOF, paper A): a point end-effector on 3 to 8 rigid cables from
-  fixed anchors;
-- ``robot.model = "rigid_body"`` (3-DOF, paper B): a rectangular end-effector on 4 to 8 rigid or
-  elastic cables, either from fixed anchors (``cables.anchors``) or over pulleys on passive carriages
-  (``[[carriages]]`` and ``cables.carriage``).
+- ``robot.model = "point_mass"`` (2-DOF, paper A), :class:`PointMassRobot`: a point end-effector on 3
+  to 8 rigid cables from fixed anchors;
+- ``robot.model = "rigid_body"`` (3-DOF, paper B), :class:`RigidBodyRobot`: a rectangular end-effector
+  on 4 to 8 rigid or elastic cables, either from fixed anchors (``cables.anchors``) or over pulleys on
+  passive carriages (``[[carriages]]`` and ``cables.carriage``).
+
+Code chooses between the models by type (``isinstance``), never by a string. Both types share
+:class:`Robot`'s fields and properties; the sections of the file are nested frozen dataclasses, every
+sequence a tuple, so that a robot is hashable and ``dataclasses.asdict`` gives the whole description.
 
 At least DOF + 1 cables hold an end-effector; the components are built for at most :data:`MAX_CABLES`.
 A file that cannot work is refused with one :class:`cdpr.errors.RobotError` naming the file, the key and why,
@@ -18,22 +23,240 @@ import difflib
 import math
 import os
 import tomllib
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import ClassVar
 
 from cdpr.errors import RobotError
-from cdpr.pid_tuning import pid_gains
 
 ROBOTS_DIR = Path(__file__).parent / "robots"
-MODELS = {"point_mass": 2, "rigid_body": 3}   # robot.model -> degrees of freedom of its end-effector
 MAX_CABLES = 8                                # the components are built for at most this many cables
-SCHEMES = ("passive_carriages", "conventional")
-# a robot file without [controller]: paper B's specification (Table 1), the integral zero a decade below it
-DERIVED_CROSSOVER = 40.0                      # rad/s, omega_c
-DERIVED_PHASE_MARGIN = math.pi / 3            # rad, phi_m = 60 deg
-INTEGRAL_DECADE = 10.0                        # K_i = K_p omega_c / INTEGRAL_DECADE
+ROUTINGS = ("fixed_anchors", "passive_carriages")   # how the cables leave the frame (Robot.routing)
 
-Robot = dict[str, Any]   # a checked robot description, as load_robot returns it
+Point = tuple[float, float]   # (x, y), m
+
+
+@dataclass(frozen=True)
+class Winches:
+    """The file's ``[winches]``: one motor and drum per cable."""
+
+    inertia: tuple[float, ...]
+    """Rotor inertia J_i (kg m^2), one per cable."""
+    damping: tuple[float, ...]
+    """Viscous friction b_m,i (N m s; paper A's C_i), one per cable."""
+    drum_radius: float
+    """Drum radius r (m): one for every winch, the models have one (the file may list it per cable)."""
+    torque_min: float
+    """Lowest motor torque (N m); -inf where the file gives none (a rigid body's is optional)."""
+    torque_max: float
+    """Highest motor torque (N m); +inf where the file gives none."""
+
+
+@dataclass(frozen=True)
+class Controller:
+    """The file's ``[controller]``: paper B's PID with offset, as the file gives it (all six keys or none).
+
+    A robot without one gets its settings designed by :func:`cdpr.pid_tuning.pid_settings`, which every
+    component and study reads them from."""
+
+    tension_offset: float
+    """T_o* (N): the offset tension of eq. 19, within :attr:`Robot.tension_range`; also ``T_1`` of the
+    trajectory generator's statics."""
+    crossover_frequency: float
+    """omega_c (rad/s), the gain crossover the gains were designed for."""
+    phase_margin: float
+    """phi_m (rad), below pi."""
+    kp: float
+    """K_p (N m/rad)."""
+    ki: float
+    """K_i (N m/(rad s))."""
+    kd: float
+    """K_d (N m s/rad)."""
+
+
+@dataclass(frozen=True)
+class Robot:
+    """What every robot has; a robot is a :class:`PointMassRobot` or a :class:`RigidBodyRobot`."""
+
+    model: ClassVar[str]
+    """The file's ``robot.model``, for records and messages (code chooses by type)."""
+    degrees_of_freedom: ClassVar[int]
+    """Of the end-effector: 2 for a point mass, 3 for a rigid body."""
+
+    name: str
+    """``robot.name``."""
+    description: str
+    """``robot.description``."""
+    gravity: Point
+    """``(g_x, g_y)`` (m/s^2)."""
+    cables: "PointMassCables | RigidBodyCables"
+    """``[cables]``, of the model's type."""
+    winches: Winches
+    controller: Controller | None
+    """The file's ``[controller]``, None where it gives none (:func:`cdpr.pid_tuning.pid_settings`)."""
+
+    @property
+    def cable_count(self) -> int:
+        """``n``, the number of cables."""
+        return len(self.cables.anchors)
+
+    @property
+    def routing(self) -> str:
+        """How the cables leave the frame, one of :data:`ROUTINGS`: over passive carriages where the robot
+        has them (paper B's novel scheme), from fixed anchors otherwise (paper A's, paper B's conventional)."""
+        return ROUTINGS[1] if self.carriages else ROUTINGS[0]
+
+    @property
+    def tension_range(self) -> tuple[float, float]:
+        """``(T_min, T_max)`` (N): the tensions a cable may hold at rest, its bounds within those the torque
+        bounds give through the drum (``T = tau / r`` at rest); infinite where neither pair bounds it."""
+        r = self.winches.drum_radius
+        return (max(self.cables.tension_min, self.winches.torque_min / r),
+                min(self.cables.tension_max, self.winches.torque_max / r))
+
+
+@dataclass(frozen=True)
+class PointMassEndEffector:
+    """A point mass's ``[end_effector]``."""
+
+    mass: float
+    """m (kg)."""
+    initial_position: Point
+    """Where it starts, ``(x, y)`` (m)."""
+
+
+@dataclass(frozen=True)
+class PointMassCables:
+    """A point mass's ``[cables]``: rigid cables from fixed anchors."""
+
+    anchors: tuple[Point, ...]
+    """A_i (m), one per cable."""
+    tension_min: float
+    """Lowest cable tension (N); -inf where the file gives none (a point mass's is optional)."""
+    tension_max: float
+    """Highest cable tension (N); +inf where the file gives none."""
+
+
+@dataclass(frozen=True)
+class PointMassRobot(Robot):
+    """``robot.model = "point_mass"`` (paper A): a point end-effector on 3 to 8 rigid cables from fixed
+    anchors. Its torque bounds are required, its tension bounds optional."""
+
+    model: ClassVar[str] = "point_mass"
+    degrees_of_freedom: ClassVar[int] = 2
+
+    end_effector: PointMassEndEffector
+    cables: PointMassCables
+
+    @property
+    def initial_position(self) -> Point:
+        """``(x, y)`` (m) where the end-effector starts."""
+        return self.end_effector.initial_position
+
+    @property
+    def carriages(self) -> tuple[()]:
+        """None: a point mass's cables leave fixed anchors."""
+        return ()
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A rigid body's ``[frame]``; the origin is the middle of its lower edge."""
+
+    width: float
+    """W (m)."""
+    height: float
+    """H (m)."""
+
+
+@dataclass(frozen=True)
+class RigidBodyEndEffector:
+    """A rigid body's ``[end_effector]``: a rectangle about its centre of mass."""
+
+    mass: float
+    """m_e (kg)."""
+    inertia: float
+    """I_e (kg m^2), about the centre of mass."""
+    width: float
+    """w (m)."""
+    height: float
+    """h (m)."""
+    initial_pose: tuple[float, float, float]
+    """Where it starts, ``(x, y, delta)`` (m, m, rad)."""
+
+
+@dataclass(frozen=True)
+class Carriage:
+    """One ``[[carriages]]`` table: a passive carriage along a horizontal guide."""
+
+    name: str
+    """``name``, distinct among the carriages (``cables.carriage`` refers to it)."""
+    guide_y: float
+    """Height of the guide (m)."""
+    mass: float
+    """m_c (kg)."""
+    damping: float
+    """Viscous friction b_c (N s/m)."""
+    travel: tuple[float, float]
+    """``(min, max)`` (m): the limits of the carriage position ``x_c`` along the guide."""
+
+
+@dataclass(frozen=True)
+class RigidBodyCables:
+    """A rigid body's ``[cables]``. The routing fields are empty (``()``, None) on fixed anchors."""
+
+    anchors: tuple[Point, ...]
+    """A_i (m), the proximal anchors, one per cable: where a cable leaves the frame, the file's
+    ``cables.anchors`` (fixed anchors) or its ``cables.winches`` (cables over carriages)."""
+    distal_anchors: tuple[Point, ...]
+    """b_i (m, end-effector frame), one per cable."""
+    tension_min: float
+    """Lowest cable tension (N), required."""
+    tension_max: float
+    """Highest cable tension (N), required."""
+    axial_stiffness: float | None
+    """EA (N) of elastic cables; None where the file gives no elastic cable."""
+    axial_damping: float | None
+    """Axial damping (N s/m) of elastic cables; None with ``axial_stiffness``."""
+    carriage: tuple[int, ...]
+    """Per cable, the index in :attr:`RigidBodyRobot.carriages` of the carriage it runs over (the file
+    names it); ``()`` on fixed anchors."""
+    pulley_offsets: tuple[Point, ...]
+    """v_ci (m) per cable, from the carriage point ``(x_c, guide_y)`` to the pulley centre; ``()`` on
+    fixed anchors."""
+    pulley_radius: float | None
+    """r_p (m) of every pulley; None on fixed anchors."""
+
+
+@dataclass(frozen=True)
+class RigidBodyRobot(Robot):
+    """``robot.model = "rigid_body"`` (paper B): a rectangular end-effector on 4 to 8 cables, from fixed
+    anchors (``carriages`` empty, paper B's conventional robot) or over pulleys on passive carriages.
+
+    One type for both routings, not two: the generalized coordinates are the pose and one position per
+    carriage, and every use of a robot (its model :func:`cdpr.rigid_body.model.rigid_body_model`, the
+    statics, the FMUs built for ``k`` carriages) takes ``k = 0`` as the case it is, fixed anchors being
+    cables whose pulley never moves. Two types would split each of those in two for no difference in the
+    equations; where the routing matters, ``carriages`` says it (:attr:`Robot.routing`). Its tension bounds are
+    required, its torque bounds optional.
+    """
+
+    model: ClassVar[str] = "rigid_body"
+    degrees_of_freedom: ClassVar[int] = 3
+
+    frame: Frame
+    end_effector: RigidBodyEndEffector
+    carriages: tuple[Carriage, ...]
+    """In the order of their coordinates in ``q = (x, y, delta, x_c1, ...)``; empty on fixed anchors."""
+    cables: RigidBodyCables
+
+    @property
+    def initial_position(self) -> Point:
+        """``(x, y)`` (m) where the end-effector starts."""
+        return self.end_effector.initial_pose[:2]
+
+
+MODELS = {kind.model: kind for kind in (PointMassRobot, RigidBodyRobot)}   # robot.model -> its type
 
 
 def bundled_robots() -> list[str]:
@@ -56,7 +279,7 @@ def robot_path(name_or_path: str | os.PathLike[str]) -> Path:
     return bundled
 
 
-def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
+def load_robot(name_or_path: str | os.PathLike[str]) -> PointMassRobot | RigidBodyRobot:
     """Load and check a robot description.
 
     Parameters
@@ -66,17 +289,14 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
 
     Returns
     -------
-    dict
-        For ``robot.model = "point_mass"``: ``name``, ``description``, ``model``, ``gravity`` (m/s²),
-        ``mass`` (kg), ``initial_position`` (m), ``inertia`` (kg m², per winch), ``damping`` (N m s,
-        per winch), ``drum_radius`` (m), ``torque_min`` and ``torque_max`` (N m), ``tension_min``
-        and ``tension_max`` (N), ``anchors`` (list of ``[x, y]`` in m), ``controller`` (as
-        :func:`_rigid_body_robot` describes it).
-        For ``robot.model = "rigid_body"``: the dictionary described in :func:`_rigid_body_robot`.
-
-        A bound the file leaves out is no bound: ``-inf`` for a minimum, ``+inf`` for a maximum. The
-        point mass needs its torque bounds, the rigid body its tension bounds; the other pair is
-        optional. ``winches.drum_radius`` is one radius (m) even where the file lists one per cable.
+    PointMassRobot or RigidBodyRobot
+        As ``robot.model`` says; every value in SI units, as the fields' docstrings state. A bound the
+        file leaves out is no bound: ``-inf`` for a minimum, ``+inf`` for a maximum. The point mass needs
+        its torque bounds, the rigid body its tension bounds; the other pair is optional.
+        ``winches.drum_radius`` is one radius (m) even where the file lists one per cable. ``controller``
+        is the file's ``[controller]`` (checked: ``tension_offset`` within :attr:`Robot.tension_range`,
+        ``phase_margin`` below pi), None without one; a file without one must have the same motor on
+        every cable, for which :func:`cdpr.pid_tuning.pid_settings` designs the gains.
 
     Raises
     ------
@@ -90,84 +310,54 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
         raise RobotError(f"{path}: not valid TOML: {exc}") from None
     field = _FieldReader(path, data)
     model = field.choice("robot.model", tuple(MODELS))
-    if model == "point_mass":
+    if MODELS[model] is PointMassRobot:
         robot, kind = _point_mass_robot(path, field), "a point_mass robot"
     else:
         robot = _rigid_body_robot(path, field)
-        kind = f"a rigid_body robot with {'carriages' if robot['carriages'] else 'fixed anchors'}"
+        kind = f"a rigid_body robot with {'carriages' if robot.carriages else 'fixed anchors'}"
     field.refuse_unread(kind)
     return robot
 
 
-def winches(robot: Robot) -> dict[str, Any]:
-    """The winches of a robot of either model: ``inertia`` J_i (kg m²) and ``damping`` (N m s) per cable,
-    ``drum_radius`` r (m), ``torque_min`` and ``torque_max`` (N m); a point mass's description holds
-    them at its top level, a rigid body's in ``winches``."""
-    return robot if robot["model"] == "point_mass" else robot["winches"]
+def _points(points: list[list[float]]) -> tuple[Point, ...]:
+    return tuple((x, y) for x, y in points)
 
 
-def proximal_anchors(robot: Robot) -> list[list[float]]:
-    """``[x, y]`` (m) per cable where it leaves the frame: the fixed anchors, or the winches of cables
-    over carriages (the contract's ``A_x[i], A_y[i]``)."""
-    if robot["model"] == "point_mass":
-        return robot["anchors"]
-    return robot["cables"]["winches"] if robot["carriages"] else robot["cables"]["anchors"]
-
-
-def initial_position(robot: Robot) -> list[float]:
-    """``[x, y]`` (m) where the end-effector starts, of either model."""
-    if robot["model"] == "point_mass":
-        return robot["initial_position"]
-    return robot["end_effector"]["initial_pose"][:2]
-
-
-def tension_range(robot: Robot) -> tuple[float, float]:
-    """``(T_min, T_max)`` (N): the tensions a cable may hold at rest, its bounds within those the torque
-    bounds give through the drum (``T = tau / r`` at rest); infinite where neither pair bounds it."""
-    cables, motors = robot if robot["model"] == "point_mass" else robot["cables"], winches(robot)
-    r = motors["drum_radius"]
-    return (max(cables["tension_min"], motors["torque_min"] / r),
-            min(cables["tension_max"], motors["torque_max"] / r))
-
-
-def _point_mass_robot(path, field):
+def _point_mass_robot(path: Path, field: "_FieldReader") -> PointMassRobot:
     for key in ("cables.axial_stiffness", "cables.axial_damping"):
         if field.has(key):
             field.refuse(key, "a point_mass robot's cables are rigid (its dynamics, paper A eq. 1-4, eliminate "
                               "the tensions of inextensible cables): elastic cables need robot.model = 'rigid_body'")
-    anchors = _cable_points(field, "cables.anchors", "point_mass")
+    anchors = _cable_points(field, "cables.anchors", PointMassRobot)
     n = len(anchors)
-    robot = {
-        "name": field.text("robot.name"),
-        "description": field.text("robot.description"),
-        "model": "point_mass",
-        "gravity": field.vector("robot.gravity", 2),
-        "mass": field.positive("end_effector.mass"),
-        "initial_position": field.vector("end_effector.initial_position", 2),
-        "inertia": field.positive_list("winches.inertia", n),
-        "damping": field.nonnegative_list("winches.damping", n),
-        "drum_radius": field.drum_radius("winches.drum_radius", n),
-        **_bounds(field, "winches.torque", field.number, field.number, required=True),
-        **_bounds(field, "cables.tension", field.nonnegative, field.positive, required=False),
-        "anchors": anchors,
-    }
+    name, description = field.text("robot.name"), field.text("robot.description")
+    gravity = tuple(field.vector("robot.gravity", 2))
+    end_effector = PointMassEndEffector(mass=field.positive("end_effector.mass"),
+                                        initial_position=tuple(field.vector("end_effector.initial_position", 2)))
+    winches = Winches(inertia=tuple(field.positive_list("winches.inertia", n)),
+                      damping=tuple(field.nonnegative_list("winches.damping", n)),
+                      drum_radius=field.drum_radius("winches.drum_radius", n),
+                      **_bounds(field, "winches.torque", field.number, field.number, required=True))
+    cables = PointMassCables(anchors=_points(anchors),
+                             **_bounds(field, "cables.tension", field.nonnegative, field.positive, required=False))
     _check_span_plane(path, anchors, "cables.anchors")
-    robot["controller"] = _controller(field, robot)
-    return robot
+    robot = PointMassRobot(name=name, description=description, gravity=gravity, winches=winches, controller=None,
+                           end_effector=end_effector, cables=cables)
+    return _with_controller(field, robot)
 
 
-def _cable_points(field, dotted, model):
+def _cable_points(field: "_FieldReader", dotted: str, kind: type[Robot]) -> list[list[float]]:
     """The points of ``dotted``, one per cable, checked to be DOF + 1 to :data:`MAX_CABLES` of them."""
     points = field.points(dotted)
-    fewest = MODELS[model] + 1
+    fewest = kind.degrees_of_freedom + 1
     if not fewest <= len(points) <= MAX_CABLES:
-        field.refuse(dotted, f"{len(points)} points, one per cable: a {model} robot needs {fewest} to {MAX_CABLES} "
-                             f"cables (at least DOF + 1 = {fewest} to hold it; the components take at most "
-                             f"{MAX_CABLES})")
+        field.refuse(dotted, f"{len(points)} points, one per cable: a {kind.model} robot needs {fewest} to "
+                             f"{MAX_CABLES} cables (at least DOF + 1 = {fewest} to hold it; the components take "
+                             f"at most {MAX_CABLES})")
     return points
 
 
-def _bounds(field, prefix, read_min, read_max, required):
+def _bounds(field: "_FieldReader", prefix: str, read_min, read_max, required: bool) -> dict[str, float]:
     """``{name_min, name_max}`` of ``prefix`` (``"winches.torque"``): read, or +-inf where optional and absent."""
     low_key, high_key = f"{prefix}_min", f"{prefix}_max"
     low = read_min(low_key) if required or field.has(low_key) else -math.inf
@@ -178,7 +368,7 @@ def _bounds(field, prefix, read_min, read_max, required):
     return {f"{name}_min": low, f"{name}_max": high}
 
 
-def _check_span_plane(path, points, what):
+def _check_span_plane(path: Path, points: list[list[float]], what: str) -> None:
     (x0, y0) = points[0]
     size = max(math.hypot(x - x0, y - y0) for x, y in points)
     area2 = max(abs((x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0))
@@ -187,76 +377,42 @@ def _check_span_plane(path, points, what):
         raise RobotError(f"{path}: {what} = {points} are collinear and do not span the plane")
 
 
-def _controller(field, robot):
-    """The ``controller`` of a robot: the file's ``[controller]``, or without one the values derived from
-    the robot as :func:`_rigid_body_robot` states; the tension offset is checked within :func:`tension_range`."""
-    low, high = tension_range(robot)
+def _with_controller(field: "_FieldReader", robot: PointMassRobot | RigidBodyRobot) -> PointMassRobot | RigidBodyRobot:
+    """``robot`` with the file's ``[controller]``, checked: the tension offset within
+    :attr:`Robot.tension_range`, the phase margin below pi. Without one the file must have one motor,
+    the one :func:`cdpr.pid_tuning.pid_settings` designs the gains for."""
+    low, high = robot.tension_range
     if not low < high:
         raise RobotError(f"{field.path}: cables.tension_min/max and winches.torque_min/max over "
                          f"winches.drum_radius leave no tension at rest (within both: [{low}, {high}] N)")
-    if field.has("controller"):
-        controller = {
-            "tension_offset": field.positive("controller.tension_offset"),
-            "crossover_frequency": field.positive("controller.crossover_frequency"),
-            "phase_margin": field.positive("controller.phase_margin"),
-            "kp": field.nonnegative("controller.kp"),
-            "ki": field.nonnegative("controller.ki"),
-            "kd": field.nonnegative("controller.kd"),
-        }
-    else:
-        inertia, damping = winches(robot)["inertia"], winches(robot)["damping"]
+    if not field.has("controller"):
+        inertia, damping = list(robot.winches.inertia), list(robot.winches.damping)
         if len(set(inertia)) > 1 or len(set(damping)) > 1:
             raise RobotError(f"{field.path}: missing section [controller]: its gains are derived for one motor "
                              f"(eq. 21) and winches.inertia = {inertia}, winches.damping = {damping} differ "
                              f"between cables")
-        kp, _ = pid_gains(inertia[0], damping[0], DERIVED_CROSSOVER, DERIVED_PHASE_MARGIN, 0.0)
-        ki = kp * DERIVED_CROSSOVER / INTEGRAL_DECADE
-        controller = {
-            "tension_offset": 0.5 * (low + high),
-            "crossover_frequency": DERIVED_CROSSOVER,
-            "phase_margin": DERIVED_PHASE_MARGIN,
-            "kp": kp,
-            "ki": ki,
-            "kd": pid_gains(inertia[0], damping[0], DERIVED_CROSSOVER, DERIVED_PHASE_MARGIN, ki)[1],
-        }
-    if not low <= controller["tension_offset"] <= high:
-        field._fail("controller.tension_offset", controller["tension_offset"],
+        return robot
+    controller = Controller(
+        tension_offset=field.positive("controller.tension_offset"),
+        crossover_frequency=field.positive("controller.crossover_frequency"),
+        phase_margin=field.positive("controller.phase_margin"),
+        kp=field.nonnegative("controller.kp"),
+        ki=field.nonnegative("controller.ki"),
+        kd=field.nonnegative("controller.kd"),
+    )
+    if not low <= controller.tension_offset <= high:
+        field._fail("controller.tension_offset", controller.tension_offset,
                     f"within the tensions at rest [{low}, {high}] N (cables.tension_min/max within "
                     f"winches.torque_min/max over winches.drum_radius)")
-    if not controller["phase_margin"] < math.pi:
-        field._fail("controller.phase_margin", controller["phase_margin"], "below pi (radians)")
-    return controller
+    if not controller.phase_margin < math.pi:
+        field._fail("controller.phase_margin", controller.phase_margin, "below pi (radians)")
+    return replace(robot, controller=controller)
 
 
-def _rigid_body_robot(path, field):
-    """Check a ``robot.model = "rigid_body"`` description (paper B's robots) and return it as a dict.
-
-    The sections mirror the TOML file (SI units throughout):
-
-    - ``name``, ``description``, ``model`` (``"rigid_body"``), ``scheme`` (one of :data:`SCHEMES`,
-      derived: ``"passive_carriages"`` when the file has ``[[carriages]]``, ``"conventional"`` when
-      it has ``cables.anchors``), ``gravity`` (m/s²);
-    - ``frame``: ``width`` W and ``height`` H (m); the origin is the middle of the lower edge;
-    - ``end_effector``: ``mass`` (kg), ``inertia`` (kg m²), ``width``, ``height`` (m),
-      ``initial_pose`` ``[x, y, delta]`` (m, m, rad);
-    - ``carriages``: one dict per ``[[carriages]]`` table, in the order of their coordinates in ``q``:
-      ``name``, ``guide_y`` (m), ``mass`` (kg), ``damping`` (N s/m), ``travel`` ``[min, max]`` (m,
-      limits of the carriage position); empty for fixed anchors;
-    - ``cables``: ``distal_anchors`` b_i (m, end-effector frame), ``tension_min`` and ``tension_max``
-      (N), ``axial_stiffness`` EA (N) and ``axial_damping`` (N s/m), both None when the file gives no
-      elastic cable; with carriages also ``carriage`` (index into ``carriages``), ``winches``
-      A_i (m), ``pulley_offsets`` v_ci (m, from the carriage point ``(x_c, guide_y)`` to the pulley
-      centre) and ``pulley_radius`` r_p (m); with fixed anchors ``anchors`` (m);
-    - ``winches``: ``inertia`` J (kg m²) and ``damping`` b_m (N m s) per winch, ``drum_radius`` r_w
-      (m), ``torque_min`` and ``torque_max`` (N m; -inf and +inf when the file gives none);
-    - ``controller``: ``tension_offset`` T_o* (N), ``crossover_frequency`` omega_c (rad/s),
-      ``phase_margin`` phi_m (rad), ``kp`` (N m/rad), ``ki`` (N m/(rad s)), ``kd`` (N m s/rad).
-      Without ``[controller]`` in the file: T_o* the middle of :func:`tension_range`, omega_c =
-      :data:`DERIVED_CROSSOVER`, phi_m = :data:`DERIVED_PHASE_MARGIN` (paper B's specification),
-      ``ki = kp omega_c /`` :data:`INTEGRAL_DECADE`, ``kp`` and ``kd`` by eq. 21
-      (:func:`cdpr.pid_tuning.pid_gains`) for the motor, which must then be the same on every cable.
-    """
-    frame = {"width": field.positive("frame.width"), "height": field.positive("frame.height")}
+def _rigid_body_robot(path: Path, field: "_FieldReader") -> RigidBodyRobot:
+    """Check a ``robot.model = "rigid_body"`` description (paper B's robots) and return it
+    (:class:`RigidBodyRobot`, whose fields say what each value is)."""
+    frame = Frame(width=field.positive("frame.width"), height=field.positive("frame.height"))
     end_effector = {
         "mass": field.positive("end_effector.mass"),
         "inertia": field.positive("end_effector.inertia"),
@@ -264,7 +420,7 @@ def _rigid_body_robot(path, field):
         "height": field.positive("end_effector.height"),
         "initial_pose": field.vector("end_effector.initial_pose", 3),
     }
-    distal_anchors = _cable_points(field, "cables.distal_anchors", "rigid_body")
+    distal_anchors = _cable_points(field, "cables.distal_anchors", RigidBodyRobot)
     n = len(distal_anchors)
     half_width, half_height = 0.5 * end_effector["width"], 0.5 * end_effector["height"]
     for i, (bx, by) in enumerate(distal_anchors):
@@ -272,10 +428,13 @@ def _rigid_body_robot(path, field):
             field._fail(f"cables.distal_anchors[{i}]", [bx, by],
                         "on the end-effector (|x| <= end_effector.width/2, |y| <= end_effector.height/2)")
     cables = {
-        "distal_anchors": distal_anchors,
+        "distal_anchors": _points(distal_anchors),
         **_bounds(field, "cables.tension", field.nonnegative, field.positive, required=True),
         "axial_stiffness": None,
         "axial_damping": None,
+        "carriage": (),
+        "pulley_offsets": (),
+        "pulley_radius": None,
     }
     if field.has("cables.axial_stiffness") or field.has("cables.axial_damping"):
         cables["axial_stiffness"] = field.positive("cables.axial_stiffness")
@@ -289,62 +448,48 @@ def _rigid_body_robot(path, field):
         raise RobotError(f"{path}: missing field cables.anchors (fixed anchors), or [[carriages]] with "
                          f"cables.carriage (cables over passive carriages)")
     if carried:
-        carriages = [_carriage(reader, frame) for reader in field.tables("carriages")]
+        carriages = tuple(_carriage(reader, frame) for reader in field.tables("carriages"))
         cables.update(_carriage_cables(path, field, carriages, frame, end_effector, distal_anchors))
         # the cables leave the pulleys: with every guide at one height they all pull along one line
-        _check_span_plane(path, [[0.5 * sum(carriages[k]["travel"]) + vx, carriages[k]["guide_y"] + vy]
+        _check_span_plane(path, [[0.5 * sum(carriages[k].travel) + vx, carriages[k].guide_y + vy]
                                  for k, (vx, vy) in zip(cables["carriage"], cables["pulley_offsets"])],
                           "the pulley centres (carriages[].guide_y + cables.pulley_offsets, carriages "
                           "at mid-travel)")
     else:
-        carriages = []
-        cables["anchors"] = _points_in_frame(field, "cables.anchors", n, frame)
-        _check_span_plane(path, cables["anchors"], "cables.anchors")
-    winches = {
-        "inertia": field.positive_list("winches.inertia", n),
-        "damping": field.nonnegative_list("winches.damping", n),
-        "drum_radius": field.drum_radius("winches.drum_radius", n),
-        **_bounds(field, "winches.torque", field.number, field.number, required=False),
-    }
-    robot = {
-        "name": field.text("robot.name"),
-        "description": field.text("robot.description"),
-        "model": "rigid_body",
-        "scheme": SCHEMES[0] if carried else SCHEMES[1],
-        "gravity": field.vector("robot.gravity", 2),
-        "frame": frame,
-        "end_effector": end_effector,
-        "carriages": carriages,
-        "cables": cables,
-        "winches": winches,
-    }
-    robot["controller"] = _controller(field, robot)
-    return robot
+        carriages = ()
+        anchors = _points_in_frame(field, "cables.anchors", n, frame)
+        cables["anchors"] = _points(anchors)
+        _check_span_plane(path, anchors, "cables.anchors")
+    winches = Winches(inertia=tuple(field.positive_list("winches.inertia", n)),
+                      damping=tuple(field.nonnegative_list("winches.damping", n)),
+                      drum_radius=field.drum_radius("winches.drum_radius", n),
+                      **_bounds(field, "winches.torque", field.number, field.number, required=False))
+    robot = RigidBodyRobot(
+        name=field.text("robot.name"), description=field.text("robot.description"),
+        gravity=tuple(field.vector("robot.gravity", 2)), winches=winches, controller=None, frame=frame,
+        end_effector=RigidBodyEndEffector(**{**end_effector, "initial_pose": tuple(end_effector["initial_pose"])}),
+        carriages=carriages, cables=RigidBodyCables(**cables))
+    return _with_controller(field, robot)
 
 
-def _carriage(field, frame):
-    carriage = {
-        "name": field.text("name"),
-        "guide_y": field.number("guide_y"),
-        "mass": field.positive("mass"),
-        "damping": field.nonnegative("damping"),
-        "travel": field.interval("travel"),
-    }
-    if not 0.0 <= carriage["guide_y"] <= frame["height"]:
-        field._fail("guide_y", carriage["guide_y"], f"within the frame [0, frame.height = {frame['height']}]")
-    if max(abs(x) for x in carriage["travel"]) > 0.5 * frame["width"]:
-        field._fail("travel", carriage["travel"],
-                    f"within the frame (|x| <= frame.width/2 = {0.5 * frame['width']})")
-    return carriage
+def _carriage(field: "_FieldReader", frame: Frame) -> Carriage:
+    name, guide_y = field.text("name"), field.number("guide_y")
+    mass, damping, travel = field.positive("mass"), field.nonnegative("damping"), field.interval("travel")
+    if not 0.0 <= guide_y <= frame.height:
+        field._fail("guide_y", guide_y, f"within the frame [0, frame.height = {frame.height}]")
+    if max(abs(x) for x in travel) > 0.5 * frame.width:
+        field._fail("travel", travel, f"within the frame (|x| <= frame.width/2 = {0.5 * frame.width})")
+    return Carriage(name=name, guide_y=guide_y, mass=mass, damping=damping, travel=tuple(travel))
 
 
-def _carriage_cables(path, field, carriages, frame, end_effector, distal_anchors):
+def _carriage_cables(path: Path, field: "_FieldReader", carriages: tuple[Carriage, ...], frame: Frame,
+                     end_effector: dict, distal_anchors: list[list[float]]) -> dict:
     """Routing of cables over carriage pulleys, checked so that eq. (6) holds over the whole travel:
     the run from the winch is horizontal, tangent to the pulley on the side away from the
     end-effector (at its initial pose), and never passes the winch."""
     n = len(distal_anchors)
     _, y0, delta0 = end_effector["initial_pose"]
-    names = [c["name"] for c in carriages]
+    names = [c.name for c in carriages]
     if len(set(names)) != len(names):
         raise RobotError(f"{path}: carriages[].name = {names!r} must be distinct names")
     carriage_names = field.texts("cables.carriage", n)
@@ -362,8 +507,8 @@ def _carriage_cables(path, field, carriages, frame, end_effector, distal_anchors
         field._fail("cables.pulley_offsets", offsets, f"a list of {n} [x, y] offsets, one per cable")
     radius = field.positive("cables.pulley_radius")
     for i, ((ax, ay), (vx, vy), k) in enumerate(zip(winches, offsets, carriage)):
-        pulley_y = carriages[k]["guide_y"] + vy
-        if abs(abs(ay - pulley_y) - radius) > 1e-9 * max(1.0, frame["height"]):
+        pulley_y = carriages[k].guide_y + vy
+        if abs(abs(ay - pulley_y) - radius) > 1e-9 * max(1.0, frame.height):
             raise RobotError(
                 f"{path}: cables.winches[{i}] at y = {ay} m is not tangent to its pulley (centre "
                 f"y = carriages[{k}].guide_y + cables.pulley_offsets[{i}][1] = {pulley_y} m, "
@@ -375,23 +520,24 @@ def _carriage_cables(path, field, carriages, frame, end_effector, distal_anchors
                 f"{path}: cables.winches[{i}] at y = {ay} m runs onto its pulley (centre "
                 f"y = {pulley_y} m) on the end-effector's side (distal anchor at y = {anchor_y:.6g} m at "
                 f"end_effector.initial_pose): the run must touch the pulley on the far side")
-        gaps = [x + vx - ax for x in carriages[k]["travel"]]
+        gaps = [x + vx - ax for x in carriages[k].travel]
         if gaps[0] * gaps[1] <= 0.0 or min(abs(g) for g in gaps) <= radius:
             raise RobotError(
-                f"{path}: over carriages[{k}].travel = {carriages[k]['travel']} m the pulley of cable "
+                f"{path}: over carriages[{k}].travel = {list(carriages[k].travel)} m the pulley of cable "
                 f"{i + 1} (offset {vx} m) reaches its winch at x = {ax} m (cables.winches[{i}])")
-    return {"carriage": carriage, "winches": winches, "pulley_offsets": offsets, "pulley_radius": radius}
+    return {"carriage": tuple(carriage), "anchors": _points(winches), "pulley_offsets": _points(offsets),
+            "pulley_radius": radius}
 
 
-def _points_in_frame(field, dotted, n, frame):
+def _points_in_frame(field: "_FieldReader", dotted: str, n: int, frame: Frame) -> list[list[float]]:
     points = field.points(dotted)
     if len(points) != n:
         field._fail(dotted, points, f"a list of {n} [x, y] points, one per cable")
-    tolerance = 1e-9 * max(frame["width"], frame["height"])
+    tolerance = 1e-9 * max(frame.width, frame.height)
     for i, (x, y) in enumerate(points):
-        if abs(x) > 0.5 * frame["width"] + tolerance or not -tolerance <= y <= frame["height"] + tolerance:
+        if abs(x) > 0.5 * frame.width + tolerance or not -tolerance <= y <= frame.height + tolerance:
             field._fail(f"{dotted}[{i}]", [x, y], f"within the frame (|x| <= frame.width/2 = "
-                        f"{0.5 * frame['width']}, 0 <= y <= frame.height = {frame['height']})")
+                        f"{0.5 * frame.width}, 0 <= y <= frame.height = {frame.height})")
     return points
 
 

@@ -29,7 +29,7 @@ from scipy.optimize import root
 from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.geometry import cable_lengths, length_hessians, length_jacobian, structure_matrices
 from cdpr.rigid_body.model import RigidBodyModel, rigid_body_model
-from cdpr.robot import Robot
+from cdpr.robot import RigidBodyRobot
 from cdpr.tension_distribution.analysis import solve_tensions
 from cdpr.workspace import inside_frame
 
@@ -167,14 +167,14 @@ def _closed_form(q, model, tension_min, tension_max):
     return found.tensions.tolist() if found.solved else None
 
 
-def x_stiffness_map(robot: Robot, xs: Sequence[float], ys: Sequence[float], tension_min: float,
+def x_stiffness_map(robot: RigidBodyRobot, xs: Sequence[float], ys: Sequence[float], tension_min: float,
                     tension_max: float, orientation: float = 0.0) -> list[list[float | None]]:
     """The end-effector's directional stiffness along +x (N/m) over a grid, as paper B's Figure 4.
 
     Parameters
     ----------
-    robot : dict
-        A ``model = "rigid_body"`` robot from :func:`cdpr.robot.load_robot`, with elastic cables.
+    robot : cdpr.robot.RigidBodyRobot
+        From :func:`cdpr.robot.load_robot`, with elastic cables.
     xs, ys : sequence of float
         Grid of end-effector positions (m).
     tension_min, tension_max : float

@@ -22,7 +22,7 @@ Passive carriages (paper B's proposal)
     largest difference between neighbouring grid points: where every residual exceeds twice that, the
     pose is declared infeasible without refining.
 
-Everything takes and returns plain data (robot dictionaries of :func:`cdpr.robot.load_robot`, lists
+Everything takes and returns plain data (robots of :func:`cdpr.robot.load_robot`, lists
 and floats); numpy and scipy inside, this is analysis, not the 1 ms loop.
 """
 import math
@@ -38,7 +38,7 @@ from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.geometry import length_hessians, length_jacobian, structure_matrices
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import net_force
-from cdpr.robot import Robot, tension_range
+from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot
 from cdpr.tension_distribution.analysis import solve_tensions
 
 CARRIAGE_GRID = 31   # carriage positions tried per guide before refining (5.3 deg steps of the cable angle)
@@ -58,20 +58,14 @@ residual : float
     ``feasible``, infinite when no configuration was even in the model's domain)."""
 
 
-def default_tension_bounds(robot: Robot) -> tuple[float, float]:
-    """The tension range ``(T_min, T_max)`` (N) of a robot at rest, :func:`cdpr.robot.tension_range`:
-    its cables' bounds within its torque bounds over the drum radius (the static tension a torque holds)."""
-    return tension_range(robot)
-
-
 def workspace_bounds(robot: Robot) -> tuple[float, float, float, float]:
     """The rectangle ``(x_min, x_max, y_min, y_max)`` (m) swept for the end-effector's reference point:
     the frame of a rigid body (origin at the middle of its lower edge), the anchors' bounding box
     of a point mass."""
-    if robot["model"] == "rigid_body":
-        half = 0.5 * robot["frame"]["width"]
-        return -half, half, 0.0, robot["frame"]["height"]
-    xs, ys = zip(*robot["anchors"])
+    if isinstance(robot, RigidBodyRobot):
+        half = 0.5 * robot.frame.width
+        return -half, half, 0.0, robot.frame.height
+    xs, ys = zip(*robot.cables.anchors)
     return min(xs), max(xs), min(ys), max(ys)
 
 
@@ -100,7 +94,7 @@ def wrench_feasible(robot: Robot, pose: Sequence[float], tension_min: float, ten
 
     Parameters
     ----------
-    robot : dict
+    robot : cdpr.robot.Robot
         From :func:`cdpr.robot.load_robot`.
     pose : sequence of float
         ``(x, y)`` (m) for a point mass, ``(x, y, delta)`` (m, m, rad) for a rigid body.
@@ -120,7 +114,7 @@ def wrench_feasible_grid(robot: Robot, xs: Sequence[float], ys: Sequence[float],
 
     Parameters
     ----------
-    robot : dict
+    robot : cdpr.robot.Robot
         From :func:`cdpr.robot.load_robot`.
     xs, ys : sequence of float
         Grid coordinates of the end-effector's reference point (m).
@@ -135,12 +129,13 @@ def wrench_feasible_grid(robot: Robot, xs: Sequence[float], ys: Sequence[float],
         ``feasible[j][i]`` for the point ``(xs[i], ys[j])``. A rigid end-effector whose corners leave the
         frame is not feasible there.
     """
-    if robot["model"] == "point_mass" and orientation != 0.0:
-        raise ValueError(f"orientation {orientation} rad given for robot {robot['name']!r}, a point "
+    rigid = isinstance(robot, RigidBodyRobot)
+    if not rigid and orientation != 0.0:
+        raise ValueError(f"orientation {orientation} rad given for robot {robot.name!r}, a point "
                          f"mass, which has none")
     decide = _feasibility_function(robot, tension_min, tension_max)
     inside = inside_frame(robot, orientation)
-    return [[inside(x, y) and decide((x, y, orientation) if robot["model"] == "rigid_body" else (x, y)).feasible
+    return [[inside(x, y) and decide((x, y, orientation) if rigid else (x, y)).feasible
              for x in xs] for y in ys]
 
 
@@ -157,12 +152,13 @@ def _checked_bounds(tension_min, tension_max):
     return float(tension_min), float(tension_max)
 
 
-def _feasibility_function(robot, tension_min, tension_max):
+def _feasibility_function(robot: Robot, tension_min: float, tension_max: float
+                          ) -> Callable[[Sequence[float]], Feasibility]:
     """``pose -> Feasibility`` for ``robot`` and the bounds, with the model built once."""
     tension_min, tension_max = _checked_bounds(tension_min, tension_max)
-    if robot["model"] == "point_mass":
+    if isinstance(robot, PointMassRobot):
         model = point_mass_model(robot)
-        weight = np.asarray(robot["gravity"]) * robot["mass"]
+        weight = np.asarray(robot.gravity) * robot.end_effector.mass
 
         def point_mass(pose):
             try:
@@ -214,11 +210,11 @@ def _carriage_pairs(model):
 
 def inside_frame(robot: Robot, orientation: float) -> Callable[[float, float], bool]:
     """``(x, y) -> bool``: every corner of a rigid end-effector within the frame (always True for a point)."""
-    if robot["model"] == "point_mass":
+    if isinstance(robot, PointMassRobot):
         return lambda x, y: True
     x_min, x_max, y_min, y_max = workspace_bounds(robot)
     c, s = math.cos(orientation), math.sin(orientation)
-    hw, hh = 0.5 * robot["end_effector"]["width"], 0.5 * robot["end_effector"]["height"]
+    hw, hh = 0.5 * robot.end_effector.width, 0.5 * robot.end_effector.height
     reach_x = abs(c) * hw + abs(s) * hh      # the rotated rectangle's half extents
     reach_y = abs(s) * hw + abs(c) * hh
     return lambda x, y: x_min < x - reach_x and x + reach_x < x_max and y_min < y - reach_y and y + reach_y < y_max

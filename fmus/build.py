@@ -18,7 +18,7 @@ from pathlib import Path
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
-from cdpr.robot import load_robot, robot_path
+from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot, load_robot, robot_path
 from fmus.base import ROBOT_FILE
 
 FMUS_DIR = Path(__file__).parent
@@ -46,8 +46,8 @@ COMPONENTS = {
 }
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
-    "point_mass": ("PointMassCDPR", "CircleTrajectory", "BezierTrajectory", "NCGPC", "CTC", "PIDOffset"),
-    "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
+    PointMassRobot: ("PointMassCDPR", "CircleTrajectory", "BezierTrajectory", "NCGPC", "CTC", "PIDOffset"),
+    RigidBodyRobot: ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
                    "CTC"),
 }
 
@@ -117,25 +117,23 @@ def split_fmu_name(stem):
 def robot_names(robots):
     """The names of robot descriptions (bundled names or files), every one loaded and checked first:
     a description that cannot work raises :class:`cdpr.errors.RobotError` before anything is built."""
-    return [load_robot(robot)["name"] for robot in robots]
+    return [load_robot(robot).name for robot in robots]
 
 
-def models_for(robot):
+def models_for(robot: Robot) -> tuple[str, ...]:
     """The model names :func:`build_fmus` builds for a robot description by default: :data:`MODELS` of its
-    model, CarriageDynamics only for a robot with carriages."""
-    carried = bool(robot.get("carriages"))
-    return tuple(name for name in MODELS[robot["model"]] if carried or name != "CarriageDynamics")
+    type, CarriageDynamics only for a robot with carriages."""
+    carried = bool(robot.carriages)
+    return tuple(name for name in MODELS[type(robot)] if carried or name != "CarriageDynamics")
 
 
 def built_for(robot):
     """One sentence for an FMU's documentation: the robot it was built for and what that fixes."""
     described = load_robot(robot)
-    cables = len(described["cables"]["distal_anchors"] if "cables" in described else described["anchors"])
-    carriages = len(described.get("carriages", ()))
-    return (f"Built for the robot {described['name']} ({described['model']}, {cables} cables, {carriages} "
-            f"carriages): {described['description']}. The number of cables and carriages is fixed when an FMU "
-            f"is built (FMI variables are); the robot's other values are parameters. For another robot: "
-            f"cdpr-cosim build --robot FILE.")
+    return (f"Built for the robot {described.name} ({described.model}, {described.cable_count} cables, "
+            f"{len(described.carriages)} carriages): {described.description}. The number of cables and carriages "
+            f"is fixed when an FMU is built (FMI variables are); the robot's other values are parameters. For "
+            f"another robot: cdpr-cosim build --robot FILE.")
 
 
 def build_fmus(out_dir, robot, names=None):
@@ -176,7 +174,7 @@ def build_fmus(out_dir, robot, names=None):
             entry = Path(staging) / f"cdpr_cosim_{name}_{digest}.py"
             entry.write_text(ENTRY_PROLOGUE.format(model=name, source=source.relative_to(FMUS_DIR.parent))
                              + source.read_text() + ENTRY_EPILOGUE)
-            stem = fmu_name(described["name"], name)
+            stem = fmu_name(described.name, name)
             built[stem] = Path(FmuBuilder.build_FMU(entry, dest=out_dir / f"{stem}.fmu",
                                                     project_files=[*packages, robot_file], canGetAndSetFMUstate=True,
                                                     canSerializeFMUstate=True))

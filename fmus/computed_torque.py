@@ -26,6 +26,7 @@ from operator import attrgetter
 from cdpr.native import implementation
 from cdpr.point_mass import distributed_torques
 from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.robot import PointMassRobot
 from fmus.base import Component
 from fmus.errors import InputError
 from fmus.point_mass_robot import STATE as POINT_MASS_STATE
@@ -64,18 +65,19 @@ class ComputedTorqueController(Component):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        self.point_mass = robot["model"] == "point_mass"
+        self.point_mass = isinstance(robot, PointMassRobot)
+        n = robot.cable_count
         if self.point_mass:
-            n, k = len(robot["anchors"]), 0
+            k = 0
             declare_point_mass_parameters(self, "nominal")
-            self.parameter("tau_min", robot["torque_min"], "N.m", "Lowest motor torque")
-            self.parameter("tau_max", robot["torque_max"], "N.m", "Highest motor torque")
-            state, reference, start = POINT_MASS_STATE, POINT_MASS_REFERENCE, robot["initial_position"]
+            self.parameter("tau_min", robot.winches.torque_min, "N.m", "Lowest motor torque")
+            self.parameter("tau_max", robot.winches.torque_max, "N.m", "Highest motor torque")
+            state, reference, start = POINT_MASS_STATE, POINT_MASS_REFERENCE, robot.initial_position
         else:
-            n, k = len(robot["cables"]["distal_anchors"]), len(robot["carriages"])
+            k = len(robot.carriages)
             declare(self, NOMINAL, robot)
             declare(self, LIMITS, robot)
-            self.routing = tuple(robot["cables"]["carriage"]) if k else ()   # structure, fixed when built
+            self.routing = robot.cables.carriage   # structure, fixed when built
             self.choice_parameter("tension_solver", TENSION_SOLVER, TENSION_SOLVERS, "Distribution of the wrench "
                                   "over the cable tensions (cdpr.tension_distribution.solvers): closed_form (Pott: "
                                   "about the middle of [T_min, T_max]), improved_closed_form (Pott's improved: the "
@@ -83,14 +85,14 @@ class ComputedTorqueController(Component):
                                   "from the bounds for what the law does not model), qp (bounded minimum 2-norm: "
                                   "cables on T_min); lp is not offered: its tensions jump between vertices of the "
                                   "feasible set, and the torques with them")
-            state, reference, start = RIGID_BODY_STATE, RIGID_BODY_REFERENCE, robot["end_effector"]["initial_pose"]
+            state, reference, start = RIGID_BODY_STATE, RIGID_BODY_REFERENCE, robot.end_effector.initial_pose
         self.axes = len(start)
         for name in state + reference:
             axis = (state if name in state else reference).index(name)
             unit, description = PORTS[name]
             self.input(name, start[axis] if axis < self.axes else 0.0, unit, description)
         if k:
-            self.input("x_c", [min(max(start[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]],
+            self.input("x_c", [min(max(start[0], c.travel[0]), c.travel[1]) for c in robot.carriages],
                        "m", "Measured position of carriage k (taken at rest: its motion is neglected)")
         feedthrough = state + reference + (("x_c",) if k else ())
         self.output("tau", [0.0] * n, "N.m", "Motor torque command", depends_on=feedthrough)

@@ -14,7 +14,6 @@ from functools import partial
 
 from cdpr.point_mass.model import PointMassModel
 from cdpr.point_mass.references import force_shortfall, joint_references
-from cdpr.robot import tension_range
 from fmus.point_mass_robot import declare_point_mass_geometry
 
 
@@ -24,10 +23,10 @@ def declare_joint_references(component, on_demand=True):
     FMU is built for) and ``shortfall``, set on demand by :func:`set_joint_references` (or, without
     ``on_demand``, by the component itself)."""
     robot = declare_point_mass_geometry(component, "reference")
-    low, high = tension_range(robot)
+    low, high = robot.tension_range
     component.parameter("T_min", low, "N", "Lowest cable tension of T_ref (default: the robot's tensions at rest)")
     component.parameter("T_max", high, "N", "Highest cable tension of T_ref")
-    n = len(robot["anchors"])
+    n = robot.cable_count
     demand = partial(set_joint_references, component) if on_demand else None
     component.output("alpha_ref", [0.0] * n, "rad", "Joint reference alpha_i* = -L_i / r (inverse kinematics, "
                      "rigid cables)", on_demand=demand)

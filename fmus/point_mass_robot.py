@@ -20,13 +20,14 @@ def declare_point_mass_geometry(component, what=""):
     robot description the start values came from.
     """
     robot = component.robot()
-    component.parameter("m", robot["mass"], "kg", _described(what, "End-effector mass"), minimum=0.0, strict=True)
-    component.parameter("r", robot["drum_radius"], "m", _described(what, "Winch drum radius"),
+    component.parameter("m", robot.end_effector.mass, "kg", _described(what, "End-effector mass"), minimum=0.0,
+                        strict=True)
+    component.parameter("r", robot.winches.drum_radius, "m", _described(what, "Winch drum radius"),
                         minimum=0.0, strict=True)
-    component.parameter("A_x", [a[0] for a in robot["anchors"]], "m", _described(what, "Anchor A_i, x"))
-    component.parameter("A_y", [a[1] for a in robot["anchors"]], "m", _described(what, "Anchor A_i, y"))
-    component.parameter("g_x", robot["gravity"][0], "m/s2", _described(what, "Gravity acceleration, x"))
-    component.parameter("g_y", robot["gravity"][1], "m/s2",
+    component.parameter("A_x", [a[0] for a in robot.cables.anchors], "m", _described(what, "Anchor A_i, x"))
+    component.parameter("A_y", [a[1] for a in robot.cables.anchors], "m", _described(what, "Anchor A_i, y"))
+    component.parameter("g_x", robot.gravity[0], "m/s2", _described(what, "Gravity acceleration, x"))
+    component.parameter("g_y", robot.gravity[1], "m/s2",
                         _described(what, "Gravity acceleration, y (vertical plane: -9.81)"))
     return robot
 
@@ -35,9 +36,10 @@ def declare_point_mass_parameters(component, what=""):
     """Declare :func:`declare_point_mass_geometry`'s parameters and the winches' ``J[i]``, ``C[i]``.
     Returns the robot description the start values came from."""
     robot = declare_point_mass_geometry(component, what)
-    component.parameter("J", robot["inertia"], "kg.m2", _described(what, "Winch rotor inertia J_i"),
+    component.parameter("J", list(robot.winches.inertia), "kg.m2", _described(what, "Winch rotor inertia J_i"),
                         minimum=0.0, strict=True)
-    component.parameter("C", robot["damping"], "N.m.s", _described(what, "Winch viscous damping C_i"), minimum=0.0)
+    component.parameter("C", list(robot.winches.damping), "N.m.s", _described(what, "Winch viscous damping C_i"),
+                        minimum=0.0)
     return robot
 
 

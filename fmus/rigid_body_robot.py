@@ -13,8 +13,11 @@ paper: proximal anchors ``A_i`` (the winches, or the fixed anchors), distal anch
 Fixed when an FMU is built, as FMI variables are: the counts ``n`` and ``k``, and the routing, which
 carriage each cable runs over (``cables.carriage``): structure, not a parameter.
 """
-from cdpr.rigid_body.model import rigid_body_model
-from cdpr.robot import tension_range
+from dataclasses import replace
+
+from cdpr.pid_tuning import pid_settings
+from cdpr.rigid_body.model import RigidBodyModel, rigid_body_model
+from cdpr.robot import RigidBodyRobot, Robot
 
 CABLE_MODELS = ("elastic", "rigid")
 POSITIVE = {"minimum": 0.0, "strict": True}
@@ -22,115 +25,92 @@ NONNEGATIVE = {"minimum": 0.0}
 TORQUE_BOUND = 10.0    # N m: PIDOffset's torque bounds where the robot file gives none
 
 
-def cable_count(robot):
+def cable_count(robot: Robot) -> int:
     """``n``: the cables of a robot description of either model."""
-    return len(robot["anchors"] if robot["model"] == "point_mass" else robot["cables"]["distal_anchors"])
+    return robot.cable_count
 
 
-def carriage_count(robot):
+def carriage_count(robot: Robot) -> int:
     """``k``: the passive carriages of a robot description (0 for fixed anchors and for a point mass)."""
-    return len(robot.get("carriages", ()))
+    return len(robot.carriages)
 
 
-def _anchors(robot):
-    return robot["cables"].get("winches", robot["cables"].get("anchors"))
-
-
-def _per_cable(robot, key):
-    """Per cable ``(x, y)`` lists of ``cables[key]``, None without carriages."""
-    return robot["cables"][key] if carriage_count(robot) else None
-
-
-def _per_carriage(robot, key):
-    return [c[key] for c in robot["carriages"]] or None
-
-
-def _travel(robot, end):
-    return [c["travel"][end] for c in robot["carriages"]] or None
-
-
-def _winches(robot):
-    """The motor description: the robot itself for a point mass, its ``winches`` table for a rigid body."""
-    return robot if robot["model"] == "point_mass" else robot["winches"]
-
-
-def _torque_bound(robot, key, default):
-    bound = _winches(robot).get(key)
-    return default if bound is None or abs(bound) == float("inf") else bound
+def _torque_bound(bound: float, default: float) -> float:
+    return default if abs(bound) == float("inf") else bound
 
 
 def _axes(points, axis):
-    return None if points is None else [p[axis] for p in points]
+    return [p[axis] for p in points] or None
 
 
 # name, unit, description, value in a robot description (None: not a parameter of this robot), bounds
 GEOMETRY = (
-    ("g_x", "m/s2", "Gravity acceleration, x", lambda r: r["gravity"][0], {}),
-    ("g_y", "m/s2", "Gravity acceleration, y (vertical plane: -9.81)", lambda r: r["gravity"][1], {}),
-    ("m_e", "kg", "End-effector mass m_e", lambda r: r["end_effector"]["mass"], POSITIVE),
-    ("A_x", "m", "Proximal anchor A_i, x: the winch, or the fixed anchor", lambda r: _axes(_anchors(r), 0), {}),
-    ("A_y", "m", "Proximal anchor A_i, y: the winch, or the fixed anchor", lambda r: _axes(_anchors(r), 1), {}),
+    ("g_x", "m/s2", "Gravity acceleration, x", lambda r: r.gravity[0], {}),
+    ("g_y", "m/s2", "Gravity acceleration, y (vertical plane: -9.81)", lambda r: r.gravity[1], {}),
+    ("m_e", "kg", "End-effector mass m_e", lambda r: r.end_effector.mass, POSITIVE),
+    ("A_x", "m", "Proximal anchor A_i, x: the winch, or the fixed anchor", lambda r: _axes(r.cables.anchors, 0), {}),
+    ("A_y", "m", "Proximal anchor A_i, y: the winch, or the fixed anchor", lambda r: _axes(r.cables.anchors, 1), {}),
     ("b_x", "m", "Distal anchor b_i, x, end-effector frame",
-     lambda r: _axes(r["cables"]["distal_anchors"], 0), {}),
+     lambda r: _axes(r.cables.distal_anchors, 0), {}),
     ("b_y", "m", "Distal anchor b_i, y, end-effector frame",
-     lambda r: _axes(r["cables"]["distal_anchors"], 1), {}),
-    ("guide_y", "m", "Height of carriage k's guide", lambda r: _per_carriage(r, "guide_y"), {}),
+     lambda r: _axes(r.cables.distal_anchors, 1), {}),
+    ("guide_y", "m", "Height of carriage k's guide", lambda r: [c.guide_y for c in r.carriages] or None, {}),
     ("v_x", "m", "Pulley centre offset v_ci from the carriage point, x (eq. 4)",
-     lambda r: _axes(_per_cable(r, "pulley_offsets"), 0), {}),
+     lambda r: _axes(r.cables.pulley_offsets, 0), {}),
     ("v_y", "m", "Pulley centre offset v_ci from the guide, y (eq. 4)",
-     lambda r: _axes(_per_cable(r, "pulley_offsets"), 1), {}),
-    ("r_p", "m", "Passive pulley radius r_p", lambda r: r["cables"].get("pulley_radius"), NONNEGATIVE),
-    ("r_w", "m", "Winch radius r_w", lambda r: r["winches"]["drum_radius"], POSITIVE),
-    ("EA", "N", "Cable axial stiffness EA (elastic cables)", lambda r: r["cables"]["axial_stiffness"], POSITIVE),
+     lambda r: _axes(r.cables.pulley_offsets, 1), {}),
+    ("r_p", "m", "Passive pulley radius r_p", lambda r: r.cables.pulley_radius, NONNEGATIVE),
+    ("r_w", "m", "Winch radius r_w", lambda r: r.winches.drum_radius, POSITIVE),
+    ("EA", "N", "Cable axial stiffness EA (elastic cables)", lambda r: r.cables.axial_stiffness, POSITIVE),
 )
 DYNAMICS = (
-    ("I_e", "kg.m2", "End-effector inertia I_e", lambda r: r["end_effector"]["inertia"], POSITIVE),
-    ("J", "kg.m2", "Motor/winch inertia J_i", lambda r: r["winches"]["inertia"], POSITIVE),
-    ("b_m", "N.m.s", "Motor viscous friction b_m,i", lambda r: r["winches"]["damping"], NONNEGATIVE),
-    ("c_a", "N.s/m", "Cable axial damping (elastic cables)", lambda r: r["cables"]["axial_damping"], NONNEGATIVE),
+    ("I_e", "kg.m2", "End-effector inertia I_e", lambda r: r.end_effector.inertia, POSITIVE),
+    ("J", "kg.m2", "Motor/winch inertia J_i", lambda r: list(r.winches.inertia), POSITIVE),
+    ("b_m", "N.m.s", "Motor viscous friction b_m,i", lambda r: list(r.winches.damping), NONNEGATIVE),
+    ("c_a", "N.s/m", "Cable axial damping (elastic cables)", lambda r: r.cables.axial_damping, NONNEGATIVE),
 )
 # the controller's model of the motors (PIDOffset, feedforward 2), of a robot of either model
 MOTOR = (
     ("J", "kg.m2", "Motor/winch inertia J_i, in the controller's motor model (feedforward 2)",
-     lambda r: _winches(r)["inertia"], POSITIVE),
+     lambda r: list(r.winches.inertia), POSITIVE),
     ("b_m", "N.m.s", "Motor viscous friction b_m,i, in the controller's motor model (feedforward 2)",
-     lambda r: _winches(r)["damping"], NONNEGATIVE),
+     lambda r: list(r.winches.damping), NONNEGATIVE),
 )
 # the controller's nominal model (NCGPC, CTC): rigid cables, so neither EA nor the axial damping
 NOMINAL = tuple((name, unit, f"{description}, in the controller's nominal model", value, bounds)
                 for name, unit, description, value, bounds in GEOMETRY + DYNAMICS if name not in ("EA", "c_a"))
 LIMITS = (
     ("T_min", "N", "Lowest cable tension allowed (cables.tension_min, within winches.torque_min / r_w)",
-     lambda r: tension_range(r)[0], NONNEGATIVE),
+     lambda r: r.tension_range[0], NONNEGATIVE),
     ("T_max", "N", "Highest cable tension allowed (cables.tension_max, within winches.torque_max / r_w)",
-     lambda r: tension_range(r)[1], NONNEGATIVE),
-    ("x_min", "m", "Carriage k's travel, lowest position", lambda r: _travel(r, 0), {}),
-    ("x_max", "m", "Carriage k's travel, highest position", lambda r: _travel(r, 1), {}),
+     lambda r: r.tension_range[1], NONNEGATIVE),
+    ("x_min", "m", "Carriage k's travel, lowest position", lambda r: [c.travel[0] for c in r.carriages] or None, {}),
+    ("x_max", "m", "Carriage k's travel, highest position", lambda r: [c.travel[1] for c in r.carriages] or None, {}),
 )
 CARRIAGE = (
-    ("m_c", "kg", "Carriage k's mass m_c", lambda r: _per_carriage(r, "mass"), POSITIVE),
-    ("b_c", "N.s/m", "Carriage k's viscous friction b_c", lambda r: _per_carriage(r, "damping"), NONNEGATIVE),
-    ("x_min", "m", "Guide limit, carriage k's lowest position", lambda r: _travel(r, 0), {}),
-    ("x_max", "m", "Guide limit, carriage k's highest position", lambda r: _travel(r, 1), {}),
+    ("m_c", "kg", "Carriage k's mass m_c", lambda r: [c.mass for c in r.carriages] or None, POSITIVE),
+    ("b_c", "N.s/m", "Carriage k's viscous friction b_c", lambda r: [c.damping for c in r.carriages] or None, NONNEGATIVE),
+    ("x_min", "m", "Guide limit, carriage k's lowest position", lambda r: [c.travel[0] for c in r.carriages] or None, {}),
+    ("x_max", "m", "Guide limit, carriage k's highest position", lambda r: [c.travel[1] for c in r.carriages] or None, {}),
 )
-# PIDOffset's, on a robot of either model (its [controller] section: cdpr.robot)
+# PIDOffset's, on a robot of either model (its PID settings: cdpr.pid_tuning.pid_settings)
 GAINS = (
     ("Kp", "N.m/rad", "Proportional gain K_p per motor",
-     lambda r: [r["controller"]["kp"]] * cable_count(r), NONNEGATIVE),
+     lambda r: [pid_settings(r).kp] * r.cable_count, NONNEGATIVE),
     ("Ki", "N.m/(rad.s)", "Integral gain K_i per motor",
-     lambda r: [r["controller"]["ki"]] * cable_count(r), NONNEGATIVE),
+     lambda r: [pid_settings(r).ki] * r.cable_count, NONNEGATIVE),
     ("Kd", "N.m.s/rad", "Derivative gain K_d per motor",
-     lambda r: [r["controller"]["kd"]] * cable_count(r), NONNEGATIVE),
-    ("r_w", "m", "Winch radius r_w (the offset torque is r_w T_o*)", lambda r: _winches(r)["drum_radius"], POSITIVE),
+     lambda r: [pid_settings(r).kd] * r.cable_count, NONNEGATIVE),
+    ("r_w", "m", "Winch radius r_w (the offset torque is r_w T_o*)", lambda r: r.winches.drum_radius, POSITIVE),
 )
 TORQUES = (
     ("tau_min", "N.m", f"Lowest motor torque (anti-windup clamps to it): the robot's winches.torque_min, "
-                       f"-{TORQUE_BOUND:g} where it gives none", lambda r: _torque_bound(r, "torque_min", -TORQUE_BOUND), {}),
+                       f"-{TORQUE_BOUND:g} where it gives none", lambda r: _torque_bound(r.winches.torque_min, -TORQUE_BOUND), {}),
     ("tau_max", "N.m", f"Highest motor torque (anti-windup clamps to it): the robot's winches.torque_max, "
-                       f"{TORQUE_BOUND:g} where it gives none", lambda r: _torque_bound(r, "torque_max", TORQUE_BOUND), {}),
+                       f"{TORQUE_BOUND:g} where it gives none", lambda r: _torque_bound(r.winches.torque_max, TORQUE_BOUND), {}),
 )
 
-def declare(component, table, robot):
+def declare(component, table, robot: Robot) -> None:
     """Declare the Real parameters of ``table`` that ``robot`` has on ``component``, start values from it."""
     for name, unit, description, value, bounds in table:
         start = value(robot)
@@ -138,29 +118,31 @@ def declare(component, table, robot):
             component.parameter(name, start, unit, description, **bounds)
 
 
-def values(table, robot):
+def values(table, robot: Robot) -> dict:
     """``{name: (value, unit)}`` of ``table`` for ``robot`` (a list value for an array parameter), the
     parameters it has."""
     return {name: (value(robot), unit) for name, unit, _, value, _ in table if value(robot) is not None}
 
 
-def declare_robot(component, robot):
+def declare_robot(component, robot: RigidBodyRobot) -> None:
     """Declare the cable model and :data:`GEOMETRY` (what the statics need); keep the routing.
 
     Sets ``component.routing``, the carriage of each cable (0-based, empty for fixed anchors): fixed
     when the FMU is built.
     """
-    elastic = robot["cables"]["axial_stiffness"] is not None
+    elastic = robot.cables.axial_stiffness is not None
     choices = CABLE_MODELS if elastic else CABLE_MODELS[1:]
     component.choice_parameter("cable_model", choices[0], choices, "elastic (EA, axial damping; tension 0 when "
                                "slack) or rigid (inextensible; fixed anchors only)" if elastic else
                                "rigid (inextensible): the robot gives no cables.axial_stiffness for elastic ones")
     declare(component, GEOMETRY, robot)
-    component.routing = tuple(robot["cables"]["carriage"]) if carriage_count(robot) else ()
+    component.routing = robot.cables.carriage
 
 
-def robot_model(component, travel, tension_range, dynamics=None):
-    """The :class:`cdpr.rigid_body.model.RigidBodyModel` of the declared parameters.
+def robot_model(component, travel, tension_range: tuple[float, float], dynamics: dict | None = None
+                ) -> RigidBodyModel:
+    """The :class:`cdpr.rigid_body.model.RigidBodyModel` of the declared parameters: the robot the FMU
+    was built for (``component.robot()``, which fixes the cables and carriages) with their values.
 
     Parameters
     ----------
@@ -181,21 +163,16 @@ def robot_model(component, travel, tension_range, dynamics=None):
     nan = float("nan")
     n = len(c.b_x)
     dynamics = dynamics or {"I_e": nan, "J": [nan] * n, "b_m": [nan] * n, "c_a": nan}
-    anchors = [[x, y] for x, y in zip(c.A_x, c.A_y)]
     carried = bool(c.routing)
-    robot = {
-        "scheme": "passive_carriages" if carried else "conventional",
-        "gravity": [c.g_x, c.g_y],
-        "end_effector": {"mass": c.m_e, "inertia": dynamics["I_e"]},
-        "carriages": [{"guide_y": y, "mass": 0.0, "damping": 0.0, "travel": list(span)}
-                      for y, span in zip(c.guide_y, travel)] if carried else [],
-        "cables": {
-            "distal_anchors": [[x, y] for x, y in zip(c.b_x, c.b_y)],
-            "tension_min": tension_range[0], "tension_max": tension_range[1],
-            "axial_stiffness": getattr(c, "EA", None), "axial_damping": dynamics.get("c_a"),
-            **({"carriage": list(c.routing), "winches": anchors, "pulley_radius": c.r_p,
-                "pulley_offsets": [[x, y] for x, y in zip(c.v_x, c.v_y)]} if carried else {"anchors": anchors}),
-        },
-        "winches": {"inertia": list(dynamics["J"]), "damping": list(dynamics["b_m"]), "drum_radius": c.r_w},
-    }
-    return rigid_body_model(robot)
+    robot = component.robot()
+    cables = replace(robot.cables, anchors=tuple(zip(c.A_x, c.A_y)), distal_anchors=tuple(zip(c.b_x, c.b_y)),
+                     tension_min=tension_range[0], tension_max=tension_range[1],
+                     axial_stiffness=getattr(c, "EA", None), axial_damping=dynamics.get("c_a"))
+    if carried:
+        cables = replace(cables, pulley_radius=c.r_p, pulley_offsets=tuple(zip(c.v_x, c.v_y)))
+    carriages = tuple(replace(carriage, guide_y=y, mass=0.0, damping=0.0, travel=tuple(span))
+                      for carriage, y, span in zip(robot.carriages, c.guide_y, travel)) if carried else ()
+    return rigid_body_model(replace(
+        robot, gravity=(c.g_x, c.g_y), end_effector=replace(robot.end_effector, mass=c.m_e, inertia=dynamics["I_e"]),
+        carriages=carriages, cables=cables,
+        winches=replace(robot.winches, inertia=tuple(dynamics["J"]), damping=tuple(dynamics["b_m"]), drum_radius=c.r_w)))

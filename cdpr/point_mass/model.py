@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 from cdpr.integrators import rk4_step
 from cdpr.point_mass.geometry import joint_motion, structure_matrix, virtual_force
-from cdpr.robot import Robot
+from cdpr.robot import PointMassRobot
 
 PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping gravity")
 PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
@@ -27,12 +27,13 @@ coordinates (m), winch inertias J_i (kg m^2) and viscous damping C_i (N m s), on
 gravity ``(g_x, g_y)`` (m/s^2)."""
 
 
-def point_mass_model(robot: Robot) -> PointMassModel:
-    """Build the :class:`PointMassModel` of a robot description from :func:`cdpr.robot.load_robot`."""
+def point_mass_model(robot: PointMassRobot) -> PointMassModel:
+    """Build the :class:`PointMassModel` of a point-mass robot from :func:`cdpr.robot.load_robot`."""
+    anchors = robot.cables.anchors
     return PointMassModel(
-        robot["mass"], robot["drum_radius"],
-        tuple(a[0] for a in robot["anchors"]), tuple(a[1] for a in robot["anchors"]),
-        tuple(robot["inertia"]), tuple(robot["damping"]), tuple(robot["gravity"]))
+        robot.end_effector.mass, robot.winches.drum_radius,
+        tuple(a[0] for a in anchors), tuple(a[1] for a in anchors),
+        robot.winches.inertia, robot.winches.damping, robot.gravity)
 
 
 def mass_matrix_and_drift(x: float, y: float, vx: float, vy: float, model: PointMassModel) -> tuple[

@@ -30,6 +30,7 @@ from collections import namedtuple
 
 from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.geometry import cable_geometry, cable_lengths, cable_motion, jacobian_entries
+from cdpr.robot import RigidBodyRobot
 
 RigidBodyModel = namedtuple("RigidBodyModel", (
     "mass damping gravity "
@@ -48,42 +49,41 @@ distal anchor ``distal_x, distal_y`` (m, end-effector frame). Per winch: ``inert
 (N s/m), None for rigid-only robots."""
 
 
-def rigid_body_model(robot):
-    """Build the :class:`RigidBodyModel` of a ``model = "rigid_body"`` robot from :func:`cdpr.robot.load_robot`
-    (passive carriages when its ``carriages`` list is not empty, fixed anchors otherwise)."""
-    ee, carriages, cables, winches = (robot[key] for key in ("end_effector", "carriages", "cables", "winches"))
-    gx, gy = robot["gravity"]
-    n = len(cables["distal_anchors"])
+def rigid_body_model(robot: RigidBodyRobot) -> RigidBodyModel:
+    """Build the :class:`RigidBodyModel` of a rigid-body robot from :func:`cdpr.robot.load_robot`
+    (passive carriages when its ``carriages`` are not empty, fixed anchors otherwise)."""
+    ee, carriages, cables, winches = robot.end_effector, robot.carriages, robot.cables, robot.winches
+    gx, gy = robot.gravity
+    n = len(cables.distal_anchors)
     if carriages:
-        coordinate = tuple(3 + k for k in cables["carriage"])
-        pulley_x = tuple(v[0] for v in cables["pulley_offsets"])
-        pulley_y = tuple(carriages[k]["guide_y"] + v[1]
-                         for k, v in zip(cables["carriage"], cables["pulley_offsets"]))
-        winch_x = tuple(a[0] for a in cables["winches"])
+        coordinate = tuple(3 + k for k in cables.carriage)
+        pulley_x = tuple(v[0] for v in cables.pulley_offsets)
+        pulley_y = tuple(carriages[k].guide_y + v[1] for k, v in zip(cables.carriage, cables.pulley_offsets))
+        winch_x = tuple(a[0] for a in cables.anchors)
         # the loader checked that neither sign changes over the travel: take them at its middle
-        run_direction = tuple(math.copysign(1.0, px + 0.5 * sum(carriages[k]["travel"]) - wx)
-                              for px, k, wx in zip(pulley_x, cables["carriage"], winch_x))
-        run_side = tuple(math.copysign(1.0, a[1] - py) for a, py in zip(cables["winches"], pulley_y))
-        pulley_radius = cables["pulley_radius"]
+        run_direction = tuple(math.copysign(1.0, px + 0.5 * sum(carriages[k].travel) - wx)
+                              for px, k, wx in zip(pulley_x, cables.carriage, winch_x))
+        run_side = tuple(math.copysign(1.0, a[1] - py) for a, py in zip(cables.anchors, pulley_y))
+        pulley_radius = cables.pulley_radius
     else:
         coordinate = (-1,) * n
-        pulley_x = winch_x = tuple(a[0] for a in cables["anchors"])
-        pulley_y = tuple(a[1] for a in cables["anchors"])
+        pulley_x = winch_x = tuple(a[0] for a in cables.anchors)
+        pulley_y = tuple(a[1] for a in cables.anchors)
         run_direction = run_side = (1.0,) * n
         pulley_radius = 0.0
     return RigidBodyModel(
-        mass=(ee["mass"], ee["mass"], ee["inertia"], *(c["mass"] for c in carriages)),
-        damping=(0.0, 0.0, 0.0, *(c["damping"] for c in carriages)),
-        gravity=(ee["mass"] * gx, ee["mass"] * gy, 0.0, *(c["mass"] * gx for c in carriages)),
+        mass=(ee.mass, ee.mass, ee.inertia, *(c.mass for c in carriages)),
+        damping=(0.0, 0.0, 0.0, *(c.damping for c in carriages)),
+        gravity=(ee.mass * gx, ee.mass * gy, 0.0, *(c.mass * gx for c in carriages)),
         coordinate=coordinate, pulley_x=pulley_x, pulley_y=pulley_y, winch_x=winch_x,
         run_direction=run_direction, run_side=run_side, pulley_radius=pulley_radius,
-        distal_x=tuple(b[0] for b in cables["distal_anchors"]),
-        distal_y=tuple(b[1] for b in cables["distal_anchors"]),
-        inertia=tuple(winches["inertia"]), motor_damping=tuple(winches["damping"]),
-        drum_radius=winches["drum_radius"],
-        tension_min=cables["tension_min"], tension_max=cables["tension_max"],
-        travel=tuple(tuple(c["travel"]) for c in carriages),
-        axial_stiffness=cables["axial_stiffness"], axial_damping=cables["axial_damping"])
+        distal_x=tuple(b[0] for b in cables.distal_anchors),
+        distal_y=tuple(b[1] for b in cables.distal_anchors),
+        inertia=tuple(winches.inertia), motor_damping=tuple(winches.damping),
+        drum_radius=winches.drum_radius,
+        tension_min=cables.tension_min, tension_max=cables.tension_max,
+        travel=tuple(tuple(c.travel) for c in carriages),
+        axial_stiffness=cables.axial_stiffness, axial_damping=cables.axial_damping)
 
 
 def solve_spd(matrix, rhs):

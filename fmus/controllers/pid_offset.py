@@ -24,6 +24,7 @@ at the start time through the preload, and at every sample under readings 1 and 
 acceleration under reading 2); the integral and the filter advance in ``step``.
 """
 from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
+from cdpr.pid_tuning import pid_settings
 from fmus.base import Component
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import GAINS, MOTOR, TORQUES, cable_count, declare
@@ -42,7 +43,7 @@ class PIDOffset(Component):
         super().__init__(**kwargs)
         robot = self.robot()
         n = cable_count(robot)
-        offset = robot["controller"]["tension_offset"]
+        offset = pid_settings(robot).tension_offset
         declare(self, GAINS, robot)
         declare(self, MOTOR, robot)
         self.parameter("T_offset", offset, "N", "T_o*: the offset torque is r_w T_o* (eq. 19)", minimum=0.0)

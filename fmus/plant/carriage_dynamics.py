@@ -26,9 +26,9 @@ class CarriageDynamics(Component):
         robot = self.robot()
         k = carriage_count(robot)
         if not k:
-            raise ParameterError(f"robot {robot['name']} has no carriages (fixed anchors): no CarriageDynamics")
-        x0 = robot["end_effector"]["initial_pose"][0]
-        self.names = tuple(c["name"] for c in robot["carriages"])
+            raise ParameterError(f"robot {robot.name} has no carriages (fixed anchors): no CarriageDynamics")
+        x0 = robot.initial_position[0]
+        self.names = tuple(c.name for c in robot.carriages)
         declare(self, CARRIAGE, robot)
         self.parameter("x_c0", [x0] * k, "m", "Initial position of carriage k (at rest)")
         self.boolean_parameter("first_order_hold", True, "Force F + (dF/dt) s over a step and the predicted "

@@ -23,9 +23,9 @@ class PointMassCDPR(Component):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = declare_point_mass_parameters(self)
-        n = len(robot["anchors"])
-        self.parameter("x0", robot["initial_position"][0], "m", "Initial position, x")
-        self.parameter("y0", robot["initial_position"][1], "m", "Initial position, y")
+        n = robot.cable_count
+        self.parameter("x0", robot.initial_position[0], "m", "Initial position, x")
+        self.parameter("y0", robot.initial_position[1], "m", "Initial position, y")
         self.parameter("vx0", 0.0, "m/s", "Initial velocity, x")
         self.parameter("vy0", 0.0, "m/s", "Initial velocity, y")
         self.input("tau", [0.0] * n, "N.m", "Motor torque, positive winding the cable in")

@@ -25,6 +25,7 @@ from pythonfmu.enums import Fmi2Status
 
 from cdpr.integrators import rk4_step
 from cdpr.native import implementation
+from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body import cable_state, force_rates, plant_step
 from cdpr.rigid_body.geometry import cable_lengths, length_jacobian
 from cdpr.rigid_body.model import pretensioned_joint_angles, rigid_body_model, rigid_derivative, rigid_tensions
@@ -52,9 +53,9 @@ class RigidBodyCDPR(Component):
         declare_robot(self, robot)
         declare(self, DYNAMICS, robot)
         # start values: the rest at the robot file's initial pose (T_1 = T_o* on four cables)
-        pose, offset = robot["end_effector"]["initial_pose"], robot["controller"]["tension_offset"]
+        pose, offset = robot.end_effector.initial_pose, pid_settings(robot).tension_offset
         model = rigid_body_model(robot)
-        under = [min(max(pose[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]]
+        under = [min(max(pose[0], c.travel[0]), c.travel[1]) for c in robot.carriages]
         q0, tensions = static_equilibrium(pose, model, offset, carriages=under)[:2]
         self.parameter("x0", pose[0], "m", "Initial end-effector position, x")
         self.parameter("y0", pose[1], "m", "Initial end-effector position, y")
@@ -100,7 +101,7 @@ class RigidBodyCDPR(Component):
         self.flag("slack", [False] * n, "True when the cable carries no tension (elastic) or would have to push "
                   "(rigid)", depends_on=every_input, on_demand=cables)
         self.passive = k > 0
-        self.carriage_names = tuple(c["name"] for c in robot["carriages"])
+        self.carriage_names = tuple(c.name for c in robot.carriages)
         self._elastic_state = RIGID_STATE + tuple(f"{name}[{i}]" for name in ("alpha", "alpha_dot")
                                                   for i in range(1, n + 1))
         self._cable_state = cable_state

@@ -33,7 +33,8 @@ otherwise the waypoint is outside the workspace, or the segment leaves it or run
 bounds, and the message says which.
 """
 from cdpr.native import implementation
-from cdpr.robot import initial_position, proximal_anchors
+from cdpr.pid_tuning import pid_settings
+from cdpr.robot import RigidBodyRobot, Robot
 from cdpr.trajectory_generation import accelerations, reference
 from cdpr.trajectory_generation.plan import path_reference, plan_point_mass_path, plan_trajectory
 from fmus.base import Component
@@ -45,13 +46,13 @@ MAX_WAYPOINTS = 8
 POINT_MASS_DURATION = 1.0        # s: a point mass's default move fills the default experiment
 
 
-def default_end(robot):
+def default_end(robot: Robot) -> list[float]:
     """The default path's end: halfway from the robot's initial position to the centroid of its proximal
     anchors, at the initial orientation on a rigid body (a move any robot whose start is held can
     usually make; set the waypoints for another)."""
-    anchors, start = proximal_anchors(robot), initial_position(robot)
+    anchors, start = robot.cables.anchors, robot.initial_position
     end = [0.5 * (start[i] + sum(a[i] for a in anchors) / len(anchors)) for i in (0, 1)]
-    return end + [robot["end_effector"]["initial_pose"][2]] if robot["model"] == "rigid_body" else end
+    return end + [robot.end_effector.initial_pose[2]] if isinstance(robot, RigidBodyRobot) else end
 
 
 class BezierTrajectory(Component):
@@ -64,16 +65,16 @@ class BezierTrajectory(Component):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        self.rigid = robot["model"] == "rigid_body"
+        self.rigid = isinstance(robot, RigidBodyRobot)
         if self.rigid:
             declare_robot(self, robot)
             declare(self, LIMITS, robot)
-            self.parameter("T_offset", robot["controller"]["tension_offset"], "N",
+            self.parameter("T_offset", pid_settings(robot).tension_offset, "N",
                            "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b); on more than four "
                            "cables, the tension every cable is held nearest to", minimum=0.0)
-            start, durations = robot["end_effector"]["initial_pose"], [5.0] + [1.0] * (MAX_WAYPOINTS - 2)
+            start, durations = robot.end_effector.initial_pose, [5.0] + [1.0] * (MAX_WAYPOINTS - 2)
         else:
-            start, durations = initial_position(robot), [POINT_MASS_DURATION] * (MAX_WAYPOINTS - 1)
+            start, durations = robot.initial_position, [POINT_MASS_DURATION] * (MAX_WAYPOINTS - 1)
         end, rest = default_end(robot), [0.0] * (MAX_WAYPOINTS - 2)
         self.integer_parameter("waypoint_count", 2, f"Number of waypoints (2 to {MAX_WAYPOINTS})")
         self.parameter("waypoint_x", [start[0], end[0], *rest], "m", "Waypoint k, end-effector x")
@@ -112,7 +113,7 @@ class BezierTrajectory(Component):
         self.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference")
         self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (for the "
                     "controller's motor-model feed-forward)")
-        self.output("T_ref", [robot["cables"]["tension_min"]] * n, "N", "Static cable tension at the reference pose")
+        self.output("T_ref", [robot.cables.tension_min] * n, "N", "Static cable tension at the reference pose")
         self._reference = reference
         self._accelerations = accelerations
 

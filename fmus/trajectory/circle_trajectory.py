@@ -29,7 +29,7 @@ import math
 from cdpr.point_mass import circle_references
 from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.references import force_shortfall
-from cdpr.robot import initial_position, proximal_anchors
+from cdpr.robot import RigidBodyRobot
 from cdpr.trajectory import circle_reference, circle_through_start
 from fmus.base import Component
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
@@ -52,8 +52,7 @@ class CircleTrajectory(Component):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        radius, centre_x, centre_y, start_angle = circle_through_start(proximal_anchors(robot),
-                                                                       initial_position(robot))
+        radius, centre_x, centre_y, start_angle = circle_through_start(robot.cables.anchors, robot.initial_position)
         self.parameter("radius", radius, "m", "Circle radius R (default: from the anchors' centroid to the "
                        "initial position)", minimum=0.0)
         self.parameter("angular_acceleration", ANGULAR_ACCELERATION, "rad/s2", "Angular acceleration a''")
@@ -61,10 +60,10 @@ class CircleTrajectory(Component):
         self.parameter("centre_y", centre_y, "m", "Circle centre, y (default: the anchors' centroid)")
         self.parameter("start_angle", start_angle, "rad", "Angle a0 at t = 0, from straight above the centre "
                        "towards +x (default: the initial position's)")
-        self.rigid = robot["model"] == "rigid_body"
-        start = dict(zip(("x_ref", "y_ref"), initial_position(robot)))
+        self.rigid = isinstance(robot, RigidBodyRobot)
+        start = dict(zip(("x_ref", "y_ref"), robot.initial_position))
         if self.rigid:
-            self.parameter("orientation", robot["end_effector"]["initial_pose"][2], "rad",
+            self.parameter("orientation", robot.end_effector.initial_pose[2], "rad",
                            "Orientation delta held along the circle")
             start["delta_ref"] = self.orientation
         for name, unit, what, rigid_only in POSE:

@@ -10,8 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from cdpr.errors import RobotError
-from cdpr.robot import Robot, load_robot
-from cdpr.workspace import default_tension_bounds, grid_axes, workspace_area, workspace_bounds, wrench_feasible_grid
+from cdpr.robot import PointMassRobot, Robot, load_robot
+from cdpr.workspace import grid_axes, workspace_area, workspace_bounds, wrench_feasible_grid
 from orchestrator.parallel import add_engine_arguments, as_finished, engine
 
 FIGURE_3_ORIENTATIONS = (0.0, 1.0, -1.0, 3.0, -3.0, 5.0, -5.0, 7.0, -7.0, 9.0, -9.0)   # deg
@@ -25,16 +25,16 @@ def checked_request(robot: Robot, orientations: Sequence[float] | None, tension_
     Returns ``(orientations in degrees, tension_min, tension_max)``; raises :class:`RobotError`
     naming the robot and the argument.
     """
-    default_min, default_max = default_tension_bounds(robot)
+    default_min, default_max = robot.tension_range
     tension_min = default_min if tension_min is None else tension_min
     tension_max = default_max if tension_max is None else tension_max
     if not (math.isfinite(tension_min) and math.isfinite(tension_max) and tension_min < tension_max):
         raise RobotError(f"--tension-min {tension_min:g} N must be below --tension-max {tension_max:g} N")
     if not (math.isfinite(resolution) and resolution > 0.0):
         raise RobotError(f"--resolution {resolution:g} m must be > 0")
-    if robot["model"] == "point_mass":
+    if isinstance(robot, PointMassRobot):
         if any(orientations or ()):
-            raise RobotError(f"--orientation: robot {robot['name']!r} is a point mass, which has no orientation")
+            raise RobotError(f"--orientation: robot {robot.name!r} is a point mass, which has no orientation")
         orientations = [0.0]
     elif not orientations:
         orientations = [0.0]
@@ -49,7 +49,8 @@ def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None,
     Returns
     -------
     dict
-        What ``workspace.json`` holds: ``robot``, ``model``, ``scheme``, ``tension_min`` and
+        What ``workspace.json`` holds: ``robot``, ``model``, ``routing`` (one of
+        :data:`cdpr.robot.ROUTINGS`: how the cables leave the frame), ``tension_min`` and
         ``tension_max`` (N), ``resolution`` (m), ``bounds`` (m), ``x`` and ``y`` (grid, m),
         ``swept_area`` (m^2, the grid's), and per orientation ``degrees``, ``area`` (m^2), ``points``
         and ``feasible`` (``feasible[j][i]`` at ``(x[i], y[j])``).
@@ -66,11 +67,11 @@ def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None,
              for k, degrees in enumerate(orientations) for start, rows in chunks]
     grids = [[None] * len(ys) for _ in orientations]
     with engine(workers, scheduler) as client:
-        for task, feasible in as_finished(client, _rows, tasks, f"workspace {robot['name']}", "block"):
+        for task, feasible in as_finished(client, _rows, tasks, f"workspace {robot.name}", "block"):
             k, start = task[-2:]
             grids[k][start:start + len(feasible)] = feasible
     return {
-        "robot": robot["name"], "model": robot["model"], "scheme": robot.get("scheme", "fixed_anchors"),
+        "robot": robot.name, "model": robot.model, "routing": robot.routing,
         "tension_min": tension_min, "tension_max": tension_max, "resolution": resolution,
         "bounds": list(bounds), "x": xs, "y": ys, "swept_area": len(xs) * len(ys) * resolution ** 2,
         "orientations": [{"degrees": degrees, "area": workspace_area(grid, resolution),
@@ -136,9 +137,9 @@ def command(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     data = compute_workspace(robot, args.orientation, args.tension_min, args.tension_max, args.resolution,
                              args.workers, args.scheduler)
-    out = args.out or Path("results") / "workspace" / robot["name"]
+    out = args.out or Path("results") / "workspace" / robot.name
     write_workspace(out, data)
-    print(f"{robot['name']}: tensions in [{data['tension_min']:g}, {data['tension_max']:g}] N, "
+    print(f"{robot.name}: tensions in [{data['tension_min']:g}, {data['tension_max']:g}] N, "
           f"{data['resolution']:g} m grid of {data['swept_area']:.3f} m^2 -> {out}")
     for entry in data["orientations"]:
         print(f"  {entry['degrees']:+6g} deg  {entry['area']:.4f} m^2  ({entry['points']} points)")

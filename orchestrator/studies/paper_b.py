@@ -22,9 +22,11 @@ peak speeds of 0.2-0.26 m/s (Cases I-VI), 0.47 m/s (prototype) and 0.75 m/s (the
 import math
 import tempfile
 from collections import namedtuple
+from dataclasses import replace
 from pathlib import Path
 
 from cdpr.pid_offset import FEEDFORWARD
+from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation.errors import WaypointError
@@ -77,7 +79,7 @@ def start_equilibrium(robot, case, tension_offset, tension_max=None):
         When the case is not feasible for ``robot``.
     """
     if tension_max is not None:
-        robot = {**robot, "cables": {**robot["cables"], "tension_max": tension_max}}
+        robot = replace(robot, cables=replace(robot.cables, tension_max=tension_max))
     plan = plan_trajectory(radians(case)[:2], case.durations[:1], rigid_body_model(robot), tension_offset,
                            samples=2)
     pose, _, carriages, tensions, _, _ = reference(plan, 0.0)
@@ -121,7 +123,7 @@ def loop_components(robot, fmus):
     ``fmus`` maps ``<robot>_<model>`` to ``.fmu`` paths (:func:`fmus.build.build_fmus`)."""
     robot_models = {COMPONENTS[m].role: m for m in models_for(robot) if COMPONENTS[m].role in ("plant", "carriages")}
     models = {**LOOP, **robot_models}
-    return {role: fmus[fmu_name(robot["name"], model)] for role, model in models.items()}
+    return {role: fmus[fmu_name(robot.name, model)] for role, model in models.items()}
 
 
 def _typed_names(values, paths):
@@ -173,7 +175,7 @@ def conventional_cases():
     """The cases the conventional robot runs with Table 1's T_o*, ``{case: start parameters}``
     (:func:`start_parameters`), and those its trajectory generator refuses, ``{case: reason}``."""
     conventional = load_robot("paperB_conventional")
-    offset = load_robot("paperB")["controller"]["tension_offset"]
+    offset = pid_settings(load_robot("paperB")).tension_offset
     runnable, infeasible = {}, {}
     for key, case in CASES.items():
         try:
@@ -197,7 +199,7 @@ def sources(fmus):
     ``<robot>_<model>`` -> ``.fmu`` path of the FMUs built for paperB and paperB_conventional."""
     files = {}
     table1, conventional, prototype = (load_robot(n) for n in ("paperB", "paperB_conventional", "paperB_prototype"))
-    offset = table1["controller"]["tension_offset"]
+    offset = pid_settings(table1).tension_offset
     runnable, _ = conventional_cases()
     for key, case in CASES.items():
         files[f"paperB_{key}.ssd"] = system(

@@ -2,35 +2,33 @@
 gains (Section 4.4), the wrench-feasible workspace of Figure 3 and the x-stiffness of Figure 4
 (Section 2.3), on the robot with passive carriages and on the conventional one with both ways of
 attaching its cables to the end-effector."""
-import copy
-import math
+from dataclasses import replace
 
 import numpy as np
 
-from cdpr.pid_tuning import pid_gains
+from cdpr.pid_tuning import designed_gains
 from cdpr.robot import load_robot
 from cdpr.stiffness import x_stiffness_map
 from cdpr.workspace import grid_axes, workspace_bounds
 from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace
 
-PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
+PARALLEL = ((-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05))   # each cable to the corner on its side
 STIFFNESS_TENSIONS = (10.0, 100.0)     # N, Pott's closed form's bounds (Figure 4)
 
 
 def table_1_gains():
-    """``(K_p N m/rad, K_d N m s/rad)`` of eq. 21-22 for paper B's motor, ``G(s) = 1/(J s^2 + b_m s)``,
-    at a 40 rad/s crossover, 60 deg of phase margin and ``K_i = 0.55`` (Table 1)."""
-    winches = load_robot("paperB")["winches"]
-    return pid_gains(winches["inertia"][0], winches["damping"][0], 40.0, math.radians(60.0), 0.55)
+    """``(K_p N m/rad, K_d N m s/rad)`` of eq. 21-22 for paper B's motor, ``G(s) = 1/(J s^2 + b_m s)``, at
+    the crossover, phase margin and ``K_i`` of its Table 1 (``cdpr/robots/paperB.toml``'s ``[controller]``:
+    40 rad/s, 60 deg, 0.55), :func:`cdpr.pid_tuning.designed_gains`."""
+    return designed_gains(load_robot("paperB"))
 
 
 def figure_3_robots():
     """``{key: robot}`` of Figure 3: ``carriages`` (paperB), ``conventional_crossed`` (paperB_conventional,
     each cable to the far corner) and ``conventional_parallel`` (each cable to the corner on its own side)."""
     robot, conventional = load_robot("paperB"), load_robot("paperB_conventional")
-    parallel = copy.deepcopy(conventional)
-    parallel["cables"]["distal_anchors"] = PARALLEL
-    parallel["name"] = "paperB_conventional (parallel attachment)"
+    parallel = replace(conventional, name="paperB_conventional (parallel attachment)",
+                       cables=replace(conventional.cables, distal_anchors=PARALLEL))
     return {"carriages": robot, "conventional_crossed": conventional, "conventional_parallel": parallel}
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body.errors import StaticsError
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
@@ -90,11 +91,11 @@ def readings_table(rows):
 def split_figures(ssps, robot, zoh):
     """Co-simulation against the monolithic loop over Case I (10 s), both schemes, and the zero-order hold."""
     case = CASES["case1"]
-    start = start_equilibrium(robot, case, 50.0)
-    gains = robot["controller"]
-    controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4, "tension_offset": 50.0,
-                  "tau_min": -10.0, "tau_max": 10.0, "preload": True}
-    plan = plan_trajectory(radians(case), case.durations, rigid_body_model(robot), 50.0)
+    gains = pid_settings(robot)
+    start = start_equilibrium(robot, case, gains.tension_offset)
+    controller = {"kp": [gains.kp] * 4, "ki": [gains.ki] * 4, "kd": [gains.kd] * 4,
+                  "tension_offset": gains.tension_offset, "tau_min": -10.0, "tau_max": 10.0, "preload": True}
+    plan = plan_trajectory(radians(case), case.durations, rigid_body_model(robot), gains.tension_offset)
     monolithic = pid_offset_loop(rigid_body_model(robot), plan, controller, start, 1e-3, 10000)["state"]
     names = ("plant.x", "plant.y", "plant.delta", "carriages.x_c[1]", "carriages.x_c[2]")
     rows = [_row(["run (Case I, 10 s, 1 ms)", "x (m)", "y (m)", "delta (rad)", "x_c[1] (m)", "x_c[2] (m)"]),

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cdpr.pid_tuning import pid_settings
 from cdpr.robot import load_robot
 from cdpr.trajectory_generation.errors import WaypointError
 from fmus.build import COMPONENTS, fmu_name, models_for
@@ -64,11 +65,12 @@ def cells():
 
 def _bezier(robot, case, controller):
     """``{component: {variable: value}}`` of a paper B case on ``robot``: waypoints, the plant and
-    carriages at rest in the first waypoint's statics. T_o* is the paper's 50 N; where its statics
-    do not hold the case, NCGPC and CTC (which read no static tensions) take the nearest T_1 that does,
-    the PID is refused."""
+    carriages at rest in the first waypoint's statics. T_o* is the robot's (:func:`cdpr.pid_tuning.pid_settings`:
+    the paper's 50 N); where its statics do not hold the case, NCGPC and CTC (which read no static tensions)
+    take the nearest T_1 that does, the PID is refused."""
     described = load_robot(robot)
-    offsets = [50.0] + ([] if controller == "pid" else [t for d in range(5, 50, 5) for t in (50.0 - d, 50.0 + d)])
+    paper = pid_settings(described).tension_offset
+    offsets = [paper] + ([] if controller == "pid" else [t for d in range(5, 50, 5) for t in (paper - d, paper + d)])
     for offset in offsets:
         try:
             start = start_parameters(described, CASES[case], offset)
