@@ -86,7 +86,7 @@ def test_the_default_path_moves_from_the_initial_position_halfway_to_the_anchors
 
 @pytest.mark.parametrize("name", ["triangle", "paperA"])
 def test_the_pose_references_are_the_quintic_through_the_waypoints_at_rest_at_each(runs, robots, name):
-    result, waypoints, n = runs[name], WAYPOINTS[name], len(robots[name]["anchors"])
+    result, waypoints, n = runs[name], WAYPOINTS[name], robots[name].cable_count
     exact = np.array([_quintic(t, waypoints) for t in result["time"]])
     ours = np.column_stack([result[p] for p in POSE])
     assert np.abs(ours - exact).max() < 1e-12 * np.abs(exact).max()
@@ -105,7 +105,7 @@ def test_rates_and_accelerations_of_pose_and_joints_match_finite_differences(run
     the accelerations at the steps next to a waypoint, where the third derivative of the blend jumps (the
     difference is O(h) there)."""
     result, robot = runs[name], robots[name]
-    n, r = len(robot["anchors"]), robot["drum_radius"]
+    n, r = robot.cable_count, robot.winches.drum_radius
     smooth = np.ones(len(result) - 2, dtype=bool)
     for k in WAYPOINT_STEPS:
         smooth[k - 2:k + 1] = False                                 # differences centred on k - 1, k, k + 1
@@ -117,7 +117,7 @@ def test_rates_and_accelerations_of_pose_and_joints_match_finite_differences(run
     for signal, derivative, where in pairs:
         difference = (signal[2:] - signal[:-2]) / (2 * H)
         assert np.abs(difference - derivative[1:-1])[where].max() < 2e-4 * np.abs(derivative).max()
-    anchors = np.array(robot["anchors"])
+    anchors = np.array(robot.cables.anchors)
     for k in (250, 640):                                            # the inverse kinematics: alpha_i = -L_i / r
         lengths = np.hypot(anchors[:, 0] - result["x_ref"][k], anchors[:, 1] - result["y_ref"][k])
         assert _columns(result, "alpha_ref", n)[k] == pytest.approx(-lengths / r, rel=1e-14)
@@ -128,14 +128,14 @@ def test_t_ref_is_the_bounded_minimum_norm_solution_of_the_reference_force(runs,
     """At instants along both segments, a QP solved here (scipy's SLSQP): minimise |T|^2 with
     S T = m (a_ref - g) and T within the robot's tensions at rest."""
     result, robot = runs[name], robots[name]
-    anchors, n = np.array(robot["anchors"]), len(robot["anchors"])
+    anchors, n = np.array(robot.cables.anchors), robot.cable_count
     low, high = {"triangle": (10.0, 400.0), "paperA": (1.0, 1000.0)}[name]
     tensions = _columns(result, "T_ref", n)
     for k in (50, 230, 420, 640, 800, 950):
         position = np.array([result["x_ref"][k], result["y_ref"][k]])
         towards = anchors - position
         s = (towards / np.linalg.norm(towards, axis=1)[:, None]).T
-        w = robot["mass"] * (np.array([result["ax_ref"][k], result["ay_ref"][k]]) - np.array(robot["gravity"]))
+        w = robot.end_effector.mass * (np.array([result["ax_ref"][k], result["ay_ref"][k]]) - np.array(robot.gravity))
         qp = minimize(lambda f: f @ f, np.full(n, 0.5 * (low + high)), jac=lambda f: 2 * f, method="SLSQP",
                       bounds=[(low, high)] * n, constraints=[{"type": "eq", "fun": lambda f, s=s, w=w: s @ f - w,
                                                               "jac": lambda f, s=s: s}],

@@ -17,7 +17,7 @@ from cdpr.point_mass.model import point_mass_model
 from cdpr.rigid_body.control import rigid_body_torques
 from cdpr.rigid_body.geometry import structure_matrices
 from cdpr.rigid_body.model import rigid_body_model
-from cdpr.robot import load_robot, tension_range
+from cdpr.robot import load_robot
 from cdpr.tension_distribution import analysis
 from cdpr.trajectory import circle_reference
 from fmus.computed_torque import TENSION_SOLVER, TENSION_SOLVERS
@@ -93,8 +93,9 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
     result, info = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
                             overrides=_overrides("trajectory", POINT_MASS_CIRCLE))
     circle = tuple(POINT_MASS_CIRCLE.values())
-    loop = point_mass_loop(model, model, *_gains(2, HORIZON_POINT_MASS), (robot["torque_min"], robot["torque_max"]),
-                           circle, (*robot["initial_position"], 0.0, 0.0), 1e-3, STEPS)
+    loop = point_mass_loop(model, model, *_gains(2, HORIZON_POINT_MASS),
+                           (robot.winches.torque_min, robot.winches.torque_max), circle,
+                           (*robot.initial_position, 0.0, 0.0), 1e-3, STEPS)
     _same_loop_round_the_circle(result, info, loop, ("x", "y", "vx", "vy"), circle)
     np.testing.assert_allclose(_columns(result, "controller.tau", 3), loop["tau"], rtol=0, atol=1e-9)
 
@@ -102,21 +103,21 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
 def test_point_mass_at_rest_holds_the_static_tensions(triangle):
     robot_file, out = triangle
     robot = load_robot(robot_file)
-    x0, y0 = robot["initial_position"]
+    x0, y0 = robot.initial_position
     result, _ = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
                          overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
     assert np.abs(result["plant.x"] - x0).max() < 1e-13 and np.abs(result["plant.y"] - y0).max() < 1e-13
     # the bounded minimum-norm tensions that hold the weight: S T = -m g
-    ux, uy, _ = structure_matrix(x0, y0, *zip(*robot["anchors"]))
+    ux, uy, _ = structure_matrix(x0, y0, *zip(*robot.cables.anchors))
     n = len(ux)
-    weight = -robot["mass"] * np.array(robot["gravity"])
-    low, high = tension_range(robot)
+    weight = -robot.end_effector.mass * np.array(robot.gravity)
+    low, high = robot.tension_range
     static = analysis.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
     # the cable below on its lowest tension, the two above carrying the weight and it
     assert static.solved and static.tensions[2] == low and static.tensions[:2].min() > 20.0
     np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result), 1)),
                                rtol=0, atol=1e-9)
-    np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot["drum_radius"],
+    np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot.winches.drum_radius,
                                np.tile(static.tensions, (len(result), 1)), rtol=0, atol=1e-9)
     assert not result["controller.saturated"].any()
 
@@ -132,9 +133,9 @@ def _pose_circle(circle, delta):
 
 
 def _nominal(robot):
-    """The controller FMU's model of a rigid-body robot: its tensions within :func:`cdpr.robot.tension_range`
+    """The controller FMU's model of a rigid-body robot: its tensions within :attr:`cdpr.robot.Robot.tension_range`
     (the octagon's 200 N of cables.tension_max are 100 N within its torques over the drum)."""
-    low, high = tension_range(robot)
+    low, high = robot.tension_range
     return rigid_body_model(robot)._replace(tension_min=low, tension_max=high)
 
 
@@ -144,7 +145,7 @@ def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
     robot_file, out = octagon
     robot = load_robot(robot_file)
     model = _nominal(robot)
-    pose = robot["end_effector"]["initial_pose"]
+    pose = robot.end_effector.initial_pose
     result, info = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
                             overrides=_overrides("trajectory", RIGID_BODY_CIRCLE))
     circle = tuple(RIGID_BODY_CIRCLE.values())
@@ -159,7 +160,7 @@ def test_rigid_body_at_rest_holds_the_static_tensions(octagon):
     robot_file, out = octagon
     robot = load_robot(robot_file)
     model = _nominal(robot)
-    pose = robot["end_effector"]["initial_pose"]
+    pose = robot.end_effector.initial_pose
     result, _ = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
                          overrides=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
     for name, value in zip(("x", "y", "delta"), pose):
@@ -263,13 +264,13 @@ def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(
     """Case I through the FMUs, each controller at its defaults (NCGPC's horizon 0.05 s on the rigid body),
     the plant starting at rest in the generator's start equilibrium (T_1 = T_o* = 50 N)."""
     result, _ = simulate(_system(built, robot, controller, tmp_path), overrides=CASE_I[robot])
-    model = load_robot(robot)["cables"]
+    model = load_robot(robot).cables
     tensions, commanded = _columns(result, "plant.T", 4), _columns(result, "controller.T_set", 4)
     saturated = result["controller.saturated"] > 0.5
     assert not saturated.any()
-    within = (tensions >= model["tension_min"]) & (tensions <= model["tension_max"])
+    within = (tensions >= model.tension_min) & (tensions <= model.tension_max)
     assert within[~saturated].all()
-    assert commanded.min() >= model["tension_min"] and commanded.max() <= model["tension_max"]
+    assert commanded.min() >= model.tension_min and commanded.max() <= model.tension_max
     # Pott's tensions about the middle of [10, 100] N: measured 49.3 to 60.2 N (carriages), 30.7 to 71.7 N
     assert tensions.min() > 30.0 and tensions.max() < 72.0
     error = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])

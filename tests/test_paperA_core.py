@@ -14,7 +14,7 @@ from cdpr.point_mass.control import computed_torque_force
 from cdpr.point_mass.errors import DomainError
 from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.model import acceleration, cable_tensions, derivative, mass_matrix_and_drift
-from cdpr.robot import load_robot, robot_path
+from cdpr.robot import PointMassRobot, load_robot, robot_path
 from cdpr.tension_distribution.minimum_norm import tension_distribution
 from cdpr.trajectory import circle_reference
 
@@ -117,7 +117,7 @@ def _unit_vectors(x, y, anchors):
 @pytest.mark.parametrize("seed", range(4))
 def test_tension_distribution_is_the_bounded_minimum_norm_solution(seed):
     rng = random.Random(seed)
-    anchors = load_robot("paperA")["anchors"]
+    anchors = load_robot("paperA").cables.anchors
     lo, hi = [0.01] * 4, [10.0] * 4
     checked_feasible = checked_saturated = 0
     for _ in range(60):
@@ -144,7 +144,7 @@ def test_tension_distribution_is_the_bounded_minimum_norm_solution(seed):
 
 @pytest.mark.parametrize("w, saturated", [((3.0, -1.0), False), ((30.0, -10.0), True)])
 def test_tension_distribution_warm_start_gives_the_same_answer(w, saturated):
-    anchors = load_robot("paperA")["anchors"]
+    anchors = load_robot("paperA").cables.anchors
     ux, uy = _unit_vectors(0.1, 0.05, anchors)
     cold, flag, active = tension_distribution((ux, uy), w, [0.01] * 4, [10.0] * 4)
     assert flag == saturated and active.count(0) == (1 if saturated else 2)
@@ -175,10 +175,13 @@ def test_end_effector_on_an_anchor_is_outside_the_domain(paper_a_model):
 
 def test_bundled_robots_load_with_their_table_values():
     robot = load_robot("paperA")
-    assert robot["anchors"] == [[-0.325, -0.325], [0.325, -0.325], [0.325, 0.325], [-0.325, 0.325]]
-    assert (robot["mass"], robot["drum_radius"], robot["inertia"][0], robot["damping"][0]) == (0.01, 0.01, 0.0008, 0.01)
-    assert (robot["torque_min"], robot["torque_max"]) == (0.01, 10.0)
-    assert load_robot("paperA_table")["anchors"][0] == [-0.325, 0.0]
+    assert isinstance(robot, PointMassRobot)
+    assert robot.cables.anchors == ((-0.325, -0.325), (0.325, -0.325), (0.325, 0.325), (-0.325, 0.325))
+    winches = robot.winches
+    assert (robot.end_effector.mass, winches.drum_radius, winches.inertia[0], winches.damping[0]) == (0.01, 0.01,
+                                                                                                     0.0008, 0.01)
+    assert (winches.torque_min, winches.torque_max) == (0.01, 10.0)
+    assert load_robot("paperA_table").cables.anchors[0] == (-0.325, 0.0)
 
 
 @pytest.mark.parametrize("edit, message", [

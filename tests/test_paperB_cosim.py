@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body.errors import StaticsError
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
@@ -42,8 +43,8 @@ def robot():
 
 def _monolithic(robot, case, stop_time, tension_offset=50.0):
     start = start_equilibrium(robot, case, tension_offset)
-    gains = robot["controller"]
-    controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4,
+    gains = pid_settings(robot)
+    controller = {"kp": [gains.kp] * 4, "ki": [gains.ki] * 4, "kd": [gains.kd] * 4,
                   "tension_offset": tension_offset, "tau_min": -10.0, "tau_max": 10.0, "preload": True}
     plan = plan_trajectory(radians(case), case.durations, rigid_body_model(robot), tension_offset)
     return pid_offset_loop(rigid_body_model(robot), plan, controller, start, 1e-3, round(stop_time / 1e-3))

@@ -4,8 +4,8 @@ Golden values come from independent constructions: the tangent point found by ro
 pulley circle, finite differences, energy balance, hand-derived symmetric equilibria and the paper's
 numbers.
 """
-import copy
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -37,8 +37,8 @@ from cdpr.robot import load_robot, robot_path
 CASE_I_START, CASE_I_END = (-0.2, 0.3, 0.0), (0.2, 0.5, 0.0)
 GENERAL_Q = (0.05, 0.35, 0.07, -0.03, 0.1)   # off-centre, rotated, carriages off the end-effector
 # b_i: each cable to the corner on the far side of its pulley (the bundled robots), or on its own side
-CROSSED = [[0.05, -0.05], [-0.05, -0.05], [-0.05, 0.05], [0.05, 0.05]]
-PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]
+CROSSED = ((0.05, -0.05), (-0.05, -0.05), (-0.05, 0.05), (0.05, 0.05))
+PARALLEL = ((-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05))
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +68,13 @@ def constructed_cable(robot, q, i):
     wraps in the sense that turns it towards B_i, and leaves at the first point where the radius is
     perpendicular to the segment to B_i (found by root finding, not by the closed form under test).
     """
-    cables = robot["cables"]
-    k = cables["carriage"][i]
-    carriage = robot["carriages"][k]
-    centre = np.array([q[3 + k] + cables["pulley_offsets"][i][0], carriage["guide_y"] + cables["pulley_offsets"][i][1]])
-    winch = np.array(cables["winches"][i])
-    radius = cables["pulley_radius"]
-    b_point = np.array(q[:2]) + _rotate(q[2], cables["distal_anchors"][i])
+    cables = robot.cables
+    k = cables.carriage[i]
+    carriage = robot.carriages[k]
+    centre = np.array([q[3 + k] + cables.pulley_offsets[i][0], carriage.guide_y + cables.pulley_offsets[i][1]])
+    winch = np.array(cables.anchors[i])
+    radius = cables.pulley_radius
+    b_point = np.array(q[:2]) + _rotate(q[2], cables.distal_anchors[i])
     s = math.copysign(1.0, centre[0] - winch[0])
     n = math.copysign(1.0, winch[1] - centre[1])
     sense = -s * n                      # +1 counter-clockwise
@@ -99,18 +99,20 @@ def constructed_cable(robot, q, i):
 # --- robot descriptions ----------------------------------------------------------------------------
 
 def test_bundled_paper_b_robots_carry_their_table_values(robot_b):
-    assert (robot_b["frame"]["width"], robot_b["frame"]["height"]) == (1.2, 0.8)
-    assert [c["mass"] for c in robot_b["carriages"]] == [3.0, 3.0]
-    assert robot_b["winches"]["drum_radius"] == 0.04 and robot_b["winches"]["inertia"][0] == 4.61e-4
-    assert robot_b["controller"]["kp"] == 0.6357 and robot_b["controller"]["tension_offset"] == 50.0
-    spacing = [robot_b["cables"]["pulley_offsets"][j][0] - robot_b["cables"]["pulley_offsets"][i][0]
+    assert (robot_b.frame.width, robot_b.frame.height) == (1.2, 0.8)
+    assert [c.mass for c in robot_b.carriages] == [3.0, 3.0] and robot_b.routing == "passive_carriages"
+    assert robot_b.winches.drum_radius == 0.04 and robot_b.winches.inertia[0] == 4.61e-4
+    assert robot_b.controller.kp == 0.6357 and robot_b.controller.tension_offset == 50.0
+    assert robot_b.cables.carriage == (0, 0, 1, 1)          # the carriages' indices, from their names
+    spacing = [robot_b.cables.pulley_offsets[j][0] - robot_b.cables.pulley_offsets[i][0]
                for i, j in ((0, 1), (3, 2))]
     assert spacing == pytest.approx([0.2, 0.2])            # w_cl = w_cu
     prototype = load_robot("paperB_prototype")
-    assert (prototype["frame"]["width"], prototype["end_effector"]["mass"], prototype["winches"]["drum_radius"],
-            prototype["cables"]["pulley_radius"], prototype["controller"]["kd"]) == (2.0, 1.8, 0.06, 0.01, 0.0102)
+    assert (prototype.frame.width, prototype.end_effector.mass, prototype.winches.drum_radius,
+            prototype.cables.pulley_radius, prototype.controller.kd) == (2.0, 1.8, 0.06, 0.01, 0.0102)
     conventional = load_robot("paperB_conventional")
-    assert conventional["carriages"] == [] and conventional["cables"]["anchors"] == robot_b["cables"]["winches"]
+    assert conventional.carriages == () and conventional.routing == "fixed_anchors"
+    assert conventional.cables.anchors == robot_b.cables.anchors       # the fixed anchors at paperB's winches
 
 
 @pytest.mark.parametrize("edit, message", [
@@ -167,7 +169,7 @@ def test_cable_length_and_direction_match_a_numerical_tangent_construction(robot
 
 def test_wrap_angle_is_the_papers_eq_7_read_with_acos_of_signed_dx(robot_b, model_b):
     """beta = acos(L_2/BC) + acos(sign(c_x - A_x) d_x / BC), from the lengths and the construction."""
-    r_p = robot_b["cables"]["pulley_radius"]
+    r_p = robot_b.cables.pulley_radius
     for i, g in enumerate(cable_geometry(GENERAL_Q, model_b)):
         _, _, b_point, beta, centre, winch = constructed_cable(robot_b, GENERAL_Q, i)
         d = b_point - centre
@@ -211,7 +213,7 @@ def test_structure_matrices_are_the_cable_pulls_on_end_effector_and_carriages(ro
                                                         abs=1e-12)
         # on the carriage: towards the winch along the run, and towards B_i along the free segment
         towards_winch = math.copysign(1.0, winch[0] - centre[0])
-        k = robot_b["cables"]["carriage"][i]
+        k = robot_b.cables.carriage[i]
         assert a_c[k][i] == pytest.approx(towards_winch - pull[0], abs=1e-12)
         assert a_c[1 - k][i] == 0.0
 
@@ -235,11 +237,8 @@ def test_joint_angles_are_positive_winding_in(model_b):
 # --- dynamics ------------------------------------------------------------------------------------------
 
 def _undamped(robot):
-    robot = copy.deepcopy(robot)
-    for c in robot["carriages"]:
-        c["damping"] = 0.0
-    robot["winches"]["damping"] = [0.0] * 4
-    return rigid_body_model(robot)
+    return rigid_body_model(replace(robot, carriages=tuple(replace(c, damping=0.0) for c in robot.carriages),
+                                    winches=replace(robot.winches, damping=(0.0,) * 4)))
 
 
 def test_rigid_dynamics_conserve_energy_minus_motor_work(robot_b):
@@ -318,7 +317,7 @@ def _hand_symmetric_equilibrium(robot, pose):
     _, t3, b3, _, _, _ = constructed_cable(robot, q, 2)
     u1 = (b1 - t1) / np.linalg.norm(b1 - t1)
     u3 = (b3 - t3) / np.linalg.norm(b3 - t3)
-    t_upper = (robot["end_effector"]["mass"] * 9.81 + 2 * 50.0 * u1[1]) / (-2 * u3[1])
+    t_upper = (robot.end_effector.mass * 9.81 + 2 * 50.0 * u1[1]) / (-2 * u3[1])
     return q, [50.0, 50.0, t_upper, t_upper]
 
 
@@ -372,16 +371,14 @@ def test_routing_reading_decides_the_oriented_workspace(robot_b):
     choice: routing) Case II's end pose (0, 0.4, 6 deg) is not statically feasible: T_2 passes 100 N at
     about 2 deg. The crossed routing of the bundled robot (each pulley to the opposite corner) holds it
     within 10-100 N."""
-    parallel_robot = copy.deepcopy(robot_b)
-    parallel_robot["cables"]["distal_anchors"] = PARALLEL
-    parallel = rigid_body_model(parallel_robot)
+    parallel = rigid_body_model(replace(robot_b, cables=replace(robot_b.cables, distal_anchors=PARALLEL)))
     static_equilibrium((0.0, 0.4, math.radians(2.0)), parallel, 50.0)
     with pytest.raises(StaticsError, match=r"T_2 = .* is outside"):
         static_equilibrium((0.0, 0.4, math.radians(2.5)), parallel,
                            50.0, guess=static_equilibrium((0.0, 0.4, math.radians(2.0)), parallel, 50.0))
     with pytest.raises(StaticsError, match=r"no static equilibrium found|is outside"):
         static_equilibrium((0.0, 0.4, math.radians(6.0)), parallel, 50.0)
-    assert robot_b["cables"]["distal_anchors"] == CROSSED
+    assert robot_b.cables.distal_anchors == CROSSED
     for degrees in (6.0, 9.0, -15.0, 15.0):
         equilibrium = static_equilibrium((0.0, 0.4, math.radians(degrees)), rigid_body_model(robot_b), 50.0)
         assert all(10.0 <= t <= 100.0 for t in equilibrium.tensions)

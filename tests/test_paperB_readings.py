@@ -58,7 +58,7 @@ def test_every_case_under_every_reading_keeps_the_tensions_in_range(paper_b_run,
 def test_at_rest_on_the_reference_the_static_reading_gives_the_static_torques(built, tmp_path):
     """Half a second at rest before Case I moves, the integral starting at 0: under reading 1 the torques
     are r_w T_i* to 1e-12 (the static tensions of the generator), under reading 0 r_w T_o* on every motor."""
-    drum_radius = load_robot("paperB")["winches"]["drum_radius"]
+    drum_radius = load_robot("paperB").winches.drum_radius
     for reading, expected in ((1, "static"), (0, "offset")):
         rest = write_ssv(tmp_path / f"rest{reading}.ssv", {"controller.feedforward": reading, "controller.preload": False,
                                                            "trajectory.start_time": 0.5})
@@ -92,7 +92,7 @@ def test_t_offset_is_one_setting_of_generator_controller_and_start(built, tmp_pa
     assert one.returncode == 0, one.stderr
     assert "warning" not in one.stderr
     result = read_csv(tmp_path / "one" / "results.csv")
-    drum_radius = load_robot("paperB_prototype")["winches"]["drum_radius"]
+    drum_radius = load_robot("paperB_prototype").winches.drum_radius
     assert result["trajectory.T_ref[1]"][0] == 85.0 and result["trajectory.T_ref[1]"][-1] == 85.0
     assert result["plant.T[1]"][0] == pytest.approx(85.0, abs=1e-6)
     for i in range(1, 5):

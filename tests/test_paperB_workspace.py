@@ -1,6 +1,6 @@
 """Where paper B's cables are attached on the end-effector decides the oriented workspace."""
-import copy
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +10,7 @@ from cdpr.rigid_body.model import rigid_body_model
 from cdpr.robot import load_robot
 from cdpr.tension_distribution.analysis import solve_tensions
 
-PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
+PARALLEL = ((-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05))   # each cable to the corner on its side
 
 
 def _wfw_count(model, delta, weight):
@@ -27,9 +27,8 @@ def _wfw_count(model, delta, weight):
 @pytest.mark.parametrize("degrees, crossed_count, parallel_count", [(0.0, 268, 229), (9.0, 264, 15)])
 def test_crossed_attachment_gives_the_conventional_scheme_its_larger_wfw(degrees, crossed_count, parallel_count):
     robot = load_robot("paperB_conventional")
-    weight = robot["end_effector"]["mass"] * -robot["gravity"][1]
-    parallel = copy.deepcopy(robot)
-    parallel["cables"]["distal_anchors"] = PARALLEL
+    weight = robot.end_effector.mass * -robot.gravity[1]
+    parallel = replace(robot, cables=replace(robot.cables, distal_anchors=PARALLEL))
     delta = math.radians(degrees)
     assert _wfw_count(rigid_body_model(robot), delta, weight) == crossed_count
     assert _wfw_count(rigid_body_model(parallel), delta, weight) == parallel_count

@@ -18,7 +18,7 @@ from cdpr.point_mass.errors import DomainError
 from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.model import PointMassModel, cable_kinematics, point_mass_model
 from cdpr.point_mass.references import circle_references, force_shortfall, joint_references
-from cdpr.robot import initial_position, load_robot, proximal_anchors, tension_range
+from cdpr.robot import load_robot
 from cdpr.tension_distribution.minimum_norm import active_sets
 from cdpr.trajectory import circle_reference, circle_through_start
 from helpers.commands import cli
@@ -43,13 +43,13 @@ def model(robot):
 
 
 def _circle(robot):
-    return circle_through_start(proximal_anchors(robot), initial_position(robot))
+    return circle_through_start(robot.cables.anchors, robot.initial_position)
 
 
 def _static_tensions(robot, model, x, y):
     """The tensions of the reference at rest at ``(x, y)``: the bounded minimum-norm static solution
     within the robot's tensions at rest."""
-    lower, upper = tension_range(robot)
+    lower, upper = robot.tension_range
     return joint_references((x, y, 0.0, 0.0, 0.0, 0.0), model, [lower] * 3, [upper] * 3)[3]
 
 
@@ -224,7 +224,8 @@ def test_the_triangle_ncgpc_loop_equals_the_in_process_loop(triangle_runs, robot
     result, _ = triangle_runs["ncgpc"]
     k = ncgpc_gains(0.01, 2)
     radius, cx, cy, start_angle = _circle(robot)
-    loop = point_mass_loop(model, model, (k[0], k[0]), (k[1], k[1]), (robot["torque_min"], robot["torque_max"]),
+    torques = (robot.winches.torque_min, robot.winches.torque_max)
+    loop = point_mass_loop(model, model, (k[0], k[0]), (k[1], k[1]), torques,
                            (radius, 4 * math.pi, cx, cy, start_angle), (*START, 0.0, 0.0), 1e-3, len(result) - 1)
     for i, name in enumerate(("plant.x", "plant.y")):
         assert np.abs(result[name] - loop["state"][:, i]).max() < 1e-9, name
@@ -250,11 +251,11 @@ def test_tune_pid_tunes_paper_a_s_winch_and_its_controller_section_meets_the_spe
     assert done.returncode == 0, done.stderr
     assert "J = 0.0008 kg m^2, b_m = 0.01 N m s" in done.stdout
     assert "Kp = 17.73205 N m/rad" in done.stdout and "Kd = 0.142430 N m s/rad" in done.stdout
-    controller = load_robot("paperA")["controller"]
-    crossover, margin = open_loop_margins(controller["kp"], controller["ki"], controller["kd"], 8e-4, 0.01)
+    controller = load_robot("paperA").controller
+    crossover, margin = open_loop_margins(controller.kp, controller.ki, controller.kd, 8e-4, 0.01)
     assert crossover == pytest.approx(200.0, abs=0.01) and math.degrees(margin) == pytest.approx(60.0, abs=0.01)
-    low, high = tension_range(load_robot("paperA"))
-    assert controller["tension_offset"] * 0.01 == pytest.approx(0.5 * (0.01 + 10.0), abs=0.01) and low < 500 < high
+    low, high = load_robot("paperA").tension_range
+    assert controller.tension_offset * 0.01 == pytest.approx(0.5 * (0.01 + 10.0), abs=0.01) and low < 500 < high
 
 
 def test_tune_pid_refuses_a_robot_whose_winches_differ(tmp_path):

@@ -9,10 +9,11 @@ import pytest
 from fmpy import read_model_description
 from test_robot_files import BASES
 
+from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body.geometry import length_jacobian
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
-from cdpr.robot import load_robot, tension_range
+from cdpr.robot import load_robot
 from fmus.base import ROBOT_FILE
 from fmus.build import build_fmus
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
@@ -112,7 +113,7 @@ def _min_norm_tensions(robot, q):
     """numpy's tensions nearest T_o* holding every coordinate of ``q`` at rest: ``J_L^T T = W``."""
     model = rigid_body_model(robot)
     matrix = np.array(length_jacobian(q, model)).T
-    offset = np.full(matrix.shape[1], robot["controller"]["tension_offset"])
+    offset = np.full(matrix.shape[1], pid_settings(robot).tension_offset)
     tensions = offset + np.linalg.lstsq(matrix, np.array(model.gravity) - matrix @ offset, rcond=None)[0]
     assert np.abs(matrix @ tensions - model.gravity).max() < 1e-12
     return tensions
@@ -155,21 +156,21 @@ def test_the_plant_at_rest_in_its_static_equilibrium_stays_put(robots, name, tmp
     r T held; with carriages, held where the statics have them, and their forces stay at zero."""
     path, fmus = robots[name]
     robot = load_robot(path)
-    pose = robot["end_effector"]["initial_pose"]
-    q = [*pose, *[pose[0]] * len(robot["carriages"])]          # carriages under the end-effector
+    pose = robot.end_effector.initial_pose
+    q = [*pose, *[pose[0]] * len(robot.carriages)]          # carriages under the end-effector
     tensions = _min_norm_tensions(robot, q)
-    low, high = tension_range(robot)
+    low, high = robot.tension_range
     assert low < tensions.min() and tensions.max() < high
-    r = robot["winches"]["drum_radius"]
+    r = robot.winches.drum_radius
     start = {**{f"T0[{i}]": t for i, t in enumerate(tensions, 1)}, **{f"tau[{i}]": r * t for i, t in enumerate(tensions, 1)}}
-    if robot["carriages"]:
+    if robot.carriages:
         start |= {f"x_c0[{k}]": x for k, x in enumerate(q[3:], 1)} | {f"x_c[{k}]": x for k, x in enumerate(q[3:], 1)}
     result, _ = run_fmu(sys.executable, fmus["RigidBodyCDPR"], {"start_values": start, "inputs": {}}, tmp_path)
     assert result["time"][-1] == pytest.approx(1.0)
     for axis, value in zip(("x", "y", "delta"), pose):
         assert np.abs(result[axis] - value).max() < 1e-9, axis
     assert np.abs(np.array([result[f"T[{i}]"] for i in range(1, len(tensions) + 1)]).T - tensions).max() < 1e-6
-    for k in range(1, len(robot["carriages"]) + 1):
+    for k in range(1, len(robot.carriages) + 1):
         assert np.abs(result[f"F_c[{k}]"]).max() < 1e-6
 
 
@@ -177,16 +178,16 @@ def test_more_than_four_cables_take_the_tensions_nearest_the_offset(robots):
     """The statics the plant's start values and the generator's references rest on: numpy's minimum-norm
     solution about T_o*; over carriages, with the carriages held where given, else refused saying why."""
     octagon, six = (load_robot(robots[name][0]) for name in ("octagon", "six"))
-    pose = octagon["end_effector"]["initial_pose"]
-    equilibrium = static_equilibrium(pose, rigid_body_model(octagon), octagon["controller"]["tension_offset"])
+    pose = octagon.end_effector.initial_pose
+    equilibrium = static_equilibrium(pose, rigid_body_model(octagon), pid_settings(octagon).tension_offset)
     assert equilibrium.tensions == pytest.approx(_min_norm_tensions(octagon, pose), abs=1e-10)
     assert _start(robots["octagon"][1]["RigidBodyCDPR"], "T0") == pytest.approx(equilibrium.tensions, abs=1e-12)
     # over carriages (a symmetric pose: the statics lose rank) they hold the carriages where they are put
-    pose = six["end_effector"]["initial_pose"]
+    pose = six.end_effector.initial_pose
     with pytest.raises(ValueError, match="6 cables over 3 carriages: the statics leave the carriage positions free "
                                          "besides 3 tensions"):
         static_equilibrium(pose, rigid_body_model(six), 50.0)
-    held = static_equilibrium(pose, rigid_body_model(six), six["controller"]["tension_offset"], carriages=[0.0] * 3)
+    held = static_equilibrium(pose, rigid_body_model(six), pid_settings(six).tension_offset, carriages=[0.0] * 3)
     assert held.tensions == pytest.approx(_min_norm_tensions(six, [*pose, 0.0, 0.0, 0.0]), abs=1e-10)
     plant = robots["six"][1]["RigidBodyCDPR"]
     assert _start(plant, "T0") == pytest.approx(held.tensions, abs=1e-12) and _start(plant, "x_c0") == [0.0] * 3
@@ -229,18 +230,18 @@ def test_the_generator_refuses_more_than_four_cables_over_carriages_saying_why(r
                                                    "statics leave the carriage positions free")
 
 
-def test_the_pid_is_built_for_a_point_mass_with_the_robot_files_motor_and_derived_gains(built):
+def test_the_pid_is_built_for_a_point_mass_with_the_robot_files_motor_and_gains(built):
     """PIDOffset reads joint signals only: paper A's FMU has its 4 motors, paper A's drum, winches and
-    torque bounds, and the gains cdpr.robot derives for a file without [controller]."""
+    torque bounds, and the gains of :func:`cdpr.pid_tuning.pid_settings` (here the file's [controller])."""
     robot = load_robot("paperA")
     pid = built["fmus"]["paperA_PIDOffset"]
     assert _ports(pid, "input") == {n: 4 for n in ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha",
                                                    "alpha_dot", "T_ref")}
     starts = {v.name: float(v.start) for v in read_model_description(str(pid)).modelVariables
               if v.causality == "parameter" and v.type == "Real"}
-    gains = robot["controller"]["kp"], robot["controller"]["kd"]
-    assert (starts["Kp[3]"], starts["Kd[1]"]) == pytest.approx(gains, rel=1e-15)      # 16 digits in the XML
-    assert (starts["r_w"], starts["J[2]"], starts["b_m[4]"]) == (robot["drum_radius"], robot["inertia"][1],
-                                                                 robot["damping"][3])
+    settings, winches = pid_settings(robot), robot.winches
+    assert (starts["Kp[3]"], starts["Kd[1]"]) == pytest.approx((settings.kp, settings.kd), rel=1e-15)   # 16 digits
+    assert (starts["r_w"], starts["J[2]"], starts["b_m[4]"]) == (winches.drum_radius, winches.inertia[1],
+                                                                 winches.damping[3])
     assert (starts["tau_min"], starts["tau_max"], starts["T_offset"]) == (
-        robot["torque_min"], robot["torque_max"], robot["controller"]["tension_offset"])
+        winches.torque_min, winches.torque_max, settings.tension_offset)

@@ -1,6 +1,7 @@
 """Robot files for any planar CDPR (issue 10, part 1): a user's robots written here load with the values
 they give; each file that cannot work is refused with one message naming the file, the key and why,
 by ``load_robot`` and by the command line; the point mass falls, and stays at rest, under gravity."""
+import dataclasses
 import math
 import re
 
@@ -8,12 +9,12 @@ import numpy as np
 import pytest
 
 from cdpr.errors import RobotError
-from cdpr.pid_tuning import open_loop_margins, pid_gains
+from cdpr.pid_tuning import open_loop_margins, pid_gains, pid_settings
 from cdpr.point_mass import control
 from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.model import acceleration, cable_outputs, motor_angles, point_mass_model, step_state
 from cdpr.rigid_body.model import rigid_body_model
-from cdpr.robot import load_robot, robot_path, tension_range
+from cdpr.robot import Controller, PointMassRobot, RigidBodyRobot, load_robot, robot_path
 from cdpr.workspace import wrench_feasible
 from helpers.commands import cli
 from helpers.robot_files import TRIANGLE
@@ -67,43 +68,50 @@ def _write(tmp_path, name, old="", new=""):
 
 def test_a_three_cable_point_mass_in_a_vertical_plane_loads_with_its_values(tmp_path):
     robot = load_robot(_write(tmp_path, "triangle"))
-    assert robot["model"] == "point_mass" and robot["gravity"] == [0.0, -9.81] and robot["mass"] == 5.0
-    assert robot["anchors"] == [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]
-    assert robot["drum_radius"] == 0.05 and isinstance(robot["drum_radius"], float)    # one radius, from the list
-    assert (robot["torque_min"], robot["torque_max"]) == (0.0, 20.0)
-    assert (robot["tension_min"], robot["tension_max"]) == (-math.inf, math.inf)       # none given: no bound
-    assert tension_range(robot) == (0.0, 400.0)                                        # the torques through the drum
+    assert isinstance(robot, PointMassRobot) and robot.gravity == (0.0, -9.81) and robot.end_effector.mass == 5.0
+    assert robot.cables.anchors == ((-0.5, 0.5), (0.5, 0.5), (0.0, -0.5))
+    winches = robot.winches
+    assert winches.drum_radius == 0.05 and isinstance(winches.drum_radius, float)      # one radius, from the list
+    assert (winches.torque_min, winches.torque_max) == (0.0, 20.0)
+    assert (robot.cables.tension_min, robot.cables.tension_max) == (-math.inf, math.inf)   # none given: no bound
+    assert robot.tension_range == (0.0, 400.0)                                          # the torques through the drum
+    assert robot.routing == "fixed_anchors" and robot.carriages == () and robot.cable_count == 3
+    described = dataclasses.asdict(robot)                       # readable generically, every section nested
+    assert described["winches"]["inertia"] == (1.0e-3,) * 3 and described["controller"] is None
 
 
 def test_without_a_controller_section_the_gains_meet_paper_b_specification_for_the_robot_motor(tmp_path):
-    controller = load_robot(_write(tmp_path, "triangle"))["controller"]
-    assert controller["tension_offset"] == 200.0                        # the middle of [0, 400] N
-    assert (controller["crossover_frequency"], controller["phase_margin"]) == (40.0, math.pi / 3)
-    assert controller["ki"] == pytest.approx(controller["kp"] * 40.0 / 10.0, rel=1e-15)
-    assert open_loop_margins(controller["kp"], controller["ki"], controller["kd"], 1.0e-3, 0.01) == pytest.approx(
+    robot = load_robot(_write(tmp_path, "triangle"))
+    assert robot.controller is None                                     # the loader keeps what the file says
+    controller = pid_settings(robot)
+    assert controller.tension_offset == 200.0                           # the middle of [0, 400] N
+    assert (controller.crossover_frequency, controller.phase_margin) == (40.0, math.pi / 3)
+    assert controller.ki == pytest.approx(controller.kp * 40.0 / 10.0, rel=1e-15)
+    assert open_loop_margins(controller.kp, controller.ki, controller.kd, 1.0e-3, 0.01) == pytest.approx(
         (40.0, math.pi / 3), rel=1e-9)
     # paper B's robot without its [controller]: its motor and specification give Table 1's K_p (0.6357)
     text = robot_path("paperB").read_text()
-    derived = load_robot(_write(tmp_path, "paperB", text[text.index("[controller]"):], ""))["controller"]
-    assert derived["kp"] == pytest.approx(0.6357, rel=1e-3) and derived["tension_offset"] == 55.0
-    assert derived["kd"] == pid_gains(4.61e-4, 7.69e-3, 40.0, math.pi / 3, derived["ki"])[1]
+    derived = pid_settings(load_robot(_write(tmp_path, "paperB", text[text.index("[controller]"):], "")))
+    assert derived.kp == pytest.approx(0.6357, rel=1e-3) and derived.tension_offset == 55.0
+    assert derived.kd == pid_gains(4.61e-4, 7.69e-3, 40.0, math.pi / 3, derived.ki)[1]
 
 
 def test_an_eight_cable_rigid_body_on_fixed_anchors_loads_and_holds_its_weight(tmp_path):
     robot = load_robot(_write(tmp_path, "octagon"))
-    assert (robot["model"], robot["scheme"], robot["carriages"]) == ("rigid_body", "conventional", [])
-    assert len(robot["cables"]["anchors"]) == len(robot["cables"]["distal_anchors"]) == 8
-    assert (robot["winches"]["torque_min"], robot["winches"]["torque_max"]) == (0.1, 3.0)
-    low, high = tension_range(robot)
+    assert isinstance(robot, RigidBodyRobot) and (robot.routing, robot.carriages) == ("fixed_anchors", ())
+    assert (robot.cables.carriage, robot.cables.pulley_offsets, robot.cables.pulley_radius) == ((), (), None)
+    assert len(robot.cables.anchors) == len(robot.cables.distal_anchors) == robot.cable_count == 8
+    assert (robot.winches.torque_min, robot.winches.torque_max) == (0.1, 3.0)
+    low, high = robot.tension_range
     assert (low, high) == pytest.approx((5.0, 100.0), rel=1e-15)      # 0.1/0.03 < 5 N; 3/0.03 = 100 N < 200 N
-    assert robot["controller"]["tension_offset"] == pytest.approx(52.5, rel=1e-15)
+    assert pid_settings(robot).tension_offset == pytest.approx(52.5, rel=1e-15)
     model = rigid_body_model(robot)
     assert len(model.distal_x) == 8 and model.coordinate == (-1,) * 8
     found = wrench_feasible(robot, (0.0, 1.0, 0.0), low, high)
     assert found.feasible and all(low - 1e-9 <= t <= high + 1e-9 for t in found.tensions)
     # the tensions balance the weight about the centre: sum T_i u_i + m g = 0 and sum b_i x T_i u_i = 0
     force, moment = np.array([0.0, -9.81 * 2.0]), 0.0
-    for (ax, ay), (bx, by), tension in zip(robot["cables"]["anchors"], robot["cables"]["distal_anchors"],
+    for (ax, ay), (bx, by), tension in zip(robot.cables.anchors, robot.cables.distal_anchors,
                                            found.tensions):
         pull = tension * (np.array([ax, ay - 1.0]) - (bx, by)) / np.hypot(ax - bx, ay - 1.0 - by)
         force += pull
@@ -114,9 +122,10 @@ def test_an_eight_cable_rigid_body_on_fixed_anchors_loads_and_holds_its_weight(t
 def test_a_controller_section_is_taken_as_given(tmp_path):
     section = ("\n[controller]\ntension_offset = 30.0\ncrossover_frequency = 20.0\nphase_margin = 1.0\n"
                "kp = 1.5\nki = 0.5\nkd = 0.02\n")
-    controller = load_robot(_write(tmp_path, "octagon", "", section))["controller"]
-    assert controller == {"tension_offset": 30.0, "crossover_frequency": 20.0, "phase_margin": 1.0,
-                          "kp": 1.5, "ki": 0.5, "kd": 0.02}
+    robot = load_robot(_write(tmp_path, "octagon", "", section))
+    assert robot.controller == Controller(tension_offset=30.0, crossover_frequency=20.0, phase_margin=1.0,
+                                          kp=1.5, ki=0.5, kd=0.02)
+    assert pid_settings(robot) is robot.controller
 
 
 # --- robots that are refused -------------------------------------------------------------------------

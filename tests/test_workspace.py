@@ -2,9 +2,9 @@
 derivation and the null space of the structure matrix, the passive-carriage search against the
 statics' Newton solve swept over T_1, mirror symmetry, the two schemes compared, and the
 command line."""
-import copy
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -17,7 +17,6 @@ from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot, robot_path
 from cdpr.workspace import (
-    default_tension_bounds,
     grid_axes,
     inside_frame,
     workspace_area,
@@ -28,7 +27,7 @@ from cdpr.workspace import (
 from helpers.commands import cli
 from orchestrator.analyses.workspace import FIGURE_3_ORIENTATIONS, compute_workspace
 
-PARALLEL = [[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]   # each cable to the corner on its side
+PARALLEL = ((-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05))   # each cable to the corner on its side
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +54,7 @@ def test_point_mass_boundary_on_the_axis_is_the_hand_derived_tension_ratio():
     for x, expected in ((edge - 1e-6, True), (edge + 1e-6, False), (-edge + 1e-6, True), (-edge - 1e-6, False)):
         assert wrench_feasible(robot, (x, 0.0), 10.0, 20.0).feasible is expected
     found = wrench_feasible(robot, (0.5 * edge, 0.0), 10.0, 20.0)
-    S = np.array([[(ax - 0.5 * edge), ay] for ax, ay in robot["anchors"]]).T
+    S = np.array([[(ax - 0.5 * edge), ay] for ax, ay in robot.cables.anchors]).T
     S /= np.linalg.norm(S, axis=0)
     assert np.allclose(S @ np.array(found.tensions), 0.0, atol=1e-9)     # no gravity in paper A's plane
     assert min(found.tensions) >= 10.0 - 1e-9 and max(found.tensions) <= 20.0 + 1e-9
@@ -63,7 +62,7 @@ def test_point_mass_boundary_on_the_axis_is_the_hand_derived_tension_ratio():
 
 def test_point_mass_default_bounds_are_the_torque_range_over_the_drum():
     robot = load_robot("paperA")
-    assert default_tension_bounds(robot) == pytest.approx((0.01 / 0.01, 10.0 / 0.01))
+    assert robot.tension_range == pytest.approx((0.01 / 0.01, 10.0 / 0.01))
 
 
 def _null_space_feasible(structure, wrench, low, high):
@@ -142,8 +141,7 @@ def test_figure_3_both_schemes_at_every_orientation(robot_b, conventional):
     paperB_conventional uses (the one that gives the conventional scheme its largest workspace) the
     carriages lose 2-9 %: their travel keeps the end-effector within 0.45 m of the middle, while
     fixed anchors reach the frame."""
-    parallel = copy.deepcopy(conventional)
-    parallel["cables"]["distal_anchors"] = PARALLEL
+    parallel = replace(conventional, cables=replace(conventional.cables, distal_anchors=PARALLEL))
     areas = {name: compute_workspace(robot, FIGURE_3_ORIENTATIONS, resolution=0.05, workers=2)
              for name, robot in (("carriages", robot_b), ("crossed", conventional), ("parallel", parallel))}
     by_degrees = {name: {e["degrees"]: e["area"] for e in data["orientations"]} for name, data in areas.items()}
@@ -171,6 +169,7 @@ def test_workspace_command_writes_json_and_figure(tmp_path):
                "--out", out)
     assert done.returncode == 0, done.stderr
     data = json.loads((out / "workspace.json").read_text())
+    assert (data["robot"], data["model"], data["routing"]) == ("paperB_conventional", "rigid_body", "fixed_anchors")
     assert [e["degrees"] for e in data["orientations"]] == [0.0, -9.0]
     robot = load_robot("paperB_conventional")
     for entry in data["orientations"]:
