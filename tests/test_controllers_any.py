@@ -277,3 +277,29 @@ def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(
     error = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])
     # measured: 0.55 mm (NCGPC) and 0.73 mm (CTC) over carriages, whose motion the law neglects; 0.024 mm
     assert error.max() < (1e-3 if robot == "paperB" else 5e-5)
+
+
+@pytest.mark.parametrize("controller, peak, slack_until, settled", [("ncgpc", 1.3574e-4, 0.062, 4.2e-9),
+                                                                     ("ctc", 1.3273e-4, 0.183, 1.4e-7)])
+def test_under_qp_the_conventional_case_ii_starts_off_the_controllers_tensions(built, controller, peak, slack_until,
+                                                                                settled):
+    """The plant starts in the generator's statics, T_1 = T_o* = 50 N (start_at_rest); the controller asks
+    for its own distribution from the first sample: the improved closed form (the shipped solver) 0.17 N
+    off, no transient; the bounded minimum norm 40 N less on every cable, the cables go slack and the
+    end-effector sinks 0.14 mm (docs/papers.md, Paper B choice: start state)."""
+    ssp = built["ssps"][f"paperB_conventional_{controller}_case2"]
+    runs = {solver: simulate(ssp, overrides={"controller.tension_solver": solver})[0]
+            for solver in ("improved_closed_form", "qp")}
+    for solver, expected in (("improved_closed_form", [49.827, 49.827, 60.173, 60.173]),
+                             ("qp", [10.0, 10.0, 20.346, 20.346])):
+        result = runs[solver]
+        assert _columns(result, "plant.T", 4)[0] == pytest.approx([50.0, 50.0, 60.346, 60.346], abs=1e-3)
+        assert _columns(result, "controller.T_set", 4)[0] == pytest.approx(expected, abs=1e-3)
+    error = {solver: np.hypot(r["trajectory.x_ref"] - r["plant.x"], r["trajectory.y_ref"] - r["plant.y"])
+             for solver, r in runs.items()}
+    closed, qp, time = error["improved_closed_form"], error["qp"], runs["qp"]["time"]
+    assert closed[:201].max() < 3e-10 and not _columns(runs["improved_closed_form"], "plant.slack", 4).any()
+    assert qp.max() == pytest.approx(peak, rel=1e-3) and time[qp.argmax()] == pytest.approx(0.009)
+    slack = np.flatnonzero(_columns(runs["qp"], "plant.slack", 4).any(axis=1))
+    assert time[slack[0]] == pytest.approx(0.003) and time[slack[-1]] == pytest.approx(slack_until)
+    assert qp[500:].max() == pytest.approx(settled, rel=0.05)

@@ -1,10 +1,11 @@
 """PIDOffset: paper B's joint-space PID with a control signal offset (eq. 18-20), one per motor,
 as a 1 ms digital controller (:mod:`cdpr.pid_offset`): derivative on the measured motor rate,
-optional first-order derivative filter, conditional integration while the torque is clamped, and an
+optional first-order derivative filter, conditional integration (the integral held while the torque is
+clamped and its error pushes it further past that bound, :func:`cdpr.pid_offset.integrate`), and an
 optional preloaded integral so that the loop starts in the trajectory generator's static equilibrium.
 It reads joint signals only, so it drives any robot: ``n`` motors (fixed when the FMU is built), the
 start values of its gains, ``T_offset`` and motor model from the robot file's ``[controller]`` and
-winches (:mod:`cdpr.robot` derives the gains where a file has no ``[controller]``), its torque
+winches (:func:`cdpr.pid_tuning.pid_settings` designs the gains where a file has no ``[controller]``), its torque
 bounds from ``winches.torque_min/max`` (+-10 N m where the file gives none).
 
 The offset ``tau_o`` of eq. 18 (``tau = Delta tau + tau_o``) in one of three readings, the Integer
