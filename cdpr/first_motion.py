@@ -20,6 +20,7 @@ reason and the parameters to set. Everything is on plain floats: the FMUs call i
 """
 import math
 
+from cdpr.pid_tuning import pid_settings
 from cdpr.point_mass.errors import DomainError
 from cdpr.point_mass.model import point_mass_model
 from cdpr.point_mass.references import joint_references
@@ -27,7 +28,7 @@ from cdpr.rigid_body.errors import DomainError as RigidBodyDomainError
 from cdpr.rigid_body.errors import StaticsError
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
-from cdpr.robot import initial_position, proximal_anchors, tension_range
+from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot
 from cdpr.trajectory import circle_through_start
 from cdpr.trajectory_generation.errors import WaypointError
 from cdpr.trajectory_generation.plan import plan_point_mass_path, plan_trajectory
@@ -42,24 +43,24 @@ RIGID_BODY_DURATION = 5.0      # s: the rigid body's default move
 POINT_MASS_DURATION = 1.0      # s: the point mass's default move, its default experiment
 
 
-def frame_size(robot):
+def frame_size(robot: Robot) -> float:
     """The larger side (m) of the bounding box of the robot's proximal anchors (fixed anchors or winches)."""
-    anchors = proximal_anchors(robot)
+    anchors = robot.cables.anchors
     return max(max(a[i] for a in anchors) - min(a[i] for a in anchors) for i in (0, 1))
 
 
-def centroid(robot):
+def centroid(robot: Robot) -> tuple[float, float]:
     """``(x, y)`` (m): the centroid of the robot's proximal anchors."""
-    anchors = proximal_anchors(robot)
+    anchors = robot.cables.anchors
     return tuple(sum(a[i] for a in anchors) / len(anchors) for i in (0, 1))
 
 
-def starts_centred(robot):
+def starts_centred(robot: Robot) -> bool:
     """Whether the robot starts within :data:`CENTRED` of its frame's size from its anchors' centroid."""
-    return math.dist(initial_position(robot), centroid(robot)) <= CENTRED * frame_size(robot)
+    return math.dist(robot.initial_position, centroid(robot)) <= CENTRED * frame_size(robot)
 
 
-def default_circle(robot):
+def default_circle(robot: Robot) -> tuple[tuple[float, float, float, float], str | None]:
     """The circle of a robot's CircleTrajectory.
 
     Returns
@@ -70,9 +71,9 @@ def default_circle(robot):
         Why the circle does not move (it is the one through the start about the centroid, radius 0),
         naming the parameters to set; None when it moves.
     """
-    start = initial_position(robot)
+    start = robot.initial_position
     if not starts_centred(robot):
-        return circle_through_start(proximal_anchors(robot), start), None
+        return circle_through_start(robot.cables.anchors, start), None
     held = _held_at_rest(robot)
     size = frame_size(robot)
     for fraction in CIRCLE_RADII:
@@ -82,14 +83,14 @@ def default_circle(robot):
             angles = [a0 + 2 * math.pi * k / SAMPLES for k in range(SAMPLES)]
             if all(held((centre[0] + radius * math.sin(a), centre[1] + radius * math.cos(a))) for a in angles):
                 return (radius, *centre, a0), None
-    return circle_through_start(proximal_anchors(robot), start), (
+    return circle_through_start(robot.cables.anchors, start), (
         f"the initial position {_point(start)} m is the anchors' centroid, so the default circle about it has "
         f"radius 0, and no circle through it of radius {' or '.join(f'{f * size:.4g}' for f in CIRCLE_RADII)} m "
         f"({', '.join(CIRCLE_SIDES)} of it) holds the end-effector within the tension bounds: set "
         f"trajectory.radius, trajectory.centre_x, trajectory.centre_y and trajectory.start_angle")
 
 
-def default_path_end(robot):
+def default_path_end(robot: Robot) -> tuple[list[float], str | None]:
     """The end of a robot's default Bezier move, from its initial pose, in the default duration.
 
     Returns
@@ -100,8 +101,8 @@ def default_path_end(robot):
         Why the move does not move (it ends halfway to the centroid, where it starts), naming the
         parameters to set; None when it moves.
     """
-    start, middle = initial_position(robot), centroid(robot)
-    orientation = [robot["end_effector"]["initial_pose"][2]] if robot["model"] == "rigid_body" else []
+    start, middle = robot.initial_position, centroid(robot)
+    orientation = [robot.end_effector.initial_pose[2]] if isinstance(robot, RigidBodyRobot) else []
     halfway = [0.5 * (start[i] + middle[i]) for i in (0, 1)] + orientation
     if not starts_centred(robot):
         return halfway, None
@@ -130,8 +131,8 @@ def _held_at_rest(robot):
     """A function of a position ``(x, y)`` (m): whether tensions within the robot's bounds hold the
     end-effector at rest there (at its initial orientation on a rigid body, by the statics with
     ``T_1 = T_o*`` the trajectory generator uses, carriages under the end-effector beyond four cables)."""
-    if robot["model"] == "point_mass":
-        model, (low, high) = point_mass_model(robot), tension_range(robot)
+    if isinstance(robot, PointMassRobot):
+        model, (low, high) = point_mass_model(robot), robot.tension_range
         n = len(model.anchors_x)
 
         def point_mass(position):
@@ -141,9 +142,9 @@ def _held_at_rest(robot):
                 return False
         return point_mass
 
-    model, offset, delta = rigid_body_model(robot), robot["controller"]["tension_offset"], robot["end_effector"][
-        "initial_pose"][2]
-    carriages = len(robot["carriages"])
+    model, offset = rigid_body_model(robot), pid_settings(robot).tension_offset
+    delta = robot.end_effector.initial_pose[2]
+    carriages = len(robot.carriages)
 
     def rigid_body(position):
         try:
@@ -157,9 +158,8 @@ def _held_at_rest(robot):
 def _accepted_move(robot):
     """A function of an end pose: None when the trajectory generator accepts the move there from the initial
     pose in the default duration (the checks of its initialization, at its default parameters), else why not."""
-    start = robot["end_effector"]["initial_pose"] if robot["model"] == "rigid_body" else initial_position(robot)
-    if robot["model"] == "point_mass":
-        model, (low, high) = point_mass_model(robot), tension_range(robot)
+    if isinstance(robot, PointMassRobot):
+        start, model, (low, high) = robot.initial_position, point_mass_model(robot), robot.tension_range
 
         def point_mass(end):
             try:
@@ -169,8 +169,8 @@ def _accepted_move(robot):
             return None
         return point_mass
 
-    model, offset = rigid_body_model(robot), robot["controller"]["tension_offset"]
-    elastic = robot["cables"]["axial_stiffness"] is not None
+    start, model, offset = robot.end_effector.initial_pose, rigid_body_model(robot), pid_settings(robot).tension_offset
+    elastic = robot.cables.axial_stiffness is not None
 
     def rigid_body(end):
         try:

@@ -17,7 +17,7 @@ from cdpr.point_mass.model import point_mass_model
 from cdpr.rigid_body.control import rigid_body_torques
 from cdpr.rigid_body.geometry import structure_matrices
 from cdpr.rigid_body.model import rigid_body_model
-from cdpr.robot import load_robot, tension_range
+from cdpr.robot import load_robot
 from cdpr.tension_distribution import analysis
 from cdpr.trajectory import circle_reference
 from fmus.computed_torque import TENSION_SOLVER, TENSION_SOLVERS
@@ -94,8 +94,9 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
     result, info = simulate(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
                             overrides=_overrides("trajectory", POINT_MASS_CIRCLE))
     circle = tuple(POINT_MASS_CIRCLE.values())
-    loop = point_mass_loop(model, model, *_gains(2, HORIZON_POINT_MASS), (robot["torque_min"], robot["torque_max"]),
-                           circle, (*robot["initial_position"], 0.0, 0.0), 1e-3, STEPS)
+    loop = point_mass_loop(model, model, *_gains(2, HORIZON_POINT_MASS),
+                           (robot.winches.torque_min, robot.winches.torque_max), circle,
+                           (*robot.initial_position, 0.0, 0.0), 1e-3, STEPS)
     _same_loop_round_the_circle(result, info, loop, ("x", "y", "vx", "vy"), circle)
     np.testing.assert_allclose(_columns(result, "controller.tau", 3), loop["tau"], rtol=0, atol=1e-9)
 
@@ -103,21 +104,21 @@ def test_point_mass_ncgpc_on_a_circle_is_the_in_process_loop(triangle):
 def test_point_mass_at_rest_holds_the_static_tensions(triangle, cosim):
     robot_file, out = triangle
     robot = load_robot(robot_file)
-    x0, y0 = robot["initial_position"]
+    x0, y0 = robot.initial_position
     result = cosim(out / "ssp" / "triangle_ncgpc_circle.ssp", stop_time=0.2,
                    set=_overrides("trajectory", {"radius": 0.0, "centre_x": x0, "centre_y": y0}))
     assert np.abs(result["plant.x"] - x0).max() < 1e-13 and np.abs(result["plant.y"] - y0).max() < 1e-13
     # the bounded minimum-norm tensions that hold the weight: S T = -m g
-    ux, uy, _ = structure_matrix(x0, y0, *zip(*robot["anchors"]))
+    ux, uy, _ = structure_matrix(x0, y0, *zip(*robot.cables.anchors))
     n = len(ux)
-    weight = -robot["mass"] * np.array(robot["gravity"])
-    low, high = tension_range(robot)
+    weight = -robot.end_effector.mass * np.array(robot.gravity)
+    low, high = robot.tension_range
     static = analysis.solve_tensions(np.array([ux, uy]), weight, np.full(n, low), np.full(n, high), "qp")
     # the cable below on its lowest tension, the two above carrying the weight and it
     assert static.solved and static.tensions[2] == low and static.tensions[:2].min() > 20.0
     np.testing.assert_allclose(_columns(result, "plant.T", n), np.tile(static.tensions, (len(result.time), 1)),
                                rtol=0, atol=1e-9)
-    np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot["drum_radius"],
+    np.testing.assert_allclose(_columns(result, "controller.tau", n) / robot.winches.drum_radius,
                                np.tile(static.tensions, (len(result.time), 1)), rtol=0, atol=1e-9)
     assert_no_saturation(result)
 
@@ -133,9 +134,9 @@ def _pose_circle(circle, delta):
 
 
 def _nominal(robot):
-    """The controller FMU's model of a rigid-body robot: its tensions within :func:`cdpr.robot.tension_range`
+    """The controller FMU's model of a rigid-body robot: its tensions within :attr:`cdpr.robot.Robot.tension_range`
     (the octagon's 200 N of cables.tension_max are 100 N within its torques over the drum)."""
-    low, high = tension_range(robot)
+    low, high = robot.tension_range
     return rigid_body_model(robot)._replace(tension_min=low, tension_max=high)
 
 
@@ -145,7 +146,7 @@ def test_rigid_body_ncgpc_on_a_circle_is_the_in_process_loop(octagon):
     robot_file, out = octagon
     robot = load_robot(robot_file)
     model = _nominal(robot)
-    pose = robot["end_effector"]["initial_pose"]
+    pose = robot.end_effector.initial_pose
     result, info = simulate(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=STEPS * 1e-3,
                             overrides=_overrides("trajectory", RIGID_BODY_CIRCLE))
     circle = tuple(RIGID_BODY_CIRCLE.values())
@@ -160,7 +161,7 @@ def test_rigid_body_at_rest_holds_the_static_tensions(octagon, cosim):
     robot_file, out = octagon
     robot = load_robot(robot_file)
     model = _nominal(robot)
-    pose = robot["end_effector"]["initial_pose"]
+    pose = robot.end_effector.initial_pose
     result = cosim(out / "ssp" / "octagon_ncgpc_circle.ssp", stop_time=0.2,
                    set=_overrides("trajectory", {"radius": 0.0, "centre_x": pose[0], "centre_y": pose[1]}))
     for name, value in zip(("x", "y", "delta"), pose):
@@ -266,13 +267,39 @@ def test_paper_b_case_i_keeps_the_tensions_within_their_bounds_unless_saturated(
     """Case I through the FMUs, each controller at its defaults (NCGPC's horizon 0.05 s on the rigid body),
     the plant starting at rest in the generator's start equilibrium (T_1 = T_o* = 50 N)."""
     result = cosim(_system(built, robot, controller, tmp_path), set=CASE_I[robot])
-    model = load_robot(robot)["cables"]
+    cables = load_robot(robot).cables
     tensions, commanded = _columns(result, "plant.T", 4), _columns(result, "controller.T_set", 4)
     assert_no_saturation(result)                # never flagged: the bounds below hold at every sample
-    assert_tensions_within(result, bounds=(model["tension_min"], model["tension_max"]))
-    assert commanded.min() >= model["tension_min"] and commanded.max() <= model["tension_max"]
+    assert_tensions_within(result, bounds=(cables.tension_min, cables.tension_max))
+    assert commanded.min() >= cables.tension_min and commanded.max() <= cables.tension_max
     # Pott's tensions about the middle of [10, 100] N: measured 49.3 to 60.2 N (carriages), 30.7 to 71.7 N
     assert tensions.min() > 30.0 and tensions.max() < 72.0
     error = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])
     # measured: 0.55 mm (NCGPC) and 0.73 mm (CTC) over carriages, whose motion the law neglects; 0.024 mm
     assert error.max() < (1e-3 if robot == "paperB" else 5e-5)
+
+
+@pytest.mark.parametrize("controller, peak, slack_until, settled", [("ncgpc", 1.3574e-4, 0.062, 4.2e-9),
+                                                                     ("ctc", 1.3273e-4, 0.183, 1.4e-7)])
+def test_under_qp_the_conventional_case_ii_starts_off_the_controllers_tensions(built, controller, peak, slack_until,
+                                                                                settled):
+    """The plant starts in the generator's statics, T_1 = T_o* = 50 N (start_at_rest); the controller asks
+    for its own distribution from the first sample: the improved closed form (the shipped solver) 0.17 N
+    off, no transient; the bounded minimum norm 40 N less on every cable, the cables go slack and the
+    end-effector sinks 0.14 mm (docs/papers.md, Paper B choice: start state)."""
+    ssp = built["ssps"][f"paperB_conventional_{controller}_case2"]
+    runs = {solver: simulate(ssp, overrides={"controller.tension_solver": solver})[0]
+            for solver in ("improved_closed_form", "qp")}
+    for solver, expected in (("improved_closed_form", [49.827, 49.827, 60.173, 60.173]),
+                             ("qp", [10.0, 10.0, 20.346, 20.346])):
+        result = runs[solver]
+        assert _columns(result, "plant.T", 4)[0] == pytest.approx([50.0, 50.0, 60.346, 60.346], abs=1e-3)
+        assert _columns(result, "controller.T_set", 4)[0] == pytest.approx(expected, abs=1e-3)
+    error = {solver: np.hypot(r["trajectory.x_ref"] - r["plant.x"], r["trajectory.y_ref"] - r["plant.y"])
+             for solver, r in runs.items()}
+    closed, qp, time = error["improved_closed_form"], error["qp"], runs["qp"]["time"]
+    assert closed[:201].max() < 3e-10 and not _columns(runs["improved_closed_form"], "plant.slack", 4).any()
+    assert qp.max() == pytest.approx(peak, rel=1e-3) and time[qp.argmax()] == pytest.approx(0.009)
+    slack = np.flatnonzero(_columns(runs["qp"], "plant.slack", 4).any(axis=1))
+    assert time[slack[0]] == pytest.approx(0.003) and time[slack[-1]] == pytest.approx(slack_until)
+    assert qp[500:].max() == pytest.approx(settled, rel=0.05)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr.robot import load_robot, tension_range
+from cdpr.robot import RigidBodyRobot, load_robot
 from cdpr.workspace import wrench_feasible
 from ssp import SOURCES
 from tests.helpers.commands import cli
@@ -45,9 +45,9 @@ def test_every_default_run_of_a_robot_started_on_its_centroid_moves_a_tenth_of_i
                                                                                         cosim_build):
     path = _robot_file(tmp_path, kind)
     robot = load_robot(path)
-    anchors = np.array(robot["anchors"] if kind == "point_mass" else
-                       robot["cables"]["winches" if kind == "carriages" else "anchors"])
-    start = robot["initial_position"] if kind == "point_mass" else robot["end_effector"]["initial_pose"][:2]
+    assert robot.routing == ("passive_carriages" if kind == "carriages" else "fixed_anchors")
+    anchors = np.array(robot.cables.anchors)         # the proximal anchors: fixed anchors, or the winches
+    start = robot.initial_position
     assert np.allclose(anchors.mean(axis=0), start, rtol=0, atol=1e-15)
     assert np.ptp(anchors, axis=0).max() == SIZE[kind]
     built = cosim_build(path)
@@ -55,7 +55,7 @@ def test_every_default_run_of_a_robot_started_on_its_centroid_moves_a_tenth_of_i
     refused = {f"centred_{kind}_pid_circle"} if kind != "point_mass" else set()   # no joint references there
     assert set(built["ssps"]) == loops - refused and set(built["refused"]) == refused
     assert built["motionless"] == {}
-    low, high = tension_range(robot)
+    low, high = robot.tension_range
     for system, ssp in built["ssps"].items():
         run = cosim(ssp)
         x, y = run["plant.x"], run["plant.y"]
@@ -63,7 +63,7 @@ def test_every_default_run_of_a_robot_started_on_its_centroid_moves_a_tenth_of_i
         assert (x[0], y[0]) == tuple(start) and moved >= 0.1 * SIZE[kind], (system, moved)
         # the whole move is run: a rigid body's Bezier takes 5 s, every other default 1 s
         assert run.time[-1] == (5.0 if system.endswith("bezier") and kind != "point_mass" else 1.0), system
-        orientation = [robot["end_effector"]["initial_pose"][2]] if kind != "point_mass" else []
+        orientation = [robot.end_effector.initial_pose[2]] if isinstance(robot, RigidBodyRobot) else []
         rows = range(0, len(run.time), 25)
         outside = [run.time[k] for k in rows if not wrench_feasible(
             robot, [run["trajectory.x_ref"][k], run["trajectory.y_ref"][k], *orientation], low, high).feasible]
@@ -75,7 +75,7 @@ def test_a_robot_held_only_near_its_centroid_builds_and_names_what_to_set(tmp_pa
     # centroid in the horizontal plane, and nowhere a circle or move of a tenth of the frame goes
     path = _robot_file(tmp_path, "point_mass", ("torque_min = 0.01 ", "torque_min = 5.0 "),
                        ("torque_max = 10.0 ", "torque_max = 5.01 "))
-    assert tension_range(load_robot(path)) == pytest.approx((500.0, 501.0), rel=1e-12)
+    assert load_robot(path).tension_range == pytest.approx((500.0, 501.0), rel=1e-12)
     run = cli("build", "--robot", path, "--out", tmp_path / "out")
     assert run.returncode == 0, run.stderr
     motionless = dict(re.findall(r"^motionless (\S+): its default run does not move: (.*)$", run.stdout, re.M))

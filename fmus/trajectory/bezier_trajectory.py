@@ -35,7 +35,8 @@ bounds, and the message says which.
 """
 from cdpr.first_motion import POINT_MASS_DURATION, RIGID_BODY_DURATION, default_path_end
 from cdpr.native import implementation
-from cdpr.robot import initial_position
+from cdpr.pid_tuning import pid_settings
+from cdpr.robot import RigidBodyRobot
 from cdpr.trajectory_generation import accelerations, reference
 from cdpr.trajectory_generation.plan import path_reference, plan_point_mass_path, plan_trajectory
 from fmus.errors import ParameterError
@@ -56,16 +57,16 @@ class BezierTrajectory(RobotComponent):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        self.rigid = robot["model"] == "rigid_body"
+        self.rigid = isinstance(robot, RigidBodyRobot)
         if self.rigid:
             declare_robot(self, robot)
             declare(self, LIMITS, robot)
-            self.parameter("T_offset", robot["controller"]["tension_offset"], "N",
+            self.parameter("T_offset", pid_settings(robot).tension_offset, "N",
                            "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b); on more than four "
                            "cables, the tension every cable is held nearest to", minimum=0.0)
-            start, durations = robot["end_effector"]["initial_pose"], [RIGID_BODY_DURATION] + [1.0] * (MAX_WAYPOINTS - 2)
+            start, durations = robot.end_effector.initial_pose, [RIGID_BODY_DURATION] + [1.0] * (MAX_WAYPOINTS - 2)
         else:
-            start, durations = initial_position(robot), [POINT_MASS_DURATION] * (MAX_WAYPOINTS - 1)
+            start, durations = robot.initial_position, [POINT_MASS_DURATION] * (MAX_WAYPOINTS - 1)
         (end, still), rest = default_path_end(robot), [0.0] * (MAX_WAYPOINTS - 2)
         if still:
             self.log(f"the default move does not move: {still}")
@@ -106,7 +107,7 @@ class BezierTrajectory(RobotComponent):
         self.output("alpha_dot_ref", [0.0] * n, "rad/s", "Rate of the joint reference")
         self.output("alpha_ddot_ref", [0.0] * n, "rad/s2", "Acceleration of the joint reference (for the "
                     "controller's motor-model feed-forward)")
-        self.output("T_ref", [robot["cables"]["tension_min"]] * n, "N", "Static cable tension at the reference pose")
+        self.output("T_ref", [robot.cables.tension_min] * n, "N", "Static cable tension at the reference pose")
         self._reference = reference
         self._accelerations = accelerations
 

@@ -31,7 +31,7 @@ from cdpr.first_motion import default_circle
 from cdpr.point_mass import circle_references
 from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.references import force_shortfall
-from cdpr.robot import initial_position
+from cdpr.robot import RigidBodyRobot
 from cdpr.trajectory import circle_reference
 from fmus.point_mass_references import declare_joint_references, initialize_joint_references
 from fmus.robot_component import RobotComponent
@@ -64,10 +64,10 @@ class CircleTrajectory(RobotComponent):
         self.parameter("centre_y", centre_y, "m", "Circle centre, y (default: the anchors' centroid)")
         self.parameter("start_angle", start_angle, "rad", "Angle a0 at t = 0, from straight above the centre "
                        "towards +x (default: the initial position's)")
-        self.rigid = robot["model"] == "rigid_body"
-        start = dict(zip(("x_ref", "y_ref"), initial_position(robot)))
+        self.rigid = isinstance(robot, RigidBodyRobot)
+        start = dict(zip(("x_ref", "y_ref"), robot.initial_position))
         if self.rigid:
-            self.parameter("orientation", robot["end_effector"]["initial_pose"][2], "rad",
+            self.parameter("orientation", robot.end_effector.initial_pose[2], "rad",
                            "Orientation delta held along the circle")
             start["delta_ref"] = self.orientation
         for name, unit, what, rigid_only in POSE:
