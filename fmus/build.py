@@ -2,8 +2,9 @@
 
 pythonfmu imports an FMU's entry module by its file name, once per process: each FMU gets an
 entry module named after the model and a digest of everything bundled, whose imports go through
-:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`) is compiled for the platform built on
-into the bundled ``cdpr/native/``; without a C compiler the FMUs run the plain-float code.
+:mod:`fmus.isolation`. The kernel library (:mod:`cdpr.native`: every C twin of the bundled ``cdpr``,
+``cdpr/<package>/*.c``) is compiled for the platform built on into the bundled ``cdpr/native/``; without
+a C compiler the FMUs run the plain-float code.
 """
 import hashlib
 import importlib.util
@@ -11,33 +12,43 @@ import logging
 import shutil
 import sys
 import tempfile
+from collections import namedtuple
 from pathlib import Path
 
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
-from cdpr.robot import load_robot, robot_path
-from fmus.base import ROBOT_FILE
+from cdpr.first_motion import default_circle, default_path_end
+from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot, load_robot, robot_path
+from fmus.robot_component import ROBOT_FILE
 
 FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
 LOG = logging.getLogger(__name__)
 
-# FMU model name -> the component's source file, which defines the class of that name
+# the roles a component plays in a system, in the order a system's connections go (orchestrator.systems.wiring):
+# the carriages' first, so that the ordered scheme sets the plant's carriage inputs before it reads the plant's
+# outputs for the controller; then the loop
+ROLES = ("carriages", "trajectory", "plant", "controller")
+Component = namedtuple("Component", "role source")
+Component.__doc__ = """A model of the library: its ``role`` (one of :data:`ROLES`) and its ``source`` file, which
+defines the class of the model's name."""
+
+# FMU model name -> its component: the one list of the library's models and their roles
 COMPONENTS = {
-    "PointMassCDPR": FMUS_DIR / "plant" / "point_mass_cdpr.py",
-    "CircleTrajectory": FMUS_DIR / "trajectory" / "circle_trajectory.py",
-    "NCGPC": FMUS_DIR / "controllers" / "ncgpc.py",
-    "CTC": FMUS_DIR / "controllers" / "ctc.py",
-    "RigidBodyCDPR": FMUS_DIR / "plant" / "rigid_body_cdpr.py",
-    "CarriageDynamics": FMUS_DIR / "plant" / "carriage_dynamics.py",
-    "BezierTrajectory": FMUS_DIR / "trajectory" / "bezier_trajectory.py",
-    "PIDOffset": FMUS_DIR / "controllers" / "pid_offset.py",
+    "PointMassCDPR": Component("plant", FMUS_DIR / "plant" / "point_mass_cdpr.py"),
+    "CircleTrajectory": Component("trajectory", FMUS_DIR / "trajectory" / "circle_trajectory.py"),
+    "NCGPC": Component("controller", FMUS_DIR / "controllers" / "ncgpc.py"),
+    "CTC": Component("controller", FMUS_DIR / "controllers" / "ctc.py"),
+    "RigidBodyCDPR": Component("plant", FMUS_DIR / "plant" / "rigid_body_cdpr.py"),
+    "CarriageDynamics": Component("carriages", FMUS_DIR / "plant" / "carriage_dynamics.py"),
+    "BezierTrajectory": Component("trajectory", FMUS_DIR / "trajectory" / "bezier_trajectory.py"),
+    "PIDOffset": Component("controller", FMUS_DIR / "controllers" / "pid_offset.py"),
 }
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
 MODELS = {
-    "point_mass": ("PointMassCDPR", "CircleTrajectory", "BezierTrajectory", "NCGPC", "CTC", "PIDOffset"),
-    "rigid_body": ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
+    PointMassRobot: ("PointMassCDPR", "CircleTrajectory", "BezierTrajectory", "NCGPC", "CTC", "PIDOffset"),
+    RigidBodyRobot: ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
                    "CTC"),
 }
 
@@ -71,9 +82,9 @@ def _copy_package(source, destination):
 
 
 def _compile_kernels(native):
-    """Compile the kernel library of the staging copy ``native`` of ``cdpr/native`` into it, by that
-    copy's own ``compile_library`` (loaded from its file: the packager packs ``cdpr``, imports none of
-    it); log which code the FMUs will run."""
+    """Compile the kernel library of the staging copy of ``cdpr`` into its ``native`` folder, from that
+    copy's kernel sources, by that copy's own ``compile_library`` (loaded from its file: the packager packs
+    ``cdpr``, imports none of it); log which code the FMUs will run."""
     spec = importlib.util.spec_from_file_location("cdpr_native_staged", native / "__init__.py")
     staged = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(staged)
@@ -106,32 +117,38 @@ def split_fmu_name(stem):
 
 def robot_names(robots):
     """The names of robot descriptions (bundled names or files), every one loaded and checked first:
-    a description that cannot work raises :class:`cdpr.robot.RobotError` before anything is built."""
-    return [load_robot(robot)["name"] for robot in robots]
+    a description that cannot work raises :class:`cdpr.errors.RobotError` before anything is built."""
+    return [load_robot(robot).name for robot in robots]
 
 
-def models_for(robot):
+def models_for(robot: Robot) -> tuple[str, ...]:
     """The model names :func:`build_fmus` builds for a robot description by default: :data:`MODELS` of its
-    model, CarriageDynamics only for a robot with carriages."""
-    carried = bool(robot.get("carriages"))
-    return tuple(name for name in MODELS[robot["model"]] if carried or name != "CarriageDynamics")
+    type, CarriageDynamics only for a robot with carriages."""
+    carried = bool(robot.carriages)
+    return tuple(name for name in MODELS[type(robot)] if carried or name != "CarriageDynamics")
 
 
 def built_for(robot):
     """One sentence for an FMU's documentation: the robot it was built for and what that fixes."""
     described = load_robot(robot)
-    cables = len(described["cables"]["distal_anchors"] if "cables" in described else described["anchors"])
-    carriages = len(described.get("carriages", ()))
-    return (f"Built for the robot {described['name']} ({described['model']}, {cables} cables, {carriages} "
-            f"carriages): {described['description']}. The number of cables and carriages is fixed when an FMU "
-            f"is built (FMI variables are); the robot's other values are parameters. For another robot: "
-            f"cdpr-cosim build --robot FILE.")
+    return (f"Built for the robot {described.name} ({described.model}, {described.cable_count} cables, "
+            f"{len(described.carriages)} carriages): {described.description}. The number of cables and carriages "
+            f"is fixed when an FMU is built (FMI variables are); the robot's other values are parameters. For "
+            f"another robot: cdpr-cosim build --robot FILE.")
+
+
+def motionless_defaults(robot):
+    """``{model: reason}`` for each trajectory model whose default motion on ``robot`` (a bundled name or a
+    file) does not move the end-effector (:mod:`cdpr.first_motion`): why, and which parameters to set."""
+    described = load_robot(robot)
+    reasons = {"CircleTrajectory": default_circle(described)[1], "BezierTrajectory": default_path_end(described)[1]}
+    return {model: reason for model, reason in reasons.items() if reason}
 
 
 def build_fmus(out_dir, robot, names=None):
     """Build the FMUs of one robot into ``out_dir``.
 
-    Each FMU carries the robot description as ``resources/robot.toml`` (:data:`fmus.base.ROBOT_FILE`):
+    Each FMU carries the robot description as ``resources/robot.toml`` (:data:`fmus.robot_component.ROBOT_FILE`):
     it sets the number of cables and carriages, which FMI variables fix when the FMU is built, and
     the start values of the parameters.
 
@@ -162,11 +179,11 @@ def build_fmus(out_dir, robot, names=None):
         shutil.copyfile(robot_path(robot), robot_file)
         digest = _digest(Path(staging))
         for name in names or models_for(described):
-            source = COMPONENTS[name]
+            source = COMPONENTS[name].source
             entry = Path(staging) / f"cdpr_cosim_{name}_{digest}.py"
             entry.write_text(ENTRY_PROLOGUE.format(model=name, source=source.relative_to(FMUS_DIR.parent))
                              + source.read_text() + ENTRY_EPILOGUE)
-            stem = fmu_name(described["name"], name)
+            stem = fmu_name(described.name, name)
             built[stem] = Path(FmuBuilder.build_FMU(entry, dest=out_dir / f"{stem}.fmu",
                                                     project_files=[*packages, robot_file], canGetAndSetFMUstate=True,
                                                     canSerializeFMUstate=True))

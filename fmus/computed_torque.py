@@ -6,12 +6,13 @@ swap in an SSD.
 Both ask for the acceleration ``a = X_r'' + K_D e' + K_P e`` (``e = X_r - X``, diagonal gains per axis)
 of their own nominal model of the robot:
 
-- point mass (2-DOF, ``X = (x, y)``): ``F_V = M_eq(X) a + N(X, X')`` (:func:`cdpr.control.distributed_torques`),
-  distributed over the motor torques within ``[tau_min, tau_max]``;
+- point mass (2-DOF, ``X = (x, y)``): ``F_V = M_eq(X) a + N(X, X')``
+  (:func:`cdpr.point_mass.control.distributed_torques`), distributed over the motor torques within
+  ``[tau_min, tau_max]``;
 - rigid body (3-DOF, ``X = (x, y, delta)``): the wrench ``W = M_e a - W_g`` distributed over the
   cable tensions ``T_set`` within ``[T_min, T_max]`` by the solver ``tension_solver``, and the motor
   torques that deliver them as the winches turn along the commanded motion
-  (:func:`cdpr.control.rigid_body_torques`).
+  (:func:`cdpr.rigid_body.control.rigid_body_torques`).
 
 On a robot with carriages the rigid-body law takes the carriages as measured and at rest (their
 velocity and acceleration are not inputs): the torques then omit the winch terms of the carriage
@@ -22,14 +23,15 @@ the winch damping). The tensions are Pott's improved closed form by default, abo
 import math
 from operator import attrgetter
 
-from cdpr import native
-from cdpr.control import distributed_torques, rigid_body_torques
-from cdpr.native import point_mass as kernels
-from fmus.base import Component
+from cdpr.native import implementation
+from cdpr.point_mass import distributed_torques
+from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.robot import PointMassRobot
 from fmus.errors import InputError
 from fmus.point_mass_robot import STATE as POINT_MASS_STATE
 from fmus.point_mass_robot import declare_point_mass_parameters, point_mass_model_of
 from fmus.rigid_body_robot import LIMITS, NOMINAL, declare, robot_model
+from fmus.robot_component import RobotComponent
 
 POINT_MASS_REFERENCE = ("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref")
 RIGID_BODY_STATE = ("x", "y", "delta", "vx", "vy", "omega")
@@ -48,7 +50,7 @@ PORTS = {
     "ax_ref": ("m/s2", "Reference acceleration, x"), "ay_ref": ("m/s2", "Reference acceleration, y"),
     "omega_dot_ref": ("rad/s2", "Reference angular acceleration"),
 }
-# the tension solvers offered (cdpr.tension_floats.METHODS but "lp", whose tensions are any vertex of the
+# the tension solvers offered (cdpr.tension_distribution.solvers.METHODS but "lp", whose tensions are any vertex of the
 # feasible set: they jump between vertices from one step to the next, and the torques with them)
 TENSION_SOLVERS = ("closed_form", "improved_closed_form", "qp")
 # about the middle of [T_min, T_max]: a margin for what the law does not model (carriage motion, elastic
@@ -56,40 +58,41 @@ TENSION_SOLVERS = ("closed_form", "improved_closed_form", "qp")
 TENSION_SOLVER = "improved_closed_form"
 
 
-class ComputedTorqueController(Component):
+class ComputedTorqueController(RobotComponent):
     """Not an FMU itself: NCGPC and CTC subclass it and implement ``gains()``."""
     state_attributes = ("active_set",)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         robot = self.robot()
-        self.point_mass = robot["model"] == "point_mass"
+        self.point_mass = isinstance(robot, PointMassRobot)
+        n = robot.cable_count
         if self.point_mass:
-            n, k = len(robot["anchors"]), 0
+            k = 0
             declare_point_mass_parameters(self, "nominal")
-            self.parameter("tau_min", robot["torque_min"], "N.m", "Lowest motor torque")
-            self.parameter("tau_max", robot["torque_max"], "N.m", "Highest motor torque")
-            state, reference, start = POINT_MASS_STATE, POINT_MASS_REFERENCE, robot["initial_position"]
+            self.parameter("tau_min", robot.winches.torque_min, "N.m", "Lowest motor torque")
+            self.parameter("tau_max", robot.winches.torque_max, "N.m", "Highest motor torque")
+            state, reference, start = POINT_MASS_STATE, POINT_MASS_REFERENCE, robot.initial_position
         else:
-            n, k = len(robot["cables"]["distal_anchors"]), len(robot["carriages"])
+            k = len(robot.carriages)
             declare(self, NOMINAL, robot)
             declare(self, LIMITS, robot)
-            self.routing = tuple(robot["cables"]["carriage"]) if k else ()   # structure, fixed when built
+            self.routing = robot.cables.carriage   # structure, fixed when built
             self.choice_parameter("tension_solver", TENSION_SOLVER, TENSION_SOLVERS, "Distribution of the wrench "
-                                  "over the cable tensions (cdpr.tension_floats): closed_form (Pott: about the middle "
-                                  "of [T_min, T_max]), improved_closed_form (Pott's improved: the same, holding a "
-                                  "cable on its bound where the middle cannot; the default, a margin from the bounds "
-                                  "for what the law does not model), qp (bounded minimum 2-norm: cables on T_min); "
-                                  "lp is not offered: its tensions jump between vertices of the feasible set, and the "
-                                  "torques with them")
-            state, reference, start = RIGID_BODY_STATE, RIGID_BODY_REFERENCE, robot["end_effector"]["initial_pose"]
+                                  "over the cable tensions (cdpr.tension_distribution.solvers): closed_form (Pott: "
+                                  "about the middle of [T_min, T_max]), improved_closed_form (Pott's improved: the "
+                                  "same, holding a cable on its bound where the middle cannot; the default, a margin "
+                                  "from the bounds for what the law does not model), qp (bounded minimum 2-norm: "
+                                  "cables on T_min); lp is not offered: its tensions jump between vertices of the "
+                                  "feasible set, and the torques with them")
+            state, reference, start = RIGID_BODY_STATE, RIGID_BODY_REFERENCE, robot.end_effector.initial_pose
         self.axes = len(start)
         for name in state + reference:
             axis = (state if name in state else reference).index(name)
             unit, description = PORTS[name]
             self.input(name, start[axis] if axis < self.axes else 0.0, unit, description)
         if k:
-            self.input("x_c", [min(max(start[0], c["travel"][0]), c["travel"][1]) for c in robot["carriages"]],
+            self.input("x_c", [min(max(start[0], c.travel[0]), c.travel[1]) for c in robot.carriages],
                        "m", "Measured position of carriage k (taken at rest: its motion is neglected)")
         feedthrough = state + reference + (("x_c",) if k else ())
         self.output("tau", [0.0] * n, "N.m", "Motor torque command", depends_on=feedthrough)
@@ -108,8 +111,8 @@ class ComputedTorqueController(Component):
         self._state, self._reference = attrgetter(*state), attrgetter(*reference)   # a tuple in one call
         self._names = state + reference + tuple(f"x_c[{i + 1}]" for i in range(k))
         self.carried = k > 0
-        self.distributed_torques = kernels.distributed_torques or distributed_torques
-        self.log(native.implementation())
+        self.distributed_torques = distributed_torques
+        self.log(implementation())
 
     def gains(self):
         """``(kp, kd)``: proportional (1/s²) and derivative (1/s) gains, one per axis (``self.axes``)."""

@@ -31,7 +31,7 @@ from helpers.native_drive import H, drive
 from orchestrator import simulate
 from orchestrator.build import build_robots
 from orchestrator.errors import SimulationError
-from orchestrator.loading import Unit
+from orchestrator.loading import LoadedFMU
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
 # what may differ between the two forms' model descriptions, and what the native one says there
@@ -55,7 +55,7 @@ def _pairs(built, native_built):
 
 
 def test_every_native_model_of_every_shipped_robot_is_built(built, native_built):
-    expected = {stem for stem in built["fmus"] if load_robot(split_fmu_name(stem)[0])["model"]
+    expected = {stem for stem in built["fmus"] if load_robot(split_fmu_name(stem)[0]).model
                 in MODELS.get(split_fmu_name(stem)[1], ())}
     assert set(native_built["native_fmus"]) == expected
     assert {split_fmu_name(stem)[1] for stem in expected} == set(MODELS)
@@ -322,7 +322,7 @@ def test_hostile_calls_are_refused_with_the_pythonfmu_messages(built, native_bui
 def _initialization(fmu, parameters, name, read):
     """After ``parameters`` are set in Initialization Mode: the Real outputs read there (``read``), else
     the exitInitializationMode; returns ``(values or None, the instance's own last message or None)``."""
-    unit = Unit(name, fmu)
+    unit = LoadedFMU(name, fmu)
     unit.instantiate()
     slave = unit.slave
     slave.setupExperiment(startTime=0.0)
@@ -383,7 +383,7 @@ def _steps(unit, inputs, outputs, first, count):
 
 def test_fmu_state_restores_and_serializes_to_the_same_steps(native_built):
     for stem, native in sorted(native_built["native_fmus"].items()):
-        unit = Unit(f"state-{stem}", native)
+        unit = LoadedFMU(f"state-{stem}", native)
         unit.instantiate()
         slave, inputs = unit.slave, _inputs(native)
         outputs = [v.valueReference for v in unit.variables.values() if v.causality == "output" and v.type == "Real"]

@@ -1,20 +1,24 @@
 """Robot files for any planar CDPR (issue 10, part 1): a user's robots written here load with the values
 they give; each file that cannot work is refused with one message naming the file, the key and why,
 by ``load_robot`` and by the command line; the point mass falls, and stays at rest, under gravity."""
+import dataclasses
 import math
 import re
 
 import numpy as np
 import pytest
 
-from cdpr import control, point_mass
-from cdpr.carriage import carriage_model
-from cdpr.pid_tuning import open_loop_margins, pid_gains
-from cdpr.point_mass import motor_angles, point_mass_model, structure_matrix
-from cdpr.robot import RobotError, load_robot, robot_path, tension_range
+from cdpr.errors import RobotError
+from cdpr.pid_tuning import open_loop_margins, pid_gains, pid_settings
+from cdpr.point_mass import control
+from cdpr.point_mass.geometry import structure_matrix
+from cdpr.point_mass.model import acceleration, cable_outputs, motor_angles, point_mass_model, step_state
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.robot import Controller, PointMassRobot, RigidBodyRobot, load_robot, robot_path
 from cdpr.workspace import wrench_feasible
 from helpers.commands import cli
 from helpers.robot_files import TRIANGLE
+from orchestrator.cli import main
 
 # a user's 8-cable rigid body on fixed anchors at the frame's corners and edge midpoints, each cable led to
 # an end-effector corner off its line to the centre (else no cable would have a moment arm)
@@ -65,43 +69,50 @@ def _write(tmp_path, name, old="", new=""):
 
 def test_a_three_cable_point_mass_in_a_vertical_plane_loads_with_its_values(tmp_path):
     robot = load_robot(_write(tmp_path, "triangle"))
-    assert robot["model"] == "point_mass" and robot["gravity"] == [0.0, -9.81] and robot["mass"] == 5.0
-    assert robot["anchors"] == [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]
-    assert robot["drum_radius"] == 0.05 and isinstance(robot["drum_radius"], float)    # one radius, from the list
-    assert (robot["torque_min"], robot["torque_max"]) == (0.0, 20.0)
-    assert (robot["tension_min"], robot["tension_max"]) == (-math.inf, math.inf)       # none given: no bound
-    assert tension_range(robot) == (0.0, 400.0)                                        # the torques through the drum
+    assert isinstance(robot, PointMassRobot) and robot.gravity == (0.0, -9.81) and robot.end_effector.mass == 5.0
+    assert robot.cables.anchors == ((-0.5, 0.5), (0.5, 0.5), (0.0, -0.5))
+    winches = robot.winches
+    assert winches.drum_radius == 0.05 and isinstance(winches.drum_radius, float)      # one radius, from the list
+    assert (winches.torque_min, winches.torque_max) == (0.0, 20.0)
+    assert (robot.cables.tension_min, robot.cables.tension_max) == (-math.inf, math.inf)   # none given: no bound
+    assert robot.tension_range == (0.0, 400.0)                                          # the torques through the drum
+    assert robot.routing == "fixed_anchors" and robot.carriages == () and robot.cable_count == 3
+    described = dataclasses.asdict(robot)                       # readable generically, every section nested
+    assert described["winches"]["inertia"] == (1.0e-3,) * 3 and described["controller"] is None
 
 
 def test_without_a_controller_section_the_gains_meet_paper_b_specification_for_the_robot_motor(tmp_path):
-    controller = load_robot(_write(tmp_path, "triangle"))["controller"]
-    assert controller["tension_offset"] == 200.0                        # the middle of [0, 400] N
-    assert (controller["crossover_frequency"], controller["phase_margin"]) == (40.0, math.pi / 3)
-    assert controller["ki"] == pytest.approx(controller["kp"] * 40.0 / 10.0, rel=1e-15)
-    assert open_loop_margins(controller["kp"], controller["ki"], controller["kd"], 1.0e-3, 0.01) == pytest.approx(
+    robot = load_robot(_write(tmp_path, "triangle"))
+    assert robot.controller is None                                     # the loader keeps what the file says
+    controller = pid_settings(robot)
+    assert controller.tension_offset == 200.0                           # the middle of [0, 400] N
+    assert (controller.crossover_frequency, controller.phase_margin) == (40.0, math.pi / 3)
+    assert controller.ki == pytest.approx(controller.kp * 40.0 / 10.0, rel=1e-15)
+    assert open_loop_margins(controller.kp, controller.ki, controller.kd, 1.0e-3, 0.01) == pytest.approx(
         (40.0, math.pi / 3), rel=1e-9)
     # paper B's robot without its [controller]: its motor and specification give Table 1's K_p (0.6357)
     text = robot_path("paperB").read_text()
-    derived = load_robot(_write(tmp_path, "paperB", text[text.index("[controller]"):], ""))["controller"]
-    assert derived["kp"] == pytest.approx(0.6357, rel=1e-3) and derived["tension_offset"] == 55.0
-    assert derived["kd"] == pid_gains(4.61e-4, 7.69e-3, 40.0, math.pi / 3, derived["ki"])[1]
+    derived = pid_settings(load_robot(_write(tmp_path, "paperB", text[text.index("[controller]"):], "")))
+    assert derived.kp == pytest.approx(0.6357, rel=1e-3) and derived.tension_offset == 55.0
+    assert derived.kd == pid_gains(4.61e-4, 7.69e-3, 40.0, math.pi / 3, derived.ki)[1]
 
 
 def test_an_eight_cable_rigid_body_on_fixed_anchors_loads_and_holds_its_weight(tmp_path):
     robot = load_robot(_write(tmp_path, "octagon"))
-    assert (robot["model"], robot["scheme"], robot["carriages"]) == ("rigid_body", "conventional", [])
-    assert len(robot["cables"]["anchors"]) == len(robot["cables"]["distal_anchors"]) == 8
-    assert (robot["winches"]["torque_min"], robot["winches"]["torque_max"]) == (0.1, 3.0)
-    low, high = tension_range(robot)
+    assert isinstance(robot, RigidBodyRobot) and (robot.routing, robot.carriages) == ("fixed_anchors", ())
+    assert (robot.cables.carriage, robot.cables.pulley_offsets, robot.cables.pulley_radius) == ((), (), None)
+    assert len(robot.cables.anchors) == len(robot.cables.distal_anchors) == robot.cable_count == 8
+    assert (robot.winches.torque_min, robot.winches.torque_max) == (0.1, 3.0)
+    low, high = robot.tension_range
     assert (low, high) == pytest.approx((5.0, 100.0), rel=1e-15)      # 0.1/0.03 < 5 N; 3/0.03 = 100 N < 200 N
-    assert robot["controller"]["tension_offset"] == pytest.approx(52.5, rel=1e-15)
-    model = carriage_model(robot)
+    assert pid_settings(robot).tension_offset == pytest.approx(52.5, rel=1e-15)
+    model = rigid_body_model(robot)
     assert len(model.distal_x) == 8 and model.coordinate == (-1,) * 8
     found = wrench_feasible(robot, (0.0, 1.0, 0.0), low, high)
     assert found.feasible and all(low - 1e-9 <= t <= high + 1e-9 for t in found.tensions)
     # the tensions balance the weight about the centre: sum T_i u_i + m g = 0 and sum b_i x T_i u_i = 0
     force, moment = np.array([0.0, -9.81 * 2.0]), 0.0
-    for (ax, ay), (bx, by), tension in zip(robot["cables"]["anchors"], robot["cables"]["distal_anchors"],
+    for (ax, ay), (bx, by), tension in zip(robot.cables.anchors, robot.cables.distal_anchors,
                                            found.tensions):
         pull = tension * (np.array([ax, ay - 1.0]) - (bx, by)) / np.hypot(ax - bx, ay - 1.0 - by)
         force += pull
@@ -112,9 +123,10 @@ def test_an_eight_cable_rigid_body_on_fixed_anchors_loads_and_holds_its_weight(t
 def test_a_controller_section_is_taken_as_given(tmp_path):
     section = ("\n[controller]\ntension_offset = 30.0\ncrossover_frequency = 20.0\nphase_margin = 1.0\n"
                "kp = 1.5\nki = 0.5\nkd = 0.02\n")
-    controller = load_robot(_write(tmp_path, "octagon", "", section))["controller"]
-    assert controller == {"tension_offset": 30.0, "crossover_frequency": 20.0, "phase_margin": 1.0,
-                          "kp": 1.5, "ki": 0.5, "kd": 0.02}
+    robot = load_robot(_write(tmp_path, "octagon", "", section))
+    assert robot.controller == Controller(tension_offset=30.0, crossover_frequency=20.0, phase_margin=1.0,
+                                          kp=1.5, ki=0.5, kd=0.02)
+    assert pid_settings(robot) is robot.controller
 
 
 # --- robots that are refused -------------------------------------------------------------------------
@@ -181,18 +193,38 @@ IDS = ["2 cables", "9 cables", "anchors not one per cable", "rigid body on 3 cab
        "no controller, unequal motors", "misspelt key"]
 
 
-@pytest.mark.parametrize("name, old, new, message", REFUSED, ids=IDS)
-def test_a_robot_file_that_cannot_work_is_refused_with_one_message(tmp_path, name, old, new, message):
-    path = _write(tmp_path, name, old, new)
+def _refused(path):
+    """The one message :func:`load_robot` refuses ``path`` with."""
     with pytest.raises(RobotError) as info:
         load_robot(path)
-    text = str(info.value)
+    return str(info.value)
+
+
+def _robot_commands(path, out):
+    """The command lines that take a robot file: ``workspace FILE`` and ``build --robot FILE``."""
+    return [["workspace", str(path), "--out", str(out)], ["build", "--robot", str(path), "--out", str(out)]]
+
+
+@pytest.mark.parametrize("name, old, new, message", REFUSED, ids=IDS)
+def test_a_robot_file_that_cannot_work_is_refused_with_one_message(tmp_path, capsys, name, old, new, message):
+    path = _write(tmp_path, name, old, new)
+    text = _refused(path)
     assert text.startswith(f"{path}: ") and "\n" not in text
     assert re.match(message, text[len(f"{path}: "):]), text
-    for command in ("workspace", "build"):
-        done = cli(command, *(["--robot"] if command == "build" else []), path, "--out", tmp_path / "never")
-        assert (done.returncode, done.stdout, done.stderr) == (1, "", f"error: {text}\n"), command
+    for argv in _robot_commands(path, tmp_path / "never"):   # the command line's code, in this process
+        code = main(argv)
+        assert (code, *capsys.readouterr()) == (1, "", f"error: {text}\n"), argv[0]
         assert not (tmp_path / "never").exists()                        # nothing built or written
+
+
+@pytest.mark.parametrize("command", [0, 1], ids=["workspace", "build"])
+def test_the_installed_command_line_refuses_a_robot_file_that_cannot_work_with_its_one_message(tmp_path, command):
+    """As a user runs it, in a process of its own: exit 1, the one message, nothing else printed or written
+    (every refusal of :data:`REFUSED` takes this path; the test above holds each to its message)."""
+    path = _write(tmp_path, *REFUSED[0][:3])
+    done = cli(*_robot_commands(path, tmp_path / "never")[command])
+    assert (done.returncode, done.stdout, done.stderr) == (1, "", f"error: {_refused(path)}\n")
+    assert not (tmp_path / "never").exists()
 
 
 # --- gravity on the point mass -----------------------------------------------------------------------
@@ -204,10 +236,10 @@ def _triangle_model(tmp_path, **changes):
 @pytest.mark.parametrize("gravity", [(0.0, -9.81), (3.0, -4.0)])
 def test_with_zero_torques_and_massless_winches_the_point_mass_falls_at_g(tmp_path, kernels, gravity):
     model = _triangle_model(tmp_path, inertia=(0.0,) * 3, damping=(0.0,) * 3, gravity=gravity)
-    assert point_mass.acceleration(0.1, 0.05, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(gravity, rel=1e-14)
+    assert acceleration(0.1, 0.05, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(gravity, rel=1e-14)
     h = 0.01
     expected = (0.1 + 0.5 * gravity[0] * h * h, 0.05 + 0.5 * gravity[1] * h * h, gravity[0] * h, gravity[1] * h)
-    for step in (point_mass.step_state, kernels.step_state):
+    for step in (step_state, kernels.step_state):
         assert step((0.1, 0.05, 0.0, 0.0), (0.0,) * 3, h, model) == pytest.approx(expected, rel=1e-13, abs=1e-16)
 
 
@@ -220,10 +252,10 @@ def test_with_zero_torques_the_winches_inertia_slows_the_fall(tmp_path, kernels)
     s = np.array([ux, uy])
     r, m = model.drum_radius, model.mass
     expected = np.linalg.solve(r * m * np.eye(2) + s @ np.diag(model.inertia) @ s.T / r, r * m * np.array([0.0, -9.81]))
-    assert point_mass.acceleration(x, y, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(tuple(expected), rel=1e-12)
+    assert acceleration(x, y, 0.0, 0.0, (0.0,) * 3, model) == pytest.approx(tuple(expected), rel=1e-12)
     assert -9.0 < expected[1] < -8.0 and expected[0] > 0.1
     h = 1e-6                                 # short enough that the damping of the rates gained is below 1e-6
-    for step in (point_mass.step_state, kernels.step_state):
+    for step in (step_state, kernels.step_state):
         assert step((x, y, 0.0, 0.0), (0.0,) * 3, h, model)[2:] == pytest.approx(tuple(h * expected), rel=1e-6)
 
 
@@ -242,7 +274,7 @@ def test_energy_with_gravity_is_lost_only_to_the_winch_damping(tmp_path):
     state, h, dissipated = (0.05, 0.1, 0.2, -0.1), 1e-5, 0.0
     e0, loss = energy_and_loss(state)
     for _ in range(2000):
-        new = point_mass.step_state(state, (0.0,) * 3, h, model)
+        new = step_state(state, (0.0,) * 3, h, model)
         dissipated += 0.5 * h * (loss + energy_and_loss(new)[1])
         state, loss = new, energy_and_loss(new)[1]
     assert e0 - energy_and_loss(state)[0] == pytest.approx(dissipated, rel=1e-6)
@@ -263,13 +295,12 @@ def test_at_rest_under_gravity_the_static_tensions_as_torques_hold_the_point_mas
     model = _triangle_model(tmp_path)
     start = (0.1, 0.05, 0.0, 0.0)
     tau, tensions = _static_torques(model, *start[:2], 20.0)
-    for step, cable_outputs in ((point_mass.step_state, point_mass.cable_outputs),
-                                (kernels.step_state, kernels.cable_outputs)):
+    for step, outputs in ((step_state, cable_outputs), (kernels.step_state, kernels.cable_outputs)):
         state = start
         for _ in range(1000):
             state = step(state, tau, 1e-3, model)
         assert max(abs(a - b) for a, b in zip(state, start)) < 1e-12
-        assert cable_outputs(*state, tau, model)[:3] == pytest.approx(tensions, rel=1e-12)
+        assert outputs(*state, tau, model)[:3] == pytest.approx(tensions, rel=1e-12)
 
 
 def test_the_computed_torque_law_holds_the_nominal_weight(tmp_path, kernels):
@@ -283,7 +314,7 @@ def test_the_computed_torque_law_holds_the_nominal_weight(tmp_path, kernels):
         force, tau, saturated, _ = distributed_torques(state, reference, (100.0, 100.0), (20.0, 20.0), model,
                                                        [0.0] * 3, [20.0] * 3)
         assert force == pytest.approx((0.0, weight), rel=1e-15, abs=1e-15) and not saturated
-        assert point_mass.acceleration(*state, tau, model) == pytest.approx((0.0, 0.0), abs=1e-12)
+        assert acceleration(*state, tau, model) == pytest.approx((0.0, 0.0), abs=1e-12)
 
 
 # --- motor angles of rigid cables --------------------------------------------------------------------

@@ -1,10 +1,11 @@
 """PIDOffset: paper B's joint-space PID with a control signal offset (eq. 18-20), one per motor,
 as a 1 ms digital controller (:mod:`cdpr.pid_offset`): derivative on the measured motor rate,
-optional first-order derivative filter, conditional integration while the torque is clamped, and an
+optional first-order derivative filter, conditional integration (the integral held while the torque is
+clamped and its error pushes it further past that bound, :func:`cdpr.pid_offset.integrate`), and an
 optional preloaded integral so that the loop starts in the trajectory generator's static equilibrium.
 It reads joint signals only, so it drives any robot: ``n`` motors (fixed when the FMU is built), the
 start values of its gains, ``T_offset`` and motor model from the robot file's ``[controller]`` and
-winches (:mod:`cdpr.robot` derives the gains where a file has no ``[controller]``), its torque
+winches (:func:`cdpr.pid_tuning.pid_settings` designs the gains where a file has no ``[controller]``), its torque
 bounds from ``winches.torque_min/max`` (+-10 N m where the file gives none).
 
 The offset ``tau_o`` of eq. 18 (``tau = Delta tau + tau_o``) in one of three readings, the Integer
@@ -24,14 +25,15 @@ at the start time through the preload, and at every sample under readings 1 and 
 acceleration under reading 2); the integral and the filter advance in ``step``.
 """
 from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
-from fmus.base import Component
+from cdpr.pid_tuning import pid_settings
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import GAINS, MOTOR, TORQUES, cable_count, declare
+from fmus.robot_component import RobotComponent
 
 INPUTS = ("alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "alpha", "alpha_dot", "T_ref")
 
 
-class PIDOffset(Component):
+class PIDOffset(RobotComponent):
     description = ("Joint PID per motor plus the offset of eq. 18 (paper B), anti-windup, optional derivative "
                    "filter; feedforward 0: r_w T_o* on every motor (eq. 19 as printed, 'in a first "
                    "approach'), 1: r_w T_i*(t) of the generator's statics (Section 4.2), 2: 1 plus "
@@ -42,7 +44,7 @@ class PIDOffset(Component):
         super().__init__(**kwargs)
         robot = self.robot()
         n = cable_count(robot)
-        offset = robot["controller"]["tension_offset"]
+        offset = pid_settings(robot).tension_offset
         declare(self, GAINS, robot)
         declare(self, MOTOR, robot)
         self.parameter("T_offset", offset, "N", "T_o*: the offset torque is r_w T_o* (eq. 19)", minimum=0.0)

@@ -22,14 +22,15 @@ from xml.etree import ElementTree
 
 import fmpy
 
+from cdpr.native import kernel_sources
 from cdpr.robot import load_robot
 from fmus.build import CDPR_DIR, ROBOT_FILE
 from fmus.native.declaration import declaration, read_model_description
 from fmus.native.generate import model_description, variable_sources
 
 C_DIR = Path(__file__).parent / "c"
-# the cdpr kernels the models call: the one list of them (cdpr/native's sources)
-KERNEL_SOURCES = tuple(CDPR_DIR / "native" / name for name in ("point_mass.c", "carriage.c", "trajectory.c"))
+# the cdpr kernels the models call, as the kernel library compiles them: the one list of them
+KERNEL_SOURCES = tuple(CDPR_DIR / source for source in kernel_sources())
 # the models that exist natively (c/models/<model>.c), each on the robot models it exists for so far
 MODELS = {"PointMassCDPR": ("point_mass",), "CarriageDynamics": ("rigid_body",), "RigidBodyCDPR": ("rigid_body",),
           "NCGPC": ("point_mass", "rigid_body"), "CTC": ("point_mass", "rigid_body"),
@@ -81,7 +82,7 @@ def compile_binary(folder, model, target, compiler=None, flags=()):
     """
     folder = Path(folder)
     command = [*shlex.split(compiler or os.environ.get("CC") or "cc"), *FLAGS, *flags,
-               "-I", str(folder), "-I", str(C_DIR), "-I", str(fmi_headers()), "-include", str(C_DIR / "kernels.h"),
+               "-I", str(folder), "-I", str(C_DIR), "-I", str(fmi_headers()), "-I", str(CDPR_DIR),
                "-o", str(target), *map(str, sources(model)), str(folder / "variables.c"), *LIBRARIES]
     try:
         run = subprocess.run(command, capture_output=True, text=True)

@@ -26,7 +26,7 @@ PROBE = "?"                      # a String value no component allows
 
 
 def _component_class(model):
-    source = COMPONENTS[model]
+    source = COMPONENTS[model].source
     root = Path(__file__).resolve().parents[2]
     module = ".".join(source.resolve().relative_to(root).with_suffix("").parts)
     return getattr(importlib.import_module(module), model)

@@ -3,7 +3,7 @@ number, fixed when the FMU is built), ``m_c x'' + b_c x' = F`` along their guide
 the horizontal cable forces the plant computes.
 
 The force is a first-order hold, ``F + (dF/dt) s`` over a step, and the step is solved exactly
-(:func:`cdpr.carriage_split.carriage_step`). The accelerations ``a_c`` are the hold's prediction for the
+(:func:`cdpr.rigid_body.split.carriage_step`). The accelerations ``a_c`` are the hold's prediction for the
 end of the step: a function of the state alone, so no output depends directly on an input.
 With ``first_order_hold = false`` the force is held constant and the accelerations read 0: the plain
 zero-order coupling, to measure what the hold buys.
@@ -11,13 +11,13 @@ A carriage that ends a step beyond its guide limit stops the run: the step fails
 naming the carriage, its position, the limit and the time (an end stop is a hard contact the model
 does not describe; a flag would let the run continue with a meaningless state).
 """
-from cdpr.carriage_split import carriage_coefficients, carriage_step
-from fmus.base import Component
+from cdpr.rigid_body.split import carriage_coefficients, carriage_step
 from fmus.errors import ParameterError, StateError
 from fmus.rigid_body_robot import CARRIAGE, carriage_count, declare
+from fmus.robot_component import RobotComponent
 
 
-class CarriageDynamics(Component):
+class CarriageDynamics(RobotComponent):
     description = "Passive carriages: m_c x'' + b_c x' = F on horizontal guides with end limits, k of them"
     state_attributes = ("state",)
 
@@ -26,9 +26,9 @@ class CarriageDynamics(Component):
         robot = self.robot()
         k = carriage_count(robot)
         if not k:
-            raise ParameterError(f"robot {robot['name']} has no carriages (fixed anchors): no CarriageDynamics")
-        x0 = robot["end_effector"]["initial_pose"][0]
-        self.names = tuple(c["name"] for c in robot["carriages"])
+            raise ParameterError(f"robot {robot.name} has no carriages (fixed anchors): no CarriageDynamics")
+        x0 = robot.initial_position[0]
+        self.names = tuple(c.name for c in robot.carriages)
         declare(self, CARRIAGE, robot)
         self.parameter("x_c0", [x0] * k, "m", "Initial position of carriage k (at rest)")
         self.boolean_parameter("first_order_hold", True, "Force F + (dF/dt) s over a step and the predicted "

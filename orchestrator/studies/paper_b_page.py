@@ -13,16 +13,25 @@ from pathlib import Path
 
 import numpy as np
 
-from cdpr.carriage import carriage_model
+from cdpr.pid_tuning import pid_settings
+from cdpr.rigid_body.errors import StaticsError
+from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.statics import static_equilibrium
 from cdpr.robot import load_robot
-from cdpr.statics import StaticsError, static_equilibrium
-from cdpr.trajectory_generation import plan_trajectory
+from cdpr.trajectory_generation.plan import plan_trajectory
 from orchestrator import simulate
-from orchestrator.analyses.reference_loops import carriage_loop
+from orchestrator.analyses.reference_loops import pid_offset_loop
 from orchestrator.analyses.vibration import spectral_peaks
 from orchestrator.build import build_all
 from orchestrator.results import metrics, read_csv
-from orchestrator.studies.paper_b import CASES, VIBRATION_MOVE, radians, sources, start_equilibrium, write_parameter_set
+from orchestrator.studies.paper_b import (
+    CASES,
+    VIBRATION_MOVE,
+    conventional_cases,
+    radians,
+    start_equilibrium,
+    write_parameter_set,
+)
 from orchestrator.studies.paper_b_readings import (
     ATTRIBUTION_CASES,
     ATTRIBUTION_READING,
@@ -56,13 +65,13 @@ def cases_table(ssps, cold, entries):
     lines = [_row(["case", "waypoints (x m, y m, delta deg)", "durations (s)", "e_a ours", "e_a cold start",
                    "e_a paper", "max position error (mm)", "max delta error (mrad)", "tensions (N)"]),
              _row(["---"] * 9)]
-    for key, scheme, entry in case_entries(entries):
+    for key, design, entry in case_entries(entries):
         if entry["feedforward"] != 0:
             continue
         case, summary = CASES[key], entry["metrics"]
         cold_ea = metrics(*simulate(ssps[entry["system"]], ssv=[cold]))["pose_error"]["mean_norm"]
         waypoints = " -> ".join(f"({x:g}, {y:g}, {d:g})" for x, y, d in case.waypoints)
-        lines.append(_row([f"{case.title.split(':')[0]} ({scheme})", waypoints,
+        lines.append(_row([f"{case.title.split(':')[0]} ({design})", waypoints,
                            " + ".join(f"{d:g}" for d in case.durations) + f", hold {case.hold:g}",
                            f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}", f"{PAPER_B_CASES_EA[key][1]:.3g}",
                            f"{summary['pose_error']['position_max_norm'] * 1e3:.2f}",
@@ -82,12 +91,12 @@ def readings_table(rows):
 def split_figures(ssps, robot, zoh):
     """Co-simulation against the monolithic loop over Case I (10 s), both schemes, and the zero-order hold."""
     case = CASES["case1"]
-    start = start_equilibrium(robot, case, 50.0)
-    gains = robot["controller"]
-    controller = {"kp": [gains["kp"]] * 4, "ki": [gains["ki"]] * 4, "kd": [gains["kd"]] * 4, "tension_offset": 50.0,
-                  "tau_min": -10.0, "tau_max": 10.0, "preload": True}
-    plan = plan_trajectory(radians(case), case.durations, carriage_model(robot), 50.0)
-    monolithic = carriage_loop(carriage_model(robot), plan, controller, start, 1e-3, 10000)["state"]
+    gains = pid_settings(robot)
+    start = start_equilibrium(robot, case, gains.tension_offset)
+    controller = {"kp": [gains.kp] * 4, "ki": [gains.ki] * 4, "kd": [gains.kd] * 4,
+                  "tension_offset": gains.tension_offset, "tau_min": -10.0, "tau_max": 10.0, "preload": True}
+    plan = plan_trajectory(radians(case), case.durations, rigid_body_model(robot), gains.tension_offset)
+    monolithic = pid_offset_loop(rigid_body_model(robot), plan, controller, start, 1e-3, 10000)["state"]
     names = ("plant.x", "plant.y", "plant.delta", "carriages.x_c[1]", "carriages.x_c[2]")
     rows = [_row(["run (Case I, 10 s, 1 ms)", "x (m)", "y (m)", "delta (rad)", "x_c[1] (m)", "x_c[2] (m)"]),
             _row(["---"] * 6)]
@@ -167,11 +176,11 @@ def what_is_left(ssps, scratch, folder, entries, robot):
             cells.append("run failed" if pose is None else f"{pose['mean_norm']:.3e}, {pose['orientation_mean_abs']:.3e}")
         rows.append(cells)
     variants = _markdown(header, rows)
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     interpolation = ", ".join(f"{CASES[c].title.split(':')[0]} {reference_interpolation_error(model, CASES[c], 50.0) * 1e6:.2g} µm"
                               for c in ATTRIBUTION_CASES)
-    case4 = next(e for key, scheme, e in case_entries(entries)
-                 if key == "case4" and scheme == "novel" and e["feedforward"] == ATTRIBUTION_READING)
+    case4 = next(e for key, design, e in case_entries(entries)
+                 if key == "case4" and design == "novel" and e["feedforward"] == ATTRIBUTION_READING)
     segments = _markdown(["segment (Case IV, reading 2)", "mean orientation error (mrad)", "strongest oscillation"],
                          [[f"{a:g}-{b:g} s", f"{m * 1e3:.3f}", f"{f:.2f} Hz, {amp * 1e3:.3f} mrad"]
                           for a, b, m, (f, amp) in orientation_by_segment(folder, case4, CASES["case4"])])
@@ -184,7 +193,7 @@ def workspace_figure(robot, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    model = carriage_model(robot)
+    model = rigid_body_model(robot)
     xs, ys = np.arange(-0.55, 0.5501, 0.01), np.arange(0.03, 0.77, 0.01)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for ax, (key, degrees) in zip(axes, WFW_ORIENTATIONS.items()):
@@ -240,7 +249,7 @@ def main(argv=None):
                     "split": split_figures(ssps, robot, zoh), "sweep": sweep(scratch / "readings", entries, args.out),
                     "prototype": prototype(entries), "wall": wall_times(ssps)}
     workspace_figure(robot, args.out)
-    refused = "\n".join(f"- {CASES[k].title.split(':')[0]}: {reason}" for k, reason in sources()[1].items())
+    refused = "\n".join(f"- {CASES[k].title.split(':')[0]}: {reason}" for k, reason in conventional_cases()[1].items())
     template = (Path(__file__).parent / "paper_b_page.md.in").read_text()
     (args.out / "paperB_results.md").write_text(template.format(refused=refused, **sections))
     return 0

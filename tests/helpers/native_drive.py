@@ -1,7 +1,7 @@
 """Driving one FMU of either form through fmpy, step by step, for the native-against-pythonfmu checks."""
 import numpy as np
 
-from orchestrator.loading import Unit
+from orchestrator.loading import LoadedFMU
 
 H = 1e-3
 
@@ -26,7 +26,7 @@ def drive(fmu, inputs, parameters=None, steps=200, name="driven"):
     (names, numpy.ndarray)
         The outputs' names and one row per communication point (``steps + 1`` rows); Booleans as 0/1.
     """
-    unit = Unit(name, fmu)
+    unit = LoadedFMU(name, fmu)
     unit.instantiate()
     slave, variables = unit.slave, unit.variables
     outputs = [v for v in variables.values() if v.causality == "output"]

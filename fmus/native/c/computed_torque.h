@@ -2,7 +2,7 @@
  * nominal model; on the point mass the virtual force F_V = M_eq a + N distributed over the motor torques
  * within [tau_min, tau_max] (the kernel cdpr_point_mass_torques), on the rigid body the wrench
  * W = M_e a - W_g distributed over the tensions T_set within [T_min, T_max] by the tension solver and the
- * torques that deliver them (the ports of cdpr.control.rigid_body_torques and cdpr.tension_floats). A
+ * torques that deliver them (the ports of cdpr.rigid_body.control.rigid_body_torques and cdpr.tension_distribution.solvers). A
  * model file defines gains() and includes this file. */
 #ifndef CDPR_NATIVE_COMPUTED_TORQUE_H
 #define CDPR_NATIVE_COMPUTED_TORQUE_H
@@ -25,7 +25,8 @@ typedef struct {
     double model[POINT_MASS_MODEL];
     Distribution distribution;
 #else
-    CarriageModel model;
+    RigidBodyModel model;
+    signed char qp_sets[ACTIVE_SETS_3][N_CABLES];     /* active_sets(n, 3), for tension_solver = "qp" */
 #endif
 } State;
 
@@ -47,7 +48,7 @@ int model_initialize(Instance *c)
     if (native_require_below(c, VR_tau_min, VR_tau_max))
         return REFUSED;
     point_mass_model(s->model, v->m, v->r, v->A_x, v->A_y, v->J, v->C, v->g_x, v->g_y);
-    active_sets(&s->distribution);
+    distribution_start(&s->distribution);
 #else
     double travel[CARRIAGE_SLOTS][2] = {{0.0, 0.0}};
     if (native_require_below(c, VR_T_min, VR_T_max))
@@ -60,6 +61,7 @@ int model_initialize(Instance *c)
         travel[k][0] = v->x_min[k], travel[k][1] = v->x_max[k];
 #endif
     robot_model(&s->model, &p, travel, v->T_min, v->T_max);
+    active_sets(3, s->qp_sets);
 #endif
     return 0;
 }
@@ -91,36 +93,41 @@ static int measured(Instance *c, double *values)
 }
 
 #if POINT_MASS
+#define TORQUE(field) CDPR_POINT_MASS_TORQUE_##field             /* cdpr/point_mass/layout.h's */
+
 /* distributed_torques(state, reference, kp, kd, model, lower, upper, hint) on the kernel */
 static int law(Instance *c, const double *values, double *force)
 {
     State *s = c->state;
     Variables *v = &c->values.v;
-    double inputs[14 + 2 * N_CABLES], outputs[2 + N_CABLES];
+    double inputs[TORQUE(INPUTS_SIZE)(N_CABLES)], outputs[TORQUE(OUTPUTS_SIZE)(N_CABLES)];
     signed char active_set[N_CABLES];
-    for (int i = 0; i < STATES + REFERENCES; i++)
-        inputs[i] = values[i];
-    inputs[10] = s->kp[0], inputs[11] = s->kp[1], inputs[12] = s->kd[0], inputs[13] = s->kd[1];
+    for (int i = 0; i < STATES; i++)
+        inputs[TORQUE(INPUTS_STATE) + i] = values[i];
+    for (int i = 0; i < REFERENCES; i++)
+        inputs[TORQUE(INPUTS_REFERENCE) + i] = values[STATES + i];
+    for (int p = 0; p < 2; p++)
+        inputs[TORQUE(INPUTS_KP) + p] = s->kp[p], inputs[TORQUE(INPUTS_KD) + p] = s->kd[p];
     for (int i = 0; i < N_CABLES; i++)
-        inputs[14 + i] = v->tau_min, inputs[14 + N_CABLES + i] = v->tau_max;
+        inputs[TORQUE(INPUTS_LOWER) + i] = v->tau_min, inputs[TORQUE(INPUTS_UPPER)(N_CABLES) + i] = v->tau_max;
     int found = cdpr_point_mass_torques(N_CABLES, s->model, inputs, ACTIVE_SETS, &s->distribution.sets[0][0],
                                         hint_of(&s->distribution), outputs, active_set);
     if (found < 0)
         return point_mass_domain_error(c, v->x, v->y, s->model);
     keep_active_set(&s->distribution, found, active_set);
-    force[0] = outputs[0], force[1] = outputs[1];
+    force[0] = outputs[TORQUE(OUTPUTS_FORCE)], force[1] = outputs[TORQUE(OUTPUTS_FORCE) + 1];
     for (int i = 0; i < N_CABLES; i++)
-        v->tau[i] = outputs[2 + i];
-    v->saturated = found & 1;
+        v->tau[i] = outputs[TORQUE(OUTPUTS_TAU) + i];
+    v->saturated = found & SATURATED;
     return 0;
 }
 #else
-/* cdpr.control.rigid_body_torques(state, carriages, reference, kp, kd, model, tension_solver) */
+/* cdpr.rigid_body.control.rigid_body_torques(state, carriages, reference, kp, kd, model, tension_solver) */
 static int law(Instance *c, const double *values, double *wrench)
 {
     State *s = c->state;
     Variables *v = &c->values.v;
-    const CarriageModel *model = &s->model;
+    const RigidBodyModel *model = &s->model;
     const double *pose = values, *rates = values + 3, *reference = values + STATES;
     double acceleration[3], q[N_Q], qd[N_Q], structure[3][N_CABLES], t_min[N_CABLES], t_max[N_CABLES];
     Motion motion;
@@ -144,7 +151,7 @@ static int law(Instance *c, const double *values, double *wrench)
         t_min[i] = model->tension_min, t_max[i] = model->tension_max;
     }
     if ((status = solve_tensions(c, (const double (*)[N_CABLES])structure, wrench, t_min, t_max, v->tension_solver,
-                                 v->T_set, &solved)))
+                                 (const signed char (*)[N_CABLES])s->qp_sets, v->T_set, &solved)))
         return status;
     if (!solved)          /* the winches deliver the best effort as the end-effector moves under it, not as asked */
         for (int p = 0; p < 3; p++) {

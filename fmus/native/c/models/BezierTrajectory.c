@@ -1,14 +1,14 @@
-/* BezierTrajectory (fmus/trajectory/bezier_trajectory.py, cdpr/trajectory_generation.py): quintic Bezier
- * segments through waypoints, planned at initialization and read by the kernels cdpr_reference and
- * cdpr_accelerations at every step.
+/* BezierTrajectory (fmus/trajectory/bezier_trajectory.py, cdpr/trajectory_generation/plan.py): quintic Bezier
+ * segments through waypoints, planned at initialization and read by the kernels cdpr_trajectory_reference
+ * and cdpr_trajectory_accelerations at every step.
  *
  * Rigid body (plan_trajectory): the statics of every waypoint and of samples + 1 values of sigma per
- * segment (the ports of cdpr.statics, warm-started), the carriage references, static tensions and joint
- * angles interpolated by not-a-knot splines in sigma. Point mass (plan_point_mass_path): the path only,
- * each waypoint and samples - 1 instants of each segment checked against the tension bounds; the joint
- * references and tensions exact at every step (the kernel cdpr_point_mass_joint_references). The plan is
- * derived from the parameters (native_derived), laid out as trajectory.c reads it; a point mass's has no
- * interpolated quantities. */
+ * segment (the ports of cdpr.rigid_body.statics, warm-started), the carriage references, static tensions
+ * and joint angles interpolated by not-a-knot splines in sigma. Point mass (plan_point_mass_path): the
+ * path only, each waypoint and samples - 1 instants of each segment checked against the tension bounds;
+ * the joint references and tensions exact at every step (the kernel cdpr_point_mass_joint_references).
+ * The plan is derived from the parameters (native_derived), laid out as the kernels read it; a point
+ * mass's has no interpolated quantities. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +21,10 @@
 #define DIMENSIONS (POINT_MASS ? 2 : 3)            /* (x, y) or (x, y, delta) */
 #define QUANTITIES (POINT_MASS ? 0 : N_CARRIAGES + 2 * N_CABLES)   /* interpolated: x_c, T, alpha */
 #define CABLE_QUANTITIES (POINT_MASS ? 0 : N_CABLES)
+#define CARRIAGE_QUANTITIES (POINT_MASS ? 0 : N_CARRIAGES)
+#define PLAN(field) CDPR_TRAJECTORY_PLAN_##field          /* cdpr/trajectory_generation/layout.h's */
+#define REF(field) CDPR_TRAJECTORY_REFERENCE_##field
+#define ACC(field) CDPR_TRAJECTORY_ACCELERATIONS_##field
 
 typedef struct {
     int segments;
@@ -57,8 +61,7 @@ static void waypoints(const Variables *v, double (*poses)[3])
 }
 
 /* plan_path(waypoints, durations, start_time) into the plan's header, starts, durations, poses and changes;
- * the plan laid out for trajectory.c: [segments, intervals, carriages, cables, starts, durations, poses,
- * changes, coefficients] */
+ * the plan laid out as the kernels take it (PLAN of cdpr/trajectory_generation/layout.h) */
 static double *plan_path(Instance *c, const double (*poses)[3], int intervals)
 {
     const Variables *v = &c->values.v;
@@ -70,16 +73,19 @@ static double *plan_path(Instance *c, const double (*poses)[3], int intervals)
                           v->duration[k]);
             return NULL;
         }
-    size_t size = 4 + 8 * (size_t)count + (size_t)count * intervals * QUANTITIES * 4;
+    size_t size = PLAN(COEFFICIENTS)((size_t)count) + (size_t)count * intervals * QUANTITIES * 4;
     double *plan = native_derived(c, size);
     if (!plan)
         return NULL;
-    plan[0] = count, plan[1] = intervals, plan[2] = POINT_MASS ? 0 : N_CARRIAGES, plan[3] = CABLE_QUANTITIES;
+    plan[PLAN(N_SEGMENTS)] = count, plan[PLAN(INTERVALS)] = intervals;
+    plan[PLAN(N_C)] = CARRIAGE_QUANTITIES, plan[PLAN(N)] = CABLE_QUANTITIES;
     double start = v->start_time;
     for (int k = 0; k < count; k++) {
-        plan[4 + k] = start, plan[4 + count + k] = v->duration[k];
-        for (int q = 0; q < 3; q++)
-            plan[4 + 2 * count + 3 * k + q] = poses[k][q], plan[4 + 5 * count + 3 * k + q] = poses[k + 1][q] - poses[k][q];
+        plan[PLAN(STARTS) + k] = start, plan[PLAN(DURATIONS)(count) + k] = v->duration[k];
+        for (int q = 0; q < 3; q++) {
+            plan[PLAN(POSES)(count) + 3 * k + q] = poses[k][q];
+            plan[PLAN(DELTA_POSES)(count) + 3 * k + q] = poses[k + 1][q] - poses[k][q];
+        }
         start += v->duration[k];
     }
     s->segments = count;
@@ -93,30 +99,44 @@ static int check_samples(Instance *c)
 }
 
 #if POINT_MASS
+#define JOINT(field) CDPR_POINT_MASS_JOINT_INPUTS_##field
+#define OUT(field) CDPR_POINT_MASS_CIRCLE_OUTPUTS_##field
+
+/* joint_references(reference, model, [T_min] n, [T_max] n, hint) on the kernel: `outputs` (CIRCLE_OUTPUTS)
+ * of the reference (x, y, vx, vy, ax, ay); returns as the kernel */
+static int joint_references(Instance *c, const double *reference, const signed char *hint, double *outputs,
+                            signed char *active_set)
+{
+    State *s = c->state;
+    const Variables *v = &c->values.v;
+    double inputs[JOINT(SIZE)(N_CABLES)];
+    for (int i = 0; i < 6; i++)
+        inputs[JOINT(REFERENCE) + i] = reference[i];
+    for (int i = 0; i < N_CABLES; i++)
+        inputs[JOINT(LOWER) + i] = v->T_min, inputs[JOINT(UPPER)(N_CABLES) + i] = v->T_max;
+    return cdpr_point_mass_joint_references(N_CABLES, s->model, inputs, ACTIVE_SETS, &s->distribution.sets[0][0],
+                                            hint, outputs, active_set);
+}
+
 /* _unheld(reference, model, T_min, T_max): 1 with the reason no tensions within the bounds give the force
  * the reference (x, y, vx, vy, ax, ay) needs, 0 when some do */
 static int unheld(Instance *c, const double *reference, char *reason, size_t size)
 {
     State *s = c->state;
     const Variables *v = &c->values.v;
-    double inputs[6 + 2 * N_CABLES], outputs[4 * N_CABLES], shortfall;
+    double outputs[OUT(SIZE)(N_CABLES)], shortfall;
     signed char active_set[N_CABLES];
-    for (int i = 0; i < 6; i++)
-        inputs[i] = reference[i];
-    for (int i = 0; i < N_CABLES; i++)
-        inputs[6 + i] = v->T_min, inputs[6 + N_CABLES + i] = v->T_max;
-    int found = cdpr_point_mass_joint_references(N_CABLES, s->model, inputs, ACTIVE_SETS, &s->distribution.sets[0][0],
-                                                 NULL, outputs, active_set);
+    int found = joint_references(c, reference, NULL, outputs, active_set);
     if (found < 0) {
         point_mass_domain_error(c, reference[0], reference[1], s->model);
         snprintf(reason, size, "%s", c->reason);
         return 1;
     }
-    if (!(found & 1))
+    if (!(found & SATURATED))
         return 0;
-    if (force_shortfall(c, reference, outputs + 3 * N_CABLES, s->model, &shortfall))
+    if (force_shortfall(c, reference, outputs + OUT(TENSIONS)(N_CABLES), s->model, &shortfall))
         return REFUSED;
-    double m = s->model[0], gx = s->model[2 + 4 * N_CABLES], gy = s->model[3 + 4 * N_CABLES];
+    double m = PM_MASS(s->model), gx = PM_GRAVITY(s->model, 0), gy = PM_GRAVITY(s->model, 1);
     snprintf(reason, size, "no tensions within [%g, %g] N give m (a - g) = (%.6g, %.6g) N there, short by %.4g N",
              v->T_min, v->T_max, m * (reference[4] - gx), m * (reference[5] - gy), shortfall);
     return 1;
@@ -131,7 +151,7 @@ static int plan(Instance *c, const double (*poses)[3])
     if (native_require_below(c, VR_T_min, VR_T_max))
         return REFUSED;
     point_mass_model(s->model, v->m, v->r, v->A_x, v->A_y, NULL, NULL, v->g_x, v->g_y);
-    active_sets(&s->distribution);
+    distribution_start(&s->distribution);
     double *plan = plan_path(c, poses, 1);
     if (!plan || check_samples(c))
         return REFUSED;
@@ -146,10 +166,12 @@ static int plan(Instance *c, const double (*poses)[3])
     }
     for (int k = 0; k < s->segments; k++)
         for (int i = 1; i < v->samples; i++) {
-            double t = plan[4 + k] + plan[4 + s->segments + k] * i / v->samples, out[6], acceleration[3];
-            if (cdpr_reference(plan, t, out) || cdpr_accelerations(plan, t, acceleration))
+            double t = plan[PLAN(STARTS) + k] + plan[PLAN(DURATIONS)(s->segments) + k] * i / v->samples;
+            double out[REF(SIZE)(0, 0)], acceleration[ACC(SIZE)(0)];
+            if (cdpr_trajectory_reference(plan, t, out) || cdpr_trajectory_accelerations(plan, t, acceleration))
                 return point_mass_domain_error(c, NAN, NAN, s->model);
-            const double reference[6] = {out[0], out[1], out[3], out[4], acceleration[0], acceleration[1]};
+            const double reference[6] = {out[REF(POSE)], out[REF(POSE) + 1], out[REF(POSE_RATE)], out[REF(POSE_RATE) + 1],
+                                         acceleration[ACC(POSE)], acceleration[ACC(POSE) + 1]};
             int status = unheld(c, reference, reason, sizeof reason);
             if (status <= 0) {
                 if (status < 0)
@@ -158,7 +180,7 @@ static int plan(Instance *c, const double (*poses)[3])
             }
             snprintf(where, sizeof where, "at t = %.6g s (tau = %.4g), %s: %s", t, (double)i / v->samples,
                      pose_text(out, text, sizeof text), reason);
-            const double rest[6] = {out[0], out[1], 0.0, 0.0, 0.0, 0.0};
+            const double rest[6] = {out[REF(POSE)], out[REF(POSE) + 1], 0.0, 0.0, 0.0, 0.0};
             if ((status = unheld(c, rest, reason, sizeof reason)) < 0)
                 return status;
             if (status)
@@ -179,7 +201,7 @@ static const char *after_colon(const char *message)
 
 /* trajectory_generation._statics(pose, model, tension_fixed, elastic, guess): the equilibrium (q and
  * tensions, the next guess) and the row of carriage positions, tensions and joint angles */
-static int statics(Instance *c, const double *pose, const CarriageModel *model, int elastic, int guessed,
+static int statics(Instance *c, const double *pose, const RigidBodyModel *model, int elastic, int guessed,
                    double *q, double *tensions, double *row)
 {
     const Variables *v = &c->values.v;
@@ -209,7 +231,7 @@ static int plan(Instance *c, const double (*poses)[3])
 {
     State *s = c->state;
     const Variables *v = &c->values.v;
-    CarriageModel model;
+    RigidBodyModel model;
     char text[128], reason[REASON_CAPACITY];
     double travel[CARRIAGE_SLOTS][2] = {{0.0, 0.0}}, q[N_Q], tensions[N_CABLES], row[CARRIAGE_SLOTS + 2 * N_CABLES];
     if (native_require_below(c, VR_T_min, VR_T_max))
@@ -250,7 +272,8 @@ static int plan(Instance *c, const double (*poses)[3])
     int guessed = 0;
     status = 0;
     for (int k = 0; k < s->segments && !status; k++) {
-        const double *start = plan + 4 + 2 * s->segments + 3 * k, *change = plan + 4 + 5 * s->segments + 3 * k;
+        const double *start = plan + PLAN(POSES)(s->segments) + 3 * k;
+        const double *change = plan + PLAN(DELTA_POSES)(s->segments) + 3 * k;
         for (int i = 0; i <= samples && !status; i++) {
             double pose[3];
             for (int d = 0; d < 3; d++)
@@ -265,7 +288,7 @@ static int plan(Instance *c, const double (*poses)[3])
         }
         if (!status)
             status = not_a_knot_spline(c, samples + 1, QUANTITIES, sigmas, rows,
-                                       plan + 4 + 8 * s->segments + (size_t)k * samples * QUANTITIES * 4);
+                                       plan + PLAN(COEFFICIENTS)(s->segments) + (size_t)k * samples * QUANTITIES * 4);
     }
     free(sigmas);
     return status ? REFUSED : 0;
@@ -286,46 +309,45 @@ int model_evaluate(Instance *c)
 {
     Variables *v = &c->values.v;
     const double *plan = c->derived;
-    double out[6 + QUANTITIES + CABLE_QUANTITIES], acceleration[3 + CABLE_QUANTITIES];
-    if (cdpr_reference(plan, c->values.time, out) || cdpr_accelerations(plan, c->values.time, acceleration))
+    double out[REF(SIZE)(CARRIAGE_QUANTITIES, CABLE_QUANTITIES)], acceleration[ACC(SIZE)(CABLE_QUANTITIES)];
+    if (cdpr_trajectory_reference(plan, c->values.time, out)
+        || cdpr_trajectory_accelerations(plan, c->values.time, acceleration))
 #if POINT_MASS
         return point_mass_domain_error(c, NAN, NAN, ((State *)c->state)->model);
 #else
         return native_refuse(c, "cannot convert float NaN to integer");    /* int() of the time's sigma */
 #endif
-    v->x_ref = out[0], v->y_ref = out[1], v->vx_ref = out[3], v->vy_ref = out[4];
-    v->ax_ref = acceleration[0], v->ay_ref = acceleration[1];
+    v->x_ref = out[REF(POSE)], v->y_ref = out[REF(POSE) + 1];
+    v->vx_ref = out[REF(POSE_RATE)], v->vy_ref = out[REF(POSE_RATE) + 1];
+    v->ax_ref = acceleration[ACC(POSE)], v->ay_ref = acceleration[ACC(POSE) + 1];
 #if POINT_MASS
     State *s = c->state;
-    double inputs[6 + 2 * N_CABLES], outputs[4 * N_CABLES];
+    double outputs[OUT(SIZE)(N_CABLES)];
     signed char active_set[N_CABLES];
     const double reference[6] = {v->x_ref, v->y_ref, v->vx_ref, v->vy_ref, v->ax_ref, v->ay_ref};
-    for (int i = 0; i < 6; i++)
-        inputs[i] = reference[i];
-    for (int i = 0; i < N_CABLES; i++)
-        inputs[6 + i] = v->T_min, inputs[6 + N_CABLES + i] = v->T_max;
-    int found = cdpr_point_mass_joint_references(N_CABLES, s->model, inputs, ACTIVE_SETS, &s->distribution.sets[0][0],
-                                                 hint_of(&s->distribution), outputs, active_set);
+    int found = joint_references(c, reference, hint_of(&s->distribution), outputs, active_set);
     if (found < 0)
         return point_mass_domain_error(c, v->x_ref, v->y_ref, s->model);
     keep_active_set(&s->distribution, found, active_set);
     for (int i = 0; i < N_CABLES; i++) {
-        v->alpha_ref[i] = outputs[i], v->alpha_dot_ref[i] = outputs[N_CABLES + i];
-        v->alpha_ddot_ref[i] = outputs[2 * N_CABLES + i], v->T_ref[i] = outputs[3 * N_CABLES + i];
+        v->alpha_ref[i] = outputs[OUT(ALPHA) + i], v->alpha_dot_ref[i] = outputs[OUT(ALPHA_DOT)(N_CABLES) + i];
+        v->alpha_ddot_ref[i] = outputs[OUT(ALPHA_DDOT)(N_CABLES) + i];
+        v->T_ref[i] = outputs[OUT(TENSIONS)(N_CABLES) + i];
     }
     v->shortfall = 0.0;
-    return found & 1 ? force_shortfall(c, reference, v->T_ref, s->model, &v->shortfall) : 0;
+    return found & SATURATED ? force_shortfall(c, reference, v->T_ref, s->model, &v->shortfall) : 0;
 #else
-    v->delta_ref = out[2], v->omega_ref = out[5], v->omega_dot_ref = acceleration[2];
+    v->delta_ref = out[REF(POSE) + 2], v->omega_ref = out[REF(POSE_RATE) + 2];
+    v->omega_dot_ref = acceleration[ACC(POSE) + 2];
 #if N_CARRIAGES > 0
     for (int k = 0; k < N_CARRIAGES; k++)
-        v->x_c_ref[k] = out[6 + k];
+        v->x_c_ref[k] = out[REF(CARRIAGES) + k];
 #endif
     for (int i = 0; i < N_CABLES; i++) {
-        v->T_ref[i] = out[6 + N_CARRIAGES + i];
-        v->alpha_ref[i] = out[6 + N_CARRIAGES + N_CABLES + i];
-        v->alpha_dot_ref[i] = out[6 + N_CARRIAGES + 2 * N_CABLES + i];
-        v->alpha_ddot_ref[i] = acceleration[3 + i];
+        v->T_ref[i] = out[REF(TENSIONS)(N_CARRIAGES) + i];
+        v->alpha_ref[i] = out[REF(ALPHA)(N_CARRIAGES, N_CABLES) + i];
+        v->alpha_dot_ref[i] = out[REF(ALPHA_RATE)(N_CARRIAGES, N_CABLES) + i];
+        v->alpha_ddot_ref[i] = acceleration[ACC(ALPHA) + i];
     }
     return 0;
 #endif

@@ -1,6 +1,6 @@
 /* CarriageDynamics (fmus/plant/carriage_dynamics.py): k passive carriages, m_c x'' + b_c x' = F along
  * their guides, the force a first-order hold F + (dF/dt) s over a step, solved exactly
- * (cdpr/carriage_split.py: carriage_coefficients, carriage_step), operation for operation. */
+ * (cdpr/rigid_body/split.py: carriage_coefficients, carriage_step), operation for operation. */
 #include <math.h>
 #include <stdio.h>
 

@@ -29,19 +29,19 @@ int model_evaluate(Instance *c)
 {
     State *s = c->state;
     Variables *v = &c->values.v;
-    double inputs[4 + N_CABLES], outputs[4 * N_CABLES];
+    double inputs[PM_(CABLE_INPUTS_SIZE)(N_CABLES)], outputs[PM_(CABLE_OUTPUTS_SIZE)(N_CABLES)];
     v->x = s->state[0], v->y = s->state[1], v->vx = s->state[2], v->vy = s->state[3];
     for (int i = 0; i < 4; i++)
-        inputs[i] = s->state[i];
+        inputs[PM_(CABLE_INPUTS_STATE) + i] = s->state[i];
     for (int i = 0; i < N_CABLES; i++)
-        inputs[4 + i] = v->tau[i];
+        inputs[PM_(CABLE_INPUTS_TAU) + i] = v->tau[i];
     if (cdpr_point_mass_cables(N_CABLES, s->model, inputs, outputs))
         return point_mass_domain_error(c, s->state[0], s->state[1], s->model);
     for (int i = 0; i < N_CABLES; i++) {
-        v->T[i] = outputs[i];
-        v->L[i] = outputs[N_CABLES + i];
-        v->alpha[i] = outputs[2 * N_CABLES + i];
-        v->alpha_dot[i] = outputs[3 * N_CABLES + i];
+        v->T[i] = outputs[PM_(CABLE_OUTPUTS_TENSIONS) + i];
+        v->L[i] = outputs[PM_(CABLE_OUTPUTS_LENGTHS)(N_CABLES) + i];
+        v->alpha[i] = outputs[PM_(CABLE_OUTPUTS_ALPHA)(N_CABLES) + i];
+        v->alpha_dot[i] = outputs[PM_(CABLE_OUTPUTS_ALPHA_DOT)(N_CABLES) + i];
     }
     return 0;
 }
@@ -49,13 +49,13 @@ int model_evaluate(Instance *c)
 int model_step(Instance *c, double t, double h)
 {
     State *s = c->state;
-    double inputs[5 + N_CABLES], next[4];
+    double inputs[PM_(STEP_INPUTS_SIZE)(N_CABLES)], next[4];
     (void)t;
     for (int i = 0; i < 4; i++)
-        inputs[i] = s->state[i];
+        inputs[PM_(STEP_INPUTS_STATE) + i] = s->state[i];
     for (int i = 0; i < N_CABLES; i++)
-        inputs[4 + i] = c->values.v.tau[i];
-    inputs[4 + N_CABLES] = h;
+        inputs[PM_(STEP_INPUTS_TAU) + i] = c->values.v.tau[i];
+    inputs[PM_(STEP_INPUTS_H)(N_CABLES)] = h;
     if (cdpr_point_mass_step(N_CABLES, s->model, inputs, next))
         return native_refuse(c, "an RK4 stage from (x, y) = (%.6g, %.6g) m left the model's domain (the end-effector "
                                 "on an anchor, or not finite)", s->state[0], s->state[1]);

@@ -1,10 +1,12 @@
 /* RigidBodyCDPR (fmus/plant/rigid_body_cdpr.py): a planar rigid end-effector and its winches on n cables,
  * over the pulleys of k passive carriages (their motion an input) or from fixed anchors.
  *
- * Elastic cables: the split plant's kernels (cdpr_cable_state, cdpr_force_rates, cdpr_plant_step, RK4 with
- * the carriages moving on from the time their inputs hold at). Rigid cables (fixed anchors only): the
- * ports of cdpr.carriage's rigid-cable equation. The start: the robot file's pose with T0, or with
- * start_at_rest the static equilibrium of (x0, y0, delta0) with T_1 = T_offset (the ports of cdpr.statics). */
+ * Elastic cables: the split plant's kernels (cdpr/rigid_body/kernels.c: cdpr_split_cable_state,
+ * cdpr_split_force_rates, cdpr_split_plant_step, RK4 with the carriages moving on from the time their inputs
+ * hold at; arrays laid out as its layout.h says). Rigid cables (fixed anchors only): the ports of
+ * cdpr.rigid_body.model's rigid-cable equation. The start: the robot file's pose with T0, or with
+ * start_at_rest the static equilibrium of (x0, y0, delta0) with T_1 = T_offset (the ports of
+ * cdpr.rigid_body.statics). */
 #include <math.h>
 #include <string.h>
 
@@ -13,16 +15,16 @@
 
 #define START_TENSION_MAX 1e4     /* N: the start needs only T >= 0; this bound scales the statics' residual check */
 #define START_TOLERANCE 1e-9      /* m: carriage start positions farther from the start equilibrium are reported */
-#define ELASTIC_STATE (6 + 2 * N_CABLES)
-#define DETAIL (3 + N_CARRIAGES + 13 * N_CABLES)
-#define CARRIAGE_INPUTS (3 * N_CARRIAGES)
+#define ELASTIC_STATE SPLIT(STATE_SIZE)(N_CABLES)
+#define DETAIL SPLIT(CABLE_STATE_SIZE)(N_CARRIAGES, N_CABLES)
+#define CARRIAGE_INPUTS SPLIT(CARRIAGES_SIZE)(N_CARRIAGES)
 
 typedef struct {
-    CarriageModel model;
+    RigidBodyModel model;
     int elastic;
     double plant[PLANT_SIZE];
     double state[ELASTIC_STATE];      /* elastic: pose, rates, alpha, alpha'; rigid: pose, rates */
-    double detail[DETAIL];            /* cdpr_cable_state's at the outputs last evaluated (elastic) */
+    double detail[DETAIL];            /* cdpr_split_cable_state's at the outputs last evaluated (elastic) */
 } State;
 
 size_t model_state_size(void)
@@ -67,7 +69,7 @@ static int start_equilibrium(Instance *c, double *q, double *tensions)
     const State *s = c->state;
     const Variables *v = &c->values.v;
     const double pose[3] = {v->x0, v->y0, v->delta0};
-    CarriageModel statics = s->model;
+    RigidBodyModel statics = s->model;
     const double *given = NULL;         /* x_c0: on more than four cables the statics hold the carriages there */
     statics.tension_max = START_TENSION_MAX;
     for (int k = 0; k < N_CARRIAGES; k++)
@@ -122,7 +124,7 @@ int model_initialize(Instance *c)
     split_plant(&s->model, s->plant);
     for (int i = 0; i < 3; i++)
         s->state[i] = q0[i];
-    return pretensioned_joint_angles(c, q0, tensions, &s->model, s->state + 6) ? REFUSED : 0;
+    return pretensioned_joint_angles(c, q0, tensions, &s->model, s->state + SPLIT(STATE_ALPHA)) ? REFUSED : 0;
 }
 
 /* carriage_split._evaluate's reasons to refuse the state s seconds into a step, for the kernel that said
@@ -130,13 +132,14 @@ int model_initialize(Instance *c)
 static int cable_domain(Instance *c, const double *state, const double *carriages, double s)
 {
     const double *plant = ((const State *)c->state)->plant;
-    double radius = plant[6], r = plant[7], x = state[0], y = state[1], delta = state[2];
+    double radius = plant[SPLIT(PLANT_PULLEY_RADIUS)], r = plant[SPLIT(PLANT_DRUM_RADIUS)];
+    double x = state[0], y = state[1], delta = state[2];
     if (isinf(delta))
         return native_refuse(c, "math domain error");
     double cosine = cos(delta), sine = sin(delta);
     for (int i = 0; i < N_CABLES; i++) {
-        const double *cable = plant + 10 + 11 * i;
-        int k = (int)cable[0];
+        const double *cable = plant + SPLIT(PLANT_CABLES) + SPLIT(CABLE_SIZE) * i;
+        int k = (int)cable[SPLIT(CABLE_CARRIAGE)];
         double position = 0.0;            /* a fixed anchor's: its pulley_x is the anchor's x */
 #if N_CARRIAGES > 0
         if (k >= 0)
@@ -144,17 +147,19 @@ static int cable_domain(Instance *c, const double *state, const double *carriage
 #else
         (void)carriages, (void)s, (void)k;
 #endif
-        double rbx = cosine * cable[6] - sine * cable[7], rby = sine * cable[6] + cosine * cable[7];
-        double cx = cable[1] + position, dx = x + rbx - cx, dy = y + rby - cable[2];
+        double bx = cable[SPLIT(CABLE_DISTAL_X)], by = cable[SPLIT(CABLE_DISTAL_Y)], py = cable[SPLIT(CABLE_PULLEY_Y)];
+        double rbx = cosine * bx - sine * by, rby = sine * bx + cosine * by;
+        double cx = cable[SPLIT(CABLE_PULLEY_X)] + position, dx = x + rbx - cx, dy = y + rby - py;
         double d2 = dx * dx + dy * dy, tangent2 = d2 - radius * radius;
-        if (!(tangent2 > 1e-18))
+        if (!(tangent2 > SPLIT(ON_PULLEY)))
             return native_refuse(c, "distal anchor (%.6g, %.6g) m is on the pulley or anchor at (%.6g, %.6g) m", x + rbx,
-                                 y + rby, cx, cable[2]);
-        double tangent = sqrt(tangent2), sdx = cable[4] * dx, ndy = cable[5] * dy;
+                                 y + rby, cx, py);
+        double tangent = sqrt(tangent2), sdx = cable[SPLIT(CABLE_RUN_DIRECTION)] * dx;
+        double ndy = cable[SPLIT(CABLE_RUN_SIDE)] * dy;
         if (radius > 0.0 && atan2(radius * sdx - tangent * ndy, tangent * sdx + radius * ndy) < 0.0)
             return native_refuse(c, "distal anchor (%.6g, %.6g) m is behind the run of its cable onto the pulley at "
-                                    "(%.6g, %.6g) m", x + rbx, y + rby, cx, cable[2]);
-        double unstretched = cable[8] - r * state[6 + i];
+                                    "(%.6g, %.6g) m", x + rbx, y + rby, cx, py);
+        double unstretched = cable[SPLIT(CABLE_UNSTRETCHED0)] - r * state[SPLIT(STATE_ALPHA) + i];
         if (!(unstretched > 0.0))
             return native_refuse(c, "unstretched cable length %.6g m: the winch wound in the whole cable", unstretched);
     }
@@ -165,27 +170,28 @@ static int elastic_outputs(Instance *c)
 {
     State *s = c->state;
     Variables *v = &c->values.v;
-    double inputs[1 + ELASTIC_STATE + CARRIAGE_INPUTS], *carriages = inputs + 1 + ELASTIC_STATE;
-    inputs[0] = carriage_motion(c, carriages);
+    double inputs[SPLIT(CABLE_STATE_INPUTS_SIZE)(N_CABLES, N_CARRIAGES)];
+    double *carriages = inputs + SPLIT(CABLE_STATE_INPUTS_CARRIAGES)(N_CABLES);
+    inputs[SPLIT(CABLE_STATE_INPUTS_LAG)] = carriage_motion(c, carriages);
     for (int i = 0; i < ELASTIC_STATE; i++)
-        inputs[1 + i] = s->state[i];
-    if (cdpr_cable_state(s->plant, inputs, s->detail))
-        return cable_domain(c, s->state, carriages, inputs[0]);
+        inputs[SPLIT(CABLE_STATE_INPUTS_STATE) + i] = s->state[i];
+    if (cdpr_split_cable_state(s->plant, inputs, s->detail))
+        return cable_domain(c, s->state, carriages, inputs[SPLIT(CABLE_STATE_INPUTS_LAG)]);
     for (int i = 0; i < N_CABLES; i++) {
-        const double *d = s->detail + 3 + N_CARRIAGES + 13 * i;
-        v->T[i] = d[0], v->L[i] = d[12], v->slack[i] = d[0] == 0.0;
+        const double *d = s->detail + SPLIT(CABLE_STATE_CABLES)(N_CARRIAGES) + SPLIT(DETAIL_SIZE) * i;
+        v->T[i] = d[SPLIT(DETAIL_TENSION)], v->L[i] = d[SPLIT(DETAIL_LENGTH)], v->slack[i] = v->T[i] == 0.0;
     }
 #if N_CARRIAGES > 0
-    double rates_inputs[ELASTIC_STATE + N_CABLES + CARRIAGE_INPUTS];
+    double rates_inputs[SPLIT(FORCE_RATE_INPUTS_SIZE)(N_CABLES, N_CARRIAGES)];
     for (int i = 0; i < ELASTIC_STATE; i++)
-        rates_inputs[i] = s->state[i];
+        rates_inputs[SPLIT(FORCE_RATE_INPUTS_STATE) + i] = s->state[i];
     for (int i = 0; i < N_CABLES; i++)
-        rates_inputs[ELASTIC_STATE + i] = v->tau[i];
+        rates_inputs[SPLIT(FORCE_RATE_INPUTS_TAU)(N_CABLES) + i] = v->tau[i];
     for (int i = 0; i < CARRIAGE_INPUTS; i++)
-        rates_inputs[ELASTIC_STATE + N_CABLES + i] = carriages[i];
+        rates_inputs[SPLIT(FORCE_RATE_INPUTS_CARRIAGES)(N_CABLES) + i] = carriages[i];
     for (int k = 0; k < N_CARRIAGES; k++)
-        v->F_c[k] = s->detail[3 + k];
-    cdpr_force_rates(s->plant, s->detail, rates_inputs, v->dF_c);
+        v->F_c[k] = s->detail[SPLIT(CABLE_STATE_FORCES) + k];
+    cdpr_split_force_rates(s->plant, s->detail, rates_inputs, v->dF_c);
 #endif
     return 0;
 }
@@ -220,7 +226,7 @@ int model_evaluate(Instance *c)
     if (!s->elastic)
         return rigid_outputs(c);
     for (int i = 0; i < N_CABLES; i++)
-        v->alpha[i] = s->state[6 + i], v->alpha_dot[i] = s->state[6 + N_CABLES + i];
+        v->alpha[i] = s->state[SPLIT(STATE_ALPHA) + i], v->alpha_dot[i] = s->state[SPLIT(STATE_ALPHA_DOT)(N_CABLES) + i];
     return elastic_outputs(c);
 }
 
@@ -242,19 +248,19 @@ int model_step(Instance *c, double t, double h)
     }
     if (native_refresh(c))                     /* the cable state for the inputs stepped with */
         return REFUSED;
-    double inputs[2 + ELASTIC_STATE + N_CABLES + CARRIAGE_INPUTS];
-    inputs[0] = h;
-    inputs[1] = carriage_motion(c, inputs + 2 + ELASTIC_STATE + N_CABLES);
+    double inputs[SPLIT(STEP_INPUTS_SIZE)(N_CABLES, N_CARRIAGES)];
+    inputs[SPLIT(STEP_INPUTS_H)] = h;
+    inputs[SPLIT(STEP_INPUTS_LAG)] = carriage_motion(c, inputs + SPLIT(STEP_INPUTS_CARRIAGES)(N_CABLES));
     for (int i = 0; i < ELASTIC_STATE; i++)
-        inputs[2 + i] = s->state[i];
+        inputs[SPLIT(STEP_INPUTS_STATE) + i] = s->state[i];
     for (int i = 0; i < N_CABLES; i++)
-        inputs[2 + ELASTIC_STATE + i] = v->tau[i];
-    if (cdpr_plant_step(s->plant, inputs, s->detail, next))
+        inputs[SPLIT(STEP_INPUTS_TAU)(N_CABLES) + i] = v->tau[i];
+    if (cdpr_split_plant_step(s->plant, inputs, s->detail, next))
         return native_refuse(c, "an RK4 stage from (x, y, delta) = (%.6g m, %.6g m, %.6g rad) left the model's domain "
                                 "(a distal anchor on its pulley or behind its run, or a cable wound in whole)",
                              s->state[0], s->state[1], s->state[2]);
     for (int i = 0; i < N_CABLES; i++)
-        published[6 + i] = VR_alpha + i, published[6 + N_CABLES + i] = VR_alpha_dot + i;
+        published[SPLIT(STATE_ALPHA) + i] = VR_alpha + i, published[SPLIT(STATE_ALPHA_DOT)(N_CABLES) + i] = VR_alpha_dot + i;
     if (native_finite_state(c, next, published, ELASTIC_STATE))
         return REFUSED;
     for (int i = 0; i < ELASTIC_STATE; i++)

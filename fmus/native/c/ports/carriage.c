@@ -1,10 +1,11 @@
-/* Ports of cdpr/carriage.py (the cable geometry, its Jacobian and Hessians, the rigid-cable dynamics, the
- * pretensioned start), of fmus/rigid_body_robot.robot_model and of cdpr/carriage_split.split_plant. */
+/* Ports of cdpr/rigid_body/geometry.py and model.py (the cable geometry, its Jacobian and Hessians, the
+ * rigid-cable dynamics, the pretensioned start), of fmus/rigid_body_robot.robot_model and of
+ * cdpr/rigid_body/split.py's split_plant (the plant array laid out as cdpr/rigid_body/layout.h says). */
 #include <math.h>
 
 #include "ports.h"
 
-void robot_model(CarriageModel *model, const RobotParameters *p, const double (*travel)[2], double tension_min,
+void robot_model(RigidBodyModel *model, const RobotParameters *p, const double (*travel)[2], double tension_min,
                  double tension_max)
 {
     model->mass[0] = p->m_e, model->mass[1] = p->m_e, model->mass[2] = p->I_e;
@@ -43,7 +44,7 @@ void robot_model(CarriageModel *model, const RobotParameters *p, const double (*
 }
 
 /* cable_geometry(q, model): per cable (L, u_x, u_y, rb_x, rb_y, L_2) */
-int cable_geometry(Instance *c, const double *q, const CarriageModel *model, double (*geometry)[GEOMETRY_FIELDS])
+int cable_geometry(Instance *c, const double *q, const RigidBodyModel *model, double (*geometry)[GEOMETRY_FIELDS])
 {
     double x = q[0], y = q[1], delta = q[2], radius = model->pulley_radius;
     if (isinf(delta))                          /* math.cos refuses an infinity */
@@ -58,7 +59,7 @@ int cable_geometry(Instance *c, const double *q, const CarriageModel *model, dou
         double cx = k >= 0 ? px + q[k] : px;
         double dx = x + rbx - cx, dy = y + rby - py;
         double d2 = dx * dx + dy * dy, tangent2 = d2 - radius * radius;
-        if (!(tangent2 > 1e-18)) {
+        if (!(tangent2 > SPLIT(ON_PULLEY))) {
             native_refuse(c, "distal anchor (%.6g, %.6g) m is on the pulley or anchor at (%.6g, %.6g) m", x + rbx,
                           y + rby, cx, py);
             return PORT_DOMAIN;
@@ -79,7 +80,7 @@ int cable_geometry(Instance *c, const double *q, const CarriageModel *model, dou
     return 0;
 }
 
-int cable_lengths(Instance *c, const double *q, const CarriageModel *model, double *lengths)
+int cable_lengths(Instance *c, const double *q, const RigidBodyModel *model, double *lengths)
 {
     double geometry[N_CABLES][GEOMETRY_FIELDS];
     int status = cable_geometry(c, q, model, geometry);
@@ -101,7 +102,7 @@ static int jacobian_entries(const double *g, int k, double run_direction, int *c
     return 4;
 }
 
-int length_jacobian(Instance *c, const double *q, const CarriageModel *model, double (*rows)[N_Q])
+int length_jacobian(Instance *c, const double *q, const RigidBodyModel *model, double (*rows)[N_Q])
 {
     double geometry[N_CABLES][GEOMETRY_FIELDS], entries[4];
     int coordinates[4], status = cable_geometry(c, q, model, geometry);
@@ -115,7 +116,7 @@ int length_jacobian(Instance *c, const double *q, const CarriageModel *model, do
     return status;
 }
 
-int length_hessians(Instance *c, const double *q, const CarriageModel *model, double (*hessians)[N_Q][N_Q])
+int length_hessians(Instance *c, const double *q, const RigidBodyModel *model, double (*hessians)[N_Q][N_Q])
 {
     double geometry[N_CABLES][GEOMETRY_FIELDS];
     int status = cable_geometry(c, q, model, geometry);
@@ -135,7 +136,7 @@ int length_hessians(Instance *c, const double *q, const CarriageModel *model, do
     return status;
 }
 
-int pretensioned_joint_angles(Instance *c, const double *q, const double *tensions, const CarriageModel *model,
+int pretensioned_joint_angles(Instance *c, const double *q, const double *tensions, const RigidBodyModel *model,
                               double *alpha)
 {
     double lengths[N_CABLES];
@@ -179,7 +180,7 @@ static int solve_spd(Instance *c, double (*matrix)[N_Q], const double *rhs, doub
     return 0;
 }
 
-int cable_motion(Instance *c, const double *q, const double *qd, const CarriageModel *model, Motion *motion)
+int cable_motion(Instance *c, const double *q, const double *qd, const RigidBodyModel *model, Motion *motion)
 {
     double geometry[N_CABLES][GEOMETRY_FIELDS], omega = qd[2];
     int status = cable_geometry(c, q, model, geometry);
@@ -202,7 +203,7 @@ int cable_motion(Instance *c, const double *q, const double *qd, const CarriageM
 
 /* _rigid_acceleration(q, qd, tau, model): q'' of the rigid-cable equation, and cable_motion's */
 static int rigid_acceleration(Instance *c, const double *q, const double *qd, const double *tau,
-                              const CarriageModel *model, double *qdd, Motion *motion)
+                              const RigidBodyModel *model, double *qdd, Motion *motion)
 {
     double matrix[N_Q][N_Q], rhs[N_Q], r = model->drum_radius;
     int status = cable_motion(c, q, qd, model, motion);
@@ -231,7 +232,7 @@ static int rigid_acceleration(Instance *c, const double *q, const double *qd, co
 }
 
 /* rigid_derivative(state, tau, model) */
-static int rigid_derivative(Instance *c, const double *state, const double *tau, const CarriageModel *model,
+static int rigid_derivative(Instance *c, const double *state, const double *tau, const RigidBodyModel *model,
                             double *rate)
 {
     Motion motion;
@@ -241,7 +242,7 @@ static int rigid_derivative(Instance *c, const double *state, const double *tau,
 }
 
 /* cdpr.integrators.rk4_step(rigid_derivative, state, h, tau, model) */
-int rigid_step(Instance *c, const double *state, const double *tau, double h, const CarriageModel *model,
+int rigid_step(Instance *c, const double *state, const double *tau, double h, const RigidBodyModel *model,
                double *next)
 {
     double k[4][2 * N_Q], stage[2 * N_Q], half = 0.5 * h, sixth;
@@ -260,7 +261,7 @@ int rigid_step(Instance *c, const double *state, const double *tau, double h, co
     return 0;
 }
 
-int rigid_tensions(Instance *c, const double *state, const double *tau, const CarriageModel *model,
+int rigid_tensions(Instance *c, const double *state, const double *tau, const RigidBodyModel *model,
                    double *tensions)
 {
     Motion motion;
@@ -275,19 +276,23 @@ int rigid_tensions(Instance *c, const double *state, const double *tau, const Ca
     return status;
 }
 
-void split_plant(const CarriageModel *model, double *plant)
+void split_plant(const RigidBodyModel *model, double *plant)
 {
-    plant[0] = N_CABLES, plant[1] = N_CARRIAGES, plant[2] = model->mass[0], plant[3] = model->mass[2];
-    plant[4] = model->gravity[0], plant[5] = model->gravity[1], plant[6] = model->pulley_radius;
-    plant[7] = model->drum_radius, plant[8] = model->axial_stiffness, plant[9] = model->axial_damping;
+    plant[SPLIT(PLANT_N)] = N_CABLES, plant[SPLIT(PLANT_N_C)] = N_CARRIAGES;
+    plant[SPLIT(PLANT_MASS)] = model->mass[0], plant[SPLIT(PLANT_INERTIA)] = model->mass[2];
+    plant[SPLIT(PLANT_GRAVITY_X)] = model->gravity[0], plant[SPLIT(PLANT_GRAVITY_Y)] = model->gravity[1];
+    plant[SPLIT(PLANT_PULLEY_RADIUS)] = model->pulley_radius, plant[SPLIT(PLANT_DRUM_RADIUS)] = model->drum_radius;
+    plant[SPLIT(PLANT_AXIAL_STIFFNESS)] = model->axial_stiffness;
+    plant[SPLIT(PLANT_AXIAL_DAMPING)] = model->axial_damping;
     for (int i = 0; i < N_CABLES; i++) {
-        double *cable = plant + 10 + 11 * i;
+        double *cable = plant + SPLIT(PLANT_CABLES) + SPLIT(CABLE_SIZE) * i;
         int k = model->coordinate[i];
-        cable[0] = k >= 0 ? k - 3 : -1;
-        cable[1] = model->pulley_x[i], cable[2] = model->pulley_y[i], cable[3] = model->winch_x[i];
-        cable[4] = model->run_direction[i], cable[5] = model->run_side[i];
-        cable[6] = model->distal_x[i], cable[7] = model->distal_y[i];
-        cable[8] = 0.0;                      /* unstretched length at alpha = 0: the encoder zero */
-        cable[9] = model->inertia[i], cable[10] = model->motor_damping[i];
+        cable[SPLIT(CABLE_CARRIAGE)] = k >= 0 ? k - 3 : -1;
+        cable[SPLIT(CABLE_PULLEY_X)] = model->pulley_x[i], cable[SPLIT(CABLE_PULLEY_Y)] = model->pulley_y[i];
+        cable[SPLIT(CABLE_WINCH_X)] = model->winch_x[i];
+        cable[SPLIT(CABLE_RUN_DIRECTION)] = model->run_direction[i], cable[SPLIT(CABLE_RUN_SIDE)] = model->run_side[i];
+        cable[SPLIT(CABLE_DISTAL_X)] = model->distal_x[i], cable[SPLIT(CABLE_DISTAL_Y)] = model->distal_y[i];
+        cable[SPLIT(CABLE_UNSTRETCHED0)] = 0.0;           /* unstretched length at alpha = 0: the encoder zero */
+        cable[SPLIT(CABLE_INERTIA)] = model->inertia[i], cable[SPLIT(CABLE_MOTOR_DAMPING)] = model->motor_damping[i];
     }
 }

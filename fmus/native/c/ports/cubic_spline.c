@@ -1,4 +1,4 @@
-/* Port of cdpr/cubic_spline.py: the not-a-knot cubic spline through samples (scipy's CubicSpline), the
+/* Port of cdpr/trajectory_generation/cubic_spline.py: the not-a-knot cubic spline through samples (scipy's CubicSpline), the
  * knot slopes from the tridiagonal system solved in the order of LAPACK's dgtsv. */
 #include <math.h>
 #include <stdlib.h>

@@ -1,4 +1,4 @@
-/* Ports of cdpr/statics.py: the static equilibrium of a pose with T_1 fixed (Newton's method with
+/* Ports of cdpr/rigid_body/statics.py: the static equilibrium of a pose with T_1 fixed (Newton's method with
  * backtracking over carriages, the linear solve of fixed anchors, the tensions nearest T_o* on more
  * than four cables), with its messages. */
 #include <math.h>
@@ -17,7 +17,7 @@ static const char *pose_text(const double *pose, char *buffer, size_t size)
 }
 
 /* net_force(q, tensions, model): W - J_L^T T per coordinate */
-static int net_force(Instance *c, const double *q, const double *tensions, const CarriageModel *model,
+static int net_force(Instance *c, const double *q, const double *tensions, const RigidBodyModel *model,
                      double *force)
 {
     double rows[N_CABLES][N_Q];
@@ -32,7 +32,7 @@ static int net_force(Instance *c, const double *q, const double *tensions, const
 }
 
 /* rest_tensions(q, model, tension_offset): T_o 1 + (J_L^T)^+ (W - J_L^T T_o 1) */
-static int rest_tensions(Instance *c, const double *q, const CarriageModel *model, double offset, double *tensions)
+static int rest_tensions(Instance *c, const double *q, const RigidBodyModel *model, double offset, double *tensions)
 {
     double rows[N_CABLES][N_Q], offsets[N_CABLES], residual[N_Q], transposed[N_Q * N_CABLES], change[N_CABLES];
     int status = length_jacobian(c, q, model, rows);
@@ -52,7 +52,7 @@ static int rest_tensions(Instance *c, const double *q, const CarriageModel *mode
 
 #if N_CABLES == 4
 /* _conventional_tensions(pose, model, tension_fixed): T_2, T_3, T_4 of J_L^T T = W */
-static int conventional_tensions(Instance *c, const double *pose, const CarriageModel *model, double fixed,
+static int conventional_tensions(Instance *c, const double *pose, const RigidBodyModel *model, double fixed,
                                  double *tensions)
 {
     double rows[N_CABLES][N_Q], matrix[9], rhs[3];
@@ -77,7 +77,7 @@ static void unpack(const double *pose, double fixed, const double *z, double *q,
 }
 
 /* residual(z): the net force, or 1 where the geometry has none (a DomainError) */
-static int residual(Instance *c, const double *pose, double fixed, const double *z, const CarriageModel *model,
+static int residual(Instance *c, const double *pose, double fixed, const double *z, const RigidBodyModel *model,
                     double *force)
 {
     double q[N_Q], tensions[N_CABLES];
@@ -87,7 +87,7 @@ static int residual(Instance *c, const double *pose, double fixed, const double 
 }
 
 /* _carriage_equilibrium(pose, model, tension_fixed, guess) */
-static int carriage_equilibrium(Instance *c, const double *pose, const CarriageModel *model, double fixed,
+static int carriage_equilibrium(Instance *c, const double *pose, const RigidBodyModel *model, double fixed,
                                 const double *guess_q, const double *guess_tensions, double *q, double *tensions)
 {
     double z[N_Q], force[N_Q], trial[N_Q], trial_force[N_Q], step[N_Q], minus[N_Q], jacobian[N_Q * N_Q];
@@ -152,7 +152,7 @@ static int carriage_equilibrium(Instance *c, const double *pose, const CarriageM
 
 /* _check_limits(pose, q, tensions, model) */
 static int check_limits(Instance *c, const double *pose, const double *q, const double *tensions,
-                        const CarriageModel *model)
+                        const RigidBodyModel *model)
 {
     char problems[REASON_CAPACITY] = "", text[128];
     double low = model->tension_min, high = model->tension_max, tolerance = 1e-9 * high;
@@ -171,7 +171,7 @@ static int check_limits(Instance *c, const double *pose, const double *q, const 
     return 0;
 }
 
-int static_equilibrium(Instance *c, const double *pose, const CarriageModel *model, double tension_fixed,
+int static_equilibrium(Instance *c, const double *pose, const RigidBodyModel *model, double tension_fixed,
                        const double *guess_q, const double *guess_tensions, const double *carriages, double *q,
                        double *tensions)
 {

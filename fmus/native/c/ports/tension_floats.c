@@ -1,16 +1,15 @@
-/* Ports of cdpr/tension_floats.py: Pott's closed form and his improved closed form, and the bounded
- * minimum-2-norm tensions ("qp": the improved closed form, else the phase-1 LP by a bounded-variable
- * primal simplex, then the primal active-set method), for A t = w with the d = 3 rows of a rigid body. */
+/* Ports of cdpr/tension_distribution/solvers.py: Pott's closed form and his improved closed form, and the
+ * bounded minimum-2-norm tensions ("qp": the kernel cdpr_tension_distribution, and where it finds the wrench
+ * out of reach the phase-1 LP by a bounded-variable primal simplex), for A t = w with the d = 3 rows of a
+ * rigid body. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "distribution.h"
 #include "ports.h"
 
 #define D 3
-#define FREE 0
-#define LOWER (-1)
-#define UPPER 1
 #define SIZE (N_CABLES + 2 * D)             /* the simplex's variables: tensions, then e+ and e- per row */
 
 typedef struct {
@@ -227,102 +226,24 @@ static int nearest_producible(Instance *c, const double (*A)[N_CABLES], const do
                          matrix_repr(A, w, text, sizeof text));
 }
 
-/* _active_set(A, w, t_min, t_max, t, tol): the primal active-set method for min ||t||^2 subject to A t = w
- * and the bounds, from tensions t within them */
-static int active_set(Instance *c, const double (*A)[N_CABLES], const double *w, const double *t_min,
-                      const double *t_max, double *t, double tol)
-{
-    int held[N_CABLES], free[N_CABLES], status;
-    double columns[D * N_CABLES], rest[D], solution[N_CABLES], nu[D], target[N_CABLES], step[N_CABLES];
-    char text[REASON_CAPACITY];
-    for (int i = 0; i < N_CABLES; i++)
-        held[i] = FREE;
-    for (int iteration = 0; iteration < 50 * N_CABLES; iteration++) {
-        int count = 0;
-        for (int i = 0; i < N_CABLES; i++)
-            if (held[i] == FREE)
-                free[count++] = i;
-        memcpy(target, t, sizeof target);
-        for (int p = 0; p < D; p++) {
-            double sum = 0.0;
-            for (int i = 0; i < N_CABLES; i++)
-                if (held[i] != FREE)
-                    sum += A[p][i] * t[i];
-            rest[p] = w[p] - sum;
-        }
-        columns_of(A, free, count, columns);
-        if ((status = least_norm(c, D, count, columns, rest, solution, nu)))
-            return status;
-        for (int k = 0; k < count; k++)
-            target[free[k]] = solution[k];
-        double longest = 0.0;
-        for (int i = 0; i < N_CABLES; i++) {
-            step[i] = target[i] - t[i];
-            longest = i ? larger(longest, fabs(step[i])) : fabs(step[i]);
-        }
-        if (longest <= tol) {
-            /* KKT: t = A^T nu - multiplier at t_max, + multiplier at t_min; multipliers >= 0 */
-            int release = 0;
-            double least = 0.0;
-            for (int i = 0; i < N_CABLES; i++) {
-                double sum = 0.0;
-                for (int p = 0; p < D; p++)
-                    sum += A[p][i] * nu[p];
-                double multiplier = (double)held[i] * (sum - target[i]);
-                if (i == 0 || multiplier < least)        /* min(range(n), key=...): the first of the least */
-                    release = i, least = multiplier;
-            }
-            if (least >= -tol) {
-                memcpy(t, target, sizeof target);
-                return 0;
-            }
-            held[release] = FREE;
-            continue;
-        }
-        int blocking = 0;
-        double room[N_CABLES];
-        for (int i = 0; i < N_CABLES; i++) {
-            room[i] = INFINITY;
-            if (held[i] == FREE && step[i] > 0.0)
-                room[i] = (t_max[i] - t[i]) / step[i];
-            else if (held[i] == FREE && step[i] < 0.0)
-                room[i] = (t_min[i] - t[i]) / step[i];
-            if (room[i] < room[blocking])
-                blocking = i;
-        }
-        if (room[blocking] >= 1.0) {
-            memcpy(t, target, sizeof target);
-        } else {
-            for (int i = 0; i < N_CABLES; i++)
-                t[i] = t[i] + room[blocking] * step[i];
-            held[blocking] = step[blocking] > 0.0 ? UPPER : LOWER;
-            t[blocking] = step[blocking] > 0.0 ? t_max[blocking] : t_min[blocking];
-        }
-    }
-    return native_refuse(c, "the active-set method did not settle in %d iterations (cycling on a degenerate "
-                            "vertex?) for %s", 50 * N_CABLES, matrix_repr(A, w, text, sizeof text));
-}
-
 int solve_tensions(Instance *c, const double (*A)[N_CABLES], const double *w, const double *t_min,
-                   const double *t_max, const char *method, double *tensions, int *solved)
+                   const double *t_max, const char *method, const signed char (*qp_sets)[N_CABLES],
+                   double *tensions, int *solved)
 {
     Tolerances tol = tolerances(A, t_min, t_max);
     if (strcmp(method, "closed_form") == 0 || strcmp(method, "improved_closed_form") == 0)
         return closed_form(c, A, w, t_min, t_max, tol, method[0] == 'i', tensions, solved);
     if (strcmp(method, "qp") != 0)
         return native_refuse(c, "method '%s' is not one of closed_form, improved_closed_form, qp, lp", method);
-    /* _minimum_norm: from the improved closed form's tensions, or the LP's when it finds none */
-    int status = closed_form(c, A, w, t_min, t_max, tol, 1, tensions, solved);
-    if (!status && !*solved) {
-        double missed;
-        status = nearest_producible(c, A, w, t_min, t_max, tensions, &missed);
-        *solved = !status && missed <= tol.wrench;
-        if (status || !*solved)
-            return status;
+    /* _minimum_norm: the bounded minimum-norm tensions, or the LP's decision where they are saturated */
+    signed char pattern[N_CABLES];
+    if (!(cdpr_tension_distribution(D, N_CABLES, &A[0][0], w, t_min, t_max, ACTIVE_SETS_3, &qp_sets[0][0], NULL,
+                                    tensions, pattern) & SATURATED)) {
+        *solved = 1;
+        return 0;
     }
-    if (!status)
-        status = active_set(c, A, w, t_min, t_max, tensions, tol.tension);
-    if (!status)
-        clipped(tensions, t_min, t_max);
+    double missed;                               /* _feasibility */
+    int status = nearest_producible(c, A, w, t_min, t_max, tensions, &missed);
+    *solved = !status && missed <= tol.wrench;
     return status;
 }
