@@ -13,6 +13,7 @@ import re
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -42,6 +43,8 @@ MAY_DIFFER = {
                      "canNotUseMemoryManagementFunctions"},
 }
 NATIVE_SAYS = {"needsExecutionTool": "false", "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true"}
+# elements only the native one has: its C sources (an FMI 2.0 source-code FMU as well)
+NATIVE_ONLY = {"CoSimulation": {"SourceFiles"}}
 # pythonfmu can only say fmi2Fatal and fmi2Discard; the native form says fmi2Error for a refused call
 NATIVE_STATUS = {"fatal": "error", "discard": "error", "ok": "ok"}
 STEPS = 400
@@ -68,7 +71,7 @@ def _canonical(element, tag_path=""):
     allowed = MAY_DIFFER.get(element.tag, set())
     attributes = {k: v for k, v in element.attrib.items() if k not in allowed}
     return (element.tag, sorted(attributes.items()), (element.text or "").strip(),
-            [_canonical(child) for child in element])
+            [_canonical(child) for child in element if child.tag not in NATIVE_ONLY.get(element.tag, ())])
 
 
 def test_model_descriptions_agree_but_for_what_may_differ(built, native_built):
@@ -80,6 +83,9 @@ def test_model_descriptions_agree_but_for_what_may_differ(built, native_built):
         assert {k: co_simulation[k] for k in NATIVE_SAYS} == NATIVE_SAYS, stem
         assert co_simulation["modelIdentifier"] == theirs.find("CoSimulation").get("modelIdentifier")
         assert ours.get("guid") != theirs.get("guid") and "native" in ours.get("generationTool")
+        with zipfile.ZipFile(native) as archive:                  # every source file listed is in sources/
+            listed = [f"sources/{f.get('name')}" for f in ours.find("CoSimulation/SourceFiles")]
+            assert listed and set(listed) <= set(archive.namelist()) and "sources/variables.c" in listed, stem
         # fmpy reads the same variables, value references, causalities and start values
         a, b = read_model_description(str(native)), read_model_description(str(python))
         assert [(v.name, v.valueReference, v.causality, v.variability, v.initial, v.start, v.unit)

@@ -3,11 +3,13 @@
 For a pythonfmu FMU that :func:`fmus.build.build_fmus` wrote, :func:`build_native_fmu` reads the
 declaration (:mod:`fmus.native.declaration`: its model description, its robot, the component's
 refusals), writes the native model description and the C table of the variables
-(:mod:`fmus.native.generate`), compiles the FMI plumbing (``c/fmi2.c``), the model's equations
-(``c/models/<model>.c``) and the cdpr kernels (:data:`KERNEL_SOURCES`) into
-``binaries/linux64/<model>.so`` and packs them with the pythonfmu FMU's documentation. The binary
-needs the C library and libm only. The build is reproducible: the GUID is a digest of what the FMU
-is made of, and the archive's entries carry a fixed date.
+(:mod:`fmus.native.generate`), stages the FMU's ``sources/``: the FMI plumbing (``c/fmi2.c``), the
+model's equations (``c/models/<model>.c``), the ports (``c/ports/``), the cdpr kernels
+(:data:`KERNEL_SOURCES`, with their packages' headers) and the table; compiles them, as any C compiler
+given the FMI headers would, into ``binaries/linux64/<model>.so``, and packs both with the pythonfmu
+FMU's documentation. The binary needs the C library and libm only; the sources, listed in the model
+description's ``<SourceFiles>``, build it anywhere else. The build is reproducible: the GUID is a digest
+of what the FMU is made of, and the archive's entries carry a fixed date.
 """
 import hashlib
 import os
@@ -53,19 +55,46 @@ def fmi_headers():
     return Path(fmpy.__file__).parent / "c-code"
 
 
+def source_tree(model):
+    """Every file a native ``model`` is compiled from but its generated table, by its name in the FMU's
+    ``sources/``: the plumbing and its headers, the model's equations (``models/``), the ports of the
+    plain-float Python the kernels do not cover (``ports/``), and the kernels with their packages' headers
+    (``<package>/``, as in ``cdpr/``, so that their relative includes hold)."""
+    files = {path.name: path for path in sorted(C_DIR.glob("*.[ch]"))}
+    files[f"models/{model}.c"] = C_DIR / "models" / f"{model}.c"
+    files |= {f"ports/{path.name}": path for path in sorted((C_DIR / "ports").glob("*.[ch]"))}
+    for package in sorted({source.parent for source in KERNEL_SOURCES}):
+        files |= {f"{package.name}/{path.name}": path for path in sorted(package.glob("*.[ch]"))}
+    return files
+
+
 def sources(model):
-    """Every C source a native ``model`` is compiled from, but its generated table: the plumbing, the
-    model's equations, the ports of the plain-float Python the kernels do not cover, and the kernels."""
-    return (C_DIR / "fmi2.c", C_DIR / "models" / f"{model}.c", *sorted((C_DIR / "ports").glob("*.c")), *KERNEL_SOURCES)
+    """Every C source and header a native ``model`` is compiled from, but its generated table."""
+    return tuple(source_tree(model).values())
+
+
+def compilation_units(model):
+    """The names in ``sources/`` a native ``model``'s binary is compiled from, its generated table last: the
+    FMU's ``<SourceFiles>``."""
+    return [name for name in source_tree(model) if name.endswith(".c")] + ["variables.c"]
+
+
+def stage_sources(folder, model):
+    """Copy :func:`source_tree` into ``folder`` (beside the generated table): the FMU's ``sources/``."""
+    for name, path in source_tree(model).items():
+        (Path(folder) / name).parent.mkdir(parents=True, exist_ok=True)
+        (Path(folder) / name).write_bytes(path.read_bytes())
 
 
 def compile_binary(folder, model, target, compiler=None, flags=()):
-    """Compile the native ``model`` whose generated table is in ``folder`` into the shared library ``target``.
+    """Compile the native ``model`` whose sources are in ``folder`` into the shared library ``target``: what
+    any C compiler does with the FMU's ``sources/`` and the FMI headers.
 
     Parameters
     ----------
     folder : path-like
-        Holds ``variables.h`` and ``variables.c`` (:func:`fmus.native.generate.variable_sources`).
+        The sources: :func:`stage_sources`' and the generated ``variables.h`` and ``variables.c``
+        (:func:`fmus.native.generate.variable_sources`), the include path.
     model : str
         One of :data:`MODELS`.
     target : path-like
@@ -81,9 +110,9 @@ def compile_binary(folder, model, target, compiler=None, flags=()):
         When the compiler fails, with its output.
     """
     folder = Path(folder)
-    command = [*shlex.split(compiler or os.environ.get("CC") or "cc"), *FLAGS, *flags,
-               "-I", str(folder), "-I", str(C_DIR), "-I", str(fmi_headers()), "-I", str(CDPR_DIR),
-               "-o", str(target), *map(str, sources(model)), str(folder / "variables.c"), *LIBRARIES]
+    command = [*shlex.split(compiler or os.environ.get("CC") or "cc"), *FLAGS, *flags, "-I", str(folder),
+               "-I", str(fmi_headers()), "-o", str(target), *(str(folder / name) for name in compilation_units(model)),
+               *LIBRARIES]
     try:
         run = subprocess.run(command, capture_output=True, text=True)
     except OSError as exc:
@@ -116,13 +145,16 @@ def generate(fmu, folder):
     declared = declaration(model, robot_file, fmu)
     robot = load_robot(robot_file)
     placeholder = "00000000-0000-0000-0000-000000000000"
-    made_of = [model_description(declared, placeholder), *(part.encode() for part in variable_sources(
-        declared, model, robot, placeholder)), *(path.read_bytes() for path in sources(model))]
+    units = compilation_units(model)
+    made_of = [model_description(declared, placeholder, units), *(part.encode() for part in variable_sources(
+        declared, model, robot, placeholder)), *(f"{name}\n".encode() + path.read_bytes()
+                                                 for name, path in source_tree(model).items())]
     guid = _guid(made_of)
     header, table = variable_sources(declared, model, robot, guid)
-    (folder / "variables.h").write_text(header)
-    (folder / "variables.c").write_text(table)
-    return model, model_description(declared, guid)
+    stage_sources(folder / "sources", model)
+    (folder / "sources" / "variables.h").write_text(header)
+    (folder / "sources" / "variables.c").write_text(table)
+    return model, model_description(declared, guid, units)
 
 
 def build_native_fmu(fmu, destination, compiler=None, flags=()):
@@ -148,10 +180,13 @@ def build_native_fmu(fmu, destination, compiler=None, flags=()):
         raise NativeBuildError(f"{fmu}: its model has no native form yet for its robot ({native_forms()})")
     with tempfile.TemporaryDirectory(prefix="cdpr-native-build-") as staging:
         model, description = generate(fmu, staging)
-        binary = compile_binary(staging, model, Path(staging) / f"{model}.so", compiler, flags)
+        source_folder = Path(staging) / "sources"
+        binary = compile_binary(source_folder, model, Path(staging) / f"{model}.so", compiler, flags)
         with zipfile.ZipFile(fmu) as archive:
             documentation = [(n, archive.read(n)) for n in archive.namelist() if n.startswith("documentation/")]
+        shipped = sorted(path for path in source_folder.rglob("*") if path.is_file())
         entries = [("modelDescription.xml", description), (f"binaries/linux64/{model}.so", binary.read_bytes()),
+                   *((f"sources/{path.relative_to(source_folder).as_posix()}", path.read_bytes()) for path in shipped),
                    *documentation]
         with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
             for name, data in entries:

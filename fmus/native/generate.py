@@ -3,7 +3,8 @@ native FMU's model description and the C table of its variables.
 
 The model description is the pythonfmu FMU's with what truly differs changed: the generation tool
 (and no generation date: the native build is reproducible), the GUID, and the ``<CoSimulation>``
-element's attributes (no execution tool needed). Every variable, unit, type definition and the
+element's attributes (no execution tool needed) with its ``<SourceFiles>`` (the C sources in the FMU's
+``sources/``: an FMI 2.0 source-code FMU as well). Every variable, unit, type definition and the
 ModelStructure are that document's, untouched.
 
 The table (``variables.h``, ``variables.c``) gives the C plumbing (``fmus/native/c/fmi2.c``) every
@@ -32,8 +33,9 @@ SIZES = {"Real": "sizeof(double)", "Integer": "sizeof(fmi2Integer)", "Boolean": 
 CAUSALITIES = {"parameter": "CAUSALITY_PARAMETER", "input": "CAUSALITY_INPUT", "output": "CAUSALITY_OUTPUT"}
 
 
-def model_description(declared, guid):
-    """The native FMU's ``modelDescription.xml`` (bytes) from the pythonfmu FMU's, for ``guid``."""
+def model_description(declared, guid, source_files=()):
+    """The native FMU's ``modelDescription.xml`` (bytes) from the pythonfmu FMU's, for ``guid``, with
+    ``<SourceFiles>`` listing ``source_files`` (names in the FMU's ``sources/``) where given."""
     root = ElementTree.fromstring(declared["description"])
     root.set("generationTool", GENERATION_TOOL)
     root.set("guid", guid)
@@ -42,6 +44,13 @@ def model_description(declared, guid):
     identifier = co_simulation.get("modelIdentifier")
     co_simulation.attrib.clear()
     co_simulation.attrib.update(modelIdentifier=identifier, **CO_SIMULATION)
+    if source_files:                                 # indented as the rest of the document
+        co_simulation.text = "\n\t\t"
+        listed = ElementTree.SubElement(co_simulation, "SourceFiles")
+        listed.text, listed.tail = "\n\t\t\t", "\n\t"
+        for name in source_files:
+            ElementTree.SubElement(listed, "File", name=name).tail = "\n\t\t\t"
+        listed[-1].tail = "\n\t\t"
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
