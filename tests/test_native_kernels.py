@@ -3,6 +3,7 @@
 states of random robots with 3 to 8 cables, on random structure matrices of 1 to 3 rows, and in every
 shipped paper A system, both schemes, as FMUs built with kernels, the same FMUs told CDPR_NATIVE=0, and
 FMUs built without a C compiler."""
+import ctypes
 import json
 import logging
 import math
@@ -18,14 +19,16 @@ import pytest
 
 import fmus.build
 from cdpr import native
-from cdpr.point_mass import control
+from cdpr.native.layout import offsets, size
+from cdpr.point_mass import control, references
 from cdpr.point_mass import kernels as point_mass_kernels
 from cdpr.point_mass import model as point_mass
 from cdpr.point_mass.errors import DomainError
-from cdpr.point_mass.layout import DOMAIN_ERROR
+from cdpr.point_mass.layout import CIRCLE_OUTPUTS, DOMAIN_ERROR, JOINT_INPUTS, MODEL
 from cdpr.point_mass.model import PointMassModel
 from cdpr.tension_distribution import kernels as tension_kernels
 from cdpr.tension_distribution import minimum_norm
+from cdpr.tension_distribution.layout import HINTED, SATURATED
 from cdpr.tension_distribution.minimum_norm import active_sets
 from orchestrator import loading, simulate
 from orchestrator.build import pack_ssp
@@ -124,6 +127,53 @@ def test_kernels_give_the_plain_float_results_on_random_states(kernels):
         warm += plain[3] == hint
     assert 0.1 * RANDOM_CASES < saturated < 0.9 * RANDOM_CASES      # both branches well covered
     assert warm > 0.005 * RANDOM_CASES                             # random hints that happen to hold
+
+
+def _joint_references_kernel(model, reference, lower, upper, hint):
+    """``cdpr_point_mass_joint_references`` (the native BezierTrajectory's; no binding calls it) with the
+    return values of :func:`cdpr.point_mass.references.joint_references`."""
+    n = len(model.anchors_x)
+    function = native.library().cdpr_point_mass_joint_references
+    function.restype = ctypes.c_int
+    sets = active_sets(n)
+    parameters = (ctypes.c_double * size(MODEL, n=n))(model.mass, model.drum_radius, *model.anchors_x,
+                                                       *model.anchors_y, *model.inertia, *model.damping,
+                                                       *model.gravity)
+    inputs = (ctypes.c_double * size(JOINT_INPUTS, n=n))(*reference, *lower, *upper)
+    outputs, pattern = (ctypes.c_double * size(CIRCLE_OUTPUTS, n=n))(), (ctypes.c_byte * n)()
+    found = function(n, parameters, inputs, len(sets), (ctypes.c_byte * (n * len(sets)))(*(c for p in sets for c in p)),
+                     None if hint is None else (ctypes.c_byte * n)(*hint), outputs, pattern)
+    if found == DOMAIN_ERROR:
+        raise DomainError("the kernel refused the reference position")
+    at = offsets(CIRCLE_OUTPUTS, n=n)
+    part = [list(outputs[at[name]:at[name] + n]) for name in ("alpha", "alpha_dot", "alpha_ddot", "tensions")]
+    assert list(outputs[:6]) == list(reference)                  # the reference copied into the outputs
+    return (*part, bool(found & SATURATED), hint if found & HINTED else tuple(pattern))
+
+
+def test_the_joint_references_kernel_gives_the_plain_float_results(kernels):
+    """On random robots and reference motions, from random hints and warm-started: the joint references
+    and tensions of :func:`cdpr.point_mass.references.joint_references`, saturated or not."""
+    rng, cases = random.Random(20261222), RANDOM_CASES // 3
+    saturated = 0
+    for case in range(cases):
+        model = _random_model(rng)
+        n = len(model.anchors_x)
+        x, y, vx, vy = _random_state(rng, model)
+        reference = (x, y, vx, vy, rng.uniform(-100.0, 100.0), rng.uniform(-100.0, 100.0))
+        lower = [rng.uniform(0.0, 0.5) for _ in range(n)]
+        upper = [rng.uniform(1.0, 10.0) for _ in range(n)]
+        hint = _random_hint(rng, n)
+        plain = references.joint_references(reference, model, lower, upper, hint)
+        what = (case, model, reference, lower, upper, hint)
+        _assert_same(_joint_references_kernel(model, reference, lower, upper, hint), plain, what)
+        _assert_same(_joint_references_kernel(model, reference, lower, upper, plain[5]),
+                     references.joint_references(reference, model, lower, upper, plain[5]), what)
+        saturated += plain[4]
+    assert 0.1 * cases < saturated < 0.9 * cases                   # both branches well covered
+    with pytest.raises(DomainError):
+        _joint_references_kernel(model, (model.anchors_x[0], model.anchors_y[0], 0.0, 0.0, 0.0, 0.0), lower, upper,
+                                 None)
 
 
 def test_kernels_give_the_paper_a_robot_along_a_trajectory(kernels, paper_a_model):

@@ -14,35 +14,7 @@
  * "cycle K: unloaded" or "cycle K: still loaded" on stderr. The process then returns from main, so
  * the C runtime's exit handlers run. Exit code 0 on success, 1 with a message on failure.
  */
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Boolean;
-typedef int fmi2Status; /* fmi2OK = 0 */
-
-typedef struct {
-    void (*logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} fmi2CallbackFunctions;
-
-typedef fmi2Component (*Instantiate)(const char *, int, const char *, const char *,
-                                     const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
-typedef fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
-typedef fmi2Status (*Call)(fmi2Component);
-typedef fmi2Status (*GetReals)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
-typedef fmi2Status (*SetReals)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
-typedef fmi2Status (*SetBooleans)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Boolean *);
-typedef fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
-typedef void (*FreeInstance)(fmi2Component);
+#include "fmi_host.h"
 
 typedef struct {
     const char *dir, *model, *guid;
@@ -54,86 +26,44 @@ typedef struct {
     size_t n_set, n_get, n_flags;
 } Run;
 
-static void logger(void *env, const char *instance, fmi2Status status, const char *category,
-                   const char *message, ...)
-{
-    va_list args;
-    (void)env, (void)status;
-    va_start(args, message);
-    fprintf(stderr, "[%s] %s: ", instance, category);
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
-
-static void *symbol(void *library, const char *model, const char *name)
-{
-    void *f = dlsym(library, name);
-    if (!f) {
-        fprintf(stderr, "%s: no symbol %s\n", model, name);
-        exit(1);
-    }
-    return f;
-}
-
-static void check(fmi2Status status, const char *call)
-{
-    if (status != 0) {
-        fprintf(stderr, "%s returned status %d\n", call, status);
-        exit(1);
-    }
-}
-
 /* One life cycle of the FMU, from dlopen to dlclose; returns 0, or 1 after a message. */
 static int cycle(const Run *run, int k)
 {
     char path[4096], resources[4096];
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", run->dir, run->model);
     snprintf(resources, sizeof resources, "file://%s/resources", run->dir);
-    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!library) {
-        fprintf(stderr, "cannot load the FMU: %s\n", dlerror());
-        return 1;
-    }
     const char *model = run->model;
-    Instantiate instantiate = (Instantiate)symbol(library, model, "fmi2Instantiate");
-    SetupExperiment setup = (SetupExperiment)symbol(library, model, "fmi2SetupExperiment");
-    Call enter = (Call)symbol(library, model, "fmi2EnterInitializationMode");
-    Call exit_init = (Call)symbol(library, model, "fmi2ExitInitializationMode");
-    Call terminate = (Call)symbol(library, model, "fmi2Terminate");
-    SetReals set_real = (SetReals)symbol(library, model, "fmi2SetReal");
-    SetBooleans set_boolean = (SetBooleans)symbol(library, model, "fmi2SetBoolean");
-    GetReals get_real = (GetReals)symbol(library, model, "fmi2GetReal");
-    DoStep do_step = (DoStep)symbol(library, model, "fmi2DoStep");
-    FreeInstance free_instance = (FreeInstance)symbol(library, model, "fmi2FreeInstance");
-
+    Fmi2 f;
+    void *library = load_fmi2(path, model, &f);
+    if (!library)
+        return 1;
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("host", 1 /* fmi2CoSimulation */, run->guid, resources, &callbacks, 0, 1);
+    fmi2Component c = f.instantiate("host", 1 /* fmi2CoSimulation */, run->guid, resources, &callbacks, 0, 1);
     if (!c) {
         fprintf(stderr, "fmi2Instantiate failed\n");
         return 1;
     }
     fmi2Real value[256];
     if (run->n_set)
-        check(set_real(c, run->set_vr, run->n_set, run->set_value), "fmi2SetReal (start values)");
+        check(f.set_real(c, run->set_vr, run->n_set, run->set_value), "fmi2SetReal (start values)");
     if (run->n_flags)
-        check(set_boolean(c, run->flag_vr, run->n_flags, run->flag_value), "fmi2SetBoolean (start values)");
-    check(setup(c, 0, 0.0, 0.0, 1, run->steps * run->h), "fmi2SetupExperiment");
-    check(enter(c), "fmi2EnterInitializationMode");
-    check(exit_init(c), "fmi2ExitInitializationMode");
+        check(f.set_boolean(c, run->flag_vr, run->n_flags, run->flag_value), "fmi2SetBoolean (start values)");
+    check(f.setup(c, 0, 0.0, 0.0, 1, run->steps * run->h), "fmi2SetupExperiment");
+    check(f.enter(c), "fmi2EnterInitializationMode");
+    check(f.exit_init(c), "fmi2ExitInitializationMode");
     for (long i = 0;; i++) {
         double t = i * run->h;
-        check(get_real(c, run->get_vr, run->n_get, value), "fmi2GetReal");
+        check(f.get_real(c, run->get_vr, run->n_get, value), "fmi2GetReal");
         printf("%d,%.17g", k, t);
         for (size_t j = 0; j < run->n_get; j++)
             printf(",%.17g", value[j]);
         putchar('\n');
         if (i == run->steps)
             break;
-        check(do_step(c, t, run->h, 1), "fmi2DoStep");
+        check(f.do_step(c, t, run->h, 1), "fmi2DoStep");
     }
-    check(terminate(c), "fmi2Terminate");
-    free_instance(c);
+    check(f.terminate(c), "fmi2Terminate");
+    f.free_instance(c);
     fflush(stdout);
     if (dlclose(library) != 0) {
         fprintf(stderr, "dlclose failed: %s\n", dlerror());
