@@ -30,11 +30,14 @@ def _positive(kind):
     return positive
 
 
-def benchmark_arguments(argv, description, systems, runs, stop_time=10.0, samples=None):
+def benchmark_arguments(argv, description, systems, runs, stop_time=10.0, samples=None, native=False, parser=None):
     """The benchmarks' shared command line: ``[--runs N] [--stop-time S] [--build DIR] [SYSTEM ...]``,
-    and ``--samples N`` for the benchmarks that sweep (given its default ``samples``). Returns the
-    arguments and the built SSPs; an unknown system is refused before anything is built."""
-    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    and ``--samples N`` for the benchmarks that sweep (given its default ``samples``); ``parser`` takes a
+    script's own options first. Returns the arguments and the built SSPs (``{system: path}``; with
+    ``native``, ``build --native``'s ``{system: (pythonfmu SSP, native SSP)}``); an unknown system is
+    refused before anything is built."""
+    parser = parser or argparse.ArgumentParser(description=description,
+                                               formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("systems", nargs="*", default=systems, metavar="SYSTEM",
                         help=f"shipped systems (default: {' '.join(systems)})")
     parser.add_argument("--runs", type=_positive(int), default=runs,
@@ -54,7 +57,10 @@ def benchmark_arguments(argv, description, systems, runs, stop_time=10.0, sample
         parser.error(f"{', '.join(unknown)}: not a shipped system ({', '.join(ssp_names())})")
     if args.no_kernels:
         os.environ["CDPR_NATIVE"] = "0"     # read by each FMU's cdpr.native when it first loads
-    return args, build_all(args.build)["ssps"]
+    built = build_all(args.build, native=native)
+    if native:
+        return args, {name: (path, built["native_ssps"][name]) for name, path in built["ssps"].items()}
+    return args, built["ssps"]
 
 
 def main(argv=None):

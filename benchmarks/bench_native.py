@@ -1,0 +1,69 @@
+"""Both forms of the FMUs side by side: each system run with pythonfmu FMUs and with native ones
+(``cdpr-cosim build --native``), in alternating rounds, 10 s simulated at 1 ms.
+
+    python benchmarks/bench_native.py [--runs N] [--stop-time S] [--robot FILE]... [SYSTEM ...]
+
+Startup is excluded (the master times the stepping loop only). Prints per system and scheme the
+median wall and CPU time of a step (us) of each form and their ratio, the figure of interest: both
+forms run in the same rounds, so a load on the machine slows both. ``--robot FILE`` adds every loop
+``build --robot FILE --native`` makes for that robot (an 8-cable rigid body, say).
+"""
+import argparse
+import os
+import platform
+import statistics
+import sys
+from pathlib import Path
+
+from bench import benchmark_arguments  # benchmarks/ is on the path when run as a script
+
+from orchestrator import simulate
+from orchestrator.build import build_robots
+
+SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1", "paperB_ncgpc_case1"]
+STEP = 1e-3        # s, the shipped systems' communication step
+
+
+def machine():
+    """The processor's name, its cores and the load averages, for the table's caption."""
+    cpuinfo = Path("/proc/cpuinfo")
+    names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines()
+             if line.startswith("model name")] if cpuinfo.is_file() else []
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "unknown"
+    return f"{names[0] if names else platform.machine()}, {os.cpu_count()} cores, load {load}"
+
+
+def _times(ssp, stop_time, scheme):
+    """``(wall, CPU)`` seconds of one run's stepping."""
+    info = simulate(ssp, stop_time=stop_time, scheme=scheme)[1]
+    return info["wall_time"], info["cpu_time"]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--robot", action="append", default=[], type=Path, metavar="FILE",
+                        help="also every loop of this robot file, built with --native (repeatable)")
+    args, ssps = benchmark_arguments(argv, __doc__, SYSTEMS, runs=5, native=True, parser=parser)
+    systems = {name: ssps[name] for name in args.systems}
+    if args.robot:
+        built = build_robots(args.robot, args.build / "robots", native=True)
+        systems |= {name: (path, built["native_ssps"][name]) for name, path in built["ssps"].items()}
+    steps = round(args.stop_time / STEP)
+    print(f"{machine()}; {args.stop_time:g} s simulated at 1 ms, median of {args.runs} alternating rounds; "
+          f"us per step, wall / CPU; real-time factors by wall time")
+    print(f"{'system':32} {'scheme':8} {'pythonfmu':>15} {'native':>13} {'ratio':>13} {'RTF py':>7} "
+          f"{'RTF nat':>8}")
+    for system, (python, native) in systems.items():
+        for scheme in ("ordered", "jacobi"):
+            rounds = [(_times(python, args.stop_time, scheme), _times(native, args.stop_time, scheme))
+                      for _ in range(args.runs)]
+            (wall_py, cpu_py), (wall_na, cpu_na) = (
+                tuple(statistics.median(r[form][k] for r in rounds) for k in (0, 1)) for form in (0, 1))
+            print(f"{system:32} {scheme:8} {wall_py / steps * 1e6:7.1f} / {cpu_py / steps * 1e6:5.1f} "
+                  f"{wall_na / steps * 1e6:5.2f} / {cpu_na / steps * 1e6:5.2f} {wall_py / wall_na:5.1f}x / "
+                  f"{cpu_py / cpu_na:4.1f}x {args.stop_time / wall_py:6.1f}x {args.stop_time / wall_na:7.0f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
