@@ -19,7 +19,7 @@ from fmus.errors import ComponentError, ParameterError
 from fmus.plant import carriage_dynamics, point_mass_cdpr, rigid_body_cdpr
 from fmus.robot_component import ROBOT_FILE, RobotComponent
 from fmus.trajectory.bezier_trajectory import BezierTrajectory
-from tests.helpers.paper_fmus import paper_fmu
+from helpers.paper_fmus import paper_fmu
 
 RESOURCES = {}          # robot -> a folder holding it as an FMU's resources do, set by _resources
 

@@ -22,13 +22,13 @@ from cdpr.tension_distribution import analysis
 from cdpr.trajectory import circle_reference
 from fmus.computed_torque import TENSION_SOLVER, TENSION_SOLVERS
 from fmus.controllers.ncgpc import HORIZON_POINT_MASS, HORIZON_RIGID_BODY
+from helpers.commands import cli
 from orchestrator import simulate
 from orchestrator.analyses.reference_loops import point_mass_loop, rigid_body_loop
 from orchestrator.build import pack_ssp
 from orchestrator.loading import LoadedFMU
 from orchestrator.systems import system_ssd, wiring
 from orchestrator.testing import assert_no_saturation, assert_tensions_within
-from tests.helpers.commands import cli
 
 STEPS = 1000                    # 1 s at 1 ms
 

@@ -13,8 +13,8 @@ import pytest
 import cdpr
 from cdpr.robot import RigidBodyRobot, load_robot
 from cdpr.workspace import wrench_feasible
+from helpers.commands import cli
 from ssp import SOURCES
-from tests.helpers.commands import cli
 
 ROBOTS = SOURCES.parent / "cdpr" / "robots"
 # (bundled file, the key of its start, the anchors' centroid): paper A's anchors at (+-0.325, +-0.325) m,

@@ -5,7 +5,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from tests.helpers.paper_fmus import paper_fmu
+from helpers.paper_fmus import paper_fmu
 
 H = 1e-3
 

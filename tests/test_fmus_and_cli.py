@@ -12,13 +12,13 @@ from fmpy.validation import validate_fmu
 import cdpr
 from fmus.build import COMPONENTS, split_fmu_name
 from helpers.commands import cli
+from helpers.paper_fmus import paper_fmu
 from orchestrator import SSPError, docs, simulate
 from orchestrator.build import fmu_sources
 from orchestrator.catalogue import ssp_names
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
 from ssp import SOURCES
-from tests.helpers.paper_fmus import paper_fmu
 
 
 def test_every_fmu_passes_fmpy_validation(built):

@@ -10,7 +10,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from tests.helpers.paper_fmus import paper_fmus
+from helpers.paper_fmus import paper_fmus
 
 FMUS = paper_fmus()
 

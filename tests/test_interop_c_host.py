@@ -16,8 +16,8 @@ import pytest
 from fmpy import extract, read_model_description
 
 from helpers.interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu
+from helpers.paper_fmus import paper_fmu
 from orchestrator import simulate
-from tests.helpers.paper_fmus import paper_fmu
 
 HERE = Path(__file__).parent
 HOST_SOURCE = HERE / "helpers" / "c_host" / "host.c"

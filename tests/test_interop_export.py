@@ -21,10 +21,10 @@ from helpers.interop import (
     run_fmu,
     runtime_environment,
 )
+from helpers.paper_fmus import paper_fmu
 from orchestrator import simulate
 from orchestrator.catalogue import ssp_names
 from orchestrator.export import export_fmu
-from tests.helpers.paper_fmus import paper_fmu
 
 pytestmark = pytest.mark.interop
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from helpers.interop import SPECS, STEP, STOP_TIME, clean_environment, run_fmu, runtime_environment
+from helpers.paper_fmus import paper_fmu
 from orchestrator import simulate
-from tests.helpers.paper_fmus import paper_fmu
 
 pytestmark = pytest.mark.interop
 

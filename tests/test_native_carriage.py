@@ -26,9 +26,9 @@ from cdpr.trajectory_generation import kernels as trajectory_kernels
 from cdpr.trajectory_generation import layout as trajectory_layout
 from cdpr.trajectory_generation import plan as plans
 from cdpr.trajectory_generation.plan import Plan, Segment
+from helpers.refusing_library import RefusingLibrary
 from orchestrator import loading, simulate
 from orchestrator.stepping import SCHEMES
-from tests.helpers.refusing_library import RefusingLibrary
 
 RELATIVE = 1e-12
 CASES = 3000
@@ -219,7 +219,7 @@ import json, sys
 import numpy as np
 from orchestrator import loading, simulate
 from orchestrator.stepping import SCHEMES
-from tests.helpers.refusing_library import RefusingLibrary
+from helpers.refusing_library import RefusingLibrary
 out, stop_time, runs = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3])
 for name, ssp, scheme in runs:
     np.save(f"{out}/{name}-{scheme}.npy", simulate(ssp, stop_time=stop_time, scheme=scheme)[0])

@@ -27,12 +27,12 @@ from cdpr.point_mass.model import PointMassModel
 from cdpr.tension_distribution import kernels as tension_kernels
 from cdpr.tension_distribution import minimum_norm
 from cdpr.tension_distribution.minimum_norm import active_sets
+from helpers.paper_fmus import paper_fmu
+from helpers.refusing_library import RefusingLibrary
 from orchestrator import loading, simulate
 from orchestrator.build import pack_ssp
 from orchestrator.stepping import SCHEMES
 from ssp import SOURCES as SSP_SOURCES
-from tests.helpers.paper_fmus import paper_fmu
-from tests.helpers.refusing_library import RefusingLibrary
 
 RANDOM_CASES = 3000
 PAPER_A_SYSTEMS = ("paperA_ncgpc_circle", "paperA_ctc_circle")

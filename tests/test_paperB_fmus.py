@@ -4,10 +4,10 @@ import pytest
 from fmpy import read_model_description
 from test_fmu_state import test_state_restores_exactly_and_survives_serialization as restores_exactly
 
+from helpers.paper_fmus import paper_fmu
 from orchestrator.studies.paper_b import conventional_cases, sources
 from orchestrator.studies.swap_matrix import cell_name, cells
 from ssp import SOURCES
-from tests.helpers.paper_fmus import paper_fmu
 
 PAPER_B_FMUS = ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "PIDOffset")
 

@@ -10,12 +10,12 @@ import pytest
 from lxml import etree
 from pythonfmu.builder import FmuBuilder
 
+from helpers.commands import cli
+from helpers.hostile import unpack
 from orchestrator.results import read_csv
 from orchestrator.ssp import NS
 from orchestrator.systems import WiringError, wiring
 from ssp import SOURCES
-from tests.helpers.commands import cli
-from tests.helpers.hostile import unpack
 
 
 def _connections(ssd):

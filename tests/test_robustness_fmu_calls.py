@@ -21,7 +21,7 @@ import pytest
 from fmpy import read_model_description
 
 from fmus.build import COMPONENTS, split_fmu_name
-from tests.helpers.paper_fmus import paper_fmu, paper_fmus
+from helpers.paper_fmus import paper_fmu, paper_fmus
 
 HOST = Path(__file__).parent / "helpers" / "fmu_call_host.py"
 FMUS = paper_fmus()                             # every FMU of the shipped build, <robot>_<model>
