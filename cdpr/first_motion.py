@@ -19,6 +19,7 @@ the end-effector by at least a tenth of it. When no candidate is feasible the ol
 reason and the parameters to set. Everything is on plain floats: the FMUs call it when they are made.
 """
 import math
+from collections.abc import Callable, Sequence
 
 from cdpr.pid_tuning import pid_settings
 from cdpr.point_mass.errors import DomainError
@@ -28,7 +29,7 @@ from cdpr.rigid_body.errors import DomainError as RigidBodyDomainError
 from cdpr.rigid_body.errors import StaticsError
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
-from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot
+from cdpr.robot import AnyRobot, Point, PointMassRobot, RigidBodyRobot, Robot
 from cdpr.trajectory import circle_through_start
 from cdpr.trajectory_generation.errors import WaypointError
 from cdpr.trajectory_generation.plan import plan_point_mass_path, plan_trajectory
@@ -52,7 +53,8 @@ def frame_size(robot: Robot) -> float:
 def centroid(robot: Robot) -> tuple[float, float]:
     """``(x, y)`` (m): the centroid of the robot's proximal anchors."""
     anchors = robot.cables.anchors
-    return tuple(sum(a[i] for a in anchors) / len(anchors) for i in (0, 1))
+    x, y = (sum(a[i] for a in anchors) / len(anchors) for i in (0, 1))
+    return x, y
 
 
 def starts_centred(robot: Robot) -> bool:
@@ -60,7 +62,7 @@ def starts_centred(robot: Robot) -> bool:
     return math.dist(robot.initial_position, centroid(robot)) <= CENTRED * frame_size(robot)
 
 
-def default_circle(robot: Robot) -> tuple[tuple[float, float, float, float], str | None]:
+def default_circle(robot: AnyRobot) -> tuple[tuple[float, float, float, float], str | None]:
     """The circle of a robot's CircleTrajectory.
 
     Returns
@@ -90,7 +92,7 @@ def default_circle(robot: Robot) -> tuple[tuple[float, float, float, float], str
         f"trajectory.radius, trajectory.centre_x, trajectory.centre_y and trajectory.start_angle")
 
 
-def default_path_end(robot: Robot) -> tuple[list[float], str | None]:
+def default_path_end(robot: AnyRobot) -> tuple[list[float], str | None]:
     """The end of a robot's default Bezier move, from its initial pose, in the default duration.
 
     Returns
@@ -123,11 +125,11 @@ def default_path_end(robot: Robot) -> tuple[list[float], str | None]:
         f"trajectory.waypoint_x[2] and trajectory.waypoint_y[2] (and trajectory.duration[1])")
 
 
-def _point(position):
+def _point(position: Sequence[float]) -> str:
     return f"({position[0]:.4g}, {position[1]:.4g})"
 
 
-def _held_at_rest(robot):
+def _held_at_rest(robot: AnyRobot) -> Callable[[Point], bool]:
     """A function of a position ``(x, y)`` (m): whether tensions within the robot's bounds hold the
     end-effector at rest there (at its initial orientation on a rigid body, by the statics with
     ``T_1 = T_o*`` the trajectory generator uses, carriages under the end-effector beyond four cables)."""
@@ -135,33 +137,33 @@ def _held_at_rest(robot):
         model, (low, high) = point_mass_model(robot), robot.tension_range
         n = len(model.anchors_x)
 
-        def point_mass(position):
+        def point_mass(position: Point) -> bool:
             try:
                 return not joint_references((*position, 0.0, 0.0, 0.0, 0.0), model, [low] * n, [high] * n)[4]
             except DomainError:
                 return False
         return point_mass
 
-    model, offset = rigid_body_model(robot), pid_settings(robot).tension_offset
+    rigid_model, offset = rigid_body_model(robot), pid_settings(robot).tension_offset
     delta = robot.end_effector.initial_pose[2]
     carriages = len(robot.carriages)
 
-    def rigid_body(position):
+    def rigid_body(position: Point) -> bool:
         try:
-            static_equilibrium((*position, delta), model, offset, carriages=[position[0]] * carriages)
+            static_equilibrium((*position, delta), rigid_model, offset, carriages=[position[0]] * carriages)
         except (StaticsError, RigidBodyDomainError):
             return False
         return True
     return rigid_body
 
 
-def _accepted_move(robot):
+def _accepted_move(robot: AnyRobot) -> Callable[[list[float]], str | None]:
     """A function of an end pose: None when the trajectory generator accepts the move there from the initial
     pose in the default duration (the checks of its initialization, at its default parameters), else why not."""
     if isinstance(robot, PointMassRobot):
         start, model, (low, high) = robot.initial_position, point_mass_model(robot), robot.tension_range
 
-        def point_mass(end):
+        def point_mass(end: list[float]) -> str | None:
             try:
                 plan_point_mass_path([start, end], [POINT_MASS_DURATION], model, low, high)
             except (WaypointError, DomainError) as exc:
@@ -169,12 +171,13 @@ def _accepted_move(robot):
             return None
         return point_mass
 
-    start, model, offset = robot.end_effector.initial_pose, rigid_body_model(robot), pid_settings(robot).tension_offset
+    start_pose, rigid_model = robot.end_effector.initial_pose, rigid_body_model(robot)
+    offset = pid_settings(robot).tension_offset
     elastic = robot.cables.axial_stiffness is not None
 
-    def rigid_body(end):
+    def rigid_body(end: list[float]) -> str | None:
         try:
-            plan_trajectory([start, end], [RIGID_BODY_DURATION], model, offset, elastic=elastic)
+            plan_trajectory([start_pose, end], [RIGID_BODY_DURATION], rigid_model, offset, elastic=elastic)
         except (WaypointError, ValueError, DomainError, RigidBodyDomainError) as exc:
             return str(exc)
         return None

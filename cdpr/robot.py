@@ -23,9 +23,10 @@ import difflib
 import math
 import os
 import tomllib
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, NoReturn, TypeVar
 
 from cdpr.errors import RobotError
 
@@ -94,6 +95,15 @@ class Robot:
     winches: Winches
     controller: Controller | None
     """The file's ``[controller]``, None where it gives none (:func:`cdpr.pid_tuning.pid_settings`)."""
+
+    if TYPE_CHECKING:
+        # every model has these, a rigid body's carriages as a field, the rest as properties (a dataclass
+        # field cannot override a property of its base): declared here for the type checker only
+        @property
+        def initial_position(self) -> Point: ...
+
+        @property
+        def carriages(self) -> "tuple[Carriage, ...]": ...
 
     @property
     def cable_count(self) -> int:
@@ -256,7 +266,9 @@ class RigidBodyRobot(Robot):
         return self.end_effector.initial_pose[:2]
 
 
+AnyRobot = PointMassRobot | RigidBodyRobot    # a robot of either model, what load_robot returns
 MODELS = {kind.model: kind for kind in (PointMassRobot, RigidBodyRobot)}   # robot.model -> its type
+_ModelRobot = TypeVar("_ModelRobot", PointMassRobot, RigidBodyRobot)
 
 
 def bundled_robots() -> list[str]:
@@ -279,7 +291,7 @@ def robot_path(name_or_path: str | os.PathLike[str]) -> Path:
     return bundled
 
 
-def load_robot(name_or_path: str | os.PathLike[str]) -> PointMassRobot | RigidBodyRobot:
+def load_robot(name_or_path: str | os.PathLike[str]) -> AnyRobot:
     """Load and check a robot description.
 
     Parameters
@@ -310,6 +322,7 @@ def load_robot(name_or_path: str | os.PathLike[str]) -> PointMassRobot | RigidBo
         raise RobotError(f"{path}: not valid TOML: {exc}") from None
     field = _FieldReader(path, data)
     model = field.choice("robot.model", tuple(MODELS))
+    robot: AnyRobot
     if MODELS[model] is PointMassRobot:
         robot, kind = _point_mass_robot(path, field), "a point_mass robot"
     else:
@@ -323,6 +336,12 @@ def _points(points: list[list[float]]) -> tuple[Point, ...]:
     return tuple((x, y) for x, y in points)
 
 
+def _pair(values: list[float]) -> Point:
+    """``(x, y)`` of a vector the reader checked to hold two numbers."""
+    x, y = values
+    return x, y
+
+
 def _point_mass_robot(path: Path, field: "_FieldReader") -> PointMassRobot:
     for key in ("cables.axial_stiffness", "cables.axial_damping"):
         if field.has(key):
@@ -331,9 +350,9 @@ def _point_mass_robot(path: Path, field: "_FieldReader") -> PointMassRobot:
     anchors = _cable_points(field, "cables.anchors", PointMassRobot)
     n = len(anchors)
     name, description = field.text("robot.name"), field.text("robot.description")
-    gravity = tuple(field.vector("robot.gravity", 2))
+    gravity = _pair(field.vector("robot.gravity", 2))
     end_effector = PointMassEndEffector(mass=field.positive("end_effector.mass"),
-                                        initial_position=tuple(field.vector("end_effector.initial_position", 2)))
+                                        initial_position=_pair(field.vector("end_effector.initial_position", 2)))
     winches = Winches(inertia=tuple(field.positive_list("winches.inertia", n)),
                       damping=tuple(field.nonnegative_list("winches.damping", n)),
                       drum_radius=field.drum_radius("winches.drum_radius", n),
@@ -357,7 +376,8 @@ def _cable_points(field: "_FieldReader", dotted: str, kind: type[Robot]) -> list
     return points
 
 
-def _bounds(field: "_FieldReader", prefix: str, read_min, read_max, required: bool) -> dict[str, float]:
+def _bounds(field: "_FieldReader", prefix: str, read_min: Callable[[str], float], read_max: Callable[[str], float],
+            required: bool) -> dict[str, float]:
     """``{name_min, name_max}`` of ``prefix`` (``"winches.torque"``): read, or +-inf where optional and absent."""
     low_key, high_key = f"{prefix}_min", f"{prefix}_max"
     low = read_min(low_key) if required or field.has(low_key) else -math.inf
@@ -377,7 +397,7 @@ def _check_span_plane(path: Path, points: list[list[float]], what: str) -> None:
         raise RobotError(f"{path}: {what} = {points} are collinear and do not span the plane")
 
 
-def _with_controller(field: "_FieldReader", robot: PointMassRobot | RigidBodyRobot) -> PointMassRobot | RigidBodyRobot:
+def _with_controller(field: "_FieldReader", robot: _ModelRobot) -> _ModelRobot:
     """``robot`` with the file's ``[controller]``, checked: the tension offset within
     :attr:`Robot.tension_range`, the phase margin below pi. Without one the file must have one motor,
     the one :func:`cdpr.pid_tuning.pid_settings` designs the gains for."""
@@ -413,7 +433,8 @@ def _rigid_body_robot(path: Path, field: "_FieldReader") -> RigidBodyRobot:
     """Check a ``robot.model = "rigid_body"`` description (paper B's robots) and return it
     (:class:`RigidBodyRobot`, whose fields say what each value is)."""
     frame = Frame(width=field.positive("frame.width"), height=field.positive("frame.height"))
-    end_effector = {
+    # the keyword arguments of RigidBodyEndEffector and of RigidBodyCables, values of several types
+    end_effector: dict[str, Any] = {
         "mass": field.positive("end_effector.mass"),
         "inertia": field.positive("end_effector.inertia"),
         "width": field.positive("end_effector.width"),
@@ -427,7 +448,7 @@ def _rigid_body_robot(path: Path, field: "_FieldReader") -> RigidBodyRobot:
         if abs(bx) > half_width * (1 + 1e-9) or abs(by) > half_height * (1 + 1e-9):
             field._fail(f"cables.distal_anchors[{i}]", [bx, by],
                         "on the end-effector (|x| <= end_effector.width/2, |y| <= end_effector.height/2)")
-    cables = {
+    cables: dict[str, Any] = {
         "distal_anchors": _points(distal_anchors),
         **_bounds(field, "cables.tension", field.nonnegative, field.positive, required=True),
         "axial_stiffness": None,
@@ -447,6 +468,7 @@ def _rigid_body_robot(path: Path, field: "_FieldReader") -> RigidBodyRobot:
     if not (fixed or carried):
         raise RobotError(f"{path}: missing field cables.anchors (fixed anchors), or [[carriages]] with "
                          f"cables.carriage (cables over passive carriages)")
+    carriages: tuple[Carriage, ...]
     if carried:
         carriages = tuple(_carriage(reader, frame) for reader in field.tables("carriages"))
         cables.update(_carriage_cables(path, field, carriages, frame, end_effector, distal_anchors))
@@ -466,7 +488,7 @@ def _rigid_body_robot(path: Path, field: "_FieldReader") -> RigidBodyRobot:
                       **_bounds(field, "winches.torque", field.number, field.number, required=False))
     robot = RigidBodyRobot(
         name=field.text("robot.name"), description=field.text("robot.description"),
-        gravity=tuple(field.vector("robot.gravity", 2)), winches=winches, controller=None, frame=frame,
+        gravity=_pair(field.vector("robot.gravity", 2)), winches=winches, controller=None, frame=frame,
         end_effector=RigidBodyEndEffector(**{**end_effector, "initial_pose": tuple(end_effector["initial_pose"])}),
         carriages=carriages, cables=RigidBodyCables(**cables))
     return _with_controller(field, robot)
@@ -479,11 +501,11 @@ def _carriage(field: "_FieldReader", frame: Frame) -> Carriage:
         field._fail("guide_y", guide_y, f"within the frame [0, frame.height = {frame.height}]")
     if max(abs(x) for x in travel) > 0.5 * frame.width:
         field._fail("travel", travel, f"within the frame (|x| <= frame.width/2 = {0.5 * frame.width})")
-    return Carriage(name=name, guide_y=guide_y, mass=mass, damping=damping, travel=tuple(travel))
+    return Carriage(name=name, guide_y=guide_y, mass=mass, damping=damping, travel=_pair(travel))
 
 
 def _carriage_cables(path: Path, field: "_FieldReader", carriages: tuple[Carriage, ...], frame: Frame,
-                     end_effector: dict, distal_anchors: list[list[float]]) -> dict:
+                     end_effector: dict[str, Any], distal_anchors: list[list[float]]) -> dict[str, Any]:
     """Routing of cables over carriage pulleys, checked so that eq. (6) holds over the whole travel:
     the run from the winch is horizontal, tangent to the pulley on the side away from the
     end-effector (at its initial pose), and never passes the winch."""
@@ -549,11 +571,11 @@ class _FieldReader:
     :meth:`tables`), so that :meth:`refuse_unread` finds the keys no field asked for.
     """
 
-    def __init__(self, path, data, prefix="", read=None):
+    def __init__(self, path: Path, data: dict[str, Any], prefix: str = "", read: set[str] | None = None) -> None:
         self.path, self.data, self.prefix = path, data, prefix
         self.read = set() if read is None else read
 
-    def _lookup(self, dotted):
+    def _lookup(self, dotted: str) -> Any:
         """The value at ``dotted``, or None where the file has no such key (TOML has no null)."""
         node = self.data
         for key in dotted.split("."):
@@ -562,7 +584,7 @@ class _FieldReader:
             node = node[key]
         return node
 
-    def _get(self, dotted):
+    def _get(self, dotted: str) -> Any:
         value = self._lookup(dotted)
         if value is None:
             raise RobotError(f"{self.path}: missing field {self.prefix}{dotted}{self._misspelt(dotted)}")
@@ -570,80 +592,80 @@ class _FieldReader:
         self.read.update(".".join(keys[:k]) for k in range(1, len(keys) + 1))
         return value
 
-    def _misspelt(self, dotted):
+    def _misspelt(self, dotted: str) -> str:
         """`` (is X a misspelling?)`` when the table of a missing key holds a key of nearly its name."""
         table, _, key = dotted.rpartition(".")
         node = self._lookup(table) if table else self.data
         close = difflib.get_close_matches(key, list(node), n=1, cutoff=0.8) if isinstance(node, dict) else []
         return f" (is {self.prefix}{table + '.' if table else ''}{close[0]} a misspelling?)" if close else ""
 
-    def _fail(self, dotted, value, expected):
+    def _fail(self, dotted: str, value: object, expected: str) -> NoReturn:
         raise RobotError(f"{self.path}: {self.prefix}{dotted} = {value!r} must be {expected}")
 
-    def refuse(self, dotted, why):
+    def refuse(self, dotted: str, why: str) -> NoReturn:
         """Refuse the value the file gives at ``dotted``: ``<file>: <key> = <value>: <why>``."""
         raise RobotError(f"{self.path}: {self.prefix}{dotted} = {self._lookup(dotted)!r}: {why}")
 
-    def refuse_unread(self, kind):
+    def refuse_unread(self, kind: str) -> None:
         """Refuse the first key of the file, in file order, that no field read: it is not one of ``kind``'s."""
         key = _first_unread(self.data, "", self.read)
         if key is not None:
             raise RobotError(f"{self.path}: unknown key {key} (not a field of {kind})")
 
-    def has(self, dotted):
+    def has(self, dotted: str) -> bool:
         return self._lookup(dotted) is not None
 
-    def tables(self, dotted):
+    def tables(self, dotted: str) -> "list[_FieldReader]":
         """Readers for the entries of an array of tables (``[[dotted]]``), in file order."""
         value = self._get(dotted)
         if not isinstance(value, list) or not value or not all(isinstance(t, dict) for t in value):
             self._fail(dotted, value, "an array of tables [[...]]")
         return [_FieldReader(self.path, t, f"{self.prefix}{dotted}[{i}].", self.read) for i, t in enumerate(value)]
 
-    def choice(self, dotted, options):
+    def choice(self, dotted: str, options: Sequence[str]) -> str:
         value = self.text(dotted)
         if value not in options:
             self._fail(dotted, value, f"one of {', '.join(map(repr, options))}")
         return value
 
-    def texts(self, dotted, length):
+    def texts(self, dotted: str, length: int) -> list[str]:
         value = self._get(dotted)
         if (not isinstance(value, list) or len(value) != length
                 or not all(isinstance(v, str) for v in value)):
             self._fail(dotted, value, f"a list of {length} strings")
         return value
 
-    def nonnegative(self, dotted):
+    def nonnegative(self, dotted: str) -> float:
         value = self.number(dotted)
         if value < 0.0:
             self._fail(dotted, value, ">= 0")
         return value
 
-    def interval(self, dotted):
+    def interval(self, dotted: str) -> list[float]:
         low, high = self.vector(dotted, 2)
         if not low < high:
             self._fail(dotted, [low, high], "an interval [min, max] with min < max")
         return [low, high]
 
-    def text(self, dotted):
+    def text(self, dotted: str) -> str:
         value = self._get(dotted)
         if not isinstance(value, str):
             self._fail(dotted, value, "a string")
         return value
 
-    def number(self, dotted, value=None):
+    def number(self, dotted: str, value: object = None) -> float:
         value = self._get(dotted) if value is None else value
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             self._fail(dotted, value, "a finite number")
         return float(value)
 
-    def positive(self, dotted):
+    def positive(self, dotted: str) -> float:
         value = self.number(dotted)
         if value <= 0.0:
             self._fail(dotted, value, "> 0")
         return value
 
-    def drum_radius(self, dotted, length):
+    def drum_radius(self, dotted: str, length: int) -> float:
         """One radius (m, > 0), given once or once per cable: the models have one drum radius."""
         if not isinstance(self._get(dotted), list):
             return self.positive(dotted)
@@ -652,37 +674,37 @@ class _FieldReader:
             self._fail(dotted, radii, "the same for every cable (the models use one drum radius r)")
         return radii[0]
 
-    def vector(self, dotted, length):
+    def vector(self, dotted: str, length: int) -> list[float]:
         value = self._get(dotted)
         if not isinstance(value, list) or len(value) != length:
             self._fail(dotted, value, f"a list of {length} numbers")
         return [self.number(dotted, v) for v in value]
 
-    def positive_list(self, dotted, length):
+    def positive_list(self, dotted: str, length: int) -> list[float]:
         values = self.vector(dotted, length)
         if min(values) <= 0.0:
             self._fail(dotted, values, "all > 0")
         return values
 
-    def nonnegative_list(self, dotted, length):
+    def nonnegative_list(self, dotted: str, length: int) -> list[float]:
         values = self.vector(dotted, length)
         if min(values) < 0.0:
             self._fail(dotted, values, "all >= 0")
         return values
 
-    def points(self, dotted):
+    def points(self, dotted: str) -> list[list[float]]:
         value = self._get(dotted)
         if not isinstance(value, list) or not value:
             self._fail(dotted, value, "a list of [x, y] points")
         return [self._point(dotted, i, p) for i, p in enumerate(value)]
 
-    def _point(self, dotted, index, point):
+    def _point(self, dotted: str, index: int, point: object) -> list[float]:
         if not isinstance(point, list) or len(point) != 2:
             self._fail(f"{dotted}[{index}]", point, "an [x, y] point")
         return [self.number(f"{dotted}[{index}]", v) for v in point]
 
 
-def _first_unread(node, prefix, read):
+def _first_unread(node: dict[str, Any], prefix: str, read: set[str]) -> str | None:
     """The first key under the table ``node`` (named by ``prefix``) that is not in ``read``, or None."""
     for key, value in node.items():
         dotted = f"{prefix}{key}"

@@ -30,15 +30,16 @@ from collections import namedtuple
 from collections.abc import Callable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from cdpr.point_mass import errors as point_mass_errors
 from cdpr.point_mass.geometry import structure_matrix
 from cdpr.point_mass.model import point_mass_model
 from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.geometry import length_hessians, length_jacobian, structure_matrices
-from cdpr.rigid_body.model import rigid_body_model
+from cdpr.rigid_body.model import RigidBodyModel, rigid_body_model
 from cdpr.rigid_body.statics import net_force
-from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot
+from cdpr.robot import AnyRobot, PointMassRobot, RigidBodyRobot, Robot
 from cdpr.tension_distribution.analysis import solve_tensions
 
 CARRIAGE_GRID = 31   # carriage positions tried per guide before refining (5.3 deg steps of the cable angle)
@@ -80,7 +81,7 @@ def grid_axes(bounds: Sequence[float], resolution: float) -> tuple[list[float], 
     x_min, x_max, y_min, y_max = bounds
     axes = []
     for low, high in ((x_min, x_max), (y_min, y_max)):
-        count = int(math.floor((high - low) / resolution + 1e-9))
+        count = math.floor((high - low) / resolution + 1e-9)
         if count < 1:
             raise ValueError(f"resolution {resolution:g} m is coarser than the workspace's extent "
                              f"{high - low:.6g} m")
@@ -89,12 +90,12 @@ def grid_axes(bounds: Sequence[float], resolution: float) -> tuple[list[float], 
     return axes[0], axes[1]
 
 
-def wrench_feasible(robot: Robot, pose: Sequence[float], tension_min: float, tension_max: float) -> Feasibility:
+def wrench_feasible(robot: AnyRobot, pose: Sequence[float], tension_min: float, tension_max: float) -> Feasibility:
     """Decide whether tensions within ``[tension_min, tension_max]`` hold ``robot`` at rest at ``pose``.
 
     Parameters
     ----------
-    robot : cdpr.robot.Robot
+    robot : cdpr.robot.PointMassRobot or cdpr.robot.RigidBodyRobot
         From :func:`cdpr.robot.load_robot`.
     pose : sequence of float
         ``(x, y)`` (m) for a point mass, ``(x, y, delta)`` (m, m, rad) for a rigid body.
@@ -108,13 +109,13 @@ def wrench_feasible(robot: Robot, pose: Sequence[float], tension_min: float, ten
     return _feasibility_function(robot, tension_min, tension_max)(pose)
 
 
-def wrench_feasible_grid(robot: Robot, xs: Sequence[float], ys: Sequence[float], tension_min: float,
+def wrench_feasible_grid(robot: AnyRobot, xs: Sequence[float], ys: Sequence[float], tension_min: float,
                          tension_max: float, orientation: float = 0.0) -> list[list[bool]]:
     """Wrench-feasibility of every point of a grid.
 
     Parameters
     ----------
-    robot : cdpr.robot.Robot
+    robot : cdpr.robot.PointMassRobot or cdpr.robot.RigidBodyRobot
         From :func:`cdpr.robot.load_robot`.
     xs, ys : sequence of float
         Grid coordinates of the end-effector's reference point (m).
@@ -144,7 +145,7 @@ def workspace_area(feasible: Sequence[Sequence[bool]], resolution: float) -> flo
     return sum(map(sum, feasible)) * resolution * resolution
 
 
-def _checked_bounds(tension_min, tension_max):
+def _checked_bounds(tension_min: float, tension_max: float) -> tuple[float, float]:
     if not (math.isfinite(tension_min) and math.isfinite(tension_max)):
         raise ValueError(f"tension bounds [{tension_min}, {tension_max}] N must be finite")
     if not tension_min < tension_max:
@@ -152,7 +153,7 @@ def _checked_bounds(tension_min, tension_max):
     return float(tension_min), float(tension_max)
 
 
-def _feasibility_function(robot: Robot, tension_min: float, tension_max: float
+def _feasibility_function(robot: AnyRobot, tension_min: float, tension_max: float
                           ) -> Callable[[Sequence[float]], Feasibility]:
     """``pose -> Feasibility`` for ``robot`` and the bounds, with the model built once."""
     tension_min, tension_max = _checked_bounds(tension_min, tension_max)
@@ -160,7 +161,7 @@ def _feasibility_function(robot: Robot, tension_min: float, tension_max: float
         model = point_mass_model(robot)
         weight = np.asarray(robot.gravity) * robot.end_effector.mass
 
-        def point_mass(pose):
+        def point_mass(pose: Sequence[float]) -> Feasibility:
             try:
                 ux, uy, _ = structure_matrix(pose[0], pose[1], model.anchors_x, model.anchors_y)
             except point_mass_errors.DomainError:
@@ -168,20 +169,21 @@ def _feasibility_function(robot: Robot, tension_min: float, tension_max: float
             return _linear(tuple(pose), [ux, uy], -weight, tension_min, tension_max)
         return point_mass
 
-    model = rigid_body_model(robot)
-    if not model.travel:
-        def conventional(pose):
+    rigid_model = rigid_body_model(robot)
+    if not rigid_model.travel:
+        def conventional(pose: Sequence[float]) -> Feasibility:
             try:
-                structure, _ = structure_matrices(pose, model)
+                structure, _ = structure_matrices(pose, rigid_model)
             except DomainError:
                 return Feasibility(False, None, None, math.inf)
-            return _linear(tuple(pose), structure, -np.asarray(model.gravity), tension_min, tension_max)
+            return _linear(tuple(pose), structure, -np.asarray(rigid_model.gravity), tension_min, tension_max)
         return conventional
-    pairs = _carriage_pairs(model)
-    return lambda pose: _carriage_feasible(pose, model, pairs, tension_min, tension_max)
+    pairs = _carriage_pairs(rigid_model)
+    return lambda pose: _carriage_feasible(pose, rigid_model, pairs, tension_min, tension_max)
 
 
-def _linear(q, structure, wrench, tension_min, tension_max):
+def _linear(q: tuple[float, ...], structure: ArrayLike, wrench: ArrayLike, tension_min: float,
+            tension_max: float) -> Feasibility:
     try:
         found = solve_tensions(structure, wrench, tension_min, tension_max, method="lp")
     except ValueError:                  # a singular pose: the cables cannot balance every wrench
@@ -190,7 +192,7 @@ def _linear(q, structure, wrench, tension_min, tension_max):
     return Feasibility(found.solved, q if found.solved else None, tensions, found.excess)
 
 
-def _carriage_pairs(model):
+def _carriage_pairs(model: RigidBodyModel) -> list[tuple[int, ...]]:
     """The two cables ``(i, j)`` of each carriage, in carriage order; refuses what the search cannot do."""
     pairs = []
     for k in range(len(model.travel)):
@@ -208,7 +210,7 @@ def _carriage_pairs(model):
     return pairs
 
 
-def inside_frame(robot: Robot, orientation: float) -> Callable[[float, float], bool]:
+def inside_frame(robot: AnyRobot, orientation: float) -> Callable[[float, float], bool]:
     """``(x, y) -> bool``: every corner of a rigid end-effector within the frame (always True for a point)."""
     if isinstance(robot, PointMassRobot):
         return lambda x, y: True
@@ -220,7 +222,9 @@ def inside_frame(robot: Robot, orientation: float) -> Callable[[float, float], b
     return lambda x, y: x_min < x - reach_x and x + reach_x < x_max and y_min < y - reach_y and y + reach_y < y_max
 
 
-def _carriage_wrenches(pose, model, pairs, tension_min, tension_max):
+def _carriage_wrenches(pose: tuple[float, ...], model: RigidBodyModel, pairs: list[tuple[int, ...]], tension_min: float,
+                       tension_max: float) -> tuple[list[NDArray[np.float64]], NDArray[np.float64], NDArray[np.float64],
+                                                    NDArray[np.float64], NDArray[np.float64]]:
     """Per carriage, over :data:`CARRIAGE_GRID` positions within its travel: the positions, the tension ratio
     ``rho`` of its second cable to its first, the end-effector wrench ``g`` of a unit tension in the
     first (with the second at ``rho``), and the interval of that first tension that keeps both within
@@ -253,12 +257,15 @@ def _carriage_wrenches(pose, model, pairs, tension_min, tension_max):
     return grids, rho, wrench, low, high
 
 
-def _guide_heights(model, pairs):
+def _guide_heights(model: RigidBodyModel, pairs: list[tuple[int, ...]]) -> list[float]:
     """Height (m) of each carriage's guide, as the mean of its two pulley centres."""
     return [0.5 * (model.pulley_y[i] + model.pulley_y[j]) for i, j in pairs]
 
 
-def _box_least_squares(g0, g1, w, box):
+def _box_least_squares(g0: NDArray[np.float64], g1: NDArray[np.float64], w: NDArray[np.float64],
+                       box: tuple[tuple[NDArray[np.float64], NDArray[np.float64]],
+                                  tuple[NDArray[np.float64], NDArray[np.float64]]]
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """``min |t0 g0 + t1 g1 - w|`` over ``t`` in a box, for arrays of problems (broadcast over the
     leading axes; the last axis of ``g0, g1, w`` holds the 3 wrench components).
 
@@ -290,7 +297,8 @@ def _box_least_squares(g0, g1, w, box):
     return best, t0, t1
 
 
-def _carriage_feasible(pose, model, pairs, tension_min, tension_max):
+def _carriage_feasible(pose: Sequence[float], model: RigidBodyModel, pairs: list[tuple[int, ...]], tension_min: float,
+                       tension_max: float) -> Feasibility:
     pose = tuple(float(v) for v in pose)
     grids, rho, wrench, low, high = _carriage_wrenches(pose, model, pairs, tension_min, tension_max)
     weight = -np.asarray(model.gravity[:3])
@@ -323,7 +331,8 @@ def _carriage_feasible(pose, model, pairs, tension_min, tension_max):
     return Feasibility(False, None, None, float(residual.flat[order[0]]))
 
 
-def _refined(pose, model, start, lower, upper):
+def _refined(pose: tuple[float, ...], model: RigidBodyModel, start: NDArray[np.float64], lower: NDArray[np.float64],
+             upper: NDArray[np.float64]) -> Feasibility:
     """Walk the balanced configurations from a grid point to one within the bounds.
 
     ``start``, ``lower`` and ``upper`` hold ``z = (T_1..T_n, x_c...)``. The balanced configurations at
@@ -353,13 +362,14 @@ def _refined(pose, model, start, lower, upper):
     return Feasibility(False, None, None, math.inf)
 
 
-def _balance(pose, model, z, held, tolerance, iterations=30):
+def _balance(pose: tuple[float, ...], model: RigidBodyModel, z: NDArray[np.float64], held: int, tolerance: float,
+             iterations: int = 30) -> tuple[NDArray[np.float64], float]:
     """Newton's method with backtracking on ``W - J_L(q)^T T = 0`` for every unknown of ``z`` but
     ``z[held]``; returns ``z`` and the residual norm (N, N m; infinite outside the model's domain)."""
     n = len(model.coordinate)
     free = [p for p in range(len(z)) if p != held]
 
-    def unbalanced(z):
+    def unbalanced(z: NDArray[np.float64]) -> NDArray[np.float64]:
         try:
             return np.array(net_force((*pose, *z[n:]), z[:n], model))
         except DomainError:

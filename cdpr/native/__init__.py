@@ -20,7 +20,9 @@ import shutil
 import struct
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 FOLDER = Path(__file__).parent       # where the library lies
 ROOT = FOLDER.parent                 # the cdpr package, whose sub-packages hold the kernel sources
@@ -30,10 +32,10 @@ FLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off")
 LIBRARIES = ("-lm",)                  # sqrt and the like, linked rather than found in the host process
 COMPILERS = ("cc", "gcc", "clang")    # tried in this order when neither ``compiler`` nor CC is given
 
-_loaded = None                        # (library or None, description), set by the first _load()
+_loaded: tuple[ctypes.PyDLL | None, str] | None = None   # (library or None, description), set by the first _load()
 
 
-def platform_tag():
+def platform_tag() -> str:
     """The running platform as the library's name has it, e.g. ``linux-x86_64`` or ``darwin-arm64``."""
     system = {"win32": "windows", "cygwin": "windows"}.get(sys.platform, platform.system().lower())
     machine = platform.machine().lower()
@@ -43,18 +45,18 @@ def platform_tag():
     return f"{system}-{machine}"
 
 
-def library_name():
+def library_name() -> str:
     """File name of the kernel library for the running platform, e.g. ``cdpr_kernels-linux-x86_64.so``."""
     suffix = {"windows": ".dll", "darwin": ".dylib"}.get(platform_tag().partition("-")[0], ".so")
     return f"{LIBRARY_STEM}-{platform_tag()}{suffix}"
 
 
-def kernel_sources():
+def kernel_sources() -> list[str]:
     """The kernel sources of the ``cdpr`` package at :data:`ROOT`: ``<package>/*.c``, relative to it, sorted."""
     return sorted(p.relative_to(ROOT).as_posix() for p in ROOT.glob("*/*.c"))
 
 
-def compile_library(destination, compiler=None):
+def compile_library(destination: str | os.PathLike[str], compiler: str | None = None) -> Path | None:
     """Compile every kernel source (:func:`kernel_sources`) into one shared library in ``destination``.
 
     Parameters
@@ -71,17 +73,25 @@ def compile_library(destination, compiler=None):
         The library (named by :func:`library_name`), or None when no compiler is found or the
         compilation fails: :data:`compile_library.failure` then says why (None after a success).
     """
-    destination = Path(destination)
-    compile_library.failure = None
+    # mypy does not model attributes set on a function (python/mypy#2087); this one is the documented API
+    folder = Path(destination)
+    compile_library.failure = None  # type: ignore[attr-defined]
+    target, compile_library.failure = _compile(folder, compiler)  # type: ignore[attr-defined]
+    return target
+
+
+compile_library.failure = None  # type: ignore[attr-defined]
+
+
+def _compile(destination: Path, compiler: str | None) -> tuple[Path | None, str | None]:
+    """:func:`compile_library`: the library, or None and why not."""
     files = kernel_sources()
-    command = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
-    command = shlex.split(command, posix=os.name != "nt") if command else None   # CC="ccache gcc"
+    name = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
+    command = shlex.split(name, posix=os.name != "nt") if name else None   # CC="ccache gcc"
     if not files:
-        compile_library.failure = f"no kernel sources in {ROOT}"
-    elif command is None:
-        compile_library.failure = f"no C compiler found (CC is not set, none of {', '.join(COMPILERS)} on the PATH)"
-    if compile_library.failure:
-        return None
+        return None, f"no kernel sources in {ROOT}"
+    if command is None:
+        return None, f"no C compiler found (CC is not set, none of {', '.join(COMPILERS)} on the PATH)"
     destination.mkdir(parents=True, exist_ok=True)
     target = destination.resolve() / library_name()
     # relative source names, compiled where they lie: the library's bytes do not depend on the folder
@@ -89,39 +99,33 @@ def compile_library(destination, compiler=None):
         run = subprocess.run([*command, *FLAGS, "-o", str(target), *files, *LIBRARIES], cwd=ROOT,
                              capture_output=True, text=True)
     except OSError as exc:
-        compile_library.failure = f"C compiler {shlex.join(command)!r} could not run: {exc}"
-        return None
+        return None, f"C compiler {shlex.join(command)!r} could not run: {exc}"
     if run.returncode != 0 or not target.is_file():
         target.unlink(missing_ok=True)
         output = (run.stderr or run.stdout).strip() or "no output"
-        compile_library.failure = (f"{shlex.join(command)} {' '.join(FLAGS)} failed "
-                                   f"(exit status {run.returncode}): {output}")
-        return None
-    return target
+        return None, f"{shlex.join(command)} {' '.join(FLAGS)} failed (exit status {run.returncode}): {output}"
+    return target, None
 
 
-compile_library.failure = None
-
-
-def library():
+def library() -> ctypes.PyDLL | None:
     """The kernel library of this ``cdpr`` package for the running platform, loaded once; None when
     there is none, it does not load, or the environment sets ``CDPR_NATIVE=0``."""
     return _load()[0]
 
 
-def implementation():
+def implementation() -> str:
     """What runs, in one line for a log: ``native kernels <library>`` or ``plain-float code: <why>``."""
     return _load()[1]
 
 
-def _load():
+def _load() -> tuple[ctypes.PyDLL | None, str]:
     global _loaded
     if _loaded is None:
         _loaded = _open(FOLDER / library_name())
     return _loaded
 
 
-def _open(path):
+def _open(path: Path) -> tuple[ctypes.PyDLL | None, str]:
     if os.environ.get("CDPR_NATIVE") == "0":
         return None, "plain-float code: CDPR_NATIVE=0"
     if not path.is_file():
@@ -133,7 +137,7 @@ def _open(path):
         return None, f"plain-float code: {path.name} does not load ({exc})"
 
 
-def raise_as_plain(plain, *args):
+def raise_as_plain(plain: Callable[..., object], *args: object) -> NoReturn:
     """Where a kernel refused its inputs: run the plain-float function it replaces, which raises the
     error the plain-float code raises there, with its message; a RuntimeError naming both if it does not
     (the kernel and its twin disagree)."""

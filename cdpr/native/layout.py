@@ -18,24 +18,41 @@ defines per layout and field ``<PREFIX>_<LAYOUT>_<FIELD>``, the field's offset, 
 """
 import importlib
 import textwrap
-from collections import namedtuple
 from pathlib import Path
-
-Header = namedtuple("Header", "prefix summary constants layouts")
-Header.__doc__ = """A twin's ``layout.h``: the macros' ``prefix`` (``CDPR_POINT_MASS``), a one-paragraph
-``summary``, ``constants`` (name -> int or float) and ``layouts`` (name -> :func:`layout`)."""
+from types import ModuleType
+from typing import NamedTuple
 
 FILE = "layout.h"            # the header's name, beside its layout.py
 
-Field = namedtuple("Field", "name size")     # size: {count: doubles per count, "": constant doubles}, or None
+Terms = dict[str, int]       # {count: doubles per count, "": constant doubles}
+# a field's size as :func:`layout` takes it: constant, count, (k, count), terms, or None (open-ended)
+SizeSpec = int | str | tuple[int, str] | Terms | None
 
 
-def layout(*fields):
+class Field(NamedTuple):
+    name: str
+    size: Terms | None       # None: open-ended
+
+
+Layout = tuple[Field, ...]
+
+
+class Header(NamedTuple):
+    """A twin's ``layout.h``: the macros' ``prefix`` (``CDPR_POINT_MASS``), a one-paragraph
+    ``summary``, ``constants`` (name -> int or float) and ``layouts`` (name -> :func:`layout`)."""
+
+    prefix: str
+    summary: str
+    constants: dict[str, int | float]
+    layouts: dict[str, Layout]
+
+
+def layout(*fields: tuple[str, SizeSpec]) -> Layout:
     """A layout from ``(name, size)`` pairs, in their order in the array (see the module docstring)."""
     return tuple(Field(name, _size(size)) for name, size in fields)
 
 
-def _size(size):
+def _size(size: SizeSpec) -> Terms | None:
     if size is None or isinstance(size, dict):
         return size
     if isinstance(size, int):
@@ -46,21 +63,22 @@ def _size(size):
     return {count: per}
 
 
-def offsets(fields, **counts):
+def offsets(fields: Layout, **counts: int) -> dict[str, int]:
     """``{field name: offset}`` in doubles for the given counts (``n=4``), and ``"SIZE"``, the length
     (unless the last field is open-ended)."""
     return {name: sum(per * (counts[count] if count else 1) for count, per in terms.items())
             for name, terms in _terms(fields).items()}
 
 
-def size(fields, **counts):
+def size(fields: Layout, **counts: int) -> int:
     """The length of a layout's array, in doubles, for the given counts."""
     return offsets(fields, **counts)["SIZE"]
 
 
-def _terms(fields):
+def _terms(fields: Layout) -> dict[str, Terms]:
     """``{field name: {count: doubles per count, "": constant}}``, the offsets as sums, and ``"SIZE"``."""
-    found, at = {}, {}
+    found: dict[str, Terms] = {}
+    at: Terms = {}
     for field in fields:
         found[field.name] = dict(at)
         if field.size is None:
@@ -71,7 +89,7 @@ def _terms(fields):
     return found
 
 
-def header_text(header):
+def header_text(header: Header) -> str:
     """The C header of ``header`` (:class:`Header`), as :func:`write_header` writes it."""
     guard = f"{header.prefix}_H"
     lines = ["/* Generated from layout.py beside this file by `python -m cdpr.native.layout`: edit that, not this.",
@@ -88,12 +106,12 @@ def header_text(header):
     return "\n".join(lines)
 
 
-def _literal(value):
+def _literal(value: int | float) -> str:
     text = repr(value) if isinstance(value, float) else str(value)
     return f"({text})" if value < 0 else text
 
 
-def _described(field):
+def _described(field: Field) -> str:
     if field.size is None:
         return f"{field.name}[...]"
     parts = [(str(per) if not count else count if per == 1 else f"{per} {count}")
@@ -101,7 +119,7 @@ def _described(field):
     return field.name if parts == ["1"] else f"{field.name}[{' + '.join(parts)}]"
 
 
-def _expression(terms):
+def _expression(terms: Terms) -> str:
     """`` 4`` for a constant offset, ``(n) (4 + 2 * (n))`` for one that depends on counts."""
     counts = [count for count, per in terms.items() if count and per]
     constant = terms.get("", 0)
@@ -113,19 +131,20 @@ def _expression(terms):
     return f"({', '.join(counts)}) {sum_ if len(parts) == 1 and terms[counts[0]] == 1 else f'({sum_})'}"
 
 
-def header_path(module):
+def header_path(module: ModuleType) -> Path:
     """Where the header of a twin's layout module (with a ``HEADER``) lies: beside the module."""
+    assert module.__file__ is not None, f"{module.__name__} is not a file"
     return Path(module.__file__).parent / FILE
 
 
-def write_header(module):
+def write_header(module: ModuleType) -> Path:
     """Write the header of a twin's layout module beside it; returns its path."""
     path = header_path(module)
     path.write_text(header_text(module.HEADER), encoding="utf-8")
     return path
 
 
-def layout_modules():
+def layout_modules() -> list[ModuleType]:
     """Every twin's layout module: ``cdpr.<package>.layout`` for each ``layout.py`` of the ``cdpr`` packages."""
     root = Path(__file__).parent.parent
     return [importlib.import_module(f"cdpr.{path.parent.name}.layout") for path in sorted(root.glob("*/layout.py"))
