@@ -11,7 +11,8 @@ and outputs come out by one ``struct.unpack_from``: assigning or taking a slice 
 converts each value on its own, about twice as slow.
 """
 import ctypes
-from functools import lru_cache
+from collections.abc import Sequence
+from functools import cache
 
 from cdpr.native import library, raise_as_plain
 from cdpr.native.layout import offsets, size
@@ -29,6 +30,7 @@ from cdpr.point_mass.layout import (
     TORQUE_INPUTS,
     TORQUE_OUTPUTS,
 )
+from cdpr.point_mass.model import PointMassModel
 from cdpr.tension_distribution.layout import HINTED, SATURATED
 from cdpr.tension_distribution.minimum_norm import active_sets
 
@@ -39,7 +41,7 @@ class _Kernels:
     """The kernels for ``n`` cables and the array types they take (no argument types declared:
     :mod:`cdpr.native.packing`)."""
 
-    def __init__(self, lib, n):
+    def __init__(self, lib: ctypes.CDLL, n: int) -> None:
         self.model = ctypes.c_double * size(MODEL, n=n)
         self.step_inputs, self.state = Doubles(size(STEP_INPUTS, n=n)), Doubles(4)
         self.cable_inputs, self.cable_outputs = Doubles(size(CABLE_INPUTS, n=n)), Doubles(size(CABLE_OUTPUTS, n=n))
@@ -54,15 +56,17 @@ class _Kernels:
                                                                                  "circle_references"))
 
 
-@lru_cache(maxsize=None)
-def _kernels(n):
-    return _Kernels(library(), n)
+@cache
+def _kernels(n: int) -> _Kernels:
+    lib = library()
+    assert lib is not None, "the kernels are bound only where the library loaded"
+    return _Kernels(lib, n)
 
 
 class _Arrays:
     """The C arrays of one model's kernel calls."""
 
-    def __init__(self, model):
+    def __init__(self, model: PointMassModel) -> None:
         n = len(model.anchors_x)
         if {len(model.anchors_y), len(model.inertia), len(model.damping)} != {n} or len(model.gravity) != 2:
             raise ValueError(f"point-mass model with {n} anchors x, {len(model.anchors_y)} anchors y, "
@@ -78,13 +82,13 @@ class _Arrays:
         self.torque_inputs, self.torque_outputs = k.torque_inputs.type(), k.torque_outputs.type()
         self.circle_inputs, self.circle_outputs = k.circle_inputs.type(), k.circle_outputs.type()
         self.hint, self.active_set = k.pattern(), k.pattern()
-        self.hinted = None                # the hint (a tuple) that self.hint holds
+        self.hinted: tuple[int, ...] | None = None    # the hint that self.hint holds
 
 
-_arrays = {}                              # id(model) -> its _Arrays
+_arrays: dict[int, _Arrays] = {}          # id(model) -> its _Arrays
 
 
-def _arrays_of(model):
+def _arrays_of(model: PointMassModel) -> _Arrays:
     arrays = _arrays.get(id(model))
     if arrays is None:
         if len(_arrays) >= _MODELS_KEPT:
@@ -93,16 +97,16 @@ def _arrays_of(model):
     return arrays
 
 
-def _hint(a, hint):
+def _hint(a: _Arrays, hint: tuple[int, ...]) -> ctypes.Array[ctypes.c_byte]:
     """``a.hint`` holding ``hint``, copied only when it is another tuple than the last one: a
     distribution's next call mostly gets back the active set it returned."""
     if hint is not a.hinted:
-        a.hint[:] = hint
+        a.hint[:] = hint  # type: ignore[call-overload]  # ctypes takes any sequence; typeshed asks a list
         a.hinted = hint
     return a.hint
 
 
-def _step_state(state, tau, h, model):
+def _step_state(state: Sequence[float], tau: Sequence[float], h: float, model: PointMassModel) -> tuple[float, ...]:
     a = _arrays_of(model)
     k = a.kernels
     k.step_inputs.pack_into(a.step_inputs, 0, *state, *tau, h)
@@ -111,7 +115,8 @@ def _step_state(state, tau, h, model):
     return k.state.unpack_from(a.next)
 
 
-def _cable_outputs(x, y, vx, vy, tau, model):
+def _cable_outputs(x: float, y: float, vx: float, vy: float, tau: Sequence[float], model: PointMassModel
+                   ) -> tuple[float, ...]:
     a = _arrays_of(model)
     k, n = a.kernels, a.n
     k.cable_inputs.pack_into(a.cable_inputs, 0, x, y, vx, vy, *tau)
@@ -120,7 +125,10 @@ def _cable_outputs(x, y, vx, vy, tau, model):
     return k.cable_outputs.unpack_from(a.cable_outputs)
 
 
-def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=None):
+def _distributed_torques(state: Sequence[float], reference: Sequence[float], kp: Sequence[float], kd: Sequence[float],
+                         model: PointMassModel, lower: Sequence[float], upper: Sequence[float],
+                         hint: tuple[int, ...] | None = None
+                         ) -> tuple[tuple[float, ...], list[float], bool, tuple[int, ...]]:
     a = _arrays_of(model)
     k = a.kernels
     k.torque_inputs.pack_into(a.torque_inputs, 0, *state, *reference, *kp, *kd, *lower, *upper)
@@ -129,10 +137,13 @@ def _distributed_torques(state, reference, kp, kd, model, lower, upper, hint=Non
     if found == DOMAIN_ERROR:
         raise_as_plain(control.distributed_torques, state, reference, kp, kd, model, lower, upper, hint)
     outputs, at = k.torque_outputs.unpack_from(a.torque_outputs), k.tau_at
-    return outputs[:at], list(outputs[at:]), bool(found & SATURATED), hint if found & HINTED else tuple(a.active_set[:])
+    held = hint if hint is not None and found & HINTED else tuple(a.active_set[:])
+    return outputs[:at], list(outputs[at:]), bool(found & SATURATED), held
 
 
-def _circle_references(t, circle, model, lower, upper, hint=None):
+def _circle_references(t: float, circle: Sequence[float], model: PointMassModel, lower: Sequence[float],
+                       upper: Sequence[float], hint: tuple[int, ...] | None = None
+                       ) -> tuple[tuple[float, ...], bool, tuple[int, ...]]:
     a = _arrays_of(model)
     k, n = a.kernels, a.n
     k.circle_inputs.pack_into(a.circle_inputs, 0, t, *circle, *lower, *upper)
@@ -141,7 +152,7 @@ def _circle_references(t, circle, model, lower, upper, hint=None):
     if found == DOMAIN_ERROR:
         raise_as_plain(references.circle_references, t, circle, model, lower, upper, hint)
     return (k.circle_outputs.unpack_from(a.circle_outputs), bool(found & SATURATED),
-            hint if found & HINTED else tuple(a.active_set[:]))
+            hint if hint is not None and found & HINTED else tuple(a.active_set[:]))
 
 
 if library() is None:

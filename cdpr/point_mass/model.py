@@ -14,17 +14,26 @@ Everything here runs once per integrator stage, so it is written on plain floats
 arrays costs an order of magnitude more in call overhead than the arithmetic. Its C twin is
 ``kernels.c`` beside it; :mod:`cdpr.point_mass` exports the one that runs.
 """
-from collections import namedtuple
 from collections.abc import Sequence
+from typing import NamedTuple
 
 from cdpr.integrators import rk4_step
 from cdpr.point_mass.geometry import joint_motion, structure_matrix, virtual_force
 from cdpr.robot import PointMassRobot
 
-PointMassModel = namedtuple("PointMassModel", "mass drum_radius anchors_x anchors_y inertia damping gravity")
-PointMassModel.__doc__ = """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
-coordinates (m), winch inertias J_i (kg m^2) and viscous damping C_i (N m s), one per cable, and the
-gravity ``(g_x, g_y)`` (m/s^2)."""
+
+class PointMassModel(NamedTuple):
+    """Parameters of the point-mass robot: mass (kg), drum radius r (m), anchor
+    coordinates (m), winch inertias J_i (kg m^2) and viscous damping C_i (N m s), one per cable, and the
+    gravity ``(g_x, g_y)`` (m/s^2)."""
+
+    mass: float
+    drum_radius: float
+    anchors_x: Sequence[float]
+    anchors_y: Sequence[float]
+    inertia: Sequence[float]
+    damping: Sequence[float]
+    gravity: Sequence[float]
 
 
 def point_mass_model(robot: PointMassRobot) -> PointMassModel:
@@ -99,8 +108,7 @@ def derivative(state: Sequence[float], tau: Sequence[float],
     return (vx, vy, ax, ay)
 
 
-def step_state(state: Sequence[float], tau: Sequence[float], h: float,
-               model: PointMassModel) -> tuple[float, float, float, float]:
+def step_state(state: Sequence[float], tau: Sequence[float], h: float, model: PointMassModel) -> tuple[float, ...]:
     """The state ``(x, y, vx, vy)`` after one RK4 step (:func:`cdpr.integrators.rk4_step`) of ``h``
     (s) under the torques ``tau`` (N m) held. Raises :class:`cdpr.point_mass.errors.DomainError` where a
     stage leaves the domain; a step ending on a value that is not finite is the caller's to refuse."""

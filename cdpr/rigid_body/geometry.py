@@ -35,12 +35,21 @@ On plain floats: it runs at every integrator stage. Its C twin (the split plant'
 ``kernels.c``.
 """
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.layout import ON_PULLEY
 
+if TYPE_CHECKING:     # the model imports this module
+    from cdpr.rigid_body.model import RigidBodyModel
 
-def cable_geometry(q, model):
+# per cable (L, u_x, u_y, rb_x, rb_y, L_2): length, unit vector, rotated distal anchor, tangent length (m)
+CableGeometry = tuple[float, float, float, float, float, float]
+JacobianEntries = list[tuple[int, float]]    # the non-zero (coordinate, dL_i/dq) of a Jacobian row
+
+
+def cable_geometry(q: Sequence[float], model: "RigidBodyModel") -> list[CableGeometry]:
     """Length and leaving direction of every cable at ``q``.
 
     Parameters
@@ -90,12 +99,12 @@ def cable_geometry(q, model):
     return geometry
 
 
-def cable_lengths(q, model):
+def cable_lengths(q: Sequence[float], model: "RigidBodyModel") -> list[float]:
     """Cable lengths ``L(q)`` (m), eq. (5)-(7)."""
     return [g[0] for g in cable_geometry(q, model)]
 
 
-def jacobian_entries(g, k, run_direction):
+def jacobian_entries(g: CableGeometry, k: int, run_direction: float) -> JacobianEntries:
     """Non-zero entries ``(coordinate, dL_i/dq)`` of one cable's Jacobian row, from its geometry tuple."""
     _, ux, uy, rbx, rby, _ = g
     entries = [(0, ux), (1, uy), (2, rbx * uy - rby * ux)]
@@ -104,7 +113,7 @@ def jacobian_entries(g, k, run_direction):
     return entries
 
 
-def length_jacobian(q, model):
+def length_jacobian(q: Sequence[float], model: "RigidBodyModel") -> list[list[float]]:
     """Jacobian ``J_L = dL/dq`` (list of n rows of ``len(q)`` floats; m/m, m/rad)."""
     rows = []
     for g, k, sd in zip(cable_geometry(q, model), model.coordinate, model.run_direction):
@@ -115,7 +124,8 @@ def length_jacobian(q, model):
     return rows
 
 
-def structure_matrices(q, model):
+def structure_matrices(q: Sequence[float], model: "RigidBodyModel"
+                       ) -> tuple[list[list[float]], list[list[float]]]:
     """The structure matrices ``A_e^T`` (3 x n, eq. 12) and ``A_c`` (carriages x n, eq. 15).
 
     The rows of ``-J_L^T``: the end-effector wrench and the carriage forces along the guides are
@@ -128,7 +138,7 @@ def structure_matrices(q, model):
     return transposed[:3], transposed[3:]
 
 
-def length_hessians(q, model):
+def length_hessians(q: Sequence[float], model: "RigidBodyModel") -> list[list[list[float]]]:
     """Second derivatives ``d^2 L_i / dq^2`` (list of n symmetric ``len(q) x len(q)`` lists of rows).
 
     ``H_i = G_i^T K_i G_i - (u_i . R b_i) e_delta e_delta^T`` with ``G_i = d(B_i - c_i)/dq`` and
@@ -147,7 +157,7 @@ def length_hessians(q, model):
     return hessians
 
 
-def joint_angles(q, lengths0, model):
+def joint_angles(q: Sequence[float], lengths0: Sequence[float], model: "RigidBodyModel") -> list[float]:
     """Motor angles ``alpha = (L0 - L(q)) / r`` (rad, positive winding in) for reference lengths ``L0`` (m).
 
     The printed eq. (8) has ``(L - L0) / r_w`` (positive paying out); we keep winding in positive, as
@@ -157,7 +167,8 @@ def joint_angles(q, lengths0, model):
     return [(l0 - length) / r for l0, length in zip(lengths0, cable_lengths(q, model))]
 
 
-def cable_motion(q, qd, model):
+def cable_motion(q: Sequence[float], qd: Sequence[float], model: "RigidBodyModel"
+                 ) -> list[tuple[JacobianEntries, float, float]]:
     """Per cable the Jacobian row, the length rate and the convective term of the length acceleration.
 
     Parameters

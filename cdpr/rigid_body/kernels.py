@@ -11,20 +11,22 @@ run, wound in whole), the kernel says so and :func:`cdpr.native.raise_as_plain` 
 Python, less than a bare call through ctypes (0.4 us) before its arguments are packed.
 """
 import ctypes
+from collections.abc import Callable, Sequence
 
 from cdpr.native import library, raise_as_plain
 from cdpr.native.layout import offsets, size
 from cdpr.native.packing import Doubles, PackedCache, function
 from cdpr.rigid_body import layout, split
 from cdpr.rigid_body.layout import CABLE_STATE, CABLE_STATE_INPUTS, DETAIL, FORCE_RATE_INPUTS, PLANT, STATE, STEP_INPUTS
+from cdpr.rigid_body.split import SplitPlant
 
 
 class _Plant:
     """A plant as ``kernels.c`` takes it, with the arrays typed for its sizes."""
 
-    def __init__(self, plant, lib):
+    def __init__(self, plant: SplitPlant, lib: ctypes.CDLL) -> None:
         n, n_c = len(plant.cables), plant.n_carriages
-        values = [n, n_c, plant.mass, plant.inertia, plant.gravity_x, plant.gravity_y, plant.pulley_radius,
+        values: list[float] = [n, n_c, plant.mass, plant.inertia, plant.gravity_x, plant.gravity_y, plant.pulley_radius,
                   plant.drum_radius, plant.axial_stiffness, plant.axial_damping]
         for cable in plant.cables:
             values.extend(cable)
@@ -45,11 +47,16 @@ class _Plant:
         self.step = function(lib, "cdpr_split_plant_step", ctypes.c_int)     # a cable state, or None (NULL)
 
 
-def kernels(lib):
-    """``cable_state, force_rates, plant_step`` on ``lib``, a loaded kernel library."""
-    packed = PackedCache(lambda plant: _Plant(plant, lib))
+CDoubles = ctypes.Array[ctypes.c_double]     # the kernels' cable state, their detail
 
-    def cable_state(state, carriages, plant, lag=0.0):
+
+def kernels(lib: ctypes.CDLL) -> tuple[Callable[..., tuple[list[float], list[float], list[float], CDoubles]],
+                                       Callable[..., list[float]], Callable[..., tuple[float, ...]]]:
+    """``cable_state, force_rates, plant_step`` on ``lib``, a loaded kernel library."""
+    packed: PackedCache[SplitPlant, _Plant] = PackedCache(lambda plant: _Plant(plant, lib))
+
+    def cable_state(state: Sequence[float], carriages: Sequence[float], plant: SplitPlant, lag: float = 0.0
+                    ) -> tuple[list[float], list[float], list[float], CDoubles]:
         """:func:`cdpr.rigid_body.split.cable_state`, native; ``detail`` is for this module's kernels."""
         p = packed(plant)
         detail = p.detail()
@@ -57,14 +64,16 @@ def kernels(lib):
             raise_as_plain(split.cable_state, state, carriages, plant, lag)
         return detail[p.tensions], detail[p.lengths], detail[p.forces], detail
 
-    def force_rates(detail, state, tau, carriages, plant):
+    def force_rates(detail: CDoubles, state: Sequence[float], tau: Sequence[float], carriages: Sequence[float],
+                    plant: SplitPlant) -> list[float]:
         """:func:`cdpr.rigid_body.split.force_rates`, native, of this module's :func:`cable_state` detail."""
         p = packed(plant)
         rates = p.rates()
         p.force_rates(p.array, detail, p.rate_inputs.of(*state, *tau, *carriages), rates)
         return rates[:]
 
-    def plant_step(state, tau, carriages, h, plant, detail=None, lag=0.0):
+    def plant_step(state: Sequence[float], tau: Sequence[float], carriages: Sequence[float], h: float,
+                   plant: SplitPlant, detail: CDoubles | None = None, lag: float = 0.0) -> tuple[float, ...]:
         """:func:`cdpr.rigid_body.split.plant_step`, native; ``detail`` from this module's :func:`cable_state`."""
         p = packed(plant)
         out = p.state()

@@ -27,9 +27,10 @@ overhead dominates on these 4x5 matrices (measured: the rigid-cable derivative t
 """
 import math
 from collections import namedtuple
+from collections.abc import Sequence
 
 from cdpr.rigid_body.errors import DomainError
-from cdpr.rigid_body.geometry import cable_geometry, cable_lengths, cable_motion, jacobian_entries
+from cdpr.rigid_body.geometry import JacobianEntries, cable_geometry, cable_lengths, cable_motion, jacobian_entries
 from cdpr.robot import RigidBodyRobot
 
 RigidBodyModel = namedtuple("RigidBodyModel", (
@@ -86,7 +87,7 @@ def rigid_body_model(robot: RigidBodyRobot) -> RigidBodyModel:
         axial_stiffness=cables.axial_stiffness, axial_damping=cables.axial_damping)
 
 
-def solve_spd(matrix, rhs):
+def solve_spd(matrix: Sequence[Sequence[float]], rhs: Sequence[float]) -> list[float]:
     """Solve ``matrix z = rhs`` for a small symmetric positive definite matrix (Cholesky, plain floats)."""
     n = len(rhs)
     lower = [[0.0] * n for _ in range(n)]
@@ -117,7 +118,8 @@ def solve_spd(matrix, rhs):
     return z
 
 
-def _rigid_acceleration(q, qd, tau, model):
+def _rigid_acceleration(q: Sequence[float], qd: Sequence[float], tau: Sequence[float], model: RigidBodyModel
+                        ) -> tuple[list[float], list[JacobianEntries], list[float], list[float]]:
     """``q''`` of the rigid-cable equation, with per cable the Jacobian entries, ``dL/dt`` and ``J_L' q'``."""
     n_q = len(q)
     r = model.drum_radius
@@ -142,7 +144,7 @@ def _rigid_acceleration(q, qd, tau, model):
     return solve_spd(matrix, rhs), jacobian, rates, convective
 
 
-def rigid_derivative(state, tau, model):
+def rigid_derivative(state: Sequence[float], tau: Sequence[float], model: RigidBodyModel) -> tuple[float, ...]:
     """Derivative of ``state = (q, q')`` under constant motor torques ``tau`` (N m, positive winding in).
 
     The rigid-cable equation of the module docstring; for :func:`cdpr.integrators.rk4_step`.
@@ -153,7 +155,7 @@ def rigid_derivative(state, tau, model):
     return (*qd, *qdd)
 
 
-def rigid_tensions(state, tau, model):
+def rigid_tensions(state: Sequence[float], tau: Sequence[float], model: RigidBodyModel) -> list[float]:
     """Cable tensions ``T = (tau - J alpha'' - b_m alpha') / r`` (N) of the rigid-cable model at ``(q, q')``.
 
     A negative value means the model needed the cable to push: a real cable would go slack.
@@ -172,7 +174,9 @@ def rigid_tensions(state, tau, model):
     return tensions
 
 
-def _elastic_tensions(q, qd, alpha, alpha_rate, lengths0, model):
+def _elastic_tensions(q: Sequence[float], qd: Sequence[float], alpha: Sequence[float], alpha_rate: Sequence[float],
+                      lengths0: Sequence[float], model: RigidBodyModel
+                      ) -> tuple[list[float], list[bool], list[JacobianEntries]]:
     """Tensions, slack flags and Jacobian entries of the elastic cables."""
     r = model.drum_radius
     stiffness, damping = _axial_stiffness(model), model.axial_damping
@@ -195,18 +199,20 @@ def _elastic_tensions(q, qd, alpha, alpha_rate, lengths0, model):
     return tensions, slack, jacobian
 
 
-def _axial_stiffness(model):
+def _axial_stiffness(model: RigidBodyModel) -> float:
     if model.axial_stiffness is None:
         raise ValueError("the robot description gives no elastic cable (cables.axial_stiffness)")
     return model.axial_stiffness
 
 
-def _split_elastic(state, model):
+def _split_elastic(state: Sequence[float], model: RigidBodyModel
+                   ) -> tuple[Sequence[float], Sequence[float], Sequence[float], Sequence[float]]:
     n_q, n = len(model.mass), len(model.inertia)
     return state[:n_q], state[n_q:2 * n_q], state[2 * n_q:2 * n_q + n], state[2 * n_q + n:]
 
 
-def elastic_tensions(state, lengths0, model):
+def elastic_tensions(state: Sequence[float], lengths0: Sequence[float], model: RigidBodyModel
+                     ) -> tuple[list[float], list[bool]]:
     """Tensions (N) and slack flags of the elastic cables at ``state = (q, q', alpha, alpha')``.
 
     Parameters
@@ -229,7 +235,8 @@ def elastic_tensions(state, lengths0, model):
     return tensions, slack
 
 
-def elastic_derivative(state, tau, lengths0, model):
+def elastic_derivative(state: Sequence[float], tau: Sequence[float], lengths0: Sequence[float],
+                       model: RigidBodyModel) -> tuple[float, ...]:
     """Derivative of ``state = (q, q', alpha, alpha')``, elastic cables, constant torques ``tau`` (N m).
 
     ``M q'' = W - D q' - J_L^T T`` and ``J alpha'' = tau - b_m alpha' - r T``;
@@ -247,7 +254,8 @@ def elastic_derivative(state, tau, lengths0, model):
               for t, b, w, tension, j in zip(tau, model.motor_damping, alpha_rate, tensions, model.inertia)))
 
 
-def pretensioned_joint_angles(q, tensions, lengths0, model):
+def pretensioned_joint_angles(q: Sequence[float], tensions: Sequence[float], lengths0: Sequence[float],
+                              model: RigidBodyModel) -> list[float]:
     """Motor angles (rad) at which elastic cables at rest at ``q`` carry ``tensions`` (N).
 
     The stretch ``T l / EA`` on the unstretched length ``l = L / (1 + T/EA)``, and ``alpha = (L0 - l) / r``:

@@ -40,25 +40,47 @@ stage). Its C twin is ``kernels.c`` (arrays as :mod:`cdpr.rigid_body.layout` lay
 :mod:`cdpr.rigid_body` exports the one that runs.
 """
 import math
-from collections import namedtuple
+from collections.abc import Sequence
 from math import atan2, cos, sin, sqrt
+from typing import NamedTuple
 
 from cdpr.integrators import rk4_step_from
 from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.layout import ON_PULLEY
+from cdpr.rigid_body.model import RigidBodyModel
 
-SplitPlant = namedtuple("SplitPlant", "cables mass inertia gravity_x gravity_y pulley_radius drum_radius "
-                                      "axial_stiffness axial_damping n_carriages")
-SplitPlant.__doc__ = """The plant half of the split, flattened for the hot path.
+# (carriage, pulley_x, pulley_y, winch_x, run_direction, run_side, distal_x, distal_y, unstretched0, inertia,
+# motor_damping): SplitPlant.cables
+SplitCable = tuple[int, float, float, float, float, float, float, float, float, float, float]
+# (tension, u_x, u_y, moment arm, carriage, run direction, transverse speed, tangent length, R b_i . u_i,
+# stretch, unstretched length, stretch rate, length): a cable of _evaluate's details
+CableDetail = tuple[float, float, float, float, int, float, float, float, float, float, float, float, float]
+# cable_state's detail: the cables' details and the end-effector's accelerations under zero torques
+Detail = tuple[list[CableDetail], float, float, float]
 
-``cables``: per cable ``(carriage, pulley_x, pulley_y, winch_x, run_direction, run_side, distal_x,
-distal_y, unstretched0, inertia, motor_damping)``, with ``carriage`` the index of its carriage (-1 for a
-fixed anchor) and ``unstretched0`` the unstretched length at ``alpha = 0`` (m); ``mass`` (kg) and
-``inertia`` (kg m^2) of the end-effector, its weight ``gravity_x, gravity_y`` (N); ``pulley_radius``,
-``drum_radius`` (m); cable ``axial_stiffness`` EA (N) and ``axial_damping`` (N s/m); ``n_carriages``."""
+
+class SplitPlant(NamedTuple):
+    """The plant half of the split, flattened for the hot path.
+
+    ``cables``: per cable ``(carriage, pulley_x, pulley_y, winch_x, run_direction, run_side, distal_x,
+    distal_y, unstretched0, inertia, motor_damping)``, with ``carriage`` the index of its carriage (-1 for a
+    fixed anchor) and ``unstretched0`` the unstretched length at ``alpha = 0`` (m); ``mass`` (kg) and
+    ``inertia`` (kg m^2) of the end-effector, its weight ``gravity_x, gravity_y`` (N); ``pulley_radius``,
+    ``drum_radius`` (m); cable ``axial_stiffness`` EA (N) and ``axial_damping`` (N s/m); ``n_carriages``."""
+
+    cables: tuple[SplitCable, ...]
+    mass: float
+    inertia: float
+    gravity_x: float
+    gravity_y: float
+    pulley_radius: float
+    drum_radius: float
+    axial_stiffness: float
+    axial_damping: float
+    n_carriages: int
 
 
-def split_plant(model, lengths0):
+def split_plant(model: RigidBodyModel, lengths0: Sequence[float]) -> SplitPlant:
     """The :class:`SplitPlant` of a :class:`cdpr.rigid_body.model.RigidBodyModel` with elastic cables.
 
     Parameters
@@ -80,7 +102,8 @@ def split_plant(model, lengths0):
                       len(model.mass) - 3)
 
 
-def _evaluate(state, tau, s, carriages, plant, details=None):
+def _evaluate(state: Sequence[float], tau: Sequence[float], s: float, carriages: Sequence[float], plant: SplitPlant,
+              details: list[CableDetail] | None = None) -> tuple[float, float, float, list[float]]:
     """Accelerations ``(x'', y'', delta'', [alpha''...])`` at ``state``, ``s`` seconds into a step.
 
     ``details``, a list, receives per cable ``(tension, u_x, u_y, moment arm, carriage, run
@@ -151,7 +174,8 @@ def _evaluate(state, tau, s, carriages, plant, details=None):
     return fx / plant.mass, fy / plant.mass, moment / plant.inertia, motor
 
 
-def plant_derivative(state, tau, carriages, plant):
+def plant_derivative(state: Sequence[float], tau: Sequence[float], carriages: Sequence[float], plant: SplitPlant
+                     ) -> tuple[float, ...]:
     """Derivative of the plant state ``(x, y, delta, x', y', delta', alpha..., alpha'..., s)``.
 
     Parameters
@@ -171,7 +195,8 @@ def plant_derivative(state, tau, carriages, plant):
     return (state[3], state[4], state[5], ax, ay, angular, *state[6 + n:6 + 2 * n], *motor, 1.0)
 
 
-def plant_step(state, tau, carriages, h, plant, detail=None, lag=0.0):
+def plant_step(state: Sequence[float], tau: Sequence[float], carriages: Sequence[float], h: float, plant: SplitPlant,
+               detail: Detail | None = None, lag: float = 0.0) -> tuple[float, ...]:
     """Advance the plant state ``(pose, rates, alpha, alpha')`` by ``h`` seconds (RK4, ode4).
 
     ``detail``, :func:`cable_state`'s for this state, carriages and ``lag``, saves the first stage;
@@ -189,7 +214,8 @@ def plant_step(state, tau, carriages, h, plant, detail=None, lag=0.0):
     return rk4_step_from(k1, plant_derivative, state, h, tau, carriages, plant)[:-1]
 
 
-def cable_state(state, carriages, plant, lag=0.0):
+def cable_state(state: Sequence[float], carriages: Sequence[float], plant: SplitPlant, lag: float = 0.0
+                ) -> tuple[list[float], list[float], list[float], Detail]:
     """The cables at a communication point: what does not depend on the motor torques.
 
     Parameters
@@ -210,7 +236,7 @@ def cable_state(state, carriages, plant, lag=0.0):
     detail : tuple
         For :func:`force_rates`.
     """
-    details = []
+    details: list[CableDetail] = []
     ax, ay, angular, _ = _evaluate(state, [0.0] * len(plant.cables), lag, carriages, plant, details)
     forces = [0.0] * plant.n_carriages
     for tension, ux, _, _, k, sd, *_ in details:
@@ -219,7 +245,8 @@ def cable_state(state, carriages, plant, lag=0.0):
     return [d[0] for d in details], [d[12] for d in details], forces, (details, ax, ay, angular)
 
 
-def force_rates(detail, state, tau, carriages, plant):
+def force_rates(detail: Detail, state: Sequence[float], tau: Sequence[float], carriages: Sequence[float],
+                plant: SplitPlant) -> list[float]:
     """``dF_c/dt`` (N/s) of :func:`cable_state`'s forces along the present motion, the carriages
     accelerating at their ``a_c`` (held over the lag) and the motors under ``tau`` (N m)."""
     details, ax, ay, angular = detail
@@ -245,7 +272,7 @@ def force_rates(detail, state, tau, carriages, plant):
     return rates
 
 
-def _phi(z):
+def _phi(z: float) -> tuple[float, ...]:
     """``phi_1, phi_2, phi_3`` of ``z``: ``phi_k(z) = (e^z - sum_{j<k} z^j/j!) / z^k``, by their series
     near 0 where the closed forms cancel."""
     if abs(z) < 0.5:
@@ -261,7 +288,7 @@ def _phi(z):
     return e / z, (e - z) / (z * z), (e - z - 0.5 * z * z) / z ** 3
 
 
-def carriage_coefficients(h, mass, damping):
+def carriage_coefficients(h: float, mass: float, damping: float) -> tuple[float, ...]:
     """Coefficients of :func:`carriage_step` for a step ``h`` (s), ``m_c`` (kg) and ``b_c`` (N s/m)."""
     beta = damping / mass
     phi1, phi2, phi3 = _phi(-beta * h)
@@ -269,7 +296,8 @@ def carriage_coefficients(h, mass, damping):
             h ** 3 * phi3 / mass, h, mass, beta)
 
 
-def carriage_step(position, velocity, force, force_rate, coefficients):
+def carriage_step(position: float, velocity: float, force: float, force_rate: float, coefficients: Sequence[float]
+                  ) -> tuple[float, float, float]:
     """Advance one carriage, ``m_c x'' + b_c x' = F + F' s``, exactly over a step.
 
     Parameters

@@ -21,35 +21,42 @@ On plain floats: the trajectory generator solves these inside the FMUs, which ca
 library. ``tests/test_float_statics.py`` checks the solutions against scipy's Levenberg-Marquardt.
 """
 import math
-from collections import namedtuple
+from collections.abc import Collection, Sequence
+from typing import NamedTuple
 
 from cdpr.errors import SingularMatrixError
 from cdpr.linear_algebra import least_norm, solve
 from cdpr.rigid_body.errors import DomainError, StaticsError
 from cdpr.rigid_body.geometry import length_hessians, length_jacobian
+from cdpr.rigid_body.model import RigidBodyModel
 
 # Newton steps: the shipped trajectories' solves take 1-10 (the last finding no decrease)
 MAX_ITERATIONS = 50
 # smallest fraction of a Newton step tried before the residual is taken as converged (or stuck)
 MIN_STEP_FRACTION = 2.0 ** -10
 
-Equilibrium = namedtuple("Equilibrium", "q tensions residual")
-Equilibrium.__doc__ = """A static equilibrium: ``q`` (pose and carriage positions; m, m, rad, m...), cable
-``tensions`` (N, ``tensions[0]`` the fixed one) and the 2-norm of the force/moment ``residual``
-(N and N m)."""
+class Equilibrium(NamedTuple):
+    """A static equilibrium: ``q`` (pose and carriage positions; m, m, rad, m...), cable
+    ``tensions`` (N, ``tensions[0]`` the fixed one) and the 2-norm of the force/moment ``residual``
+    (N and N m)."""
+
+    q: tuple[float, ...]
+    tensions: list[float]
+    residual: float
 
 
-def _pose_text(pose):
+def _pose_text(pose: Sequence[float]) -> str:
     return f"pose (x, y, delta) = ({pose[0]:.6g} m, {pose[1]:.6g} m, {pose[2]:.6g} rad)"
 
 
-def net_force(q, tensions, model):
+def net_force(q: Sequence[float], tensions: Collection[float], model: RigidBodyModel) -> list[float]:
     """``W - J_L^T T`` (N, N m): what the cables and gravity leave unbalanced, per coordinate."""
     rows = length_jacobian(q, model)
     return [w - sum(row[p] * t for row, t in zip(rows, tensions)) for p, w in enumerate(model.gravity)]
 
 
-def static_equilibrium(pose, model, tension_fixed, guess=None, carriages=None):
+def static_equilibrium(pose: Sequence[float], model: RigidBodyModel, tension_fixed: float,
+                       guess: Equilibrium | None = None, carriages: Sequence[float] | None = None) -> Equilibrium:
     """Tensions and carriage positions that hold the end-effector at rest at ``pose``, with ``T_1`` fixed.
 
     Parameters
@@ -109,7 +116,7 @@ def static_equilibrium(pose, model, tension_fixed, guess=None, carriages=None):
     return Equilibrium(tuple(float(v) for v in q), tensions, residual)
 
 
-def rest_tensions(q, model, tension_offset):
+def rest_tensions(q: Sequence[float], model: RigidBodyModel, tension_offset: float) -> list[float]:
     """The tensions nearest ``tension_offset`` on every cable that hold every coordinate of ``q`` at rest.
 
     ``T = T_o 1 + (J_L^T)^+ (W - J_L^T T_o 1)``: the minimum-norm solution of the statics ``J_L^T T = W``
@@ -137,14 +144,15 @@ def rest_tensions(q, model, tension_offset):
     return [tension_offset + c for c in change]
 
 
-def _conventional_tensions(pose, model, tension_fixed):
+def _conventional_tensions(pose: Sequence[float], model: RigidBodyModel, tension_fixed: float) -> list[float]:
     """``T_2, T_3, T_4`` from the 3 linear end-effector equations ``J_L^T T = W`` with ``T_1`` given."""
     rows = length_jacobian(pose, model)
     return solve([[row[p] for row in rows[1:]] for p in range(3)],
                  [w - rows[0][p] * tension_fixed for p, w in enumerate(model.gravity)])
 
 
-def _carriage_equilibrium(pose, model, tension_fixed, guess):
+def _carriage_equilibrium(pose: list[float], model: RigidBodyModel, tension_fixed: float, guess: Equilibrium | None
+                          ) -> tuple[list[float], list[float]]:
     """Newton's method with backtracking on ``z = (T_2..T_4, x_c...)``; the Jacobian is analytic.
 
     A step is halved until it lowers the residual norm, and the iteration ends when no fraction down
@@ -153,16 +161,16 @@ def _carriage_equilibrium(pose, model, tension_fixed, guess):
     """
     n_q = len(model.mass)
 
-    def unpack(z):
+    def unpack(z: Sequence[float]) -> tuple[list[float], list[float]]:
         return pose + list(z[3:]), [tension_fixed, *z[:3]]
 
-    def residual(z):
+    def residual(z: Sequence[float]) -> list[float] | None:
         try:
             return net_force(*unpack(z), model)
         except DomainError:
             return None
 
-    def jacobian(z):
+    def jacobian(z: Sequence[float]) -> list[list[float]]:
         q, tensions = unpack(z)
         rows = length_jacobian(q, model)
         hessians = length_hessians(q, model)
@@ -185,7 +193,7 @@ def _carriage_equilibrium(pose, model, tension_fixed, guess):
             trial = [a + fraction * b for a, b in zip(z, step)]
             trial_force = residual(trial)
             trial_norm = math.inf if trial_force is None else math.hypot(*trial_force)
-            if trial_norm < norm:
+            if trial_force is not None and trial_norm < norm:
                 z, force, norm = trial, trial_force, trial_norm
                 break
             fraction *= 0.5
@@ -194,7 +202,7 @@ def _carriage_equilibrium(pose, model, tension_fixed, guess):
     return unpack(z)
 
 
-def _check_limits(pose, q, tensions, model):
+def _check_limits(pose: Sequence[float], q: Sequence[float], tensions: Sequence[float], model: RigidBodyModel) -> None:
     low, high = model.tension_min, model.tension_max
     tolerance = 1e-9 * high
     problems = [f"T_{i + 1} = {t:.6g} N is outside [{low:.6g}, {high:.6g}] N"
