@@ -3,14 +3,17 @@ the standard library): the statics' Newton steps (5 x 5), the conventional schem
 and the least-norm solves of the tension solvers' closed forms (2 or 3 rows, up to 8 columns).
 """
 import math
+from collections.abc import Sequence
 
 from cdpr.errors import SingularMatrixError
+
+Matrix = Sequence[Sequence[float]]    # rows of floats
 
 # a row whose part independent of the rows before is below this fraction of the largest row adds no rank
 RANK_CUT = 1e-12
 
 
-def solve(matrix, rhs):
+def solve(matrix: Matrix, rhs: Sequence[float]) -> list[float]:
     """Solve ``matrix z = rhs`` by Gaussian elimination with partial pivoting.
 
     Parameters
@@ -47,7 +50,7 @@ def solve(matrix, rhs):
     return z
 
 
-def least_norm(matrix, rhs):
+def least_norm(matrix: Matrix, rhs: Sequence[float]) -> tuple[list[float], list[float], int]:
     """The least-norm least-squares solution ``x = A^+ b`` of a short, wide system of any rank.
 
     Orthonormalizes the rows of ``A`` by modified Gram-Schmidt, largest remaining row first and each
@@ -75,7 +78,8 @@ def least_norm(matrix, rhs):
     d = len(matrix)
     remainders = [list(row) for row in matrix]
     scale = max((_norm(row) for row in remainders), default=0.0)
-    basis, coefficients = [], [[] for _ in range(d)]     # matrix[i] = sum_k coefficients[i][k] basis[k]
+    basis: list[list[float]] = []
+    coefficients: list[list[float]] = [[] for _ in range(d)]     # matrix[i] = sum_k coefficients[i][k] basis[k]
     unused = list(range(d))
     while unused:
         pivot = max(unused, key=lambda i: _norm(remainders[i]))
@@ -99,22 +103,22 @@ def least_norm(matrix, rhs):
     if rank == 0:
         return [0.0] * len(matrix[0]), [0.0] * d, 0
     if rank == d:
-        c = solve(coefficients, rhs)
-        nu = solve([list(column) for column in zip(*coefficients)], c)
+        coordinates = solve(coefficients, rhs)
+        nu = solve([list(column) for column in zip(*coefficients)], coordinates)
     else:
         # A x = L c in the least-squares sense, L of full column rank: its normal equations
         gram = [[dot(a, b) for b in zip(*coefficients)] for a in zip(*coefficients)]
-        c = solve(gram, [dot(column, rhs) for column in zip(*coefficients)])
-        weights = solve(gram, c)
+        coordinates = solve(gram, [dot(column, rhs) for column in zip(*coefficients)])
+        weights = solve(gram, coordinates)
         nu = [dot(row, weights) for row in coefficients]
-    x = [sum(ck * q[j] for ck, q in zip(c, basis)) for j in range(len(basis[0]))]
+    x = [sum(ck * q[j] for ck, q in zip(coordinates, basis)) for j in range(len(basis[0]))]
     return x, nu, rank
 
 
-def dot(a, b):
+def dot(a: Sequence[float], b: Sequence[float]) -> float:
     """``sum(a_i b_i)`` of two sequences of float."""
     return sum(u * v for u, v in zip(a, b))
 
 
-def _norm(a):
+def _norm(a: Sequence[float]) -> float:
     return math.sqrt(dot(a, a))

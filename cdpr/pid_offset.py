@@ -24,6 +24,7 @@ until the next one (the paper's 1 ms control period).
   its start pose.
 """
 import math
+from collections.abc import Sequence
 
 # feedforward -> (the offset it adds, the sentence of paper B it rests on)
 FEEDFORWARD = {
@@ -39,8 +40,9 @@ FEEDFORWARD = {
 }
 
 
-def offset_torques(feedforward, tension_offset, static_tensions, rates, accelerations, drum_radius,
-                   inertia, damping):
+def offset_torques(feedforward: int, tension_offset: float, static_tensions: Sequence[float], rates: Sequence[float],
+                   accelerations: Sequence[float], drum_radius: float, inertia: Sequence[float],
+                   damping: Sequence[float]) -> list[float]:
     """The offset ``tau_o`` per motor (N m) under a reading of :data:`FEEDFORWARD`.
 
     Parameters
@@ -65,7 +67,9 @@ def offset_torques(feedforward, tension_offset, static_tensions, rates, accelera
             for t, r, a, j, b in zip(static_tensions, rates, accelerations, inertia, damping)]
 
 
-def pid_torques(errors, error_rates, integrals, kp, ki, kd, offsets, tau_min, tau_max):
+def pid_torques(errors: Sequence[float], error_rates: Sequence[float], integrals: Sequence[float], kp: Sequence[float],
+                ki: Sequence[float], kd: Sequence[float], offsets: Sequence[float], tau_min: float,
+                tau_max: float) -> tuple[list[float], list[float]]:
     """Torques of eq. (20) within the bounds.
 
     Parameters
@@ -91,19 +95,21 @@ def pid_torques(errors, error_rates, integrals, kp, ki, kd, offsets, tau_min, ta
     return [tau_min if t < tau_min else tau_max if t > tau_max else t for t in unclamped], unclamped
 
 
-def integrate(integrals, errors, unclamped, tau_min, tau_max, h):
+def integrate(integrals: Sequence[float], errors: Sequence[float], unclamped: Sequence[float], tau_min: float,
+              tau_max: float, h: float) -> list[float]:
     """Advance ``int eps`` over a sample of ``h`` seconds with conditional integration (anti-windup)."""
     return [s if (t > tau_max and e > 0.0) or (t < tau_min and e < 0.0) else s + h * e
             for s, e, t in zip(integrals, errors, unclamped)]
 
 
-def filter_rates(filtered, rates, h, time_constant):
+def filter_rates(filtered: Sequence[float], rates: Sequence[float], h: float, time_constant: float) -> list[float]:
     """First-order lag of the error rates over ``h`` seconds (``time_constant`` > 0, s), exact for held rates."""
     decay = math.exp(-h / time_constant)
     return [r + (f - r) * decay for f, r in zip(filtered, rates)]
 
 
-def preloaded_integrals(static_tensions, offset_tensions, drum_radius, ki):
+def preloaded_integrals(static_tensions: Sequence[float], offset_tensions: Sequence[float], drum_radius: float,
+                        ki: Sequence[float]) -> list[float]:
     """``I_0 = r_w (T_i* - T_o,i) / K_i`` (rad s): the integral holding the static torques at rest, with
     ``T_o,i`` (N) the tension of the offset on motor ``i``."""
     return [drum_radius * (t - o) / k for t, o, k in zip(static_tensions, offset_tensions, ki)]

@@ -36,20 +36,44 @@ On plain floats: it runs at every integrator stage. Its C twin (the split plant'
 """
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from cdpr.rigid_body.errors import DomainError
 from cdpr.rigid_body.layout import ON_PULLEY
 
-if TYPE_CHECKING:     # the model imports this module
-    from cdpr.rigid_body.model import RigidBodyModel
+
+class CableRouting(Protocol):
+    """What the cable geometry reads of a :class:`cdpr.rigid_body.model.RigidBodyModel` (which imports this
+    module), per cable but the radii; the model's docstring says what each is."""
+
+    @property
+    def coordinate(self) -> Sequence[int]: ...
+    @property
+    def pulley_x(self) -> Sequence[float]: ...
+    @property
+    def pulley_y(self) -> Sequence[float]: ...
+    @property
+    def winch_x(self) -> Sequence[float]: ...
+    @property
+    def run_direction(self) -> Sequence[float]: ...
+    @property
+    def run_side(self) -> Sequence[float]: ...
+    @property
+    def distal_x(self) -> Sequence[float]: ...
+    @property
+    def distal_y(self) -> Sequence[float]: ...
+    @property
+    def pulley_radius(self) -> float: ...
+    @property
+    def drum_radius(self) -> float: ...
+
 
 # per cable (L, u_x, u_y, rb_x, rb_y, L_2): length, unit vector, rotated distal anchor, tangent length (m)
 CableGeometry = tuple[float, float, float, float, float, float]
 JacobianEntries = list[tuple[int, float]]    # the non-zero (coordinate, dL_i/dq) of a Jacobian row
 
 
-def cable_geometry(q: Sequence[float], model: "RigidBodyModel") -> list[CableGeometry]:
+def cable_geometry(q: Sequence[float], model: CableRouting) -> list[CableGeometry]:
     """Length and leaving direction of every cable at ``q``.
 
     Parameters
@@ -99,7 +123,7 @@ def cable_geometry(q: Sequence[float], model: "RigidBodyModel") -> list[CableGeo
     return geometry
 
 
-def cable_lengths(q: Sequence[float], model: "RigidBodyModel") -> list[float]:
+def cable_lengths(q: Sequence[float], model: CableRouting) -> list[float]:
     """Cable lengths ``L(q)`` (m), eq. (5)-(7)."""
     return [g[0] for g in cable_geometry(q, model)]
 
@@ -113,7 +137,7 @@ def jacobian_entries(g: CableGeometry, k: int, run_direction: float) -> Jacobian
     return entries
 
 
-def length_jacobian(q: Sequence[float], model: "RigidBodyModel") -> list[list[float]]:
+def length_jacobian(q: Sequence[float], model: CableRouting) -> list[list[float]]:
     """Jacobian ``J_L = dL/dq`` (list of n rows of ``len(q)`` floats; m/m, m/rad)."""
     rows = []
     for g, k, sd in zip(cable_geometry(q, model), model.coordinate, model.run_direction):
@@ -124,7 +148,7 @@ def length_jacobian(q: Sequence[float], model: "RigidBodyModel") -> list[list[fl
     return rows
 
 
-def structure_matrices(q: Sequence[float], model: "RigidBodyModel"
+def structure_matrices(q: Sequence[float], model: CableRouting
                        ) -> tuple[list[list[float]], list[list[float]]]:
     """The structure matrices ``A_e^T`` (3 x n, eq. 12) and ``A_c`` (carriages x n, eq. 15).
 
@@ -138,7 +162,7 @@ def structure_matrices(q: Sequence[float], model: "RigidBodyModel"
     return transposed[:3], transposed[3:]
 
 
-def length_hessians(q: Sequence[float], model: "RigidBodyModel") -> list[list[list[float]]]:
+def length_hessians(q: Sequence[float], model: CableRouting) -> list[list[list[float]]]:
     """Second derivatives ``d^2 L_i / dq^2`` (list of n symmetric ``len(q) x len(q)`` lists of rows).
 
     ``H_i = G_i^T K_i G_i - (u_i . R b_i) e_delta e_delta^T`` with ``G_i = d(B_i - c_i)/dq`` and
@@ -157,7 +181,7 @@ def length_hessians(q: Sequence[float], model: "RigidBodyModel") -> list[list[li
     return hessians
 
 
-def joint_angles(q: Sequence[float], lengths0: Sequence[float], model: "RigidBodyModel") -> list[float]:
+def joint_angles(q: Sequence[float], lengths0: Sequence[float], model: CableRouting) -> list[float]:
     """Motor angles ``alpha = (L0 - L(q)) / r`` (rad, positive winding in) for reference lengths ``L0`` (m).
 
     The printed eq. (8) has ``(L - L0) / r_w`` (positive paying out); we keep winding in positive, as
@@ -167,7 +191,7 @@ def joint_angles(q: Sequence[float], lengths0: Sequence[float], model: "RigidBod
     return [(l0 - length) / r for l0, length in zip(lengths0, cable_lengths(q, model))]
 
 
-def cable_motion(q: Sequence[float], qd: Sequence[float], model: "RigidBodyModel"
+def cable_motion(q: Sequence[float], qd: Sequence[float], model: CableRouting
                  ) -> list[tuple[JacobianEntries, float, float]]:
     """Per cable the Jacobian row, the length rate and the convective term of the length acceleration.
 

@@ -28,7 +28,7 @@ kernels), the rigid body's ``"qp"`` tension solver its wrench (3 rows,
 (:mod:`cdpr.tension_distribution.analysis`) calls it too. Written on plain floats for the 1 ms loop.
 """
 from collections.abc import Sequence
-from functools import lru_cache
+from functools import cache
 from itertools import combinations, product
 
 from cdpr.tension_distribution.layout import (
@@ -43,7 +43,7 @@ from cdpr.tension_distribution.layout import (
 )
 
 
-@lru_cache(maxsize=None)
+@cache
 def active_sets(n: int, rows: int = 2) -> tuple[tuple[int, ...], ...]:
     """Every assignment of (free, lower, upper) to ``n`` cables with at least ``rows`` free, fewest bounds
     first: the active sets :func:`tension_distribution` tries."""

@@ -18,14 +18,19 @@ apply, with ``solved`` False: the closed forms, their last tensions clipped to t
 ``"lp"``, tensions within the bounds whose wrench misses ``w`` by the least 1-norm (the LP's).
 """
 import math
+from collections.abc import Sequence
 
-from cdpr.linear_algebra import dot, least_norm, solve
+from cdpr.linear_algebra import Matrix, dot, least_norm, solve
 from cdpr.tension_distribution.minimum_norm import tension_distribution
 
 METHODS = ("closed_form", "improved_closed_form", "qp", "lp")
 
+Tolerances = tuple[float, float]     # slack on a tension, on a wrench
+Solved = tuple[list[float], bool]    # the tensions and whether they solve A t = w
 
-def solve_tensions(structure_matrix, wrench, t_min, t_max, method="qp"):
+
+def solve_tensions(structure_matrix: Matrix, wrench: Sequence[float], t_min: Sequence[float], t_max: Sequence[float],
+                   method: str = "qp") -> Solved:
     """Cable tensions ``t`` with ``A t = w`` and ``t_min <= t <= t_max``, by one of :data:`METHODS`.
 
     Parameters
@@ -60,17 +65,17 @@ def solve_tensions(structure_matrix, wrench, t_min, t_max, method="qp"):
     return _SOLVERS[method](structure_matrix, list(wrench), t_min, t_max, _tolerances(structure_matrix, t_min, t_max))
 
 
-def _tolerances(A, t_min, t_max):
+def _tolerances(A: Matrix, t_min: Sequence[float], t_max: Sequence[float]) -> Tolerances:
     """Slack on a tension and on a wrench, as :func:`cdpr.tension_distribution.analysis._tolerances`."""
     tension = 1e-10 * max(1.0, max(abs(v) for v in t_min), max(abs(v) for v in t_max))
     return tension, tension * max(sum(abs(a) for a in row) for row in A)
 
 
-def _clipped(t, t_min, t_max):
+def _clipped(t: Sequence[float], t_min: Sequence[float], t_max: Sequence[float]) -> list[float]:
     return [min(max(v, lo), hi) for v, lo, hi in zip(t, t_min, t_max)]
 
 
-def _columns(A, cables):
+def _columns(A: Matrix, cables: Sequence[int]) -> list[list[float]]:
     return [[row[i] for i in cables] for row in A]
 
 
@@ -104,16 +109,19 @@ def _closed_form(A, w, t_min, t_max, tol, improve=False):
         remaining = [r - row[worst] * bound for row, r in zip(A, remaining)]
 
 
-def _improved_closed_form(A, w, t_min, t_max, tol):
+def _improved_closed_form(A: Matrix, w: Sequence[float], t_min: Sequence[float], t_max: Sequence[float],
+                          tol: Tolerances) -> Solved:
     return _closed_form(A, w, t_min, t_max, tol, improve=True)
 
 
-def _feasibility(A, w, t_min, t_max, tol):
+def _feasibility(A: Matrix, w: Sequence[float], t_min: Sequence[float], t_max: Sequence[float],
+                 tol: Tolerances) -> Solved:
     tensions, missed = _nearest_producible(A, w, t_min, t_max)
     return tensions, missed <= tol[1]
 
 
-def _minimum_norm(A, w, t_min, t_max, tol):
+def _minimum_norm(A: Matrix, w: Sequence[float], t_min: Sequence[float], t_max: Sequence[float],
+                  tol: Tolerances) -> Solved:
     """The bounded minimum-2-norm tensions (:func:`cdpr.tension_distribution.minimum_norm.tension_distribution`);
     where it finds the wrench outside what the bounded tensions produce, the LP decides, and gives its
     best effort when it agrees."""

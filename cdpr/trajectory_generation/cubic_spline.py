@@ -7,17 +7,22 @@ partial pivoting in the order of LAPACK's ``dgtsv``, which scipy calls: the coef
 scipy's, bit for bit (``tests/test_float_statics.py``). Three knots make the two conditions one: the
 spline is then the parabola through them.
 """
+from collections.abc import Sequence
+from itertools import pairwise
+
 from cdpr.errors import SingularMatrixError
-from cdpr.linear_algebra import solve
+from cdpr.linear_algebra import Matrix, solve
+
+Cubic = tuple[float, float, float, float]     # (c3, c2, c1, c0), highest power first
 
 
-def linspace(count):
+def linspace(count: int) -> list[float]:
     """``count`` equally spaced knots on ``[0, 1]`` as ``numpy.linspace(0, 1, count)`` places them."""
     step = 1.0 / (count - 1)
     return [i * step for i in range(count - 1)] + [1.0]
 
 
-def not_a_knot_spline(x, values):
+def not_a_knot_spline(x: Sequence[float], values: Matrix) -> list[tuple[Cubic, ...]]:
     """Per interval of ``x``, per quantity, the cubic's coefficients in ``s - x_j``, highest power first.
 
     Parameters
@@ -35,7 +40,7 @@ def not_a_knot_spline(x, values):
     n = len(x)
     if n < 3:
         raise ValueError(f"{n} knots: the not-a-knot spline needs at least 3")
-    dx = [b - a for a, b in zip(x, x[1:])]
+    dx = [b - a for a, b in pairwise(x)]
     slopes = [[(b - a) / h for a, b in zip(row0, row1)] for row0, row1, h in zip(values, values[1:], dx)]
     if n == 3:
         matrix = [[1.0, 1.0, 0.0], [dx[1], 2.0 * (dx[0] + dx[1]), dx[0]], [0.0, 1.0, 1.0]]
@@ -44,9 +49,9 @@ def not_a_knot_spline(x, values):
         derivatives = [list(row) for row in zip(*columns)]
     else:
         d0, d1 = x[2] - x[0], x[-1] - x[-3]
-        upper = [d0] + dx[:-1]
-        diagonal = [dx[1]] + [2.0 * (a + b) for a, b in zip(dx, dx[1:])] + [dx[-2]]
-        lower = dx[1:] + [d1]
+        upper = [d0, *dx[:-1]]
+        diagonal = [dx[1], *(2.0 * (a + b) for a, b in pairwise(dx)), dx[-2]]
+        lower = [*dx[1:], d1]
         rhs = [[((dx[0] + 2.0 * d0) * dx[1] * m0 + dx[0] * dx[0] * m1) / d0 for m0, m1 in zip(*slopes[:2])]]
         rhs += [[3.0 * (b * m0 + a * m1) for m0, m1 in zip(s0, s1)]
                 for a, b, s0, s1 in zip(dx, dx[1:], slopes, slopes[1:])]
@@ -63,7 +68,8 @@ def not_a_knot_spline(x, values):
     return coefficients
 
 
-def _solve_tridiagonal(lower, diagonal, upper, rhs):
+def _solve_tridiagonal(lower: Sequence[float], diagonal: Sequence[float], upper: Sequence[float], rhs: Matrix
+                      ) -> list[list[float]]:
     """Solve the tridiagonal system for every column of ``rhs`` (rows of floats), as ``dgtsv`` does.
 
     ``lower[i]`` and ``upper[i]`` couple rows ``i + 1, i`` and ``i, i + 1``. An interchange of rows
@@ -91,7 +97,7 @@ def _solve_tridiagonal(lower, diagonal, upper, rhs):
             b[i], b[i + 1] = b[i + 1], [v0 - fact * v1 for v0, v1 in zip(b[i], b[i + 1])]
     if d[n - 1] == 0.0:
         raise SingularMatrixError(f"the tridiagonal {n} x {n} matrix is singular (row {n})")
-    x = [None] * n
+    x: list[list[float]] = [[]] * n          # every row is set below
     x[n - 1] = [v / d[n - 1] for v in b[n - 1]]
     x[n - 2] = [(v - du[n - 2] * w) / d[n - 2] for v, w in zip(b[n - 2], x[n - 1])]
     for i in range(n - 3, -1, -1):

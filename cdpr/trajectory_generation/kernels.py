@@ -7,6 +7,7 @@ by :mod:`cdpr.trajectory_generation.layout`. Where the plain-float code raises (
 kernel says so and :func:`cdpr.native.raise_as_plain` answers.
 """
 import ctypes
+from collections.abc import Callable
 
 from cdpr.native import library, raise_as_plain
 from cdpr.native.layout import offsets, size
@@ -14,14 +15,15 @@ from cdpr.native.packing import Doubles, PackedCache, function
 from cdpr.trajectory_generation import layout
 from cdpr.trajectory_generation import plan as plans
 from cdpr.trajectory_generation.layout import ACCELERATIONS, REFERENCE
+from cdpr.trajectory_generation.plan import Plan
 
 
 class _Plan:
     """A plan as ``kernels.c`` takes it, with the output arrays typed for its sizes."""
 
-    def __init__(self, plan, lib):
+    def __init__(self, plan: Plan, lib: ctypes.CDLL) -> None:
         segments = plan.segments
-        values = [len(segments), plan.intervals, plan.n_carriages, plan.n_cables,
+        values: list[float] = [len(segments), plan.intervals, plan.n_carriages, plan.n_cables,
                   *(s.start for s in segments), *(s.duration for s in segments)]
         for field in ("pose", "delta_pose"):
             for segment in segments:
@@ -43,11 +45,12 @@ class _Plan:
         self.accelerations = function(lib, "cdpr_trajectory_accelerations", ctypes.c_int)
 
 
-def kernels(lib):
+def kernels(lib: ctypes.CDLL) -> tuple[Callable[[Plan, float], plans.References],
+                                       Callable[[Plan, float], tuple[list[float], list[float]]]]:
     """``reference, accelerations`` on ``lib``, a loaded kernel library."""
-    packed = PackedCache(lambda plan: _Plan(plan, lib))
+    packed: PackedCache[Plan, _Plan] = PackedCache(lambda plan: _Plan(plan, lib))
 
-    def reference(plan, t):
+    def reference(plan: Plan, t: float) -> plans.References:
         """:func:`cdpr.trajectory_generation.plan.reference`, native."""
         p = packed(plan)
         out = p.out()
@@ -56,7 +59,7 @@ def kernels(lib):
         pose, pose_rate, carriages, tensions, alpha, alpha_rate = p.parts
         return out[pose], out[pose_rate], out[carriages], out[tensions], out[alpha], out[alpha_rate]
 
-    def accelerations(plan, t):
+    def accelerations(plan: Plan, t: float) -> tuple[list[float], list[float]]:
         """:func:`cdpr.trajectory_generation.plan.accelerations`, native."""
         p = packed(plan)
         out = p.accelerations_out()

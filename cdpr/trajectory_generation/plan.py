@@ -31,31 +31,56 @@ either starts from (the paper zeroes them at the start pose, which differs by a 
 module, and :mod:`cdpr.trajectory_generation` exports the one that runs.
 """
 import bisect
-from collections import namedtuple
+from collections.abc import Sequence
+from typing import NamedTuple
 
 from cdpr.point_mass.errors import DomainError
+from cdpr.point_mass.model import PointMassModel
 from cdpr.point_mass.references import force_shortfall, joint_references
 from cdpr.rigid_body.errors import StaticsError
 from cdpr.rigid_body.geometry import joint_angles
-from cdpr.rigid_body.model import pretensioned_joint_angles
-from cdpr.rigid_body.statics import static_equilibrium
-from cdpr.trajectory_generation.cubic_spline import linspace, not_a_knot_spline
+from cdpr.rigid_body.model import RigidBodyModel, pretensioned_joint_angles
+from cdpr.rigid_body.statics import Equilibrium, static_equilibrium
+from cdpr.trajectory_generation.cubic_spline import Cubic, linspace, not_a_knot_spline
 from cdpr.trajectory_generation.errors import WaypointError
 
-Segment = namedtuple("Segment", "start duration pose delta_pose coefficients")
-Segment.__doc__ = """One Bezier segment: ``start`` time and ``duration`` (s), start ``pose`` and its change
-``delta_pose`` (m, m, rad; m, m on a point mass), and per ``sigma`` interval, per quantity (carriage
-positions (m), static tensions (N), joint angles (rad)), the cubic's coefficients in ``sigma - sigma_j``,
-highest power first (none in a :class:`Path`)."""
 
-Plan = namedtuple("Plan", "segments starts end_time n_carriages n_cables intervals")
+class Segment(NamedTuple):
+    """One Bezier segment: ``start`` time and ``duration`` (s), start ``pose`` and its change
+    ``delta_pose`` (m, m, rad; m, m on a point mass), and per ``sigma`` interval, per quantity (carriage
+    positions (m), static tensions (N), joint angles (rad)), the cubic's coefficients in ``sigma - sigma_j``,
+    highest power first (none in a :class:`Path`)."""
 
-Path = namedtuple("Path", "segments starts end_time")
-Path.__doc__ = """The segments through the waypoints (:class:`Segment`, no coefficients), their start
-times (s) and the end of the last (s): a :class:`Plan` without statics."""
+    start: float
+    duration: float
+    pose: tuple[float, ...]
+    delta_pose: tuple[float, ...]
+    coefficients: Sequence[tuple[Cubic, ...]]
 
 
-def quintic_blend(tau):
+class Plan(NamedTuple):
+    segments: list[Segment]
+    starts: list[float]
+    end_time: float
+    n_carriages: int
+    n_cables: int
+    intervals: int
+
+
+# reference(): pose, pose_rate, carriages, tensions, alpha, alpha_rate
+References = tuple[list[float], list[float], list[float], list[float], list[float], list[float]]
+
+
+class Path(NamedTuple):
+    """The segments through the waypoints (:class:`Segment`, no coefficients), their start
+    times (s) and the end of the last (s): a :class:`Plan` without statics."""
+
+    segments: list[Segment]
+    starts: list[float]
+    end_time: float
+
+
+def quintic_blend(tau: float) -> tuple[float, float]:
     """``sigma(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`` and ``d sigma / d tau`` on ``[0, 1]``.
 
     The fifth-order Bezier polynomial with control values ``0, 0, 0, 1, 1, 1``: its first and second
@@ -65,22 +90,22 @@ def quintic_blend(tau):
     return tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau)), 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
 
 
-def _pose_text(pose):
+def _pose_text(pose: Sequence[float]) -> str:
     names, units = ("x", "y", "delta")[:len(pose)], ("m", "m", "rad")
     return f"({', '.join(names)}) = ({', '.join(f'{v:.6g} {u}' for v, u in zip(pose, units))})"
 
 
-def path_point(segment, sigma):
+def path_point(segment: Segment, sigma: float) -> list[float]:
     """The pose ``Q_k + (Q_{k+1} - Q_k) sigma`` on ``segment`` (:class:`Segment`) at ``sigma``."""
     return [p + sigma * d for p, d in zip(segment.pose, segment.delta_pose)]
 
 
-def _along(segment, factor):
+def _along(segment: Segment, factor: float) -> list[float]:
     """``(Q_{k+1} - Q_k) factor``: a rate (``factor`` = ``sigma'``) or an acceleration (``sigma''``)."""
     return [factor * d for d in segment.delta_pose]
 
 
-def plan_path(waypoints, durations, start_time=0.0):
+def plan_path(waypoints: Sequence[Sequence[float]], durations: Sequence[float], start_time: float = 0.0) -> Path:
     """The straight segments through ``waypoints``, each run by the quintic blend.
 
     Parameters
@@ -108,14 +133,16 @@ def plan_path(waypoints, durations, start_time=0.0):
         if not duration > 0.0:
             raise ValueError(f"duration of segment {k + 1} (waypoint {k + 1} to {k + 2}) is {duration:g} s; "
                              f"it must be > 0")
-    segments, start = [], start_time
+    segments: list[Segment] = []
+    start = start_time
     for pose0, pose1, duration in zip(waypoints, waypoints[1:], durations):
         segments.append(Segment(start, float(duration), tuple(pose0), tuple(b - a for a, b in zip(pose0, pose1)), ()))
         start += duration
     return Path(segments, [s.start for s in segments], start)
 
 
-def _statics(pose, model, tension_fixed, elastic, guess):
+def _statics(pose: Sequence[float], model: RigidBodyModel, tension_fixed: float, elastic: bool,
+             guess: Equilibrium | None) -> tuple[Equilibrium, list[float]]:
     """Carriage positions, tensions and joint angles of the static equilibrium at ``pose``."""
     equilibrium = static_equilibrium(pose, model, tension_fixed, guess)
     zeros = [0.0] * len(model.inertia)
@@ -124,7 +151,8 @@ def _statics(pose, model, tension_fixed, elastic, guess):
     return equilibrium, [*equilibrium.q[3:], *equilibrium.tensions, *angles]
 
 
-def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, samples=32, start_time=0.0):
+def plan_trajectory(waypoints: Sequence[Sequence[float]], durations: Sequence[float], model: RigidBodyModel,
+                    tension_fixed: float, elastic: bool = True, samples: int = 32, start_time: float = 0.0) -> Plan:
     """Precompute the references through ``waypoints`` (the statics of every ``sigma`` sample).
 
     Parameters
@@ -164,7 +192,8 @@ def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, sa
             raise WaypointError(f"waypoint {k + 1} {_pose_text(pose)} is outside the workspace: "
                                 f"{str(exc).split(': ', 1)[1]}") from None
     sigmas = linspace(samples + 1)
-    segments, guess = [], None
+    segments: list[Segment] = []
+    guess: Equilibrium | None = None
     for k, segment in enumerate(path.segments):
         rows = []
         for sigma in sigmas:
@@ -180,7 +209,7 @@ def plan_trajectory(waypoints, durations, model, tension_fixed, elastic=True, sa
     return Plan(segments, path.starts, path.end_time, len(model.mass) - 3, len(model.inertia), samples)
 
 
-def _blend(path, t):
+def _blend(path: Path | Plan, t: float) -> tuple[Segment, float, float, float]:
     """The segment of ``path`` (:class:`Path` or :class:`Plan`) at time ``t`` (s), ``sigma``,
     ``d sigma/dt`` (1/s) and ``d2 sigma/dt2`` (1/s2)."""
     index = max(bisect.bisect_right(path.starts, t) - 1, 0)
@@ -195,7 +224,7 @@ def _blend(path, t):
             60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau)) / (segment.duration * segment.duration))
 
 
-def path_reference(path, t):
+def path_reference(path: Path | Plan, t: float) -> tuple[list[float], list[float], list[float]]:
     """The pose reference at time ``t`` (s) on ``path`` (:class:`Path` or :class:`Plan`), exact.
 
     Returns
@@ -209,7 +238,7 @@ def path_reference(path, t):
     return path_point(segment, sigma), _along(segment, rate), _along(segment, acceleration)
 
 
-def _unheld(reference, model, tension_min, tension_max):
+def _unheld(reference: Sequence[float], model: PointMassModel, tension_min: float, tension_max: float) -> str | None:
     """Why no tensions within ``[tension_min, tension_max]`` (N) give the force ``m (X'' - g)`` that the
     point-mass reference ``(x, y, vx, vy, ax, ay)`` needs, or None when some do."""
     n = len(model.anchors_x)
@@ -225,7 +254,8 @@ def _unheld(reference, model, tension_min, tension_max):
             f"{force_shortfall(reference, tensions, model):.4g} N")
 
 
-def plan_point_mass_path(waypoints, durations, model, tension_min, tension_max, samples=32, start_time=0.0):
+def plan_point_mass_path(waypoints: Sequence[Sequence[float]], durations: Sequence[float], model: PointMassModel,
+                         tension_min: float, tension_max: float, samples: int = 32, start_time: float = 0.0) -> Path:
     """The path through the waypoints of a point mass, checked against the tension bounds.
 
     At every waypoint (at rest) and at ``samples`` instants of each segment's time, some tensions
@@ -274,12 +304,13 @@ def plan_point_mass_path(waypoints, durations, model, tension_min, tension_max, 
             where = f"at t = {t:.6g} s (tau = {i / samples:.4g}), {_pose_text(position)}: {reason}"
             if _unheld((*position, 0.0, 0.0, 0.0, 0.0), model, tension_min, tension_max):
                 raise WaypointError(f"the path from waypoint {k + 1} to {k + 2} leaves the workspace {where}")
-            raise WaypointError(f"the path from waypoint {k + 1} to {k + 2} is too fast for the tension bounds {where}; "
-                                f"at rest they hold it there: a longer duration of segment {k + 1} lowers the acceleration")
+            raise WaypointError(f"the path from waypoint {k + 1} to {k + 2} is too fast for the tension bounds "
+                                f"{where}; at rest they hold it there: a longer duration of segment {k + 1} lowers "
+                                f"the acceleration")
     return path
 
 
-def _sample(plan, t):
+def _sample(plan: Plan, t: float) -> tuple[Segment, float, float, float, int, float]:
     """:func:`_blend` at time ``t`` (s), then the ``sigma`` interval ``j`` and ``u = sigma - sigma_j``."""
     segment, sigma, rate, acceleration = _blend(plan, t)
     n = plan.intervals
@@ -287,7 +318,7 @@ def _sample(plan, t):
     return segment, sigma, rate, acceleration, j, sigma - j / n
 
 
-def reference(plan, t):
+def reference(plan: Plan, t: float) -> References:
     """The references at time ``t`` (s).
 
     Returns
@@ -310,7 +341,7 @@ def reference(plan, t):
             values[n_c + n_cables:], slopes)
 
 
-def accelerations(plan, t):
+def accelerations(plan: Plan, t: float) -> tuple[list[float], list[float]]:
     """The accelerations of the references at time ``t`` (s), zero at every waypoint (the quintic blend
     rests there).
 
