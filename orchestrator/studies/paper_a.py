@@ -1,6 +1,13 @@
 """Paper A's study: the demo that runs NCGPC and CTC on the accelerating circle and prints them beside
 the paper's errors (Figures 9-10)."""
+import argparse
+import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from orchestrator.build import build_all
 from orchestrator.catalogue import BUILD_DIR
@@ -10,7 +17,7 @@ from orchestrator.studies.published import PAPER_A_RMS_CM, PAPER_A_WINDOWS
 CONTROLLERS = ("ncgpc", "ctc")   # each runs as the shipped system paperA_<controller>_circle
 
 
-def demo(out, build=BUILD_DIR):
+def demo(out: str | os.PathLike[str], build: str | os.PathLike[str] = BUILD_DIR) -> dict[str, dict[str, Any]]:
     """Build every shipped system into ``build``, run both controllers on the circle into ``out``,
     print the comparison with the paper, and plot both runs in ``out/comparison.png``.
 
@@ -39,7 +46,7 @@ def demo(out, build=BUILD_DIR):
     return {c: summary for c, (_, summary) in runs.items()}
 
 
-def comparison_plot(path, results):
+def comparison_plot(path: str | os.PathLike[str], results: Mapping[str, NDArray[np.void]]) -> None:
     """Paths and x, y tracking errors (cm) of several runs of the circle in one PNG at ``path``.
 
     ``results`` maps a label to a run's result array (``plant.x``, ``trajectory.x_ref``, ...).
@@ -66,11 +73,11 @@ def comparison_plot(path, results):
     plt.close(fig)
 
 
-def _arguments(parser):
+def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/demo"), help="default: results/demo")
 
 
-def _command(args):
+def _command(args: argparse.Namespace) -> int:
     demo(args.out)
     return 0
 

@@ -20,15 +20,17 @@ above its bottom edge: there the mechanism mode (the carriages' sway, which no m
 peak speeds of 0.2-0.26 m/s (Cases I-VI), 0.47 m/s (prototype) and 0.75 m/s (the sweep's move).
 """
 import math
+import os
 import tempfile
-from collections import namedtuple
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
+from typing import NamedTuple
 
 from cdpr.pid_offset import FEEDFORWARD
 from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body.model import rigid_body_model
-from cdpr.robot import load_robot
+from cdpr.robot import RigidBodyRobot, load_robot
 from cdpr.trajectory_generation.errors import WaypointError
 from cdpr.trajectory_generation.plan import plan_trajectory, reference
 from fmus.build import COMPONENTS, fmu_name, models_for
@@ -37,9 +39,20 @@ from orchestrator.build import build_fmus_of
 from orchestrator.systems import fmu_units, parameter_set, rendered, system_ssd, typed, wiring
 from ssp import SOURCES
 
-Case = namedtuple("Case", "title waypoints durations hold", defaults=(1.0,))
-Case.__doc__ = """A paper B trajectory: ``waypoints`` ``(x m, y m, delta deg)``, segment ``durations`` (s), and
-the ``hold`` (s) at the last waypoint before the run stops."""
+Waypoint = tuple[float, float, float]   # (x m, y m, delta deg or rad)
+FilePath = str | os.PathLike[str]   # a file or folder, as open() takes it
+FmuPaths = Mapping[str, FilePath]   # <robot>_<model> or role -> .fmu path
+Paired = tuple[object, str]   # (value, unit or type), as orchestrator.systems.parameter_set takes a value
+
+
+class Case(NamedTuple):
+    """A paper B trajectory: ``waypoints`` ``(x m, y m, delta deg)``, segment ``durations`` (s), and
+    the ``hold`` (s) at the last waypoint before the run stops."""
+    title: str
+    waypoints: list[Waypoint]
+    durations: list[float]
+    hold: float = 1.0
+
 
 CASES = {
     "case1": Case("Case I: diagonal", [(-0.2, 0.3, 0.0), (0.2, 0.5, 0.0)], [4.0]),
@@ -63,12 +76,21 @@ PROTOTYPE_OFFSETS = (50.0, 85.0)      # N, T* of Figures 15-16
 VIBRATION_TENSION_MAX = 250.0         # N: room for T_o* = 200 N and the tensions above it
 
 
-def radians(case):
+def paper_b_robot(name: str) -> RigidBodyRobot:
+    """:func:`cdpr.robot.load_robot` of one of paper B's robots, a rigid body on cables."""
+    robot = load_robot(name)
+    if not isinstance(robot, RigidBodyRobot):
+        raise TypeError(f"{name} is not a rigid-body robot")
+    return robot
+
+
+def radians(case: Case) -> list[Waypoint]:
     """The waypoints of ``case`` with delta in radians."""
     return [(x, y, math.radians(d)) for x, y, d in case.waypoints]
 
 
-def start_equilibrium(robot, case, tension_offset, tension_max=None):
+def start_equilibrium(robot: RigidBodyRobot, case: Case, tension_offset: float, tension_max: float | None = None
+                      ) -> tuple[tuple[float, ...], list[float]]:
     """The rest the systems start in, ``(q0, tensions)``: the static equilibrium of the first waypoint with
     ``T_1 = T_o*`` (m, m, rad, m...; N), solved as the trajectory generator and the plant's
     ``start_at_rest`` solve it.
@@ -86,7 +108,8 @@ def start_equilibrium(robot, case, tension_offset, tension_max=None):
     return (*pose, *carriages), tensions
 
 
-def start_parameters(robot, case, tension_offset, tension_max=None):
+def start_parameters(robot: RigidBodyRobot, case: Case, tension_offset: float, tension_max: float | None = None
+                     ) -> dict[str, float]:
     """``{"component.variable" or setting: value}`` that start a system at rest in its first waypoint's
     equilibrium (:func:`start_equilibrium`): the setting ``T_offset`` (T_o*), the start pose and where
     the carriages start. The plant derives its start tensions from them (``start_at_rest``)."""
@@ -97,7 +120,7 @@ def start_parameters(robot, case, tension_offset, tension_max=None):
     return start
 
 
-def robot_parameters(robot):
+def robot_parameters(robot: RigidBodyRobot) -> dict[str, Paired]:
     """``{"component.variable": (value, unit)}`` that set the components to ``robot`` (FMUs built for a
     robot of the same numbers of cables and carriages)."""
     entries = {}
@@ -116,7 +139,7 @@ LOOP = {"trajectory": "BezierTrajectory", "controller": "PIDOffset"}   # paper B
 WRITER = "written by orchestrator/studies/paper_b.py"
 
 
-def loop_components(robot, fmus):
+def loop_components(robot: RigidBodyRobot, fmus: FmuPaths) -> dict[str, FilePath]:
     """``{role: .fmu path}`` of paper B's loop on the FMUs built for ``robot`` (a robot description),
     in the SSD's order: :data:`LOOP`, the robot's plant and, where it has them, its carriages.
 
@@ -126,7 +149,7 @@ def loop_components(robot, fmus):
     return {role: fmus[fmu_name(robot.name, model)] for role, model in models.items()}
 
 
-def _typed_names(values, paths):
+def _typed_names(values: Mapping[str, object], paths: FmuPaths) -> dict[str, Paired]:
     """:func:`orchestrator.systems.typed` of ``{"component.variable" or setting: value}``, each typed by its
     component's FMU (``paths``), the setting as the plant declares it."""
     found = {}
@@ -136,7 +159,8 @@ def _typed_names(values, paths):
     return found
 
 
-def system(name, description, comment, case, start, robot, fmus, tension_max=None):
+def system(name: str, description: str, comment: str, case: Case, start: Mapping[str, float | Paired],
+           robot: RigidBodyRobot, fmus: FmuPaths, tension_max: float | None = None) -> bytes:
     """The SSD of one system (the file's bytes) on the FMUs built for ``robot`` (a robot description:
     no carriages component on fixed anchors), wired by the port contract
     (:func:`orchestrator.systems.wiring`).
@@ -151,7 +175,7 @@ def system(name, description, comment, case, start, robot, fmus, tension_max=Non
     """
     paths = loop_components(robot, fmus)
     waypoints = radians(case)
-    parameters = {role: {} for role in paths}
+    parameters: dict[str, dict[str, object]] = {role: {} for role in paths}
     parameters["trajectory"] = {"waypoint_x": [w[0] for w in waypoints], "waypoint_y": [w[1] for w in waypoints],
                                 "waypoint_delta": [w[2] for w in waypoints], "duration": list(case.durations),
                                 **({"T_max": tension_max} if tension_max else {})}
@@ -171,10 +195,10 @@ def system(name, description, comment, case, start, robot, fmus, tension_max=Non
                       settings=settings, comment=f"{comment} ({WRITER})")
 
 
-def conventional_cases():
+def conventional_cases() -> tuple[dict[str, dict[str, float]], dict[str, str]]:
     """The cases the conventional robot runs with Table 1's T_o*, ``{case: start parameters}``
     (:func:`start_parameters`), and those its trajectory generator refuses, ``{case: reason}``."""
-    conventional = load_robot("paperB_conventional")
+    conventional = paper_b_robot("paperB_conventional")
     offset = pid_settings(load_robot("paperB")).tension_offset
     runnable, infeasible = {}, {}
     for key, case in CASES.items():
@@ -188,17 +212,17 @@ def conventional_cases():
     return runnable, infeasible
 
 
-def _parameter_file(name, values, comment, paths):
+def _parameter_file(name: str, values: Mapping[str, Paired], comment: str, paths: FmuPaths) -> bytes:
     """The bytes of an SSV of ``{"component.variable": (value, unit or type)}``, units as the FMUs define them."""
     units = {unit: base for path in paths.values() for unit, base in fmu_units(path).items()}
     return rendered(parameter_set(None, name, values, units), f"{comment} ({WRITER})")
 
 
-def sources(fmus):
+def sources(fmus: FmuPaths) -> dict[str, bytes]:
     """``{relative path: bytes}`` of every paper B source file (:data:`ssp.SOURCES`), written on ``fmus``:
     ``<robot>_<model>`` -> ``.fmu`` path of the FMUs built for paperB and paperB_conventional."""
     files = {}
-    table1, conventional, prototype = (load_robot(n) for n in ("paperB", "paperB_conventional", "paperB_prototype"))
+    table1, conventional, prototype = (paper_b_robot(n) for n in ("paperB", "paperB_conventional", "paperB_prototype"))
     offset = pid_settings(table1).tension_offset
     runnable, _ = conventional_cases()
     for key, case in CASES.items():
@@ -235,8 +259,8 @@ def sources(fmus):
     return files
 
 
-
-def write_parameter_set(path, values):
+def write_parameter_set(path: FilePath, values: Mapping[str, float | bool | int | str]
+                        ) -> FilePath:
     """Write an SSV of ``{"component.variable": value}`` (a float, bool, int or str; no units) to ``path``."""
     kinds = {bool: "Boolean", str: "String", int: "Integer"}
     reals = {k: (v, "1") for k, v in values.items() if isinstance(v, float)}
@@ -245,7 +269,7 @@ def write_parameter_set(path, values):
     return path
 
 
-def write_sources(folder=SOURCES):
+def write_sources(folder: FilePath = SOURCES) -> dict[str, str]:
     """Build paper B's FMUs into a temporary folder and write every paper B source file into ``folder``;
     returns :func:`conventional_cases`' refused cases."""
     with tempfile.TemporaryDirectory(prefix="paper-b-fmus-") as built:
