@@ -9,6 +9,7 @@ import argparse
 import math
 import tempfile
 import time
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body.errors import StaticsError
 from cdpr.rigid_body.model import rigid_body_model
 from cdpr.rigid_body.statics import static_equilibrium
-from cdpr.robot import load_robot
+from cdpr.robot import RigidBodyRobot
 from cdpr.trajectory_generation.plan import plan_trajectory
 from orchestrator import simulate
 from orchestrator.analyses.reference_loops import pid_offset_loop
@@ -27,7 +28,9 @@ from orchestrator.results import metrics, read_csv
 from orchestrator.studies.paper_b import (
     CASES,
     VIBRATION_MOVE,
+    FilePath,
     conventional_cases,
+    paper_b_robot,
     radians,
     start_equilibrium,
     write_parameter_set,
@@ -36,6 +39,8 @@ from orchestrator.studies.paper_b_readings import (
     ATTRIBUTION_CASES,
     ATTRIBUTION_READING,
     ATTRIBUTION_VARIANTS,
+    CaseRow,
+    Entry,
     attribution,
     case_entries,
     case_i_durations,
@@ -55,12 +60,14 @@ from orchestrator.studies.published import PAPER_B_CASES_EA
 WORKERS = 2              # sweep workers: the page is written on a 2-core machine
 WFW_ORIENTATIONS = {"case4": 0.0, "case5": -5.0, "case6": 9.0}
 
+Ssps = Mapping[str, FilePath]   # system name -> built .ssp
 
-def _row(values):
+
+def _row(values: Iterable[str]) -> str:
     return "| " + " | ".join(values) + " |"
 
 
-def cases_table(ssps, cold, entries):
+def cases_table(ssps: Ssps, cold: str, entries: Iterable[Entry]) -> str:
     """The cases as shipped (reading 0) beside the paper's, and the same with the integral starting at 0."""
     lines = [_row(["case", "waypoints (x m, y m, delta deg)", "durations (s)", "e_a ours", "e_a cold start",
                    "e_a paper", "max position error (mm)", "max delta error (mrad)", "tensions (N)"]),
@@ -73,22 +80,23 @@ def cases_table(ssps, cold, entries):
         waypoints = " -> ".join(f"({x:g}, {y:g}, {d:g})" for x, y, d in case.waypoints)
         lines.append(_row([f"{case.title.split(':')[0]} ({design})", waypoints,
                            " + ".join(f"{d:g}" for d in case.durations) + f", hold {case.hold:g}",
-                           f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}", f"{PAPER_B_CASES_EA[key][1]:.3g}",
+                           f"{summary['pose_error']['mean_norm']:.3e}", f"{cold_ea:.3e}",
+                           f"{PAPER_B_CASES_EA[key][1]:.3g}",
                            f"{summary['pose_error']['position_max_norm'] * 1e3:.2f}",
                            f"{summary['tracking_error']['delta']['max_abs'] * 1e3:.2f}",
                            f"[{summary['tension']['min']:.1f}, {summary['tension']['max']:.1f}]"]))
     return "\n".join(lines)
 
 
-def _markdown(header, rows):
+def _markdown(header: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
     return "\n".join([_row(header), _row(["---"] * len(header))] + [_row(r) for r in rows])
 
 
-def readings_table(rows):
+def readings_table(rows: Iterable[CaseRow]) -> str:
     return _markdown(*case_table(rows))
 
 
-def split_figures(ssps, robot, zoh):
+def split_figures(ssps: Ssps, robot: RigidBodyRobot, zoh: str) -> str:
     """Co-simulation against the monolithic loop over Case I (10 s), both schemes, and the zero-order hold."""
     case = CASES["case1"]
     gains = pid_settings(robot)
@@ -103,11 +111,12 @@ def split_figures(ssps, robot, zoh):
     for label, options in (("ordered, first-order hold", {}), ("Jacobi, first-order hold", {"scheme": "jacobi"}),
                            ("ordered, zero-order hold", {"ssv": [zoh]})):
         result, _ = simulate(ssps["paperB_case1"], stop_time=10.0, **options)
-        rows.append(_row([label] + [f"{np.max(np.abs(result[n] - monolithic[:, j])):.2e}" for j, n in enumerate(names)]))
+        rows.append(_row([label] + [f"{np.max(np.abs(result[n] - monolithic[:, j])):.2e}"
+                                    for j, n in enumerate(names)]))
     return "\n".join(rows)
 
 
-def sweep(folder, entries, out):
+def sweep(folder: Path, entries: Iterable[Entry], out: Path) -> str:
     """Figure 8 per reading: the sway and the servo mode after the move, and the x error during it."""
     import matplotlib
     matplotlib.use("Agg")
@@ -130,7 +139,8 @@ def sweep(folder, entries, out):
     for reading in sorted({r["feedforward"] for r in found}):
         mine = [r for r in found if r["feedforward"] == reading]
         axes[1].plot([r["T_offset"] for r in mine], [r["frequency"] for r in mine], "o-", label=f"reading {reading}")
-        axes[2].plot([r["T_offset"] for r in mine], [r["amplitude"] * 1e3 for r in mine], "o-", label=f"reading {reading}")
+        axes[2].plot([r["T_offset"] for r in mine], [r["amplitude"] * 1e3 for r in mine], "o-",
+                     label=f"reading {reading}")
     axes[0].set(xlabel="time (s)", ylabel="x - x* (mm)", title="0.4 m in 1 s, then at rest (reading 0)")
     axes[1].set(xlabel="T_o* (N)", ylabel="sway frequency (Hz)", title="End-effector sway, from x")
     axes[2].set(xlabel="T_o* (N)", ylabel="sway amplitude in x (mm)", title="End-effector sway, from x")
@@ -142,14 +152,15 @@ def sweep(folder, entries, out):
     return "\n".join(rows)
 
 
-def prototype(entries):
+def prototype(entries: Iterable[Entry]) -> str:
     return _markdown(["T* (N)", "reading", "max position error ours (mm)", "paper (experiment, mm)", "e_a (m-rad)",
                       "tensions (N)"],
-                     [[f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}", f"{r['paper_mm']:g}",
-                       f"{r['e_a']:.3e}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]"] for r in prototype_rows(entries)])
+                     [[f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}",
+                       f"{r['paper_mm']:g}", f"{r['e_a']:.3e}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]"]
+                      for r in prototype_rows(entries)])
 
 
-def durations(ssps, scratch, out):
+def durations(ssps: Ssps, scratch: Path, out: Path) -> str:
     """Case I's e_a against its duration per reading, the figure and the durations that meet the paper's."""
     target = PAPER_B_CASES_EA["case1"][1]
     found = case_i_durations(ssps["paperB_case1"], scratch, workers=WORKERS)
@@ -163,22 +174,26 @@ def durations(ssps, scratch, out):
     return _markdown(header, rows)
 
 
-def what_is_left(ssps, scratch, folder, entries, robot):
+def what_is_left(ssps: Ssps, scratch: Path, folder: Path, entries: Iterable[Entry], robot: RigidBodyRobot
+                 ) -> tuple[str, str, str]:
     """The remaining error under reading 2: the model changed one thing at a time, the generator's
     interpolation, and Case IV's orientation error per segment."""
     found = attribution(ssps, scratch, workers=WORKERS)
-    header = ["change (reading 2)"] + [f"{CASES[c].title.split(':')[0]}: e_a, orientation part" for c in ATTRIBUTION_CASES]
+    header = ["change (reading 2)"] + [f"{CASES[c].title.split(':')[0]}: e_a, orientation part"
+                                       for c in ATTRIBUTION_CASES]
     rows = []
     for variant in ATTRIBUTION_VARIANTS:
         cells = [variant]
         for case in ATTRIBUTION_CASES:
             pose = found[case][variant]
-            cells.append("run failed" if pose is None else f"{pose['mean_norm']:.3e}, {pose['orientation_mean_abs']:.3e}")
+            cells.append("run failed" if pose is None
+                         else f"{pose['mean_norm']:.3e}, {pose['orientation_mean_abs']:.3e}")
         rows.append(cells)
     variants = _markdown(header, rows)
     model = rigid_body_model(robot)
-    interpolation = ", ".join(f"{CASES[c].title.split(':')[0]} {reference_interpolation_error(model, CASES[c], 50.0) * 1e6:.2g} µm"
-                              for c in ATTRIBUTION_CASES)
+    interpolation = ", ".join(
+        f"{CASES[c].title.split(':')[0]} {reference_interpolation_error(model, CASES[c], 50.0) * 1e6:.2g} µm"
+        for c in ATTRIBUTION_CASES)
     case4 = next(e for key, design, e in case_entries(entries)
                  if key == "case4" and design == "novel" and e["feedforward"] == ATTRIBUTION_READING)
     segments = _markdown(["segment (Case IV, reading 2)", "mean orientation error (mrad)", "strongest oscillation"],
@@ -187,7 +202,7 @@ def what_is_left(ssps, scratch, folder, entries, robot):
     return variants, interpolation, segments
 
 
-def workspace_figure(robot, out):
+def workspace_figure(robot: RigidBodyRobot, out: Path) -> None:
     """The generator's workspace (T_1 = 50 N) at Cases IV-VI's orientations, their paths over it."""
     import matplotlib
     matplotlib.use("Agg")
@@ -218,7 +233,7 @@ def workspace_figure(robot, out):
     plt.close(fig)
 
 
-def wall_times(ssps):
+def wall_times(ssps: Ssps) -> str:
     rows = []
     for scheme in ("ordered", "jacobi"):
         cpu = time.process_time()
@@ -229,20 +244,21 @@ def wall_times(ssps):
     return "\n".join(rows)
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=Path("docs"))
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    robot = load_robot("paperB")
-    with tempfile.TemporaryDirectory() as scratch:
-        scratch = Path(scratch)
+    robot = paper_b_robot("paperB")
+    with tempfile.TemporaryDirectory() as scratch_dir:
+        scratch = Path(scratch_dir)
         ssps = build_all(scratch / "build")["ssps"]
         cold = str(write_parameter_set(scratch / "cold.ssv", {"controller.preload": False}))
         zoh = str(write_parameter_set(scratch / "zoh.ssv", {"carriages.first_order_hold": False}))
         entries = run_readings(lambda name: ssps[name], scratch / "readings", workers=WORKERS)
         rows = case_rows(entries)
-        variants, interpolation, segments = what_is_left(ssps, scratch / "attribution", scratch / "readings", entries, robot)
+        variants, interpolation, segments = what_is_left(ssps, scratch / "attribution", scratch / "readings", entries,
+                                                         robot)
         sections = {"cases": cases_table(ssps, cold, entries), "readings": readings_table(rows),
                     "closest": closest_sentence(rows), "durations": durations(ssps, scratch / "durations", args.out),
                     "variants": variants, "interpolation": interpolation, "segments": segments,

@@ -1,6 +1,7 @@
 """``cdpr-cosim reproduce``: every scenario of both papers that exists, run, and a report that puts each
-number the papers give (``docs/papers.md``, :mod:`orchestrator.studies.published`) beside ours, re-makes their figures, and says plainly what we
-cannot reproduce and why. Written as ``report.md`` and ``report.html`` (same content, figures as PNG).
+number the papers give (``docs/papers.md``, :mod:`orchestrator.studies.published`) beside ours, re-makes
+their figures, and says plainly what we cannot reproduce and why. Written as ``report.md`` and
+``report.html`` (same content, figures as PNG).
 
 Every number in the report's tables comes from a file in the report folder, which its ``source``
 column names: a run's ``metrics.json`` (``runs/<paper>/<run>/metrics.json``), the Monte Carlo's
@@ -8,13 +9,18 @@ column names: a run's ``metrics.json`` (``runs/<paper>/<run>/metrics.json``), th
 followed by the key path and the scale applied (``x 100``: m to cm). The rest are computed from a
 run's ``results.csv`` and say so.
 """
+import argparse
 import html
 import json
 import math
 import time as clock
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from cdpr.control import ncgpc_gains
 from cdpr.pid_offset import FEEDFORWARD
@@ -25,8 +31,19 @@ from orchestrator.errors import ResultsError
 from orchestrator.parallel import add_engine_arguments, run_many
 from orchestrator.results import read_csv
 from orchestrator.studies import swap_matrix
-from orchestrator.studies.paper_b_analyses import area_ratios, figure_3_workspaces, figure_4_stiffness, table_1_gains
+from orchestrator.studies.paper_b import FilePath, FmuPaths
+from orchestrator.studies.paper_b_analyses import (
+    AreaRatio,
+    area_ratios,
+    figure_3_workspaces,
+    figure_4_stiffness,
+    table_1_gains,
+)
 from orchestrator.studies.paper_b_readings import (
+    CaseRow,
+    Entry,
+    PrototypeRow,
+    VibrationRow,
     case_entries,
     case_rows,
     case_table,
@@ -55,6 +72,9 @@ from orchestrator.studies.published import (
 )
 from orchestrator.sweep import load_sweep, run_sweep, statistics
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 SWEEPS = Path(__file__).parents[2] / "sweeps"   # the repository's sweeps/ folder
 HORIZONS = (0.005, 0.01, 0.02, 0.05)     # s, NCGPC prediction horizons of the Figures 5-6 runs
 TABLE_4 = ("Lb-5", "Lb+10")
@@ -62,9 +82,15 @@ WORKSPACE_RESOLUTION = 0.025   # m
 ANIMATION_DPI = 60             # 360 pixels wide: the report's animations are small
 STIFFNESS_RESOLUTION = 0.025   # m
 
+# a report's row of numbers: (quantity, paper, source or (value, how computed), note); ours read from the source
+NumberRow = tuple[str, str, str | tuple[float | None, str], str]
+Block = (tuple[Literal["heading"], int, str] | tuple[Literal["paragraph"], str] | tuple[Literal["figure"], str, str]
+         | tuple[Literal["table"], Sequence[str], Sequence[Sequence[object]]])
+Json = dict[str, Any]   # a JSON object as read: a run's metrics, a workspace, a stiffness map
+
 
 # -- numbers with their sources ----------------------------------------------------------------
-def lookup(folder, source):
+def lookup(folder: FilePath, source: str) -> float:
     """The value a table's ``source`` names: ``file: key/path x scale`` under ``folder`` (list entries by index)."""
     file, _, rest = source.partition(": ")
     path, _, scale = rest.partition(" x ")
@@ -74,29 +100,32 @@ def lookup(folder, source):
     return value * float(scale or 1.0)
 
 
-def _number(value):
+def _number(value: float | None) -> str:
     return "—" if value is None else f"{value:.4g}"
 
 
 class Report:
     """The report as blocks (headings, paragraphs, tables, figures), rendered as Markdown and HTML."""
 
-    def __init__(self, folder):
-        self.folder, self.blocks = Path(folder), []
+    ssps: dict[str, Path]   # the systems built for it, by name: set by :func:`reproduce`
 
-    def heading(self, text, level=2):
+    def __init__(self, folder: FilePath) -> None:
+        self.folder = Path(folder)
+        self.blocks: list[Block] = []
+
+    def heading(self, text: str, level: int = 2) -> None:
         self.blocks.append(("heading", level, text))
 
-    def paragraph(self, text):
+    def paragraph(self, text: str) -> None:
         self.blocks.append(("paragraph", text))
 
-    def figure(self, name, caption):
+    def figure(self, name: str, caption: str) -> None:
         self.blocks.append(("figure", name, caption))
 
-    def table(self, header, rows):
+    def table(self, header: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
         self.blocks.append(("table", header, rows))
 
-    def numbers(self, rows):
+    def numbers(self, rows: Iterable[NumberRow]) -> None:
         """A table of ``(quantity, paper, source or (value, how computed), note)``: ours read from the source."""
         table = []
         for quantity, paper, source, note in rows:
@@ -107,7 +136,7 @@ class Report:
             table.append((quantity, paper, ours, where, note))
         self.table(("quantity", "paper", "ours", "source", "note"), table)
 
-    def markdown(self):
+    def markdown(self) -> str:
         lines = []
         for block in self.blocks:
             if block[0] == "heading":
@@ -123,7 +152,7 @@ class Report:
                 lines.append("")
         return "\n".join(lines)
 
-    def html(self):
+    def html(self) -> str:
         parts = ["<!DOCTYPE html>", '<html><head><meta charset="utf-8"><title>cdpr-cosim reproduction report</title>',
                  "<style>body{font-family:sans-serif;max-width:70em;margin:auto}table{border-collapse:collapse}"
                  "td,th{border:1px solid #bbb;padding:2px 6px;font-size:90%}img{max-width:100%}</style>",
@@ -144,20 +173,21 @@ class Report:
         parts.append("</body></html>")
         return "\n".join(parts)
 
-    def write(self):
+    def write(self) -> None:
         (self.folder / "report.md").write_text(self.markdown())
         (self.folder / "report.html").write_text(self.html())
 
 
 # -- paper A ------------------------------------------------------------------------------------
-def paper_a_runs(ssps):
+def paper_a_runs(ssps: Mapping[str, Path]) -> list[dict[str, Any]]:
     """The runs of paper A's figures: both controllers nominal and on both Table 4 plants, NCGPC at each
     horizon, and CTC with NCGPC's gains (the two laws are then one)."""
     ncgpc, ctc = ssps["paperA_ncgpc_circle"], ssps["paperA_ctc_circle"]
     runs = [{"id": "A/ncgpc", "ssp": ncgpc, "options": {}}, {"id": "A/ctc", "ssp": ctc, "options": {}}]
     for plant in TABLE_4:
         ssv = [("plant", f"resources/paperA_plant_table4_{plant}.ssv")]
-        runs += [{"id": f"A/{c}_{plant}", "ssp": s, "options": {"ssv": ssv}} for c, s in (("ncgpc", ncgpc), ("ctc", ctc))]
+        runs += [{"id": f"A/{c}_{plant}", "ssp": s, "options": {"ssv": ssv}}
+                 for c, s in (("ncgpc", ncgpc), ("ctc", ctc))]
     runs += [{"id": f"A/ncgpc_T{h:g}", "ssp": ncgpc, "options": {"overrides": {"controller.horizon": h}}}
              for h in HORIZONS if h != 0.01]
     k0, k1, _ = ncgpc_gains(0.01, 2)
@@ -166,28 +196,33 @@ def paper_a_runs(ssps):
     return [{**run, "windows": PAPER_A_WINDOWS} for run in runs]
 
 
-def _errors(folder, run, start=0.0, stop=math.inf):
+def _errors(folder: Path, run: str, start: float = 0.0, stop: float = math.inf
+            ) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]], NDArray[np.void]]:
     result = read_csv(folder / "runs" / run / "results.csv")
     window = (result["time"] >= start - 1e-12) & (result["time"] <= stop + 1e-12)
-    return result["time"][window], {a: (result[f"trajectory.{a}_ref"] - result[f"plant.{a}"])[window] for a in ("x", "y")}, result
+    errors = {a: (result[f"trajectory.{a}_ref"] - result[f"plant.{a}"])[window] for a in ("x", "y")}
+    return result["time"][window], errors, result
 
 
-def paper_a_section(report, montecarlo_samples, workers, scheduler):
+def paper_a_section(report: Report, montecarlo_samples: int, workers: int | None, scheduler: str | None) -> None:
     folder = report.folder
     report.heading("Paper A: NCGPC against CTC on the point mass (Inel et al. 2021)")
     report.paragraph("Runs: 1 ms, ordered scheme, 0-1 s of the accelerating circle (eq. 37); anchors at the "
-                     "corners of the 0.65 m square (docs/papers.md, Paper A choice: anchors); our CTC gains Kp = 1000 1/s^2, "
+                     "corners of the 0.65 m square (docs/papers.md, Paper A choice: anchors); our CTC gains "
+                     "Kp = 1000 1/s^2, "
                      "Kd = 60 1/s (the paper's are not given). Errors are reference minus measured; RMS is the "
                      "paper's 'least-squares average'.")
     nominal = "runs/A/ncgpc/metrics.json"
     when = _errors(folder, "A/ncgpc", 0.0, 0.3)
     worst = {a: float(when[0][np.argmax(np.abs(e))]) for a, e in when[1].items()}
-    rows = [
-        ("NCGPC T = 0.01 s: max x error 0-0.3 s (cm)", PAPER_A_NCGPC_MAX_ERROR_CM["x"], f"{nominal}: tracking_error/x/intervals/0-0.3/max_abs x 100",
+    rows: list[NumberRow] = [
+        ("NCGPC T = 0.01 s: max x error 0-0.3 s (cm)", PAPER_A_NCGPC_MAX_ERROR_CM["x"],
+         f"{nominal}: tracking_error/x/intervals/0-0.3/max_abs x 100",
          "a computed-torque law on an exact model at 1 ms leaves only the hold error"),
-        ("NCGPC T = 0.01 s: max y error 0-0.3 s (cm)", PAPER_A_NCGPC_MAX_ERROR_CM["y"], f"{nominal}: tracking_error/y/intervals/0-0.3/max_abs x 100", ""),
-        ("time of the largest x error in 0-0.3 s (s)", PAPER_A_NCGPC_WORST_TIME_S, (worst["x"], "computed from runs/A/ncgpc/results.csv"),
-         "ours grows with the reference's speed"),
+        ("NCGPC T = 0.01 s: max y error 0-0.3 s (cm)", PAPER_A_NCGPC_MAX_ERROR_CM["y"],
+         f"{nominal}: tracking_error/y/intervals/0-0.3/max_abs x 100", ""),
+        ("time of the largest x error in 0-0.3 s (s)", PAPER_A_NCGPC_WORST_TIME_S,
+         (worst["x"], "computed from runs/A/ncgpc/results.csv"), "ours grows with the reference's speed"),
         ("torque, smallest (N m)", PAPER_A_TORQUE_RANGE_NM[0], f"{nominal}: torque/min", ""),
         ("torque, largest (N m)", PAPER_A_TORQUE_RANGE_NM[1], f"{nominal}: torque/max", ""),
         ("torque saturation from (s)", "not given", f"{nominal}: first_saturation_time",
@@ -222,7 +257,7 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
                      (low, f"computed from runs/A/{run}/results.csv"), "set by the torque limit from 0.67 s on"))
         rows.append((f"{name}: error range 0-0.8 s, x and y (cm), highest", PAPER_A_ERROR_RANGE_CM[name][1],
                      (high, f"computed from runs/A/{run}/results.csv"), ""))
-    _, ncgpc_errors, ncgpc = _errors(folder, "A/ncgpc")
+    _, _, ncgpc = _errors(folder, "A/ncgpc")
     _, _, matched = _errors(folder, "A/ctc_matched")
     same = max(float(np.max(np.abs(ncgpc[f"plant.{a}"] - matched[f"plant.{a}"]))) for a in ("x", "y"))
     rows.append(("largest difference NCGPC vs CTC with NCGPC's gains (m)", PAPER_A_CTC_GAP,
@@ -237,10 +272,10 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
     for plant in TABLE_4:
         for name, run in (("NCGPC", "ncgpc"), ("CTC", "ctc")):
             paper_dev, paper_y = PAPER_A_TABLE4_CM[name]
-            time, _, uncertain = _errors(folder, f"A/{run}_{plant}", 0.0, 0.3)
+            _, _, uncertain = _errors(folder, f"A/{run}_{plant}", 0.0, 0.3)
             _, _, base = _errors(folder, f"A/{run}", 0.0, 0.3)
-            window = base["time"] <= 0.3 + 1e-12
-            deviation = max(float(np.max(np.abs(uncertain[f"plant.{a}"][window] - base[f"plant.{a}"][window])))
+            early = base["time"] <= 0.3 + 1e-12
+            deviation = max(float(np.max(np.abs(uncertain[f"plant.{a}"][early] - base[f"plant.{a}"][early])))
                             for a in ("x", "y")) * 100
             rows.append((f"{name}, Table 4 {plant}: largest deviation from its nominal run 0-0.3 s (cm)", paper_dev,
                          (deviation, f"computed from runs/A/{run}_{plant} and runs/A/{run} results.csv"), ""))
@@ -253,7 +288,8 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
                     for c in ("ncgpc", "ctc")]
             rows.append((f"Table 4 {plant}: NCGPC better than CTC, RMS {axis} 0-0.3 s (%)",
                          PAPER_A_TABLE4_NCGPC_BETTER_PERCENT,
-                         (100 * (1 - ours[0] / ours[1]), f"computed from runs/A/ncgpc_{plant} and runs/A/ctc_{plant} metrics.json"),
+                         (100 * (1 - ours[0] / ours[1]),
+                          f"computed from runs/A/ncgpc_{plant} and runs/A/ctc_{plant} metrics.json"),
                          "NCGPC's gains are higher"))
     rows.append(("x error at t = 4 s (cm), NCGPC / CTC", PAPER_A_ERROR_AT_4S_CM, (None, "not run"),
                  "cannot be reproduced: the reference moves at 22 m/s at t = 4 s, far past the torque limit"))
@@ -289,7 +325,7 @@ def paper_a_section(report, montecarlo_samples, workers, scheduler):
     report.figure("montecarlo/summary.png", "Monte Carlo: distributions of the errors (empirical CDF)")
 
 
-def _animation(report, run, name, speed_up, fps, caption):
+def _animation(report: Report, run: FilePath, name: str, speed_up: float, fps: int, caption: str) -> None:
     """Embed the animation of the run in ``report.folder / run`` as ``name``; or say why it is not drawn
     (a folder of runs written before parameters.json existed)."""
     try:
@@ -301,25 +337,25 @@ def _animation(report, run, name, speed_up, fps, caption):
                   f"{done['frames']} frames at {fps} fps; cables coloured by tension")
 
 
-def _resolver(ssps):
+def _resolver(ssps: Mapping[str, Path]) -> Callable[[str], Path]:
     return lambda name: ssps[name]
 
 
-def _pyplot():
+def _pyplot() -> ModuleType:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
 
 
-def _save(fig, folder, name):
+def _save(fig: "Figure", folder: Path, name: str) -> str:
     fig.tight_layout()
     fig.savefig(folder / name, dpi=110)
     _pyplot().close(fig)
     return name
 
 
-def _plot_paper_a_horizons(folder):
+def _plot_paper_a_horizons(folder: Path) -> str:
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
     for horizon in HORIZONS:
@@ -332,7 +368,7 @@ def _plot_paper_a_horizons(folder):
     return _save(fig, folder, "paperA_fig5_6_horizons.png")
 
 
-def _plot_paper_a_loop(folder):
+def _plot_paper_a_loop(folder: Path) -> str:
     plt = _pyplot()
     result = read_csv(folder / "runs" / "A" / "ncgpc" / "results.csv")
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
@@ -349,7 +385,7 @@ def _plot_paper_a_loop(folder):
     return _save(fig, folder, "paperA_fig7_8_loop.png")
 
 
-def _plot_paper_a_compare(folder, runs, figures):
+def _plot_paper_a_compare(folder: Path, runs: Iterable[str], figures: str) -> str:
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
     for run in runs:
@@ -363,7 +399,7 @@ def _plot_paper_a_compare(folder, runs, figures):
 
 
 # -- paper B ------------------------------------------------------------------------------------
-def paper_b_section(report, workers, scheduler):
+def paper_b_section(report: Report, workers: int | None, scheduler: str | None) -> None:
     """Paper B's analyses (:mod:`orchestrator.studies.paper_b_analyses`, recorded in ``workspace/*.json``
     and ``stiffness.json``) and its cases under the readings of the offset (:func:`run_readings`)."""
     folder = report.folder
@@ -386,16 +422,17 @@ def paper_b_section(report, workers, scheduler):
                          closeness(rows))
 
 
-def _tuning_paragraphs(report, kp, kd):
+def _tuning_paragraphs(report: Report, kp: float, kd: float) -> None:
     report.heading("Tuning (Section 4.4, Table 1)", 3)
     report.numbers([
-        ("K_p from eq. 21, G(s) = 1/(J s^2 + b_m s) (N m/rad)", f"{PAPER_B_KP:g}", (kp, "cdpr.pid_tuning.pid_gains"), ""),
+        ("K_p from eq. 21, G(s) = 1/(J s^2 + b_m s) (N m/rad)", f"{PAPER_B_KP:g}", (kp, "cdpr.pid_tuning.pid_gains"),
+         ""),
         ("K_d from eq. 22 (N m s/rad)", f"{PAPER_B_KD:g}", (kd, "cdpr.pid_tuning.pid_gains"),
          "close, not exact: the paper's G may hold more than the motor"),
     ])
 
 
-def _workspace_paragraphs(report, workspaces, ratios):
+def _workspace_paragraphs(report: Report, workspaces: Mapping[str, Json], ratios: Sequence[AreaRatio]) -> None:
     report.heading("Wrench-feasible workspace (Section 2.3, Figure 3)", 3)
     report.paragraph(f"Tensions in [10, 100] N, a {WORKSPACE_RESOLUTION * 1000:g} mm grid of the end-effector's "
                      "centre over the frame, every corner inside it. The carriage scheme holds its end-effector "
@@ -421,7 +458,7 @@ def _workspace_paragraphs(report, workspaces, ratios):
     report.figure("paperB_fig3_workspace.png", "Figure 3 re-made: workspace outlines at each orientation")
 
 
-def _stiffness_paragraphs(report, maps):
+def _stiffness_paragraphs(report: Report, maps: Mapping[str, Json]) -> None:
     report.heading("Stiffness along x (Section 2.3, Figure 4)", 3)
     report.paragraph("Pott's stiffness matrix K = J^T k J + sum T_i d2L_i/dq2 (EA = 1e5 N, our choice), tensions "
                      "by Pott's closed form in [10, 100] N (for carriages: where the closed-form tensions leave them "
@@ -433,10 +470,13 @@ def _stiffness_paragraphs(report, maps):
         for key in maps for stat in ("median", "min", "max")])
     _plot_stiffness(report.folder, maps)
     report.figure("paperB_fig4_stiffness.png", "Figure 4 re-made: x-stiffness maps (log scale); blank where the "
-                  "closed form leaves [10, 100] N or, for the carriages next to the lower guide, the stiffness is negative")
+                  "closed form leaves [10, 100] N or, for the carriages next to the lower guide, the stiffness is "
+                  "negative")
 
 
-def _readings_paragraphs(report, entries, rows, prototype, vibration, found):
+def _readings_paragraphs(report: Report, entries: Sequence[Entry], rows: Sequence[CaseRow],
+                         prototype: Sequence[PrototypeRow], vibration: Sequence[VibrationRow],
+                         found: Mapping[int, tuple[float, float, float]]) -> None:
     report.heading("Cases I-VI under the three readings of the offset (Sections 4.3 and 5)", 3)
     report.paragraph("The offset tau_o of eq. 18, per reading (PIDOffset feedforward): 0, r_w T_o* on every motor, "
                      "eq. 19 as printed ('in a first approach'); 1, the trajectory generator's static tensions "
@@ -446,7 +486,7 @@ def _readings_paragraphs(report, entries, rows, prototype, vibration, found):
                      "position_max_norm), tracking_error/delta/max_abs and tension (sweeps/paperB_readings.toml). "
                      + closest_sentence(rows))
     header, table = case_table(rows)
-    report.table(header + ("source",), [(*cells, row["source"]) for cells, row in zip(table, rows)])
+    report.table((*header, "source"), [(*cells, row["source"]) for cells, row in zip(table, rows)])
     low, high = PAPER_B_TENSION_BOUNDS_N
     outside = [r for r in rows if not (low <= r["tensions"][0] and r["tensions"][1] <= high)]
     report.paragraph(f"Tensions inside [{low:g}, {high:g}] N in every case under every reading."
@@ -456,16 +496,18 @@ def _readings_paragraphs(report, entries, rows, prototype, vibration, found):
         report.heading("Prototype move, T* = 50 and 85 N, under each reading (Section 6.2, Figures 15-16)", 3)
         report.table(("T* (N)", "reading", "max position error ours (mm)", "paper, experiment (mm)", "e_a (m-rad)",
                       "tensions (N)", "source"),
-                     [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}", f"about {r['paper_mm']:g}",
-                       f"{r['e_a']:.3e}", f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]", r["source"]) for r in prototype])
+                     [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['max_position'] * 1e3:.2f}",
+                       f"about {r['paper_mm']:g}", f"{r['e_a']:.3e}",
+                       f"[{r['tensions'][0]:.1f}, {r['tensions'][1]:.1f}]", r["source"]) for r in prototype])
     if vibration:
         report.heading("Vibration against T_o*, under each reading (Section 4.3, Figure 8)", 3)
-        report.paragraph(f"The sway after the move, read from plant.x's spectrum (computed from each run's results.csv); "
-                         f"Figure 8: the sway frequency {PAPER_B_VIBRATION_TREND[0]}, its amplitude {PAPER_B_VIBRATION_TREND[1]}.")
-        report.table(("T_o* (N)", "reading", "sway frequency (Hz)", "sway amplitude (mm)", "max x error during the move (mm)",
-                      "source"),
-                     [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['frequency']:.2f}", f"{r['amplitude'] * 1e3:.3f}",
-                       f"{r['max_x_error'] * 1e3:.2f}", r["source"]) for r in vibration])
+        report.paragraph("The sway after the move, read from plant.x's spectrum (computed from each run's "
+                         f"results.csv); Figure 8: the sway frequency {PAPER_B_VIBRATION_TREND[0]}, its amplitude "
+                         f"{PAPER_B_VIBRATION_TREND[1]}.")
+        report.table(("T_o* (N)", "reading", "sway frequency (Hz)", "sway amplitude (mm)",
+                      "max x error during the move (mm)", "source"),
+                     [(f"{r['T_offset']:g}", f"{r['feedforward']}", f"{r['frequency']:.2f}",
+                       f"{r['amplitude'] * 1e3:.3f}", f"{r['max_x_error'] * 1e3:.2f}", r["source"]) for r in vibration])
     report.figure(_plot_paper_b_cases(report.folder, entries),
                   "Cases I-VI: pose error |Q* - Q| per reading of the offset")
     case_iv = next(e for e in entries if e["system"] == "paperB_case4" and e["feedforward"] == 2)
@@ -479,7 +521,8 @@ def _readings_paragraphs(report, entries, rows, prototype, vibration, found):
                      "times the paper's: what is left is the passive carriages' mode, excited by the move (see "
                      "docs/paperB_results.md), and the durations and Cases IV-VI's waypoints, which the paper does "
                      "not give (ours: orchestrator/studies/paper_b.py). (2) The prototype: the paper measured a 97 % "
-                     f"lower error with T* = 85 N; on our model of it the higher offset changes it by {_prototype_change(prototype)} "
+                     "lower error with T* = 85 N; on our model of it the higher offset changes it by "
+                     f"{_prototype_change(prototype)} "
                      "and the prototype's friction, cables and sensors are not described. (3) The "
                      "workspace comparison turns on how the conventional scheme's cables meet the end-effector "
                      "(Figure 1a is not in the text): see above. (4) The stiffness values scale with the cables' EA, "
@@ -488,7 +531,7 @@ def _readings_paragraphs(report, entries, rows, prototype, vibration, found):
                      "every case, and the trend of Figure 8 (higher T_o*, higher sway frequency, lower amplitude).")
 
 
-def _plot_stiffness(folder, maps):
+def _plot_stiffness(folder: Path, maps: Mapping[str, Json]) -> str:
     plt = _pyplot()
     from matplotlib.colors import LogNorm
 
@@ -501,21 +544,22 @@ def _plot_stiffness(folder, maps):
     return _save(fig, folder, "paperB_fig4_stiffness.png")
 
 
-def _prototype_change(rows):
+def _prototype_change(rows: Iterable[PrototypeRow]) -> str:
     """'x % under reading k, ...': how T* = 85 N changes the largest position error against 50 N."""
     by = {(r["T_offset"], r["feedforward"]): r["max_position"] for r in rows}
     return ", ".join(f"{100 * (by[(85.0, k)] / by[(50.0, k)] - 1):+.0f} % under reading {k}"
                      for k in FEEDFORWARD if (50.0, k) in by and (85.0, k) in by) + ";"
 
 
-def _plot_paper_b_cases(folder, entries):
+def _plot_paper_b_cases(folder: Path, entries: Sequence[Entry]) -> str:
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(FEEDFORWARD), figsize=(15, 4), sharey=True)
     for ax, reading in zip(axes, FEEDFORWARD):
         for key, design, entry in case_entries(entries):
             if entry["feedforward"] == reading:
                 result = read_csv(folder / entry["folder"] / "results.csv")
-                error = np.sqrt(sum((result[f"trajectory.{a}_ref"] - result[f"plant.{a}"]) ** 2 for a in ("x", "y", "delta")))
+                error = np.sqrt(sum((result[f"trajectory.{a}_ref"] - result[f"plant.{a}"]) ** 2
+                                    for a in ("x", "y", "delta")))
                 ax.plot(result["time"], error, lw=0.8, label=f"{key}" + (" conventional" if design != "novel" else ""))
         ax.set(xlabel="time (s)", yscale="log", title=f"reading {reading}: {FEEDFORWARD[reading][0].split(',')[0]}")
     axes[0].set(ylabel="|Q* - Q| (m-rad, eq. 24)")
@@ -524,16 +568,19 @@ def _plot_paper_b_cases(folder, entries):
 
 
 # -- the command --------------------------------------------------------------------------------
-def matrix_section(report, fmus, workers, scheduler):
+def matrix_section(report: Report, fmus: FmuPaths, workers: int | None, scheduler: str | None) -> None:
     """Every controller on every paper robot (:mod:`orchestrator.studies.swap_matrix`): the table."""
     _, refused = swap_matrix.sources(fmus)
     run_many(swap_matrix.runs(report.ssps, refused), report.folder / "runs", workers, scheduler, "swap matrix")
     report.heading("The swap matrix: every controller on every paper robot")
-    report.paragraph(" ".join(swap_matrix.__doc__.split("\n\n")[0].split()))
+    summary = swap_matrix.__doc__
+    assert summary is not None, "the swap matrix's docstring is the report's text (stripped only by python -OO)"
+    report.paragraph(" ".join(summary.split("\n\n")[0].split()))
     report.table(swap_matrix.HEADER, swap_matrix.rows(report.folder / "runs", refused))
 
 
-def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, scheduler=None):
+def reproduce(out: FilePath, papers: Collection[str] = ("A", "B"), montecarlo_samples: int = 200,
+              workers: int | None = None, scheduler: str | None = None) -> Path:
     """Build every FMU and SSP into ``out/build``, run the scenarios of ``papers``, write the report.
 
     Returns the path of ``report.md``.
@@ -559,7 +606,7 @@ def reproduce(out, papers=("A", "B"), montecarlo_samples=200, workers=None, sche
     return out / "report.md"
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/reproduce"), help="report folder "
                         "(default results/reproduce)")
     parser.add_argument("--paper", choices=("A", "B", "matrix"), action="append",
@@ -570,7 +617,7 @@ def add_arguments(parser):
     add_engine_arguments(parser)
 
 
-def command(args):
+def command(args: argparse.Namespace) -> int:
     path = reproduce(args.out, tuple(args.paper or ("A", "B")), args.montecarlo_samples, args.workers, args.scheduler)
     print(f"report: {path} and {path.with_suffix('.html')}")
     return 0
