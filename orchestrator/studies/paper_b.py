@@ -259,8 +259,7 @@ def sources(fmus: FmuPaths) -> dict[str, bytes]:
     return files
 
 
-def write_parameter_set(path: FilePath, values: Mapping[str, float | bool | int | str]
-                        ) -> FilePath:
+def write_parameter_set(path: FilePath, values: Mapping[str, float | bool | int | str]) -> FilePath:
     """Write an SSV of ``{"component.variable": value}`` (a float, bool, int or str; no units) to ``path``."""
     kinds = {bool: "Boolean", str: "String", int: "Integer"}
     reals = {k: (v, "1") for k, v in values.items() if isinstance(v, float)}

@@ -318,8 +318,8 @@ def attribution(ssps: Mapping[str, FilePath], out: FilePath, workers: int | None
     return found
 
 
-def reference_interpolation_error(model: RigidBodyModel, case: Case, tension_offset: float, samples: int = 400
-                                  ) -> float:
+def reference_interpolation_error(model: RigidBodyModel, case: Case, tension_offset: float,
+                                  samples: int = 400) -> float:
     """Largest difference (m of cable) between the generator's joint references and the inverse
     kinematics of the statics solved afresh at the same reference pose, over ``samples`` times of
     ``case``: what the generator's interpolation adds to the joint references."""
