@@ -5,7 +5,17 @@ compiled once into one function of the component (``[s.x, s.T[0], s.T[1], *s.W[0
 expression costs a fraction of a call per variable. The functions read the component's attributes
 by name and array elements by index: a component updates an array in place and keeps its length.
 """
-from fmus.declarations import elements
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, TypeVar
+
+from fmus.declarations import Declaration, Declaring, NameIndex, elements
+
+V = TypeVar("V")
+F = TypeVar("F")
+# of a component (a fmus.base.Component: this module is the base's, which imports it)
+Reader = Callable[[Declaring], list[V]]                  # a compiled reader: the values of its references
+Write = Callable[[Declaring, Sequence[float]], None]     # a compiled writer: sets its variables to the values
+Writing = tuple[Write, bool, bool]                         # writer(): (write, parameters, evaluated)
 
 COMPILED = 64          # compiled readers (or writers) kept per instance; a host reading ever new lists
 # array elements in a row read and written one by one up to this many, as one slice beyond (measured:
@@ -13,10 +23,10 @@ COMPILED = 64          # compiled readers (or writers) kept per instance; a host
 SLICED = 12
 
 
-def reader(declaration, variables, vrs):
+def reader(declaration: Declaration, variables: dict[int, NameIndex], vrs: Sequence[int]) -> Reader[Any]:
     """The compiled reader of the value references ``vrs`` of ``variables`` (the declaration's
-    ``reals`` or ``booleans``): a function of the component returning their values as a list, after
-    the on-demand methods that set any of them (a reference that is not there is a KeyError)."""
+    ``reals`` or ``booleans``): a function of the component returning their values as a list (floats or
+    bools), after the on-demand methods that set any of them (a reference that is not there is a KeyError)."""
     read = [variables[vr] for vr in vrs]
     demands = frozenset(declaration.on_demand[name] for name, _ in read if name in declaration.on_demand)
     values = ", ".join(place if count == 1 else f"*{place}" for place, count in _places(read))
@@ -24,7 +34,7 @@ def reader(declaration, variables, vrs):
     return _compiled(f"def read(s):\n{demand if demands else ''}    return [{values}]\n", "read", DEMANDS=demands)
 
 
-def writer(declaration, vrs):
+def writer(declaration: Declaration, vrs: Sequence[int]) -> Writing:
     """``(write, parameters, evaluated)`` for setting the Reals ``vrs``: the compiled writer (a function
     of the component and the values), whether any is a parameter, and whether ``evaluate()`` must run
     again after they are set (an output it sets depends on one of them, or they hold a parameter).
@@ -41,13 +51,13 @@ def writer(declaration, vrs):
     return compiled_writer(written), parameters, evaluated or parameters
 
 
-def outputs_writer(component, names):
+def outputs_writer(component: Declaring, names: Sequence[str]) -> Write:
     """The compiled writer of the whole variables ``names`` of ``component``, as a function of one
     sequence of their values in that order."""
     return compiled_writer([(name, index) for name in names for index, _ in elements(component, name)])
 
 
-def kept(functions, vrs, function):
+def kept(functions: dict[tuple[int, ...], F], vrs: tuple[int, ...], function: F) -> F:
     """``function``, kept as ``functions[vrs]``: at most :data:`COMPILED` are kept, a host reading ever
     new lists of references starts them again."""
     if len(functions) >= COMPILED:
@@ -56,7 +66,7 @@ def kept(functions, vrs, function):
     return function
 
 
-def compiled_writer(written):
+def compiled_writer(written: Sequence[NameIndex]) -> Write:
     """A function of a component and a list of values setting ``written`` (``(name, index or None)``
     each) to them in order, arrays in place."""
     lines, position = [], 0
@@ -67,10 +77,10 @@ def compiled_writer(written):
     return _compiled("def write(s, v):\n" + "".join(lines), "write")
 
 
-def _places(elements):
+def _places(elements: Iterable[NameIndex]) -> list[tuple[str, int]]:
     """``(place, count)``: where the values of ``elements`` live, more than :data:`SLICED` consecutive
     elements of one array as one slice: ``("s.x", 1)``, ``("s.T[1]", 1)``, ``("s.W[0:16]", 16)``."""
-    runs = []                          # [name, first index or None, count]
+    runs: list[list[Any]] = []         # [name, first index or None, count]
     for name, index in elements:
         if index is not None and runs and runs[-1][0] == name and runs[-1][1] is not None \
                 and runs[-1][1] + runs[-1][2] == index:
@@ -88,6 +98,7 @@ def _places(elements):
     return places
 
 
-def _compiled(source, name, **namespace):
+def _compiled(source: str, name: str, **namespace: Any) -> Callable[..., Any]:
+    # Any: namespace is the source's globals, to which exec() adds the function the source defines
     exec(compile(source, f"<fmus.accessors {name}>", "exec"), namespace)
     return namespace[name]

@@ -84,6 +84,7 @@ import functools
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any, TypeVar
 from xml.etree.ElementTree import Element
 
 from pythonfmu import Fmi2Slave
@@ -91,8 +92,13 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from fmus import accessors, fmu_state, model_description
+from fmus.accessors import Reader, Writing
 from fmus.declarations import Declaring, check_parameters, unit_suffix
-from fmus.errors import InputError, ParameterError, StateError
+from fmus.errors import ComponentError, InputError, ParameterError, StateError
+from fmus.fmu_state import FmuState
+
+Value = TypeVar("Value", float, bool)    # what a compiled reader returns: the Reals' values or the Booleans'
+State = TypeVar("State", bound=Sequence[float])
 
 
 class Mode(enum.Enum):
@@ -115,15 +121,18 @@ class Component(Declaring, Fmi2Slave):
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
     state_attributes: tuple[str, ...] = ()
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:   # pythonfmu's (instance_name, resources, ...), passed on
         super().__init__(**kwargs)
         self.time = 0.0
         self._mode = INSTANTIATED
         self._stale = False        # inputs set or a step taken since the outputs were last evaluated
         # indices of the on-demand methods not run since evaluate(), replaced whole (not updated in
         # place): most steps set it back to every method, without making a set
-        self._pending = frozenset()
-        self._readers, self._boolean_readers, self._writers = {}, {}, {}   # tuple of value references -> function
+        self._pending: frozenset[int] = frozenset()
+        # tuple of value references -> function
+        self._readers: dict[tuple[int, ...], Reader[float]] = {}
+        self._boolean_readers: dict[tuple[int, ...], Reader[bool]] = {}
+        self._writers: dict[tuple[int, ...], Writing] = {}
 
     def resource(self, *parts: str) -> Path:
         """Path of a file bundled in this FMU's resources folder.
@@ -167,7 +176,7 @@ class Component(Declaring, Fmi2Slave):
             raise ParameterError(f"{low} = {getattr(self, low):g}{unit_suffix(self.declaration, low)} must be "
                                  f"below {high} = {getattr(self, high):g}{unit_suffix(self.declaration, high)}")
 
-    def finite_state(self, state: Sequence[float], names: Sequence[str]) -> Sequence[float]:
+    def finite_state(self, state: State, names: Sequence[str]) -> State:
         """``state`` if every value is finite, else :class:`~fmus.errors.StateError` naming the first that is not.
 
         Parameters
@@ -212,7 +221,7 @@ class Component(Declaring, Fmi2Slave):
             raise
         self._mode = STEPPING
 
-    def _initialize_provisionally(self):
+    def _initialize_provisionally(self) -> None:
         """Outputs read in Initialization Mode come from the parameters set so far, not the start
         values: masters such as libcosim propagate them there before the first step."""
         try:
@@ -243,8 +252,8 @@ class Component(Declaring, Fmi2Slave):
         key = tuple(vrs)
         write, parameters, evaluated = self._writers.get(key) or accessors.kept(
             self._writers, key, accessors.writer(self.declaration, key))
-        if not math.isfinite(sum(values)) and any(       # a NaN or an infinity anywhere makes the sum one
-                not math.isfinite(v) and vr not in self.declaration.real_parameters for vr, v in zip(vrs, values)) or (
+        if (not math.isfinite(sum(values)) and any(      # a NaN or an infinity anywhere makes the sum one
+                not math.isfinite(v) and vr not in self.declaration.real_parameters for vr, v in zip(vrs, values))) or (
                 parameters and self._mode is STEPPING):
             self._refuse_set(vrs, values)   # a non-finite parameter is refused at initialization
         write(self, values)
@@ -261,7 +270,7 @@ class Component(Declaring, Fmi2Slave):
     def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
         return self._read(vrs, self._boolean_readers, "booleans")
 
-    def _read(self, vrs, readers, kind):
+    def _read(self, vrs: Sequence[int], readers: dict[tuple[int, ...], Reader[Value]], kind: str) -> list[Value]:
         """The values of ``vrs`` by the reader compiled for them, kept in ``readers``; ``kind`` names the
         declaration's table of those variables (looked up only to compile: a read costs no lookup more)."""
         if self._mode is INITIALIZATION:
@@ -272,8 +281,9 @@ class Component(Declaring, Fmi2Slave):
         return (readers.get(key) or accessors.kept(
             readers, key, accessors.reader(self.declaration, getattr(self.declaration, kind), key)))(self)
 
-    def _refuse_set(self, vrs, values):
+    def _refuse_set(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         """Refuse a setReal with the reason logged (pythonfmu reports the exception as fmi2Fatal)."""
+        error: ComponentError
         for vr, value in zip(vrs, values):
             name = self.vars[vr].name
             if not math.isfinite(value) and vr not in self.declaration.real_parameters:
@@ -285,7 +295,7 @@ class Component(Declaring, Fmi2Slave):
         self.fail(f"setReal at t = {self.time:.6g} s refused: {error}")
         raise error
 
-    def _evaluate_outputs(self):
+    def _evaluate_outputs(self) -> None:
         self._stale = False
         try:
             self._evaluate()
@@ -293,11 +303,11 @@ class Component(Declaring, Fmi2Slave):
             self.fail(f"outputs at t = {self.time:.6g} s could not be evaluated: {exc}")
             raise
 
-    def _evaluate(self):
+    def _evaluate(self) -> None:
         self.evaluate()
         self._pending = self._every_demand
 
-    def _demand(self, which):
+    def _demand(self, which: frozenset[int]) -> None:
         """Run the on-demand methods numbered in ``which`` that have not run since ``evaluate()``."""
         for index in sorted(which & self._pending):
             self._pending = self._pending - {index}
@@ -308,11 +318,11 @@ class Component(Declaring, Fmi2Slave):
                 raise
 
     # -- FMU state (fmus.fmu_state) ---------------------------------------------------------------
-    def _get_fmu_state(self):
+    def _get_fmu_state(self) -> FmuState:
         internal = {name: getattr(self, name) for name in self.state_attributes} if self._mode in BUILT else {}
         return fmu_state.saved(self.time, self._mode.value, self.vars, internal)
 
-    def _set_fmu_state(self, state):
+    def _set_fmu_state(self, state: FmuState) -> None:
         fmu_state.restore_variables(self.vars, state)
         self.time = state["time"]
         self._pending = frozenset()
@@ -324,11 +334,11 @@ class Component(Declaring, Fmi2Slave):
         self._mode, self._stale = mode, mode in BUILT
 
     @staticmethod
-    def _fmu_state_to_bytes(state):
+    def _fmu_state_to_bytes(state: FmuState) -> bytes:
         return fmu_state.to_bytes(state)
 
     @staticmethod
-    def _fmu_state_from_bytes(data):
+    def _fmu_state_from_bytes(data: bytes) -> FmuState:
         return fmu_state.from_bytes(data)
 
     # -- model description (fmus.model_description) -------------------------------------------------

@@ -9,10 +9,12 @@ a C compiler the FMUs run the plain-float code.
 import hashlib
 import importlib.util
 import logging
+import os
 import shutil
 import sys
 import tempfile
 from collections import namedtuple
+from collections.abc import Iterable
 from pathlib import Path
 
 import pythonfmu
@@ -25,6 +27,7 @@ from fmus.robot_component import ROBOT_FILE
 FMUS_DIR = Path(__file__).parent
 CDPR_DIR = FMUS_DIR.parent / "cdpr"
 LOG = logging.getLogger(__name__)
+RobotSource = str | os.PathLike[str]     # a bundled robot name or a robot file (cdpr.robot.load_robot)
 
 # the roles a component plays in a system, in the order a system's connections go (orchestrator.systems.wiring):
 # the carriages' first, so that the ordered scheme sets the plant's carriage inputs before it reads the plant's
@@ -46,7 +49,7 @@ COMPONENTS = {
     "PIDOffset": Component("controller", FMUS_DIR / "controllers" / "pid_offset.py"),
 }
 # the components built for a robot of each model (CarriageDynamics only where it has carriages: models_for)
-MODELS = {
+MODELS: dict[type[Robot], tuple[str, ...]] = {
     PointMassRobot: ("PointMassCDPR", "CircleTrajectory", "BezierTrajectory", "NCGPC", "CTC", "PIDOffset"),
     RigidBodyRobot: ("RigidBodyCDPR", "CarriageDynamics", "BezierTrajectory", "CircleTrajectory", "PIDOffset", "NCGPC",
                    "CTC"),
@@ -63,7 +66,8 @@ import sys as _sys
 
 _isolation = _sys.modules.get(__name__ + ".isolation")
 if _isolation is None:                 # pythonfmu runs this module again at every instantiation
-    _spec = _util.spec_from_file_location(__name__ + ".isolation", _pathlib.Path(__file__).parent / "fmus" / "isolation.py")
+    _spec = _util.spec_from_file_location(__name__ + ".isolation",
+                                          _pathlib.Path(__file__).parent / "fmus" / "isolation.py")
     _isolation = _sys.modules[_spec.name] = _util.module_from_spec(_spec)
     _spec.loader.exec_module(_isolation)
     del _spec
@@ -75,7 +79,7 @@ del _util, _pathlib, _sys, _isolation, _entered
 '''
 
 
-def _copy_package(source, destination):
+def _copy_package(source: Path, destination: Path) -> None:
     # a kernel library lying in the sources is not bundled: the build compiles its own
     shutil.copytree(source, destination, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "*.dll",
                                                                        "*.dylib"))
@@ -96,7 +100,7 @@ def _compile_kernels(native):
         LOG.info("FMUs built with native kernels %s", built.name)
 
 
-def _digest(folder):
+def _digest(folder: Path) -> str:
     h = hashlib.sha256(pythonfmu.__version__.encode())   # pythonfmu bundles its own files too
     for path in sorted(p for p in folder.rglob("*") if p.is_file()):
         h.update(str(path.relative_to(folder)).encode())
@@ -104,31 +108,31 @@ def _digest(folder):
     return h.hexdigest()[:12]
 
 
-def fmu_name(robot_name, model):
+def fmu_name(robot_name: str, model: str) -> str:
     """File stem of ``model``'s FMU built for the robot ``robot_name``: ``<robot>_<model>``."""
     return f"{robot_name}_{model}"
 
 
-def split_fmu_name(stem):
+def split_fmu_name(stem: str) -> tuple[str, str] | None:
     """``(robot name, model)`` of an FMU file stem :func:`fmu_name` made, or None for another name."""
     robot_name, _, model = stem.rpartition("_")
     return (robot_name, model) if robot_name and model in COMPONENTS else None
 
 
-def robot_names(robots):
+def robot_names(robots: Iterable[RobotSource]) -> list[str]:
     """The names of robot descriptions (bundled names or files), every one loaded and checked first:
     a description that cannot work raises :class:`cdpr.errors.RobotError` before anything is built."""
     return [load_robot(robot).name for robot in robots]
 
 
-def models_for(robot: Robot) -> tuple[str, ...]:
+def models_for(robot: PointMassRobot | RigidBodyRobot) -> tuple[str, ...]:
     """The model names :func:`build_fmus` builds for a robot description by default: :data:`MODELS` of its
     type, CarriageDynamics only for a robot with carriages."""
     carried = bool(robot.carriages)
     return tuple(name for name in MODELS[type(robot)] if carried or name != "CarriageDynamics")
 
 
-def built_for(robot):
+def built_for(robot: RobotSource) -> str:
     """One sentence for an FMU's documentation: the robot it was built for and what that fixes."""
     described = load_robot(robot)
     return (f"Built for the robot {described.name} ({described.model}, {described.cable_count} cables, "
@@ -137,7 +141,7 @@ def built_for(robot):
             f"another robot: cdpr-cosim build --robot FILE.")
 
 
-def motionless_defaults(robot):
+def motionless_defaults(robot: RobotSource) -> dict[str, str]:
     """``{model: reason}`` for each trajectory model whose default motion on ``robot`` (a bundled name or a
     file) does not move the end-effector (:mod:`cdpr.first_motion`): why, and which parameters to set."""
     described = load_robot(robot)
@@ -145,7 +149,8 @@ def motionless_defaults(robot):
     return {model: reason for model, reason in reasons.items() if reason}
 
 
-def build_fmus(out_dir, robot, names=None):
+def build_fmus(out_dir: str | os.PathLike[str], robot: RobotSource, names: Iterable[str] | None = None
+               ) -> dict[str, Path]:
     """Build the FMUs of one robot into ``out_dir``.
 
     Each FMU carries the robot description as ``resources/robot.toml`` (:data:`fmus.robot_component.ROBOT_FILE`):
@@ -192,7 +197,7 @@ def build_fmus(out_dir, robot, names=None):
     return built
 
 
-def _forget(entry_module):
+def _forget(entry_module: str) -> None:
     """Drop what pythonfmu's builder imported from the staging folder, so that an FMU later loaded
     in this process imports its own files, not the build's (which crashed pythonfmu in terminate)."""
     for name in [n for n in sys.modules if n == entry_module or n.startswith(entry_module + ".")]:

@@ -21,11 +21,15 @@ the winch damping). The tensions are Pott's improved closed form by default, abo
 ``[T_min, T_max]``: a margin for that and for elastic cables, which the law models as rigid.
 """
 import math
+from collections.abc import Sequence
 from operator import attrgetter
+from typing import Any
 
 from cdpr.native import implementation
 from cdpr.point_mass import distributed_torques
+from cdpr.point_mass.model import PointMassModel
 from cdpr.rigid_body.control import rigid_body_torques
+from cdpr.rigid_body.model import RigidBodyModel
 from cdpr.robot import PointMassRobot
 from fmus.errors import InputError
 from fmus.point_mass_robot import STATE as POINT_MASS_STATE
@@ -56,18 +60,22 @@ TENSION_SOLVERS = ("closed_form", "improved_closed_form", "qp")
 # about the middle of [T_min, T_max]: a margin for what the law does not model (carriage motion, elastic
 # cables), where qp's minimum-norm tensions sit on T_min and the plant's cross it (9.7 N of 10 N, Case I)
 TENSION_SOLVER = "improved_closed_form"
+Gains = tuple[tuple[float, ...], tuple[float, ...]]   # (kp, kd): one per axis each
 
 
 class ComputedTorqueController(RobotComponent):
     """Not an FMU itself: NCGPC and CTC subclass it and implement ``gains()``."""
     state_attributes = ("active_set",)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         robot = self.robot()
         self.point_mass = isinstance(robot, PointMassRobot)
         n = robot.cable_count
-        if self.point_mass:
+        state: tuple[str, ...]
+        reference: tuple[str, ...]
+        start: Sequence[float]
+        if isinstance(robot, PointMassRobot):
             k = 0
             declare_point_mass_parameters(self, "nominal")
             self.parameter("tau_min", robot.winches.torque_min, "N.m", "Lowest motor torque")
@@ -108,21 +116,22 @@ class ComputedTorqueController(RobotComponent):
                         "A_e T_set = W unless saturated", depends_on=feedthrough)
             self.flag("saturated", False, "True when the tension solver finds no tensions within the bounds "
                       "that produce W (best effort: the solver's nearest, flagged)", depends_on=feedthrough)
+        self.saturated: bool                   # the flag declared above: evaluate() sets it
         self._state, self._reference = attrgetter(*state), attrgetter(*reference)   # a tuple in one call
         self._names = state + reference + tuple(f"x_c[{i + 1}]" for i in range(k))
         self.carried = k > 0
         self.distributed_torques = distributed_torques
         self.log(implementation())
 
-    def gains(self):
+    def gains(self) -> Gains:
         """``(kp, kd)``: proportional (1/s²) and derivative (1/s) gains, one per axis (``self.axes``)."""
         raise NotImplementedError
 
-    def initialize(self):
+    def initialize(self) -> None:
         self.kp, self.kd = self.gains()
         if self.point_mass:
             self.require_below("tau_min", "tau_max")
-            self.model = point_mass_model_of(self)
+            self.model: PointMassModel | RigidBodyModel = point_mass_model_of(self)
             n = len(self.tau)
             self.lower, self.upper = [self.tau_min] * n, [self.tau_max] * n
         else:
@@ -130,9 +139,9 @@ class ComputedTorqueController(RobotComponent):
             travel = list(zip(self.x_min, self.x_max)) if self.carried else []
             self.model = robot_model(self, travel, (self.T_min, self.T_max),
                                      {"I_e": self.I_e, "J": self.J, "b_m": self.b_m})
-        self.active_set = None
+        self.active_set: tuple[int, ...] | None = None
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         state, reference = self._state(self), self._reference(self)
         carriages = tuple(self.x_c) if self.carried else ()
         measured = state + reference + carriages
@@ -140,7 +149,8 @@ class ComputedTorqueController(RobotComponent):
             for name, value in zip(self._names, measured):
                 if not math.isfinite(value):
                     raise InputError(f"input {name} = {value} is not finite")
-        if self.point_mass:
+        force: Sequence[float]
+        if isinstance(self.model, PointMassModel):     # initialize() made it so on a point mass
             force, tau, self.saturated, self.active_set = self.distributed_torques(
                 state, reference, self.kp, self.kd, self.model, self.lower, self.upper, self.active_set)
         else:

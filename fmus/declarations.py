@@ -11,11 +11,16 @@ on-demand methods.
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
 
 from fmus.errors import ParameterError
 from fmus.model_description import UNITS
+
+NameIndex = tuple[str, int | None]         # (base name, index or None) of one element of a variable
+Start = float | list[float] | tuple[float, ...]   # a Real's start value: an array's as a list or tuple
+Flags = bool | list[bool] | tuple[bool, ...]       # a Boolean's, the same
 
 
 @dataclass
@@ -23,26 +28,30 @@ class Declaration:
     """What a component declared beyond pythonfmu's variables (names: a variable's base name, the
     attribute holding it; full names: ``name`` or ``name[i]``; value references as pythonfmu gives them)."""
 
-    attributes: dict = field(default_factory=dict)       # full name of a Real -> (unit, min or None, max or None)
-    dependencies: dict = field(default_factory=dict)     # output or flag name -> tuple of input names
-    bounds: list = field(default_factory=list)           # (name, min, max, strict) of each Real parameter
-    choices: list = field(default_factory=list)          # (name, allowed values) of each String parameter
-    reals: dict = field(default_factory=dict)            # value reference -> (name, index or None) of a Real
-    booleans: dict = field(default_factory=dict)         # the same of a Boolean
-    real_parameters: set = field(default_factory=set)    # value references of the Real parameters (all fixed)
-    on_demand: dict = field(default_factory=dict)        # output name -> index of its method in Declaring._demands
+    # full name of a Real -> (unit, min or None, max or None)
+    attributes: dict[str, tuple[str, float | None, float | None]] = field(default_factory=dict)
+    # output or flag name -> tuple of input names
+    dependencies: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    # (name, min, max, strict) of each Real parameter
+    bounds: list[tuple[str, float | None, float | None, bool]] = field(default_factory=list)
+    # (name, allowed values) of each String parameter
+    choices: list[tuple[str, tuple[str, ...]]] = field(default_factory=list)
+    reals: dict[int, NameIndex] = field(default_factory=dict)      # value reference -> (name, index or None) of a Real
+    booleans: dict[int, NameIndex] = field(default_factory=dict)   # the same of a Boolean
+    real_parameters: set[int] = field(default_factory=set)     # value references of the Real parameters (all fixed)
+    on_demand: dict[str, int] = field(default_factory=dict)   # output name -> index of its method in Declaring._demands
 
 
 class Declaring:
     """The declaration calls; a component's :class:`Declaration` is ``self.declaration``."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:   # pythonfmu's, passed on along the MRO to its Fmi2Slave
         super().__init__(**kwargs)
         self.declaration = Declaration()
-        self._demands = []                  # the on-demand methods, each once
-        self._every_demand = frozenset()    # their indices
+        self._demands: list[Callable[[], None]] = []    # the on-demand methods, each once
+        self._every_demand: frozenset[int] = frozenset()    # their indices
 
-    def parameter(self, name: str, start: float | Sequence[float], unit: str, description: str,
+    def parameter(self, name: str, start: Start, unit: str, description: str,
                   minimum: float | None = None, maximum: float | None = None, strict: bool = False) -> None:
         """Declare a fixed Real parameter (a list ``start`` declares ``name[1]`` ... ``name[n]``).
 
@@ -66,11 +75,11 @@ class Declaring:
         self._fixed(String, name, start, description)
         self.declaration.choices.append((name, tuple(choices)))
 
-    def input(self, name: str, start: float | Sequence[float], unit: str, description: str) -> None:
+    def input(self, name: str, start: Start, unit: str, description: str) -> None:
         """Declare a continuous Real input (a list ``start`` declares an array)."""
         self._declare(name, start, unit, description, Fmi2Causality.input, Fmi2Variability.continuous)
 
-    def output(self, name: str, start: float | Sequence[float], unit: str | Sequence[str], description: str,
+    def output(self, name: str, start: Start, unit: str | Sequence[str], description: str,
                depends_on: Sequence[str] = (), on_demand: Callable[[], None] | None = None) -> None:
         """Declare a Real output; ``depends_on`` names the inputs it has direct feedthrough from. An
         array may give a ``unit`` per element (a wrench: ``("N", "N", "N.m")``).
@@ -83,7 +92,7 @@ class Declaring:
                       on_demand=on_demand)
         self.declaration.dependencies[name] = tuple(depends_on)
 
-    def flag(self, name: str, start: bool | Sequence[bool], description: str, depends_on: Sequence[str] = (),
+    def flag(self, name: str, start: Flags, description: str, depends_on: Sequence[str] = (),
              on_demand: Callable[[], None] | None = None) -> None:
         """Declare a Boolean output (a list ``start`` declares an array); ``depends_on`` and
         ``on_demand`` as for outputs."""
@@ -97,15 +106,16 @@ class Declaring:
                 description=description))] = (name, index)
         self.declaration.dependencies[name] = tuple(depends_on)
 
-    def _fixed(self, kind, name, start, description):
+    def _fixed(self, kind: type, name: str, start: int | bool | str, description: str) -> None:
         setattr(self, name, start)
         vr = self._register(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                                  description=description))
         if kind is Boolean:
             self.declaration.booleans[vr] = (name, None)
 
-    def _declare(self, name, start, unit, description, causality, variability, minimum=None, maximum=None,
-                 on_demand=None):
+    def _declare(self, name: str, start: Start, unit: str | Sequence[str], description: str,
+                 causality: Fmi2Causality, variability: Fmi2Variability, minimum: float | None = None,
+                 maximum: float | None = None, on_demand: Callable[[], None] | None = None) -> None:
         setattr(self, name, list(start) if isinstance(start, (list, tuple)) else float(start))
         declared = elements(self, name)
         units = [unit] * len(declared) if isinstance(unit, str) else list(unit)
@@ -126,7 +136,7 @@ class Declaring:
         self.register_variable(variable)
         return variable.value_reference
 
-    def _demanded_by(self, name, method):
+    def _demanded_by(self, name: str, method: Callable[[], None] | None) -> None:
         if not name.isidentifier():
             raise ValueError(f"{name!r} is not a Python identifier: a variable's base name is an attribute")
         if method is not None:
@@ -135,7 +145,8 @@ class Declaring:
                 self._every_demand = frozenset(range(len(self._demands)))
             self.declaration.on_demand[name] = self._demands.index(method)
 
-    def _accessors(self, name, index):
+    def _accessors(self, name: str, index: int | None
+                   ) -> tuple[Callable[[], float], Callable[[float], None] | None]:
         """pythonfmu's getter and setter of ``name`` (element ``index``); no setter for an output set on demand."""
         demanded = name in self.declaration.on_demand
         if index is None:
@@ -144,7 +155,7 @@ class Declaring:
         return (lambda: array[index]), None if demanded else (lambda v: array.__setitem__(index, float(v)))
 
 
-def elements(component, name):
+def elements(component: Declaring, name: str) -> list[tuple[int | None, str]]:
     """``[(index or None, full name)]`` of the variable ``name`` of ``component``: one per array element."""
     value = getattr(component, name)
     if isinstance(value, list):
@@ -152,13 +163,13 @@ def elements(component, name):
     return [(None, name)]
 
 
-def unit_suffix(declaration, name):
+def unit_suffix(declaration: Declaration, name: str) -> str:
     """`` kg`` after a value of the Real ``name`` (a full name; nothing for a dimensionless one)."""
     unit = declaration.attributes[name][0]
     return "" if unit == "1" else f" {unit}"
 
 
-def check_parameters(component, declaration):
+def check_parameters(component: Declaring, declaration: Declaration) -> None:
     """Refuse the parameters of ``component`` outside the bounds and choices ``declaration`` holds:
     :class:`~fmus.errors.ParameterError` naming the first, its value and unit, and what it must be."""
     for name, minimum, maximum, strict in declaration.bounds:

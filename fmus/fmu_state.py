@@ -7,9 +7,25 @@ restored internal state has the types it was saved with.
 """
 import copy
 import json
+from collections.abc import Mapping
+from typing import TypedDict, cast
+
+from pythonfmu.variables import ScalarVariable
+
+Data = object    # plain data: a float, bool, int, str, None, or a list, tuple or dict of them
 
 
-def saved(time, mode, variables, internal):
+class FmuState(TypedDict):
+    """An FMU state, as :func:`saved` makes it (after JSON, the value references are strings)."""
+
+    time: float
+    mode: str
+    variables: dict[int, Data] | dict[str, Data]
+    internal: dict[str, Data]
+
+
+def saved(time: float, mode: str, variables: Mapping[int, ScalarVariable], internal: Mapping[str, Data]
+          ) -> FmuState:
     """The state of an instance at ``time`` (s) in ``mode`` (a :class:`fmus.base.Mode` value).
 
     Parameters
@@ -18,9 +34,9 @@ def saved(time, mode, variables, internal):
         The instance's time (s).
     mode : str
         The value of its :class:`fmus.base.Mode`.
-    variables : dict
+    variables : mapping
         pythonfmu's variables by value reference; those with a setter are saved.
-    internal : dict
+    internal : mapping
         Attribute name -> value of the internal state to save (empty before the state is built).
 
     Returns
@@ -35,29 +51,29 @@ def saved(time, mode, variables, internal):
     }
 
 
-def restore_variables(variables, state):
+def restore_variables(variables: Mapping[int, ScalarVariable], state: FmuState) -> None:
     """Set pythonfmu's ``variables`` to the values ``state`` saved (value references as ints or, from
     JSON, as strings)."""
     for vr, value in state["variables"].items():
         variables[int(vr)].setter(copy.deepcopy(value))
 
 
-def internal(state):
+def internal(state: FmuState) -> dict[str, Data]:
     """The internal state ``state`` saved, attribute name -> a copy of its value."""
     return {name: copy.deepcopy(value) for name, value in state["internal"].items()}
 
 
-def to_bytes(state):
+def to_bytes(state: FmuState) -> bytes:
     """``state`` as JSON bytes (NaN and infinities as JavaScript writes them)."""
     return json.dumps(_tagged(state), allow_nan=True).encode()
 
 
-def from_bytes(data):
+def from_bytes(data: bytes) -> FmuState:
     """The state :func:`to_bytes` wrote as ``data``."""
-    return _untagged(json.loads(data.decode()))
+    return cast(FmuState, _untagged(json.loads(data.decode())))
 
 
-def _tagged(value):
+def _tagged(value: Data) -> Data:
     """JSON-ready copy of plain data that keeps tuples apart from lists."""
     if isinstance(value, tuple):
         return {"__tuple__": [_tagged(v) for v in value]}
@@ -68,7 +84,7 @@ def _tagged(value):
     return value
 
 
-def _untagged(value):
+def _untagged(value: Data) -> Data:
     if isinstance(value, dict):
         if set(value) == {"__tuple__"}:
             return tuple(_untagged(v) for v in value["__tuple__"])

@@ -7,13 +7,16 @@ by :mod:`fmus.build`) therefore brackets its imports with :func:`enter` and :fun
 packages come from its own ``resources`` folder, the loaded modules are then filed under a name
 private to that FMU, and the host gets its own back.
 """
+import os
 import sys
 from pathlib import Path
+from types import ModuleType
 
 PACKAGES = ("cdpr", "fmus", "pythonfmu")
+Entered = tuple[Path, set[str], dict[str, ModuleType]]   # enter(): the folder, the packages bundled, the host's
 
 
-def enter(resources, namespace):
+def enter(resources: str | os.PathLike[str], namespace: str) -> Entered:
     """Make ``resources`` the only source of :data:`PACKAGES`; returns what :func:`leave` restores.
 
     The bundled ``pythonfmu`` is used unless the host already runs the same version: then the
@@ -33,7 +36,7 @@ def enter(resources, namespace):
     return resources, bundled, hosts
 
 
-def leave(entered, namespace):
+def leave(entered: Entered, namespace: str) -> None:
     """File the modules loaded since :func:`enter` as ``namespace.<name>``; restore the host's."""
     resources, bundled, hosts = entered
     sys.path.remove(str(resources))
@@ -42,11 +45,11 @@ def leave(entered, namespace):
     sys.modules.update(hosts)
 
 
-def _top(name):
+def _top(name: str) -> str:
     return name.partition(".")[0]
 
 
-def _host_has_same_pythonfmu(resources):
+def _host_has_same_pythonfmu(resources: Path) -> bool:
     host = sys.modules.get("pythonfmu")
     version = (resources / "pythonfmu" / "_version.py").read_text()
     return host is not None and f'"{getattr(host, "__version__", None)}"' in version

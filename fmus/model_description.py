@@ -3,6 +3,8 @@ with their SI base units, display units and type definitions, min/max, output de
 InitialUnknowns.
 """
 import math
+from collections.abc import Iterable, Mapping
+from typing import Protocol
 from xml.etree.ElementTree import Element, SubElement
 
 # Exponents of the SI base units (kg, m, s, rad) of every unit a component may declare.
@@ -33,7 +35,19 @@ QUANTITIES = {
 DISPLAY_UNITS = {"mm": 1000.0, "mm/s": 1000.0, "deg": 180.0 / math.pi, "deg/s": 180.0 / math.pi}
 
 
-def completed(root, declaration):
+class Described(Protocol):
+    """What :func:`completed` reads of a :class:`fmus.declarations.Declaration` (which imports this module)."""
+
+    @property
+    def attributes(self) -> Mapping[str, tuple[str, float | None, float | None]]:
+        """Full name of a Real -> (unit, min or None, max or None)."""
+
+    @property
+    def dependencies(self) -> Mapping[str, Iterable[str]]:
+        """Output base name -> the input base names it has direct feedthrough from."""
+
+
+def completed(root: Element, declaration: Described) -> Element:
     """pythonfmu's model description ``root`` completed from ``declaration``, in place.
 
     Parameters
@@ -49,22 +63,31 @@ def completed(root, declaration):
         ``root``, with UnitDefinitions, TypeDefinitions, the Reals' ``unit``, ``declaredType``,
         ``min`` and ``max``, and a ModelStructure whose Outputs state their dependencies.
     """
-    variables = root.find("ModelVariables")
+    variables = _child(root, "ModelVariables")
     _describe_reals(variables, declaration.attributes)
     used = sorted({unit for unit, _, _ in declaration.attributes.values()})
     root.insert(1, unit_definitions(used))
     root.insert(2, type_definitions(used))
-    root.remove(root.find("ModelStructure"))
+    root.remove(_child(root, "ModelStructure"))
     root.append(model_structure(variables, declaration.dependencies))
     return root
 
 
-def _describe_reals(variables, attributes):
+def _child(element: Element, tag: str) -> Element:
+    """The first child ``tag`` of ``element``, which pythonfmu's model description has."""
+    child = element.find(tag)
+    if child is None:
+        raise ValueError(f"no {tag} in the model description's {element.tag}")
+    return child
+
+
+def _describe_reals(variables: Element, attributes: Mapping[str, tuple[str, float | None, float | None]]) -> None:
     """Set each declared Real's unit, type and bounds (``attributes``: full name -> (unit, min, max))."""
     for element in variables:
-        if element.get("name") in attributes:
-            unit, minimum, maximum = attributes[element.get("name")]
-            real = element.find("Real")
+        name = element.get("name", "")          # every variable has one; "" is no declared name
+        if name in attributes:
+            unit, minimum, maximum = attributes[name]
+            real = _child(element, "Real")
             if unit in QUANTITIES:
                 real.set("declaredType", QUANTITIES[unit][0])
             real.set("unit", unit)
@@ -74,13 +97,14 @@ def _describe_reals(variables, attributes):
                 real.set("max", f"{maximum:.16g}")
 
 
-def model_structure(variables, dependencies):
+def model_structure(variables: Element, dependencies: Mapping[str, Iterable[str]]) -> Element:
     """The ModelStructure of the ModelVariables ``variables``: each output of ``dependencies`` (output
     base name -> the input base names it has direct feedthrough from) with the indices of those inputs'
     elements, and as an InitialUnknown."""
-    index_of, input_indices = {}, {}
+    index_of: dict[str, int] = {}
+    input_indices: dict[str, list[int]] = {}
     for i, element in enumerate(variables, start=1):
-        name = element.get("name")
+        name = element.attrib["name"]
         index_of[name] = i
         if element.get("causality") == "input":
             input_indices.setdefault(name.split("[")[0], []).append(i)
@@ -97,7 +121,7 @@ def model_structure(variables, dependencies):
     return structure
 
 
-def unit_definitions(units):
+def unit_definitions(units: Iterable[str]) -> Element:
     """The UnitDefinitions of ``units`` (names in :data:`UNITS`), with their display units."""
     definitions = Element("UnitDefinitions")
     for unit in units:
@@ -109,7 +133,7 @@ def unit_definitions(units):
     return definitions
 
 
-def type_definitions(units):
+def type_definitions(units: Iterable[str]) -> Element:
     """The TypeDefinitions of those of ``units`` that have a quantity (:data:`QUANTITIES`)."""
     definitions = Element("TypeDefinitions")
     for unit in units:

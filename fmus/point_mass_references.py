@@ -15,9 +15,10 @@ from functools import partial
 from cdpr.point_mass.model import PointMassModel
 from cdpr.point_mass.references import force_shortfall, joint_references
 from fmus.point_mass_robot import declare_point_mass_geometry
+from fmus.robot_component import RobotComponent
 
 
-def declare_joint_references(component, on_demand=True):
+def declare_joint_references(component: RobotComponent, on_demand: bool = True) -> None:
     """Declare the reference's model (:func:`declare_point_mass_geometry`), ``T_min``, ``T_max`` and the
     outputs ``alpha_ref``, ``alpha_dot_ref``, ``alpha_ddot_ref``, ``T_ref`` (one per cable of the robot the
     FMU is built for) and ``shortfall``, set on demand by :func:`set_joint_references` (or, without
@@ -40,7 +41,7 @@ def declare_joint_references(component, on_demand=True):
     component.joint_references_of = joint_references      # the circle's kernel takes the time, not a pose
 
 
-def initialize_joint_references(component):
+def initialize_joint_references(component: RobotComponent) -> None:
     """At initialization: refuse ``T_min >= T_max``; set ``component.model``, the reference's
     :class:`cdpr.point_mass.model.PointMassModel`, and the bounds per cable ``lower``, ``upper`` (N)."""
     component.require_below("T_min", "T_max")
@@ -51,7 +52,7 @@ def initialize_joint_references(component):
                                      (0.0,) * n, (0.0,) * n, (component.g_x, component.g_y))
 
 
-def set_joint_references(component):
+def set_joint_references(component: RobotComponent) -> None:
     """Set the outputs of :func:`declare_joint_references` from the component's pose references; the
     active set of the tensions is kept in ``component.active_set`` (None at the start)."""
     c = component

@@ -3,16 +3,18 @@ as FMI parameters (the plant's, each controller's nominal model (:mod:`fmus.comp
 circle's inverse kinematics), start values from the robot the FMU is built for.
 """
 from cdpr.point_mass.model import PointMassModel
+from cdpr.robot import PointMassRobot, RigidBodyRobot
+from fmus.robot_component import RobotComponent
 
 STATE = ("x", "y", "vx", "vy")
 
 
-def _described(what, text):
+def _described(what: str, text: str) -> str:
     """``text`` as the description of a parameter of ``what`` model (``"nominal"``: ``Nominal end-...``)."""
     return f"{what.capitalize()} {text[0].lower()}{text[1:]}" if what else text
 
 
-def declare_point_mass_geometry(component, what=""):
+def declare_point_mass_geometry(component: RobotComponent, what: str = "") -> PointMassRobot | RigidBodyRobot:
     """Declare ``m``, ``r``, ``A_x[i]``, ``A_y[i]``, ``g_x``, ``g_y`` with the values of the robot the FMU is
     built for: what the kinematics and the end-effector's dynamics take, the winch dynamics left out.
 
@@ -32,7 +34,7 @@ def declare_point_mass_geometry(component, what=""):
     return robot
 
 
-def declare_point_mass_parameters(component, what=""):
+def declare_point_mass_parameters(component: RobotComponent, what: str = "") -> PointMassRobot | RigidBodyRobot:
     """Declare :func:`declare_point_mass_geometry`'s parameters and the winches' ``J[i]``, ``C[i]``.
     Returns the robot description the start values came from."""
     robot = declare_point_mass_geometry(component, what)
@@ -43,7 +45,7 @@ def declare_point_mass_parameters(component, what=""):
     return robot
 
 
-def point_mass_model_of(component):
+def point_mass_model_of(component: RobotComponent) -> PointMassModel:
     """The :class:`cdpr.point_mass.model.PointMassModel` of the parameters declared above."""
     return PointMassModel(component.m, component.r, tuple(component.A_x), tuple(component.A_y),
                           tuple(component.J), tuple(component.C), (component.g_x, component.g_y))

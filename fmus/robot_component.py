@@ -7,7 +7,7 @@ package and every FMU). A class, not functions, because pythonfmu reads the iden
 component's class.
 """
 from cdpr import __version__
-from cdpr.robot import Robot, load_robot
+from cdpr.robot import PointMassRobot, RigidBodyRobot, load_robot
 from fmus.base import Component
 
 ROBOT_FILE = "robot.toml"   # the robot an FMU is built for, in its resources (fmus/build.py stages it)
@@ -20,6 +20,6 @@ class RobotComponent(Component):
     license = "MIT"
     version = __version__
 
-    def robot(self) -> Robot:
+    def robot(self) -> PointMassRobot | RigidBodyRobot:
         """The description of the robot this FMU was built for (:data:`ROBOT_FILE` in its resources)."""
         return load_robot(self.resource(ROBOT_FILE))

@@ -16,16 +16,18 @@ horizon of 0.02 s or less make the loop unstable at a 1 ms step (measured); the 
 (``Kp = 1000``, ``Kd = 60``) lie between NCGPC's of 0.04 s and 0.06 s. The number of cables and
 carriages is fixed when the FMU is built.
 """
-from fmus.computed_torque import ComputedTorqueController
+from typing import Any
+
+from fmus.computed_torque import ComputedTorqueController, Gains
 
 
 class CTC(ComputedTorqueController):
     description = "Paper A computed-torque control with diagonal Kp, Kd, torques (and tensions) within bounds"
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.parameter("Kp", [1000.0] * self.axes, "1/s2", "Proportional gain per axis", minimum=0.0)
         self.parameter("Kd", [60.0] * self.axes, "1/s", "Derivative gain per axis", minimum=0.0)
 
-    def gains(self):
+    def gains(self) -> Gains:
         return tuple(self.Kp), tuple(self.Kd)

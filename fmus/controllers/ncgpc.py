@@ -17,8 +17,10 @@ less makes the loop unstable at a 1 ms step (measured), so the default horizon i
 body and 0.01 s (paper A's Figure 7) on the point mass. The number of cables and carriages is fixed
 when the FMU is built.
 """
+from typing import Any
+
 from cdpr.control import RELATIVE_DEGREE, ncgpc_gains
-from fmus.computed_torque import ComputedTorqueController
+from fmus.computed_torque import ComputedTorqueController, Gains
 from fmus.errors import ParameterError
 
 # default prediction horizons (s): paper A's Figure 7 on the point mass; on the rigid body 0.05, since
@@ -29,13 +31,13 @@ HORIZON_POINT_MASS, HORIZON_RIGID_BODY = 0.01, 0.05
 class NCGPC(ComputedTorqueController):
     description = "Paper A NCGPC: predictive computed-torque law with horizon T, torques (and tensions) within bounds"
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.parameter("horizon", HORIZON_POINT_MASS if self.point_mass else HORIZON_RIGID_BODY, "s",
                        "Prediction horizon T", minimum=0.0, strict=True)
         self.parameter("rho", 2.0, "1", "Relative degree of the plant output (Taylor order)")
 
-    def gains(self):
+    def gains(self) -> Gains:
         if self.rho != RELATIVE_DEGREE:
             raise ParameterError(f"rho = {self.rho:g} is not the relative degree of the plant "
                                  f"({RELATIVE_DEGREE}: torques act on the acceleration)")

@@ -24,6 +24,8 @@ The torque depends directly on every input (proportional and derivative terms; t
 at the start time through the preload, and at every sample under readings 1 and 2; the reference's
 acceleration under reading 2); the integral and the filter advance in ``step``.
 """
+from typing import Any
+
 from cdpr.pid_offset import FEEDFORWARD, filter_rates, integrate, offset_torques, pid_torques, preloaded_integrals
 from cdpr.pid_tuning import pid_settings
 from fmus.errors import ParameterError
@@ -40,7 +42,7 @@ class PIDOffset(RobotComponent):
                    "J alpha*'' + b_m alpha*' (motor dynamics, eq. 13)")
     state_attributes = ("integrals", "filtered")
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         robot = self.robot()
         n = cable_count(robot)
@@ -65,7 +67,7 @@ class PIDOffset(RobotComponent):
         self.output("tau", [0.0] * n, "N.m", "Motor torque command", depends_on=INPUTS)
         self.flag("saturated", False, "True when a torque is clamped to [tau_min, tau_max]", depends_on=INPUTS)
 
-    def initialize(self):
+    def initialize(self) -> None:
         if self.feedforward not in FEEDFORWARD:
             raise ParameterError(f"parameter feedforward = {self.feedforward} is not a reading of the offset: "
                                  + "; ".join(f"{k} for {what}" for k, (what, _) in FEEDFORWARD.items()))
@@ -75,11 +77,12 @@ class PIDOffset(RobotComponent):
         self.integrals = None          # the first sample sets them, from its inputs
         self.filtered = None
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         integrals = self.integrals
         if integrals is None:
             held = [self.T_offset] * len(self.T_ref) if self.feedforward == 0 else self.T_ref
-            integrals = preloaded_integrals(self.T_ref, held, self.r_w, self.Ki) if self.preload else [0.0] * len(self.T_ref)
+            integrals = (preloaded_integrals(self.T_ref, held, self.r_w, self.Ki) if self.preload
+                         else [0.0] * len(self.T_ref))
         errors = [r - a for r, a in zip(self.alpha_ref, self.alpha)]
         rates = [r - a for r, a in zip(self.alpha_dot_ref, self.alpha_dot)]
         derivative = self.filtered if self.T_f > 0.0 and self.filtered is not None else rates
@@ -91,7 +94,7 @@ class PIDOffset(RobotComponent):
         self.saturated = torques != unclamped
         self._sample = errors, rates, derivative, integrals, unclamped
 
-    def step(self, t, h):
+    def step(self, t: float, h: float) -> None:
         self.refresh_outputs()         # the sample of the inputs set, whether or not the host read it
         errors, rates, derivative, integrals, unclamped = self._sample
         self.integrals = integrate(integrals, errors, unclamped, self.tau_min, self.tau_max, h)

@@ -11,7 +11,10 @@ A carriage that ends a step beyond its guide limit stops the run: the step fails
 naming the carriage, its position, the limit and the time (an end stop is a hard contact the model
 does not describe; a flag would let the run continue with a meaningless state).
 """
+from typing import Any
+
 from cdpr.rigid_body.split import carriage_coefficients, carriage_step
+from cdpr.robot import RigidBodyRobot
 from fmus.errors import ParameterError, StateError
 from fmus.rigid_body_robot import CARRIAGE, carriage_count, declare
 from fmus.robot_component import RobotComponent
@@ -21,11 +24,11 @@ class CarriageDynamics(RobotComponent):
     description = "Passive carriages: m_c x'' + b_c x' = F on horizontal guides with end limits, k of them"
     state_attributes = ("state",)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         robot = self.robot()
         k = carriage_count(robot)
-        if not k:
+        if not k or not isinstance(robot, RigidBodyRobot):     # a point mass has no carriages
             raise ParameterError(f"robot {robot.name} has no carriages (fixed anchors): no CarriageDynamics")
         x0 = robot.initial_position[0]
         self.names = tuple(c.name for c in robot.carriages)
@@ -42,21 +45,21 @@ class CarriageDynamics(RobotComponent):
         # the published variable of each value of the state: positions, velocities, accelerations
         self._state_names = tuple(f"{quantity}_c[{i}]" for quantity in ("x", "v", "a") for i in range(1, k + 1))
 
-    def initialize(self):
+    def initialize(self) -> None:
         for k, name in enumerate(self.names):
             if not self.x_min[k] < self.x_max[k]:
                 raise ParameterError(f"guide limits of the {name} carriage: x_min[{k + 1}] = {self.x_min[k]:g} m "
                                      f"must be below x_max[{k + 1}] = {self.x_max[k]:g} m")
         zeros = [0.0] * len(self.x_c0)
         self.state = (list(self.x_c0), zeros, zeros)   # positions, velocities, accelerations
-        self._coefficients = {}                 # step -> carriage_coefficients per carriage
+        self._coefficients: dict[float, list[tuple[float, ...]]] = {}   # step -> carriage_coefficients per carriage
         self._check_limits()
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         self.x_c[:], self.v_c[:], self.a_c[:] = self.state
         self.t_c = self.time
 
-    def step(self, t, h):
+    def step(self, t: float, h: float) -> None:
         hold = self.first_order_hold
         coefficients = self._coefficients.get(h)
         if coefficients is None:
@@ -71,7 +74,7 @@ class CarriageDynamics(RobotComponent):
         self.state = positions, velocities, accelerations
         self._check_limits(t + h)
 
-    def _check_limits(self, t=None):
+    def _check_limits(self, t: float | None = None) -> None:
         for k, (name, x) in enumerate(zip(self.names, self.state[0])):
             for limit, bound, beyond in (("x_min", self.x_min[k], x < self.x_min[k]),
                                          ("x_max", self.x_max[k], x > self.x_max[k])):

@@ -9,6 +9,8 @@ motor encoders of rigid cables read ``alpha_i = -L_i / r`` and ``alpha_i' = u_i 
 (:func:`cdpr.point_mass.model.cable_kinematics`). The cable outputs come from one call
 (:func:`cdpr.point_mass.model.cable_outputs`) when a host first reads one of them.
 """
+from typing import Any
+
 from cdpr.native import implementation
 from cdpr.point_mass import cable_outputs, step_state
 from cdpr.point_mass.geometry import structure_matrix
@@ -20,7 +22,7 @@ class PointMassCDPR(RobotComponent):
     description = "Planar point mass on n cables from fixed anchors (n fixed at build), winch dynamics, gravity, RK4"
     state_attributes = ("state",)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         robot = declare_point_mass_parameters(self)
         n = robot.cable_count
@@ -44,16 +46,16 @@ class PointMassCDPR(RobotComponent):
         self.set_cable_outputs = self.outputs_writer("T", "L", "alpha", "alpha_dot")
         self.log(implementation())
 
-    def initialize(self):
+    def initialize(self) -> None:
         self.model = point_mass_model_of(self)
         self.state = (self.x0, self.y0, self.vx0, self.vy0)
         structure_matrix(self.x0, self.y0, self.model.anchors_x, self.model.anchors_y)  # in the domain
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         self.x, self.y, self.vx, self.vy = self.state
 
-    def cables(self):
+    def cables(self) -> None:
         self.set_cable_outputs(self.cable_outputs(*self.state, self.tau, self.model))
 
-    def step(self, t, h):
+    def step(self, t: float, h: float) -> None:
         self.state = self.finite_state(self.step_state(self.state, self.tau, h, self.model), STATE)

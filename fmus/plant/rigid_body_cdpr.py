@@ -20,6 +20,8 @@ take the tensions nearest ``T_offset`` (:func:`cdpr.rigid_body.statics.rest_tens
 positions free: they are held at ``x_c0`` (by default under the end-effector).
 """
 import math
+from collections.abc import Sequence
+from typing import Any
 
 from pythonfmu.enums import Fmi2Status
 
@@ -32,7 +34,7 @@ from cdpr.rigid_body.model import pretensioned_joint_angles, rigid_body_model, r
 from cdpr.rigid_body.split import split_plant
 from cdpr.rigid_body.statics import static_equilibrium
 from fmus.errors import ParameterError
-from fmus.rigid_body_robot import DYNAMICS, cable_count, carriage_count, declare, declare_robot, robot_model
+from fmus.rigid_body_robot import DYNAMICS, cable_count, carriage_count, declare, declare_robot, rigid_body, robot_model
 from fmus.robot_component import RobotComponent
 
 CARRIAGE_INPUTS = ("x_c", "v_c", "a_c", "t_c")
@@ -46,9 +48,9 @@ class RigidBodyCDPR(RobotComponent):
                    "motion as inputs) or from fixed anchors; elastic or rigid cables; RK4")
     state_attributes = ("state",)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        robot = self.robot()
+        robot = rigid_body(self.robot())
         n, k = cable_count(robot), carriage_count(robot)
         declare_robot(self, robot)
         declare(self, DYNAMICS, robot)
@@ -87,7 +89,7 @@ class RigidBodyCDPR(RobotComponent):
                     "positive winding in")
         self.output("alpha_dot", [0.0] * n, "rad/s", "Motor angular velocity")
         carriage_inputs = CARRIAGE_INPUTS if k else ()
-        every_input = ("tau",) + carriage_inputs
+        every_input = ("tau", *carriage_inputs)
         cables = self.cable_outputs
         self.output("T", list(tensions), "N", "Cable tension (elastic: 0 when slack; rigid: negative "
                     "when the model needs a push)", depends_on=every_input, on_demand=cables)
@@ -110,7 +112,7 @@ class RigidBodyCDPR(RobotComponent):
         self.log(implementation())
 
     # -- initialization ------------------------------------------------------------------------
-    def initialize(self):
+    def initialize(self) -> None:
         self._detail = None                            # the cable state's detail, for the step (elastic cables)
         self.elastic = self.cable_model == "elastic"
         if self.passive and not self.elastic:
@@ -119,8 +121,9 @@ class RigidBodyCDPR(RobotComponent):
                                  "carriage mass); use cable_model = 'elastic' (a robot with carriages needs "
                                  "cables.axial_stiffness)")
         carriages = tuple(self.x_c0) if self.passive else ()
+        # the DYNAMICS the robot has (c_a only with elastic cables)
         self.model = robot_model(self, [(x, x) for x in carriages], (0.0, math.inf),
-                                 {name: getattr(self, name, None) for name, *_ in DYNAMICS})
+                                 {"I_e": self.I_e, "J": self.J, "b_m": self.b_m, "c_a": getattr(self, "c_a", None)})
         q0, tensions = (self.x0, self.y0, self.delta0, *carriages), self.T0
         if self.start_at_rest:
             q0, tensions = self.start_equilibrium()
@@ -133,7 +136,7 @@ class RigidBodyCDPR(RobotComponent):
             cable_lengths(q0, self.model)              # in the geometric domain
             self.state = (*q0, 0.0, 0.0, 0.0)
 
-    def start_equilibrium(self):
+    def start_equilibrium(self) -> tuple[tuple[float, ...], Sequence[float]]:
         """``(q0, tensions)`` at rest in ``(x0, y0, delta0)`` with ``T_1 = T_offset`` (on more than four cables,
         the tensions nearest it, the carriages held at ``x_c0``); a carriage start ``x_c0`` elsewhere is
         logged as a warning naming both positions."""
@@ -150,7 +153,7 @@ class RigidBodyCDPR(RobotComponent):
         return equilibrium.q, equilibrium.tensions
 
     # -- outputs -------------------------------------------------------------------------------
-    def evaluate(self):
+    def evaluate(self) -> None:
         s = self.state
         self.x, self.y, self.delta, self.vx, self.vy, self.omega = s[:6]
         if self.elastic:
@@ -162,7 +165,7 @@ class RigidBodyCDPR(RobotComponent):
             self.alpha[:] = [-length / r for length in cable_lengths(s[:3], self.model)]
             self.alpha_dot[:] = [-sum(a * v for a, v in zip(row, s[3:6])) / r for row in rows]
 
-    def cable_outputs(self):
+    def cable_outputs(self) -> None:
         """The outputs that depend on the inputs (on demand): tensions, lengths, slack flags and, with
         carriages, the cable forces on the carriages and their rates; for elastic cables also the
         cable state's detail the step starts from."""
@@ -180,17 +183,17 @@ class RigidBodyCDPR(RobotComponent):
             self.L[:] = cable_lengths(s[:3], self.model)
             self.slack[:] = [t < 0.0 for t in self.T]
 
-    def lag(self):
+    def lag(self) -> float:
         """How long before the plant's time the carriage inputs held (s): 0 when the master sets them
         first (ordered scheme), one step in the parallel (Jacobi) scheme."""
         return self.time - self.t_c if self.passive else 0.0
 
-    def carriage_motion(self):
+    def carriage_motion(self) -> tuple[float, ...]:
         """``x_c..., v_c..., a_c...`` of the carriages (empty for fixed anchors)."""
         return (*self.x_c, *self.v_c, *self.a_c) if self.passive else ()
 
     # -- stepping ------------------------------------------------------------------------------
-    def step(self, t, h):
+    def step(self, t: float, h: float) -> None:
         tau = list(self.tau)
         if self.elastic:
             self.refresh_outputs()                     # the cable state for the inputs stepped with

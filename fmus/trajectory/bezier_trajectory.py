@@ -33,6 +33,9 @@ each segment must have such tensions (:func:`cdpr.trajectory_generation.plan.pla
 otherwise the waypoint is outside the workspace, or the segment leaves it or runs too fast for the
 bounds, and the message says which.
 """
+from collections.abc import Sequence
+from typing import Any
+
 from cdpr.first_motion import POINT_MASS_DURATION, RIGID_BODY_DURATION, default_path_end
 from cdpr.native import implementation
 from cdpr.pid_tuning import pid_settings
@@ -54,17 +57,19 @@ class BezierTrajectory(RobotComponent):
                    "the reference needs, exact")
     state_attributes = ("active_set",)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         robot = self.robot()
         self.rigid = isinstance(robot, RigidBodyRobot)
-        if self.rigid:
+        start: Sequence[float]                # the initial pose, or position on a point mass
+        if isinstance(robot, RigidBodyRobot):
             declare_robot(self, robot)
             declare(self, LIMITS, robot)
             self.parameter("T_offset", pid_settings(robot).tension_offset, "N",
                            "T_o*: the tension T_1 is fixed to in the statics (Section 4.2 b); on more than four "
                            "cables, the tension every cable is held nearest to", minimum=0.0)
             start, durations = robot.end_effector.initial_pose, [RIGID_BODY_DURATION] + [1.0] * (MAX_WAYPOINTS - 2)
+            start_delta = start[2]
         else:
             start, durations = robot.initial_position, [POINT_MASS_DURATION] * (MAX_WAYPOINTS - 1)
         (end, still), rest = default_path_end(robot), [0.0] * (MAX_WAYPOINTS - 2)
@@ -74,7 +79,7 @@ class BezierTrajectory(RobotComponent):
         self.parameter("waypoint_x", [start[0], end[0], *rest], "m", "Waypoint k, end-effector x")
         self.parameter("waypoint_y", [start[1], end[1], *rest], "m", "Waypoint k, end-effector y")
         if self.rigid:
-            self.parameter("waypoint_delta", [start[2], end[2], *rest], "rad", "Waypoint k, orientation")
+            self.parameter("waypoint_delta", [start_delta, end[2], *rest], "rad", "Waypoint k, orientation")
         self.parameter("duration", durations, "s", "Time from waypoint k to waypoint k + 1", minimum=0.0, strict=True)
         self.parameter("start_time", 0.0, "s", "When the motion from the first waypoint starts")
         self.integer_parameter("samples", 32, "Intervals of the Bezier parameter per segment on which the statics "
@@ -84,21 +89,21 @@ class BezierTrajectory(RobotComponent):
         self.output("x_ref", start[0], "m", "Reference end-effector position, x")
         self.output("y_ref", start[1], "m", "Reference end-effector position, y")
         if self.rigid:
-            self.output("delta_ref", start[2], "rad", "Reference end-effector orientation")
+            self.output("delta_ref", start_delta, "rad", "Reference end-effector orientation")
         self.output("vx_ref", 0.0, "m/s", "Reference end-effector velocity, x")
         self.output("vy_ref", 0.0, "m/s", "Reference end-effector velocity, y")
         if self.rigid:
             self.output("omega_ref", 0.0, "rad/s", "Reference end-effector angular velocity")
         self.output("ax_ref", 0.0, "m/s2", "Reference end-effector acceleration, x")
         self.output("ay_ref", 0.0, "m/s2", "Reference end-effector acceleration, y")
-        if self.rigid:
+        if isinstance(robot, RigidBodyRobot):
             self.output("omega_dot_ref", 0.0, "rad/s2", "Reference end-effector angular acceleration")
             self._declare_statics_references(robot, start)
         else:
             declare_joint_references(self)
         self.log(implementation())
 
-    def _declare_statics_references(self, robot, start):
+    def _declare_statics_references(self, robot: RigidBodyRobot, start: Sequence[float]) -> None:
         n, k = cable_count(robot), carriage_count(robot)
         if k:
             self.output("x_c_ref", [start[0]] * k, "m", "Reference position of carriage k (statics)")
@@ -111,7 +116,7 @@ class BezierTrajectory(RobotComponent):
         self._reference = reference
         self._accelerations = accelerations
 
-    def initialize(self):
+    def initialize(self) -> None:
         if not 2 <= self.waypoint_count <= MAX_WAYPOINTS:
             raise ParameterError(f"waypoint_count = {self.waypoint_count}: between 2 and {MAX_WAYPOINTS} waypoints")
         n = self.waypoint_count
@@ -128,9 +133,9 @@ class BezierTrajectory(RobotComponent):
             self.plan = plan_point_mass_path(list(zip(self.waypoint_x[:n], self.waypoint_y[:n])), self.duration[:n - 1],
                                              self.model, self.T_min, self.T_max, samples=self.samples,
                                              start_time=self.start_time)
-        self.active_set = None
+        self.active_set: tuple[int, ...] | None = None
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         if not self.rigid:
             (self.x_ref, self.y_ref), (self.vx_ref, self.vy_ref), (self.ax_ref, self.ay_ref) = path_reference(
                 self.plan, self.time)
@@ -143,4 +148,5 @@ class BezierTrajectory(RobotComponent):
         self.T_ref[:] = tensions
         self.alpha_ref[:] = alpha
         self.alpha_dot_ref[:] = alpha_rates
-        (self.ax_ref, self.ay_ref, self.omega_dot_ref), self.alpha_ddot_ref[:] = self._accelerations(self.plan, self.time)
+        (self.ax_ref, self.ay_ref, self.omega_dot_ref), self.alpha_ddot_ref[:] = self._accelerations(
+            self.plan, self.time)

@@ -26,6 +26,7 @@ gives no joint references there (they need the 3-DOF tension solvers), so a PID 
 circle is refused by the wiring, which says so.
 """
 import math
+from typing import Any
 
 from cdpr.first_motion import default_circle
 from cdpr.point_mass import circle_references
@@ -51,7 +52,7 @@ class CircleTrajectory(RobotComponent):
                    "a = a0 + a'' t^2 / 2, exact derivatives; joint references and tensions on a point mass")
     state_attributes = ("active_set",)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         robot = self.robot()
         (radius, centre_x, centre_y, start_angle), still = default_circle(robot)
@@ -66,7 +67,7 @@ class CircleTrajectory(RobotComponent):
                        "towards +x (default: the initial position's)")
         self.rigid = isinstance(robot, RigidBodyRobot)
         start = dict(zip(("x_ref", "y_ref"), robot.initial_position))
-        if self.rigid:
+        if isinstance(robot, RigidBodyRobot):
             self.parameter("orientation", robot.end_effector.initial_pose[2], "rad",
                            "Orientation delta held along the circle")
             start["delta_ref"] = self.orientation
@@ -79,14 +80,14 @@ class CircleTrajectory(RobotComponent):
             self.set_references = self.outputs_writer("x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref",
                                                       "alpha_ref", "alpha_dot_ref", "alpha_ddot_ref", "T_ref")
 
-    def initialize(self):
+    def initialize(self) -> None:
         self.circle = (self.radius, self.angular_acceleration, self.centre_x, self.centre_y, self.start_angle)
         if not self.rigid:
             initialize_joint_references(self)
             structure_matrix(*circle_reference(0.0, *self.circle)[:2], self.A_x, self.A_y)  # in the domain
-        self.active_set = None
+        self.active_set: tuple[int, ...] | None = None
 
-    def evaluate(self):
+    def evaluate(self) -> None:
         if self.rigid:
             (self.x_ref, self.y_ref, self.vx_ref, self.vy_ref, self.ax_ref, self.ay_ref) = circle_reference(
                 self.time, *self.circle)
