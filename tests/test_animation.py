@@ -84,7 +84,7 @@ def test_run_animate_draws_the_point_mass_in_real_time_where_the_results_put_it(
     assert f"animation {out / 'animation.gif'}: 13 frames at 25 fps, t = 0-0.48 s at real time" in stdout
     result = read_csv(out / "results.csv")
     assert title(out) == "paperA_ncgpc_circle"          # the system's name, from metrics.json
-    _, _, rows, fig, ax, _ = _drawn_figure(out, 1.0, 25)
+    _, _, rows, _, ax, _ = _drawn_figure(out, 1.0, 25)
     assert list(result["time"][rows]) == pytest.approx([0.04 * j for j in range(13)], abs=1e-12)
     height = frames[0].shape[0]
     for j, t in ((0, 0.0), (12, 0.48)):
@@ -98,7 +98,7 @@ def test_run_animate_draws_the_point_mass_in_real_time_where_the_results_put_it(
     parameters = json.loads((out / "parameters.json").read_text())["components"]["plant"]
     for cable in (2, 3):
         anchor = np.array([parameters[f"A_x[{cable}]"], parameters[f"A_y[{cable}]"]])
-        middle = (anchor + (result["plant.x"][k], result["plant.y"][k])) / 2
+        middle = (anchor + np.array([result["plant.x"][k], result["plant.y"][k]])) / 2
         column, row = np.rint(_pixel(ax, middle, height)).astype(int)
         around = frames[12][row - 2:row + 3, column - 2:column + 3].reshape(-1, 3)
         ink = around[np.argmax(np.linalg.norm(255 - around, axis=1))]      # the line's centre: farthest from white
@@ -128,7 +128,7 @@ def test_animate_draws_the_rigid_body_its_carriages_and_their_cables(paper_b_run
     frames, delays = _frames(gif)
     # 1 s at half speed, 20 frames per second: a frame every 25 ms of simulated time, 50 ms apart
     assert len(frames) == 41 and delays == [50] * 41
-    result, drawn, rows, fig, ax, _ = _drawn_figure(paper_b_run, 0.5, 20)
+    result, drawn, rows, _, ax, _ = _drawn_figure(paper_b_run, 0.5, 20)
     parameters = json.loads((paper_b_run / "parameters.json").read_text())["components"]["plant"]
     b = np.array([[parameters[f"b_x[{i}]"], parameters[f"b_y[{i}]"]] for i in range(1, 5)])
     height = frames[0].shape[0]

@@ -18,7 +18,8 @@ ALLOWED = {
     "cdpr": {"cdpr"},
     "fmus.plumbing": {"fmus.plumbing"},
     "fmus": {"fmus", "fmus.plumbing", "cdpr"},
-    "fmus.build": {"fmus", "cdpr"},  # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
+    # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
+    "fmus.build": {"fmus", "cdpr"},
     "ssp": set(),
     "engine": {"engine", "ssp", "fmus.build"},
     "analyses": {"analyses", "engine", "cdpr"},
@@ -119,9 +120,9 @@ def cycles(graph):
         state[module] = "open"
         for target in sorted(graph.get(module, ())):
             if state.get(target) == "open":
-                found.append(path[path.index(target):] + [target])
+                found.append([*path[path.index(target):], target])
             elif target not in state:
-                visit(target, path + [target])
+                visit(target, [*path, target])
         state[module] = "done"
 
     for module in sorted(graph):

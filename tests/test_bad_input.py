@@ -55,7 +55,8 @@ def test_inline_parameter_value_that_is_not_a_number_names_file_and_line(ssp_fol
     assert text.count('<ssv:Real value="0.01" unit="s"/>') == 1
     ssd.write_text(text.replace('<ssv:Real value="0.01" unit="s"/>', '<ssv:Real value="0.>01" unit="s"/>'))
     line = 1 + ssd.read_text()[:ssd.read_text().index("0.>01")].count("\n")
-    with pytest.raises(SSPError, match=rf"SystemStructure.ssd:{line}: parameter 'horizon': '0.>01' is not a Real value$"):
+    with pytest.raises(SSPError,
+                       match=rf"SystemStructure.ssd:{line}: parameter 'horizon': '0.>01' is not a Real value$"):
         simulate(ssp_folder)
 
 
@@ -70,15 +71,18 @@ def test_connection_to_a_missing_connector_names_it(ssp_folder, tmp_path):
 
 
 def test_connector_the_fmu_does_not_have_is_refused(ssp_folder, no_fmu_stepped):
-    _edit_ssd(ssp_folder, '<ssd:Connector name="ax_ref" kind="output">', '<ssd:Connector name="jerk_ref" kind="output">')
-    with pytest.raises(SSPError, match="component 'trajectory': connector 'jerk_ref' is not a variable of paperA_CircleTrajectory.fmu"):
+    _edit_ssd(ssp_folder, '<ssd:Connector name="ax_ref" kind="output">',
+              '<ssd:Connector name="jerk_ref" kind="output">')
+    with pytest.raises(SSPError, match=re.escape(
+            "component 'trajectory': connector 'jerk_ref' is not a variable of paperA_CircleTrajectory.fmu")):
         simulate(ssp_folder)
 
 
 def test_two_outputs_driving_one_input_are_refused(ssp_folder, no_fmu_stepped):
     _edit_ssd(ssp_folder, 'startElement="plant" startConnector="vx" endElement="controller" endConnector="vx"',
               'startElement="plant" startConnector="vy" endElement="controller" endConnector="vx"/>\n'
-              '      <ssd:Connection startElement="plant" startConnector="vx" endElement="controller" endConnector="vx"')
+              '      <ssd:Connection startElement="plant" startConnector="vx" endElement="controller" '
+              'endConnector="vx"')
     with pytest.raises(SSPError, match=r"input controller.vx is driven twice \(plant.vy and plant.vx\)"):
         simulate(ssp_folder)
 
@@ -110,7 +114,8 @@ def test_algebraic_loop_is_refused_by_the_master_and_the_export_alike_naming_its
 
 def test_missing_source_in_the_archive_is_named(ssp_folder, no_fmu_stepped):
     (ssp_folder / "resources" / "paperA_NCGPC.fmu").unlink()
-    with pytest.raises(SSPError, match=r"component 'controller': source 'resources/paperA_NCGPC.fmu' is not in the SSP"):
+    with pytest.raises(SSPError,
+                       match=r"component 'controller': source 'resources/paperA_NCGPC.fmu' is not in the SSP"):
         simulate(ssp_folder)
 
 
@@ -130,25 +135,29 @@ MEANING = {
         '<ssv:Real value="0.01" unit="s"/>', '<ssv:String value="0.01"/>', "ssv:String", "SystemStructure.ssd",
         "controller.horizon is a Real, the value given is a String"),
     "value in another unit": (
-        '<ssv:Real value="0.01" unit="s"/>', '<ssv:Real value="0.01" unit="m"/>', 'value="0.01" unit="m"', "SystemStructure.ssd",
+        '<ssv:Real value="0.01" unit="s"/>', '<ssv:Real value="0.01" unit="m"/>', 'value="0.01" unit="m"',
+        "SystemStructure.ssd",
         "controller.horizon is in s, the value given is in m"),
     "Boolean output into a Real input": (
         'startElement="controller" startConnector="tau[1]"', 'startElement="controller" startConnector="saturated"',
         'startConnector="saturated"', "SystemStructure.ssd",
         "connection controller.saturated -> plant.tau[1] joins a Boolean to a Real"),
     "connector declared of another type": (
-        '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m/s"/>', '<ssd:Connector name="vx" kind="output"><ssc:Boolean/>',
+        '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m/s"/>',
+        '<ssd:Connector name="vx" kind="output"><ssc:Boolean/>',
         '<ssd:Connector name="vx" kind="output"><ssc:Boolean/>', "SystemStructure.ssd",
         "connector plant.vx is declared Boolean but the FMU has it as Real"),
     "connector declared in another unit": (
-        '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m/s"/>', '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m"/>',
+        '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m/s"/>',
+        '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m"/>',
         '<ssd:Connector name="vx" kind="output"><ssc:Real unit="m"/>', "SystemStructure.ssd",
         "connector plant.vx is declared in m but the FMU has it in m/s"),
     "source outside the SSP": (
         'source="resources/paperA_CircleTrajectory.fmu"', 'source="../CircleTrajectory.fmu"', "../CircleTrajectory.fmu",
         "SystemStructure.ssd", "component 'trajectory': source '../CircleTrajectory.fmu' is not in the SSP"),
     "parameter set outside the SSP": (
-        'source="resources/paperA_plant_nominal.ssv"', 'source="../paperA_plant_nominal.ssv"', "../paperA_plant_nominal",
+        'source="resources/paperA_plant_nominal.ssv"', 'source="../paperA_plant_nominal.ssv"',
+        "../paperA_plant_nominal",
         "SystemStructure.ssd", "parameter set '../paperA_plant_nominal.ssv' is not in the SSP"),
     "transformation on a connection": (
         'endElement="plant" endConnector="tau[1]"/>', 'endElement="plant" endConnector="tau[1]">'
@@ -216,7 +225,8 @@ def test_run_that_cannot_be_held_is_refused_before_it_starts(ncgpc_ssp, tmp_path
 
 
 def test_unconnected_input_is_a_warning_naming_its_start_value(ssp_folder, tmp_path):
-    _edit_ssd(ssp_folder, '<ssd:Connection startElement="trajectory" startConnector="ax_ref" endElement="controller" endConnector="ax_ref"/>', "")
+    _edit_ssd(ssp_folder, '<ssd:Connection startElement="trajectory" startConnector="ax_ref" '
+                          'endElement="controller" endConnector="ax_ref"/>', "")
     run = cli("run", ssp_folder, "--stop-time", "0.3", "--no-plots", "--out", tmp_path / "out")
     assert run.returncode == 0, run.stderr
     assert "warning: input controller.ax_ref is not connected; it keeps its start value 0" in run.stderr
@@ -227,7 +237,8 @@ def test_unconnected_input_is_a_warning_naming_its_start_value(ssp_folder, tmp_p
 
 @pytest.mark.parametrize("setting, reason", [
     ("plant.m=-1", "plant (paperA_PointMassCDPR.fmu): initialization refused: parameter m = -1 kg must be > 0"),
-    ("controller.horizon=0", "controller (paperA_NCGPC.fmu): initialization refused: parameter horizon = 0 s must be > 0"),
+    ("controller.horizon=0",
+     "controller (paperA_NCGPC.fmu): initialization refused: parameter horizon = 0 s must be > 0"),
     ("plant.J[2]=0", "parameter J[2] = 0 kg.m2 must be > 0"),
     ("controller.tau_max=0", "tau_min = 0.01 N.m must be below tau_max = 0 N.m"),
     ("controller.rho=3", "rho = 3 is not the relative degree of the plant"),
@@ -251,7 +262,8 @@ def test_override_of_something_that_is_not_a_parameter_is_refused(ncgpc_ssp, tmp
 
 
 def test_end_effector_on_an_anchor_is_refused_at_initialization(ncgpc_ssp):
-    with pytest.raises(SimulationError, match=r"plant .*initialization refused: end-effector at \(-0.325, -0.325\) m is on anchor"):
+    with pytest.raises(SimulationError,
+                       match=r"plant .*initialization refused: end-effector at \(-0.325, -0.325\) m is on anchor"):
         simulate(ncgpc_ssp, overrides={"plant.x0": -0.325, "plant.y0": -0.325})
 
 

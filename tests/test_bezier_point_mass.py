@@ -78,7 +78,8 @@ def test_the_default_path_moves_from_the_initial_position_halfway_to_the_anchors
     from fmpy import read_model_description
 
     starts = {v.name: v.start for v in read_model_description(str(bezier_fmus[name])).modelVariables}
-    assert starts["waypoint_count"] == "2" and float(starts["duration[1]"]) == 1.0 and float(starts["start_time"]) == 0.0
+    assert starts["waypoint_count"] == "2"
+    assert float(starts["duration[1]"]) == 1.0 and float(starts["start_time"]) == 0.0
     waypoints = [(float(starts[f"waypoint_x[{k}]"]), float(starts[f"waypoint_y[{k}]"])) for k in (1, 2)]
     assert waypoints[0] == tuple(WAYPOINTS[name][0]) and waypoints[1] == pytest.approx(end, abs=1e-16)
     assert not any(n.startswith(("waypoint_delta", "delta_ref", "omega", "x_c_ref", "T_offset")) for n in starts)
@@ -143,7 +144,7 @@ def test_t_ref_is_the_bounded_minimum_norm_solution_of_the_reference_force(runs,
         assert qp.success and tensions[k] == pytest.approx(qp.x, abs=1e-6), k
         assert s @ tensions[k] == pytest.approx(w, abs=1e-9)
     assert result["shortfall"].max() == 0.0
-    if name == "triangle":                                          # the lower bound is active: bounds, not a pseudo-inverse
+    if name == "triangle":                      # the lower bound is active: bounds, not a pseudo-inverse
         assert tensions.min() == 10.0
 
 
@@ -189,7 +190,8 @@ def test_build_robot_writes_the_bezier_loops_and_each_tracks_the_default_move(tr
         result, summary = read_csv(out / "results.csv"), json.loads((out / "metrics.json").read_text())
         assert (result["trajectory.x_ref"][0], result["trajectory.y_ref"][0]) == (0.0, 0.25)
         assert result["trajectory.y_ref"][-1] == pytest.approx(0.5 * (0.25 + 1.0 / 6.0), abs=1e-15)
-        errors = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])
+        errors = np.hypot(result["trajectory.x_ref"] - result["plant.x"],
+                          result["trajectory.y_ref"] - result["plant.y"])
         assert np.isfinite(errors).all() and errors.max() < largest and errors[-1] < final, (controller, errors.max())
         assert summary["tension"]["min"] > 9.0
         if controller == "pid":

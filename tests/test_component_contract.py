@@ -74,7 +74,8 @@ def test_modes_follow_the_fmi_calls_and_outputs_in_initialization_come_from_the_
     assert plant._mode is Mode.STEPPING and plant.do_step(0.0, H)
     with pytest.raises(ParameterError, match="parameter x0 is fixed"):
         plant.set_real([_vr(plant, "x0")], [0.2])
-    assert _messages(plant)[-1] == "unit: setReal at t = 0.001 s refused: parameter x0 is fixed: it cannot be set after initialization"
+    assert _messages(plant)[-1] == ("unit: setReal at t = 0.001 s refused: parameter x0 is fixed: it cannot be set "
+                                    "after initialization")
 
 
 def test_refused_initialization_leaves_the_instance_unable_to_step():

@@ -235,7 +235,8 @@ def test_set_a_string_is_given_as_text(built, tmp_path):
     ("controller.feedforward=2.5",
      "--set: controller.feedforward is an Integer parameter of paperB_PIDOffset.fmu; '2.5' is not a whole number"),
     ("plant.start_at_rest=maybe",
-     "--set: plant.start_at_rest is a Boolean parameter of paperB_RigidBodyCDPR.fmu; 'maybe' is not true, false, 1 or 0"),
+     "--set: plant.start_at_rest is a Boolean parameter of paperB_RigidBodyCDPR.fmu; 'maybe' is not true, false, "
+     "1 or 0"),
     ("plant.m_e=heavy", "--set: plant.m_e is a Real parameter of paperB_RigidBodyCDPR.fmu; 'heavy' is not a number"),
     ("controller.feedforward=3000000000", "--set: controller.feedforward is an Integer parameter of "
      "paperB_PIDOffset.fmu; '3000000000' is outside the 32-bit Integer range"),

@@ -62,7 +62,8 @@ def test_fmu_entry_leaving_its_folder_is_refused_by_name(built, ssp_folder, tmp_
 @pytest.mark.parametrize("where", ["ssp", "fmu"])
 def test_link_entries_are_refused(built, ssp_folder, tmp_path, private_tmp, where):
     if where == "ssp":
-        archive = zip_with(tmp_path / "links.ssp", [("SystemStructure.ssd", SSD), _link("resources/x.fmu", "/etc/passwd")])
+        archive = zip_with(tmp_path / "links.ssp",
+                           [("SystemStructure.ssd", SSD), _link("resources/x.fmu", "/etc/passwd")])
         target = archive
     else:
         archive = ssp_folder
@@ -198,8 +199,8 @@ def test_command_line_leaves_no_temporary_files(ncgpc_ssp, tmp_path):
 def test_validate_refuses_a_hostile_fmu_by_entry_and_leaves_nothing(built, tmp_path):
     evil = _with_fmu_entries(built["fmus"]["paperA_NCGPC"], tmp_path / "evil.fmu", [("../../outside.txt", b"x")])
     temp, env = _isolated_env(tmp_path)
-    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "validate", str(built["fmus"]["paperA_CTC"]), str(evil)],
-                         env=env, capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "validate", str(built["fmus"]["paperA_CTC"]),
+                          str(evil)], env=env, capture_output=True, text=True)
     assert run.returncode == 1
     assert f"valid    {built['fmus']['paperA_CTC']}" in run.stdout
     assert f"INVALID  {evil}" in run.stdout and "entry '../../outside.txt' would leave the archive folder" in run.stdout
@@ -215,7 +216,8 @@ def test_command_line_names_a_hostile_archive(tmp_path):
 
 
 def test_export_refuses_an_ssp_whose_fmu_is_hostile(built, ssp_folder, tmp_path):
-    fmu = _with_fmu_entries(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu", [("../../x", b"x")])
+    fmu = _with_fmu_entries(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu",
+                            [("../../x", b"x")])
     run = cli("export", ssp_folder, "--out", tmp_path / "loop.fmu")
     assert run.returncode == 1 and "Traceback" not in run.stderr
     assert f"error: {fmu}: entry '../../x' would leave the archive folder, refused" in run.stderr
@@ -225,6 +227,6 @@ def test_export_refuses_an_ssp_whose_fmu_is_hostile(built, ssp_folder, tmp_path)
 def test_errors_raised_inside_an_unpacked_archive_keep_their_type_and_name_the_archive(ncgpc_ssp):
     class CallersError(SSPError):
         pass
-    with pytest.raises(CallersError, match=rf"^{re.escape(str(ncgpc_ssp))}/resources/x.ssv: bad$"):
-        with unpacked(ncgpc_ssp) as folder:
-            raise CallersError(f"{folder}/resources/x.ssv: bad")
+    with (pytest.raises(CallersError, match=rf"^{re.escape(str(ncgpc_ssp))}/resources/x\.ssv: bad$"),
+          unpacked(ncgpc_ssp) as folder):
+        raise CallersError(f"{folder}/resources/x.ssv: bad")

@@ -92,7 +92,8 @@ TOKENS = [b"<", b">", b"/>", b'"', b"'", b"&", b"&amp;", b"&#0;", b"&#x110000;",
           b"-INF", b"1e309", b"-1", b"0", b"", b"..", b"/etc/passwd", b"resources/", b"tau[1]", b"plant",
           b"controller", b"\x00", b"\xff", b"\xef\xbb\xbf", b"\n" * 3, b" " * 40, b"<!DOCTYPE x>", b"&e;"]
 NAMES = ["plant", "controller", "trajectory", "x", "vx", "tau[1]", "T[1]", "saturated", "horizon", "m", "x0",
-         "resources/paperA_NCGPC.fmu", "resources/paperA_CTC.fmu", "resources/paperA_plant_nominal.ssv", "SystemStructure.ssd",
+         "resources/paperA_NCGPC.fmu", "resources/paperA_CTC.fmu", "resources/paperA_plant_nominal.ssv",
+         "SystemStructure.ssd",
          "resources", "../x", "/etc/passwd", "file:///etc/passwd", "", " ", "NaN", "INF", "-1", "0", "1e-300",
          "1e300", "true", "input", "output", "parameter", "inout", "m/s", "N.m", "kg", "unknown", "ordered"]
 ATTRIBUTES = ["name", "kind", "source", "startElement", "startConnector", "endElement", "endConnector", "unit",
@@ -104,7 +105,8 @@ TOML_TOKENS = [b"=", b"[", b"]", b"[[", b"]]", b"{", b"}", b",", b'"', b"'" * 3,
 text_edits = st.lists(st.tuples(st.sampled_from(["delete", "duplicate", "insert", "replace", "flip"]),
                                 st.floats(0, 1), st.integers(0, 200), st.sampled_from(TOKENS)), min_size=1, max_size=4)
 toml_edits = st.lists(st.tuples(st.sampled_from(["delete", "duplicate", "insert", "replace", "flip"]),
-                                st.floats(0, 1), st.integers(0, 60), st.sampled_from(TOML_TOKENS)), min_size=1, max_size=4)
+                                st.floats(0, 1), st.integers(0, 60), st.sampled_from(TOML_TOKENS)),
+                      min_size=1, max_size=4)
 tree_edits = st.lists(st.tuples(st.sampled_from(["remove", "duplicate", "set", "unset", "move", "rename"]),
                                 st.integers(0, 10_000), st.integers(0, 10_000), st.sampled_from(ATTRIBUTES),
                                 st.sampled_from(NAMES)), min_size=1, max_size=4)

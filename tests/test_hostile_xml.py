@@ -150,8 +150,8 @@ def test_schema_location_and_xinclude_stay_inert(ssp_folder, secret):
 
 
 def test_export_refuses_an_ssp_whose_model_description_is_poisoned(built, ssp_folder, tmp_path, secret):
-    fmu = _poisoned_fmu(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu", tmp_path, "internal entity",
-                        secret, 9)
+    fmu = _poisoned_fmu(built["fmus"]["paperA_NCGPC"], ssp_folder / "resources" / "paperA_NCGPC.fmu", tmp_path,
+                        "internal entity", secret, 9)
     run = cli("export", ssp_folder, "--out", tmp_path / "loop.fmu")
     assert run.returncode == 1 and "Traceback" not in run.stderr
     assert f"error: {fmu}/modelDescription.xml: a DOCTYPE declaration is not allowed" in run.stderr

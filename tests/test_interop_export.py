@@ -57,7 +57,8 @@ def test_exported_fmu_holds_the_container_and_its_components_only(exported, buil
                 "binaries/win64/container_fmu.dll"}
     for model in ("BezierTrajectory", "PIDOffset", "RigidBodyCDPR", "CarriageDynamics"):
         with zipfile.ZipFile(built["fmus"][paper_fmu(model)]) as component:
-            expected |= {f"resources/{paper_fmu(model)}/{name}" for name in component.namelist() if not name.endswith("/")}
+            expected |= {f"resources/{paper_fmu(model)}/{name}" for name in component.namelist()
+                         if not name.endswith("/")}
     with zipfile.ZipFile(fmu) as archive:
         assert archive.testzip() is None
         assert set(archive.namelist()) == expected

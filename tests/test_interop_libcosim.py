@@ -51,7 +51,8 @@ def undeclared_connectors(system):
 
 def _inline_values(element):
     return {p.get("name"): next(p.iterchildren(etree.Element)).get("value") for p in element.iterfind(
-        "ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet/ssv:Parameters/ssv:Parameter", NS)}
+        "ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet/ssv:Parameters/"
+        "ssv:Parameter", NS)}
 
 
 def system_level_bindings(system):

@@ -9,6 +9,7 @@ import json
 import math
 import os
 import random
+import re
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -75,7 +76,7 @@ def _random_plant(rng):
     radius = rng.choice([0.0, rng.uniform(0.005, 0.04)]) if n_c else 0.0
     r = rng.uniform(0.01, 0.05)
     cables = []
-    for i in range(n):
+    for _ in range(n):
         k = rng.randrange(-1, n_c) if n_c else -1
         px, py = rng.uniform(-1.0, 1.0), rng.choice([-1.0, 1.0]) * rng.uniform(0.6, 1.2)
         winch_x = px + rng.choice([-1.0, 1.0]) * rng.uniform(0.2, 0.6)
@@ -171,10 +172,10 @@ def test_a_kernel_refusing_what_the_plain_float_code_accepts_is_an_error():
     state, carriages, tau, lag = _random_motion(rng, plant)
     assert len(split.cable_state(state, carriages, plant, lag)[0]) == len(plant.cables)     # accepted
     cable_state, _, plant_step = split_kernels.kernels(RefusingLibrary(split_layout.DOMAIN_ERROR))
-    with pytest.raises(RuntimeError, match="the kernel of cdpr.rigid_body.split.cable_state refused its inputs, "
-                                           "the plain-float code did not"):
+    with pytest.raises(RuntimeError, match=re.escape("the kernel of cdpr.rigid_body.split.cable_state refused its "
+                                                     "inputs, the plain-float code did not")):
         cable_state(state, carriages, plant, lag)
-    with pytest.raises(RuntimeError, match="the kernel of cdpr.rigid_body.split.plant_step refused"):
+    with pytest.raises(RuntimeError, match=re.escape("the kernel of cdpr.rigid_body.split.plant_step refused")):
         plant_step(state, tau, carriages, H, plant, None, lag)
     plan = _random_plan(rng)
     for name, kernel in zip(("reference", "accelerations"),

@@ -8,6 +8,7 @@ import logging
 import math
 import os
 import random
+import re
 import subprocess
 import sys
 import zipfile
@@ -57,7 +58,8 @@ def _random_model(rng):
     return PointMassModel(rng.uniform(0.005, 0.05), rng.uniform(0.005, 0.02),
                           tuple(r * math.cos(a) for r, a in zip(radii, angles)),
                           tuple(r * math.sin(a) for r, a in zip(radii, angles)),
-                          tuple(rng.uniform(0.0, 2e-3) for _ in range(n)), tuple(rng.uniform(0.0, 0.05) for _ in range(n)),
+                          tuple(rng.uniform(0.0, 2e-3) for _ in range(n)),
+                          tuple(rng.uniform(0.0, 0.05) for _ in range(n)),
                           (rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)))
 
 
@@ -216,13 +218,15 @@ def test_a_kernel_refusing_what_the_plain_float_code_accepts_is_an_error(paper_a
     monkeypatch.setattr(point_mass_kernels, "_kernels", lambda n: point_mass_kernels._Kernels(refusing, n))
     monkeypatch.setattr(point_mass_kernels, "_arrays", {})
     state, tau = (0.0, 0.1, 0.0, 0.0), [1.0] * 4
-    with pytest.raises(RuntimeError, match="the kernel of cdpr.point_mass.model.step_state refused its inputs, "
-                                           "the plain-float code did not"):
+    with pytest.raises(RuntimeError, match=re.escape("the kernel of cdpr.point_mass.model.step_state refused its "
+                                                     "inputs, the plain-float code did not")):
         point_mass_kernels._step_state(state, tau, 1e-3, paper_a_model)
-    with pytest.raises(RuntimeError, match="the kernel of cdpr.point_mass.control.distributed_torques refused"):
+    with pytest.raises(RuntimeError,
+                       match=re.escape("the kernel of cdpr.point_mass.control.distributed_torques refused")):
         point_mass_kernels._distributed_torques(state, (0.0, 0.1, 0.0, 0.0, 0.0, 0.0), (1e3, 1e3), (60.0, 60.0),
                                                 paper_a_model, [0.01] * 4, [10.0] * 4)
-    with pytest.raises(RuntimeError, match="the kernel of cdpr.point_mass.references.circle_references refused"):
+    with pytest.raises(RuntimeError,
+                       match=re.escape("the kernel of cdpr.point_mass.references.circle_references refused")):
         point_mass_kernels._circle_references(0.0, (0.2, 1.0, 0.0, 0.0, 0.0), paper_a_model, [0.01] * 4, [10.0] * 4)
 
 

@@ -103,7 +103,8 @@ def test_rk4_is_fourth_order():
 def test_circle_reference_derivatives_match_finite_differences():
     t, d = 0.37, 1e-6
     p = circle_reference(t, 0.2165, 8 * math.pi, 0.1, -0.05)
-    before, after = circle_reference(t - d, 0.2165, 8 * math.pi, 0.1, -0.05), circle_reference(t + d, 0.2165, 8 * math.pi, 0.1, -0.05)
+    before = circle_reference(t - d, 0.2165, 8 * math.pi, 0.1, -0.05)
+    after = circle_reference(t + d, 0.2165, 8 * math.pi, 0.1, -0.05)
     for i in range(4):
         assert p[i + 2] == pytest.approx((after[i] - before[i]) / (2 * d), rel=1e-7)
     assert math.hypot(p[0] - 0.1, p[1] + 0.05) == pytest.approx(0.2165, rel=1e-14)
@@ -188,7 +189,8 @@ def test_bundled_robots_load_with_their_table_values():
     (("mass = 0.01", "mass = -1"), r"end_effector.mass = -1.0 must be > 0"),
     (("mass = 0.01 ", "massa = 0.01 "), r"missing field end_effector.mass"),
     (("torque_min = 0.01", "torque_min = 20.0"), r"torque_min = 20.0 must be below winches.torque_max = 10.0"),
-    (("damping = [0.01, 0.01, 0.01, 0.01]", "damping = [0.01, 0.01]"), r"winches.damping .* must be a list of 4 numbers"),
+    (("damping = [0.01, 0.01, 0.01, 0.01]", "damping = [0.01, 0.01]"),
+     r"winches.damping .* must be a list of 4 numbers"),
     (("[[-0.325, -0.325], [0.325, -0.325], [0.325, 0.325], [-0.325, 0.325]]",
       "[[0.0, 0.0], [0.1, 0.1], [0.2, 0.2], [0.3, 0.3]]"), r"collinear and do not span the plane"),
 ])

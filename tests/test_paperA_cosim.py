@@ -1,4 +1,6 @@
 """Paper A's closed loop run through the built FMUs and SSPs, as a user runs it."""
+import itertools
+
 import numpy as np
 import pytest
 
@@ -75,7 +77,7 @@ def test_longer_horizon_slows_the_transient_and_grows_the_error(ncgpc_ssp):
     for horizon in (0.005, 0.01, 0.02, 0.05):
         result, info = simulate(ncgpc_ssp, overrides={"controller.horizon": horizon}, stop_time=0.3)
         rms.append(metrics(result, info)["tracking_error"]["y"]["rms"])
-    assert all(a < b for a, b in zip(rms, rms[1:])), rms
+    assert all(a < b for a, b in itertools.pairwise(rms)), rms
     # the error of a computed-torque loop under a ZOH scales about as T^2 (Kp ~ 1/T^2)
     assert 10 < rms[-1] / rms[1] < 60
 

@@ -153,7 +153,8 @@ def test_pid_preload_holds_the_static_torques_and_the_clamp_freezes_the_integral
     torques, _ = pid_torques(ZEROS, ZEROS, integrals, [0.6357] * 4, [0.55] * 4, [0.0121] * 4, [2.0] * 4, -10.0, 10.0)
     assert torques == pytest.approx([0.04 * t for t in tensions], rel=1e-14)
     errors = [20.0, -20.0, 0.1, -0.1]
-    torques, unclamped = pid_torques(errors, ZEROS, ZEROS, [0.6357] * 4, [0.55] * 4, [0.0121] * 4, [2.0] * 4, -10.0, 10.0)
+    torques, unclamped = pid_torques(errors, ZEROS, ZEROS, [0.6357] * 4, [0.55] * 4, [0.0121] * 4, [2.0] * 4,
+                                     -10.0, 10.0)
     assert torques[:2] == [10.0, -10.0] and unclamped[0] > 10.0
     assert integrate(ZEROS, errors, unclamped, -10.0, 10.0, 1e-3) == [0.0, 0.0, 1e-4, -1e-4]
 

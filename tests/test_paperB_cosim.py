@@ -1,6 +1,7 @@
 """Paper B's loops run through the built FMUs and SSPs, as a user runs them: the carriage split against
 the monolithic loop, the six cases beside the paper's eq. (24) errors, the offset's effect, the
 prototype, and what bad input does."""
+import itertools
 import json
 import math
 
@@ -85,7 +86,7 @@ def test_cases_average_error_beside_the_papers_and_tensions_inside_the_range(pap
     result, _, summary = paper_b_run(f"paperB_{case}")
     assert summary["pose_error"]["mean_norm"] == pytest.approx(OURS_EA[case], rel=0.01)
     assert summary["pose_error"]["mean_norm"] > 10 * PAPER_B_CASES_EA[case][1]        # we do not reproduce the paper's
-    assert 10.0 <= summary["tension"]["min"] and summary["tension"]["max"] <= 100.0
+    assert summary["tension"]["min"] >= 10.0 and summary["tension"]["max"] <= 100.0
     assert summary["slack"]["first_time"] is None
     final = {axis: result[f"trajectory.{axis}_ref"][-1] for axis in ("x", "y", "delta")}
     assert (final["x"], final["y"], math.degrees(final["delta"])) == pytest.approx(CASES[case].waypoints[-1],
@@ -110,15 +111,15 @@ def test_cases_iv_to_vi_run_near_the_limits_of_the_computed_wfw(robot, case):
 def test_conventional_scheme_runs_case_ii_and_refuses_case_i(paper_b_run, tmp_path):
     _, _, summary = paper_b_run("paperB_conventional_case2")
     assert summary["pose_error"]["mean_norm"] == pytest.approx(1.455e-2, rel=0.01)
-    assert 10.0 <= summary["tension"]["min"] and summary["tension"]["max"] <= 100.0
+    assert summary["tension"]["min"] >= 10.0 and summary["tension"]["max"] <= 100.0
     # Case I on fixed anchors (the conventional system's FMUs): with T_1 = 50 N the end pose needs T_3 = 105 N
     (x0, y0, _), (x1, y1, _) = CASES["case1"].waypoints
     case_i = write_ssv(tmp_path / "case1.ssv", {"trajectory.waypoint_x[1]": x0, "trajectory.waypoint_y[1]": y0,
                                                 "trajectory.waypoint_x[2]": x1, "trajectory.waypoint_y[2]": y1,
                                                 "trajectory.waypoint_delta[2]": 0.0})
-    with pytest.raises(SimulationError, match=r"trajectory \(paperB_conventional_BezierTrajectory.fmu\): initialization "
-                                              r"refused: waypoint 2 \(x, y, delta\) = \(0.2 m, 0.5 m, 0 rad\) is "
-                                              r"outside the workspace: T_3 = 105.132 N"):
+    with pytest.raises(SimulationError, match=r"trajectory \(paperB_conventional_BezierTrajectory.fmu\): "
+                                              r"initialization refused: waypoint 2 \(x, y, delta\) = "
+                                              r"\(0.2 m, 0.5 m, 0 rad\) is outside the workspace: T_3 = 105.132 N"):
         paper_b_run("paperB_conventional_case2", ssv=(str(case_i),))
 
 
@@ -136,8 +137,8 @@ def test_tension_offset_raises_the_sway_frequency_and_lowers_its_amplitude(paper
         servo.append(spectral_peaks(result["time"], result["plant.x"], moved, band=(1.0, 3.0), count=1)[0])
         sway.append(spectral_peaks(result["time"], result["plant.x"], moved, band=(3.0, 20.0), count=1)[0])
     frequencies, amplitudes = zip(*sway)
-    assert all(a < b for a, b in zip(frequencies, frequencies[1:])), sway
-    assert all(a > b for a, b in zip(amplitudes, amplitudes[1:])), sway
+    assert all(a < b for a, b in itertools.pairwise(frequencies)), sway
+    assert all(a > b for a, b in itertools.pairwise(amplitudes)), sway
     assert frequencies[-1] / frequencies[0] == pytest.approx(1.86, abs=0.05)     # about sqrt(200/50)
     assert amplitudes[0] > 5 * amplitudes[-1]
     assert max(f for f, _ in servo) / min(f for f, _ in servo) < 1.05
@@ -191,8 +192,8 @@ def test_waypoint_outside_the_workspace_refuses_initialization(built):
     completed = cli("run", built["ssps"]["paperB_case1"], "--set", "trajectory.waypoint_y[2]=0.7", "--no-plots",
                     "--out", built["ssps"]["paperB_case1"].parent / "refused")
     assert completed.returncode == 1
-    assert ("trajectory (paperB_BezierTrajectory.fmu): initialization refused: waypoint 2 (x, y, delta) = (0.2 m, 0.7 m, "
-            "0 rad) is outside the workspace: T_3 = 168.3" in completed.stderr)
+    assert ("trajectory (paperB_BezierTrajectory.fmu): initialization refused: waypoint 2 (x, y, delta) = "
+            "(0.2 m, 0.7 m, 0 rad) is outside the workspace: T_3 = 168.3" in completed.stderr)
 
 
 def test_tune_pid_prints_both_derivative_gains_and_the_prototype_finding():
@@ -211,7 +212,8 @@ def test_derivative_filter_and_torque_clamp_act_in_the_controller_fmu(paper_b_ru
     filtered, _, filtered_summary = paper_b_run("paperB_case1", stop_time=2.0, overrides={"controller.T_f": 0.005})
     lag = np.max(np.abs(filtered["controller.tau[1]"] - plain["controller.tau[1]"]))
     assert 1e-5 < lag < 1e-3            # the derivative term is small: K_d times the rate error
-    assert filtered_summary["pose_error"]["mean_norm"] == pytest.approx(plain_summary["pose_error"]["mean_norm"], rel=0.1)
+    assert filtered_summary["pose_error"]["mean_norm"] == pytest.approx(plain_summary["pose_error"]["mean_norm"],
+                                                                        rel=0.1)
     # the upper cables' static tension rises past 2.1 N m / 0.04 m = 52.5 N along Case I: clamped there,
     # the torque saturates from then on, the flag says when, and the end-effector sags below its path
     clamped, _, summary = paper_b_run("paperB_case1", stop_time=2.0, overrides={"controller.tau_max": 2.1})

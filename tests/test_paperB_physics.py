@@ -118,7 +118,8 @@ def test_bundled_paper_b_robots_carry_their_table_values(robot_b):
 @pytest.mark.parametrize("edit, message", [
     (("mass = 3.0 ", "mass = -3.0 "), r"carriages\[0\].mass = -3.0 must be > 0"),
     (("inertia = 2.0e-3 ", "inertai = 2.0e-3 "), r"missing field end_effector.inertia"),
-    (('model = "rigid_body"', 'model = "carriage"'), r"robot.model = 'carriage' must be one of 'point_mass', 'rigid_body'"),
+    (('model = "rigid_body"', 'model = "carriage"'),
+     r"robot.model = 'carriage' must be one of 'point_mass', 'rigid_body'"),
     (("tension_offset = 50.0", "tension_offset = 150.0"), r"controller.tension_offset = 150.0 must be within"),
     (("[[-0.6, 0.0], [0.6, 0.0], [0.6, 0.8], [-0.6, 0.8]]", "[[-0.6, 0.02], [0.6, 0.0], [0.6, 0.8], [-0.6, 0.8]]"),
      r"cables.winches\[0\] at y = 0.02 m runs onto its pulley .* on the end-effector's side"),
@@ -130,7 +131,8 @@ def test_bundled_paper_b_robots_carry_their_table_values(robot_b):
      r"carriage 'lower' carries 1 cable"),
     (('carriage = ["lower", "lower", "upper", "upper"]', 'carriage = ["lower", "lower", "top", "upper"]'),
      r"cables.carriage\[2\] = 'top' must be one of the carriages"),
-    (("[[0.05, -0.05], [-0.05, -0.05]", "[[0.08, -0.05], [-0.05, -0.05]"), r"cables.distal_anchors\[0\] .* on the end-effector"),
+    (("[[0.05, -0.05], [-0.05, -0.05]", "[[0.08, -0.05], [-0.05, -0.05]"),
+     r"cables.distal_anchors\[0\] .* on the end-effector"),
     (("axial_damping = 20.0", ""), r"missing field cables.axial_damping"),
 ])
 def test_carriage_robot_loader_names_the_bad_field(tmp_path, edit, message):
@@ -294,7 +296,7 @@ def test_pretensioned_elastic_cables_rest_in_static_equilibrium(model_b):
 
 
 def test_elastic_cable_goes_slack_when_paid_out(model_b):
-    q = CASE_I_START + (-0.2, -0.2)
+    q = (*CASE_I_START, -0.2, -0.2)
     lengths0 = cable_lengths(q, model_b)
     stretch = 1e-4                                      # m, cables 2-4; cable 1 paid out by 1 mm
     alpha = [-1e-3 / 0.04, stretch / 0.04, stretch / 0.04, stretch / 0.04]

@@ -51,7 +51,7 @@ def test_every_case_under_every_reading_keeps_the_tensions_in_range(paper_b_run,
     assert info.get("error") is None and all("is not connected" in w for w in info["warnings"])
     assert summary["pose_error"]["mean_norm"] == pytest.approx(OURS_EA[system][reading], rel=0.01)
     assert summary["pose_error"]["mean_norm"] < OURS_EA[system][0] / 3.5
-    assert 10.0 <= summary["tension"]["min"] and summary["tension"]["max"] <= 100.0
+    assert summary["tension"]["min"] >= 10.0 and summary["tension"]["max"] <= 100.0
     assert summary["slack"]["first_time"] is None
 
 
@@ -60,8 +60,8 @@ def test_at_rest_on_the_reference_the_static_reading_gives_the_static_torques(bu
     are r_w T_i* to 1e-12 (the static tensions of the generator), under reading 0 r_w T_o* on every motor."""
     drum_radius = load_robot("paperB").winches.drum_radius
     for reading, expected in ((1, "static"), (0, "offset")):
-        rest = write_ssv(tmp_path / f"rest{reading}.ssv", {"controller.feedforward": reading, "controller.preload": False,
-                                                           "trajectory.start_time": 0.5})
+        rest = write_ssv(tmp_path / f"rest{reading}.ssv", {"controller.feedforward": reading,
+                                                           "controller.preload": False, "trajectory.start_time": 0.5})
         result, _ = simulate(built["ssps"]["paperB_case1"], ssv=[str(rest)], stop_time=0.5)
         for i in range(1, 5):
             static = drum_radius * result[f"trajectory.T_ref[{i}]"]
@@ -78,10 +78,10 @@ def test_a_feedforward_that_is_no_reading_is_refused_at_initialization(built, va
     with pytest.raises(SimulationError) as refused:
         simulate(built["ssps"]["paperB_case1"], overrides={"controller.feedforward": value}, stop_time=0.01)
     assert str(refused.value) == (
-        f"controller (paperB_PIDOffset.fmu): initialization refused: parameter feedforward = {value} is not a reading of the "
-        f"offset: 0 for r_w T_o* on every motor, eq. 19 as printed; 1 for r_w T_i*(t) per motor, the static tensions "
-        f"of the trajectory generator; 2 for r_w T_i*(t) + J alpha_i*'' + b_m alpha_i*' per motor, reading 1 plus the "
-        f"motor model along the joint reference")
+        f"controller (paperB_PIDOffset.fmu): initialization refused: parameter feedforward = {value} is not a "
+        f"reading of the offset: 0 for r_w T_o* on every motor, eq. 19 as printed; 1 for r_w T_i*(t) per motor, "
+        f"the static tensions of the trajectory generator; 2 for r_w T_i*(t) + J alpha_i*'' + b_m alpha_i*' per "
+        f"motor, reading 1 plus the motor model along the joint reference")
 
 
 def test_t_offset_is_one_setting_of_generator_controller_and_start(built, tmp_path):
@@ -135,7 +135,8 @@ def test_the_sweep_engine_runs_the_readings_and_keeps_integers_whole(built, tmp_
     sweep = load_sweep(SWEEPS / "paperB_readings.toml")
     sweep["systems"], sweep["options"]["stop_time"] = ["paperB_case2"], 0.5
     rows = run_sweep(sweep, tmp_path / "readings", lambda name: built["ssps"][name], workers=1)
-    assert [(r["feedforward"], r["status"]) for r in rows] == [(0.0, "completed"), (1.0, "completed"), (2.0, "completed")]
+    assert [(r["feedforward"], r["status"]) for r in rows] == [(0.0, "completed"), (1.0, "completed"),
+                                                               (2.0, "completed")]
     for row in rows:        # each the run of its reading's parameter set
         result, info = simulate(built["ssps"]["paperB_case2"], ssv=_reading(int(row["feedforward"])), stop_time=0.5)
         assert row["pose_mean_norm"] == metrics(result, info)["pose_error"]["mean_norm"]

@@ -144,8 +144,8 @@ def test_the_kernels_give_the_plain_float_circle_references_and_encoders(kernels
     assert 0.05 * 2000 < saturated < 0.95 * 2000                          # both branches covered
     on_anchor = (0.0, 0.0, 0.5, 0.0, 0.0)                  # radius 0 about the first anchor
     with pytest.raises(DomainError, match=r"end-effector at \(0.5, 0\) m is on anchor"):
-        kernels.circle_references(0.0, on_anchor, model._replace(anchors_x=(0.5,) + model.anchors_x[1:],
-                                                                 anchors_y=(0.0,) + model.anchors_y[1:]),
+        kernels.circle_references(0.0, on_anchor, model._replace(anchors_x=(0.5, *model.anchors_x[1:]),
+                                                                 anchors_y=(0.0, *model.anchors_y[1:])),
                                   lower, upper)
 
 
@@ -157,11 +157,13 @@ def test_build_robot_makes_the_triangle_fmus_with_its_cables_and_gravity_and_bot
     out = triangle_build
     assert {p.name for p in (out / "ssp").glob("*.ssp")} == {f"triangle_{c}_{t}.ssp" for c in ("ncgpc", "ctc", "pid")
                                                           for t in ("circle", "bezier")}
-    variables = {v.name: v for v in read_model_description(str(out / "fmus" / "triangle_PointMassCDPR.fmu")).modelVariables}
+    variables = {v.name: v
+                 for v in read_model_description(str(out / "fmus" / "triangle_PointMassCDPR.fmu")).modelVariables}
     assert [n for n in variables if n.startswith("tau[")] == ["tau[1]", "tau[2]", "tau[3]"]
     assert float(variables["g_y"].start) == -9.81 and float(variables["A_y[3]"].start) == -0.5
     assert {"alpha[3]", "alpha_dot[3]", "T[3]", "L[3]"} <= set(variables) and "alpha[4]" not in variables
-    circle = {v.name: v for v in read_model_description(str(out / "fmus" / "triangle_CircleTrajectory.fmu")).modelVariables}
+    circle = {v.name: v
+              for v in read_model_description(str(out / "fmus" / "triangle_CircleTrajectory.fmu")).modelVariables}
     assert float(circle["radius"].start) == pytest.approx(RADIUS, rel=1e-15)
     assert float(circle["T_min"].start) == 10.0 and float(circle["T_max"].start) == 400.0    # torques over r
 
@@ -173,7 +175,8 @@ def test_the_triangle_plant_at_rest_on_the_static_torques_stays_there_through_fm
     ux, uy, lengths = structure_matrix(*start, model.anchors_x, model.anchors_y)
     assert np.array([ux, uy]) @ tensions == pytest.approx(-model.mass * np.array(model.gravity), abs=1e-12)
     assert min(tensions) >= 10.0 - 1e-12 and sum(tensions) > 49.05       # within the bounds, holding 49 N
-    values = {"x0": start[0], "y0": start[1], **{f"tau[{i + 1}]": model.drum_radius * t for i, t in enumerate(tensions)}}
+    values = {"x0": start[0], "y0": start[1],
+              **{f"tau[{i + 1}]": model.drum_radius * t for i, t in enumerate(tensions)}}
     result, _ = run_fmu(sys.executable, triangle_build / "fmus" / "triangle_PointMassCDPR.fmu",
                         {"start_values": values, "inputs": {}}, tmp_path)
     assert result["time"][-1] == pytest.approx(1.0)
@@ -215,7 +218,8 @@ def triangle_runs(triangle_build, tmp_path_factory):
 def test_ncgpc_and_ctc_track_the_triangle_circle(triangle_runs):
     for controller, largest in (("ncgpc", 5e-6), ("ctc", 1e-4)):      # measured 2.3e-6 m and 5.9e-5 m
         result, summary = triangle_runs[controller]
-        errors = np.hypot(result["trajectory.x_ref"] - result["plant.x"], result["trajectory.y_ref"] - result["plant.y"])
+        errors = np.hypot(result["trajectory.x_ref"] - result["plant.x"],
+                          result["trajectory.y_ref"] - result["plant.y"])
         assert np.isfinite(errors).all() and errors.max() < largest, (controller, errors.max())
         assert summary["first_saturation_time"] is None and summary["tension"]["min"] > 0.0
 

@@ -74,8 +74,8 @@ def test_a_run_is_made_once_per_session_for_the_same_settings_and_is_the_masters
     assert first.units["plant.x"] == "m" and (first.folder / "metrics.json").is_file()
     with pytest.raises(ValueError, match="read-only"):        # the tests reading one run share its columns
         first["plant.x"][0] = 1.0
-    with pytest.raises(KeyError, match="'plant.z' is not a column of the run of paperA_ncgpc_circle; its columns: "
-                                       "time, trajectory.x_ref"):
+    with pytest.raises(KeyError, match=re.escape("'plant.z' is not a column of the run of paperA_ncgpc_circle; "
+                                                 "its columns: time, trajectory.x_ref")):
         first["plant.z"]
 
 
@@ -93,14 +93,14 @@ def test_overrides_of_every_fmi_type_are_the_parameters_as_run(cosim, built):
     improved = cosim(solver, stop_time=0.05)
     assert improved.parameters["controller"]["tension_solver"] == "improved_closed_form"
     assert not np.array_equal(qp["controller.T_set[1]"], improved["controller.T_set[1]"])
-    with pytest.raises(SSPError, match="^--set: controller.preload is a Boolean parameter of paperA_PIDOffset.fmu; "
-                                       "'yes' is not true, false, 1 or 0$"):
+    with pytest.raises(SSPError, match=r"^--set: controller\.preload is a Boolean parameter of paperA_PIDOffset\.fmu; "
+                                       r"'yes' is not true, false, 1 or 0$"):
         cosim(pid, stop_time=0.05, set={"controller.preload": "yes"})
-    with pytest.raises(SSPError, match="^--set: controller.tension_solver is a String parameter of "
-                                       "paperB_NCGPC.fmu; 1 is not text$"):
+    with pytest.raises(SSPError, match=r"^--set: controller\.tension_solver is a String parameter of "
+                                       r"paperB_NCGPC\.fmu; 1 is not text$"):
         cosim(solver, stop_time=0.05, set={"controller.tension_solver": 1})
-    with pytest.raises(SSPError, match="^--set: controller.feedforward is an Integer parameter of "
-                                       "paperA_PIDOffset.fmu; 1.5 is not a whole number$"):
+    with pytest.raises(SSPError, match=r"^--set: controller\.feedforward is an Integer parameter of "
+                                       r"paperA_PIDOffset\.fmu; 1\.5 is not a whole number$"):
         cosim(pid, stop_time=0.05, set={"controller.feedforward": 1.5})
 
 
@@ -153,8 +153,8 @@ def test_assert_no_saturation_holds_before_the_flag_and_fails_after_it(circle, c
     _plot_in(str(failed.value))
     # by the bounds alone: paper A's distribution holds tau[1] on tau_min = 0.01 N m from the start
     assert circle["controller.tau[1]"][0] == 0.01 and not flagged[0]
-    with pytest.raises(AssertionError, match=r"^controller.tau\[1\] = 0.01 N.m at t = 0 s is at or beyond its bound tau_min = "
-                                             r"0.01 N.m: the torques saturate before 0.5 s"):
+    with pytest.raises(AssertionError, match=r"^controller.tau\[1\] = 0.01 N.m at t = 0 s is at or beyond its bound "
+                                             r"tau_min = 0.01 N.m: the torques saturate before 0.5 s"):
         assert_no_saturation(circle, before=0.5, bounds=(0.01, 10.0))
     users = cosim(ncgpc_ssp, stop_time=0.2, components={"controller": user_fmu})
     with pytest.raises(ValueError, match=r"records no saturated flag and its torques \(controller.tau\[1\], "
@@ -229,8 +229,8 @@ def test_assert_settles_finds_where_the_signal_stays_within(circle):
 # --- in pytest sessions of their own, as a user runs them --------------------------------------------
 
 def _pytest(folder, *args, env=None):
-    return subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "--strict-markers", *map(str, args)],
-                          cwd=folder, capture_output=True, text=True, timeout=600, env=env)
+    return subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "--strict-markers",
+                           *map(str, args)], cwd=folder, capture_output=True, text=True, timeout=600, env=env)
 
 
 def _shipped(built):

@@ -339,8 +339,8 @@ def test_loop_at_rest_under_gravity_holds_the_static_tensions(robot, elastic):
     model, centre, _ = ROBOTS[robot]
     n = len(model.inertia)
     q0 = (*centre, 0.0)
-    static, solved = solve_tensions(structure_matrices(q0, model)[0], [-g for g in model.gravity], [model.tension_min] * n,
-                                    [model.tension_max] * n, "qp")
+    static, solved = solve_tensions(structure_matrices(q0, model)[0], [-g for g in model.gravity],
+                                    [model.tension_min] * n, [model.tension_max] * n, "qp")
     assert solved
     start = (*q0, 0.0, 0.0, 0.0)
     if elastic:

@@ -162,7 +162,8 @@ def test_the_plant_at_rest_in_its_static_equilibrium_stays_put(robots, name, tmp
     low, high = robot.tension_range
     assert low < tensions.min() and tensions.max() < high
     r = robot.winches.drum_radius
-    start = {**{f"T0[{i}]": t for i, t in enumerate(tensions, 1)}, **{f"tau[{i}]": r * t for i, t in enumerate(tensions, 1)}}
+    start = {**{f"T0[{i}]": t for i, t in enumerate(tensions, 1)},
+             **{f"tau[{i}]": r * t for i, t in enumerate(tensions, 1)}}
     if robot.carriages:
         start |= {f"x_c0[{k}]": x for k, x in enumerate(q[3:], 1)} | {f"x_c[{k}]": x for k, x in enumerate(q[3:], 1)}
     result, _ = run_fmu(sys.executable, fmus["RigidBodyCDPR"], {"start_values": start, "inputs": {}}, tmp_path)

@@ -52,7 +52,7 @@ damping = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01]
 drum_radius = 0.03
 torque_min = 0.1
 torque_max = 3.0
-"""
+"""  # noqa: E501 - a robot file as users write one, a cable a pair on one line
 BASES = {"triangle": TRIANGLE, "octagon": OCTAGON}
 
 
@@ -136,7 +136,8 @@ REFUSED = [
     ("triangle", "anchors = [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]", "anchors = [[-0.5, 0.5], [0.5, 0.5]]",
      r"cables.anchors = \[\[-0.5, 0.5\], \[0.5, 0.5\]\]: 2 points, one per cable: a point_mass robot needs "
      r"3 to 8 cables \(at least DOF \+ 1 = 3"),
-    ("triangle", "anchors = [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]", "anchors = [" + ", ".join(["[0.0, 0.0]"] * 9) + "]",
+    ("triangle", "anchors = [[-0.5, 0.5], [0.5, 0.5], [0.0, -0.5]]",
+     "anchors = [" + ", ".join(["[0.0, 0.0]"] * 9) + "]",
      r"cables.anchors = .*: 9 points, one per cable: .* the components take at most 8"),
     ("octagon", "[0.0, 2.0], [0.0, 0.0]]", "[0.0, 2.0]]",
      r"cables.anchors = .* must be a list of 8 \[x, y\] points, one per cable"),

@@ -58,7 +58,7 @@ def paper_a_robot_build(tmp_path_factory):
 
 
 def test_build_robot_makes_the_paper_a_loops_and_they_run_as_the_shipped_ones(paper_a_robot_build, built, tmp_path):
-    out, listing = paper_a_robot_build
+    out, _ = paper_a_robot_build
     assert {p.name for p in (out / "ssp").glob("*.ssp")} >= {"paperA_ncgpc_circle.ssp", "paperA_ctc_circle.ssp"}
     with zipfile.ZipFile(out / "ssp" / "paperA_ncgpc_circle.ssp") as archive:
         assert "resources/paperA_plant.ssv" in archive.namelist()     # the robot's parameter set, bound

@@ -39,8 +39,9 @@ def runs(built, tmp_path_factory):
     commands = [["run", str(built["ssps"][name]), "--stop-time", str(_stop_time(name)), "--scheme", scheme,
                  "--no-plots", "--out", str(out / f"{name}-{scheme}-fresh")] for name, scheme in CASES]
     (out / "commands.json").write_text(json.dumps(commands))
-    process = subprocess.Popen([sys.executable, "-c", FRESH_PROCESS, str(out / "commands.json")], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONHASHSEED": "12345"})
+    process = subprocess.Popen([sys.executable, "-c", FRESH_PROCESS, str(out / "commands.json")],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONHASHSEED": "12345"})
     here = {}
     for repeat in (0, 1):
         for name, scheme in CASES:

@@ -55,7 +55,7 @@ def test_a_stop_asked_by_on_rows_keeps_every_delivered_row(ncgpc_ssp, tmp_path):
     def on_rows(rows):
         delivered.append(len(rows))
         return "enough" if sum(delivered) >= 250 else None
-    with pytest.raises(SimulationError, match="^enough$") as info:
+    with pytest.raises(SimulationError, match=r"^enough$") as info:
         simulate(ncgpc_ssp, stop_time=1.0, on_rows=on_rows)
     kept = info.value.result
     assert len(kept) == sum(delivered) == 300 and info.value.info["status"] == "interrupted"

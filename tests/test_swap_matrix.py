@@ -18,7 +18,8 @@ def matrix(built):
 def test_the_matrix_systems_are_what_the_module_writes(matrix, built):
     files, refused = matrix
     for name, data in files.items():
-        assert (SOURCES / name).read_bytes() == data, f"{name} is stale: run `python -m orchestrator.studies.swap_matrix`"
+        assert (SOURCES / name).read_bytes() == data, (f"{name} is stale: run "
+                                                       f"`python -m orchestrator.studies.swap_matrix`")
     names = {cell_name(*cell) for cell in cells()}
     assert names == set(PUBLISHED.values()) | {n.removesuffix(".ssd") for n in files} | set(refused)
     assert names <= set(built["ssps"]) | set(refused)        # each cell is a shipped system or refused
@@ -43,7 +44,7 @@ def test_ncgpc_on_paper_b_carriages_keeps_its_tensions_in_bounds_and_tracks(buil
     result, _ = simulate(built["ssps"]["paperB_ncgpc_case1"], stop_time=2.0)
     tensions = [result[f"plant.T[{i}]"] for i in range(1, 5)]
     assert not result["controller.saturated"].any()
-    assert 10.0 <= min(t.min() for t in tensions) and max(t.max() for t in tensions) <= 100.0
+    assert min(t.min() for t in tensions) >= 10.0 and max(t.max() for t in tensions) <= 100.0
     error = max(math.hypot(x - xr, y - yr) for x, xr, y, yr in zip(result["plant.x"], result["trajectory.x_ref"],
                                                                    result["plant.y"], result["trajectory.y_ref"]))
     assert error < 1e-3                       # the carriages, taken at rest, cost it ~0.5 mm on Case I

@@ -214,8 +214,8 @@ def _kill_own_worker(run_id):
 def test_a_run_that_kills_its_workers_is_one_clear_error_naming_it():
     import dask
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), engine(workers=1) as client:
-        with pytest.raises(SweepError) as refused:
-            list(as_finished(client, _kill_own_worker, [("0007",)], "killer"))
+    with (dask.config.set({"distributed.scheduler.allowed-failures": 0}), engine(workers=1) as client,
+          pytest.raises(SweepError) as refused):
+        list(as_finished(client, _kill_own_worker, [("0007",)], "killer"))
     assert str(refused.value) == ("killer: run 0007 killed every worker it ran on, 0 runs left unfinished; "
                                   "what finished is kept, and the same command resumes the rest")

@@ -56,7 +56,7 @@ def _processes(env):
     started = []
 
     def start(args, log):
-        handle = open(log, "w")
+        handle = open(log, "w")     # noqa: SIM115 - the process writes it; closed in the finally below
         started.append((subprocess.Popen([str(a) for a in args], stdout=handle, stderr=subprocess.STDOUT,
                                          env=env, start_new_session=True), handle))
         return started[-1][0]

@@ -117,8 +117,9 @@ def test_a_passing_test_passes(user_python, project):
 def test_a_failing_test_names_column_time_value_and_bound_and_draws_them(user_python, project, tmp_path):
     done = _pytest(user_python, project, "-k", "millimetre", "--basetemp", tmp_path / "base")
     assert done.returncode == 1 and " 1 failed, " in done.stdout.splitlines()[-1], done.stdout + done.stderr
-    found = re.search(r"E +AssertionError: plant\.(\w+) does not track trajectory\.\1_ref within 0\.001 m over 0-0\.5 s: "
-                      r"at t = ([\d.]+) s the error trajectory\.\1_ref - plant\.\1 = (-?[\d.e-]+) m", done.stdout)
+    found = re.search(r"E +AssertionError: plant\.(\w+) does not track trajectory\.\1_ref within 0\.001 m over "
+                      r"0-0\.5 s: at t = ([\d.]+) s the error trajectory\.\1_ref - plant\.\1 = (-?[\d.e-]+) m",
+                      done.stdout)
     assert found, done.stdout
     axis, time, error = found.group(1), float(found.group(2)), float(found.group(3))
     # the user's run as its cache recorded it: the first sample beyond the bound, of the first axis beyond it

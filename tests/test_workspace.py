@@ -230,5 +230,5 @@ def test_carriages_on_one_guide_do_not_span_the_plane(tmp_path):
         "distal_anchors = [[0.05, -0.05], [-0.05, -0.05], [-0.05, -0.05], [0.05, -0.05]]")
     path = tmp_path / "one_guide.toml"
     path.write_text(text)
-    with pytest.raises(RobotError, match="pulley centres .* are collinear and do not span the plane"):
+    with pytest.raises(RobotError, match=r"pulley centres .* are collinear and do not span the plane"):
         load_robot(path)

@@ -51,7 +51,8 @@ def test_stiffness_matrix_is_minus_the_derivative_of_the_cable_wrench(model, pos
     assert np.allclose(K, numerical, rtol=1e-6, atol=1e-6 * np.abs(K).max())
     assert np.allclose(K, K.T, atol=1e-9 * np.abs(K).max())
     geometric = K - np.asarray(length_jacobian(q0, model)).T @ np.diag(
-        cable_stiffness(cable_lengths(q0, model), tensions, model.axial_stiffness)) @ np.asarray(length_jacobian(q0, model))
+        cable_stiffness(cable_lengths(q0, model), tensions, model.axial_stiffness)) @ np.asarray(
+        length_jacobian(q0, model))
     assert np.abs(geometric).max() > 1.0                   # the tension term is there, and counted
 
 

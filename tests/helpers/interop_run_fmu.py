@@ -19,7 +19,8 @@ from fmpy import read_model_description, simulate_fmu
 
 def main(fmu, spec_path, out):
     visible = [m for m in ("cdpr", "fmus", "orchestrator", "pythonfmu") if importlib.util.find_spec(m)]
-    spec = json.loads(open(spec_path).read())
+    with open(spec_path) as file:
+        spec = json.load(file)
     inputs = None
     if spec["inputs"]:
         names = list(spec["inputs"])

@@ -28,7 +28,7 @@ def main(cycles, folder, model, guid, steps, step, *rest):
         slave.exitInitializationMode()
         for i in range(steps + 1):
             t = i * h
-            print(",".join([str(k), "%.17g" % t, *("%.17g" % v for v in slave.getReal(outputs))]))
+            print(",".join([str(k), f"{t:.17g}", *(f"{v:.17g}" for v in slave.getReal(outputs))]))
             if i < steps:
                 slave.doStep(t, h)
         slave.terminate()
