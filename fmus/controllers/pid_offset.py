@@ -74,8 +74,8 @@ class PIDOffset(RobotComponent):
         self.require_below("tau_min", "tau_max")
         if self.preload and min(self.Ki) <= 0.0:
             raise ParameterError("preload needs Ki > 0 on every motor: the integral holds the static torques")
-        self.integrals = None          # the first sample sets them, from its inputs
-        self.filtered = None
+        self.integrals: list[float] | None = None   # the first sample sets them, from its inputs
+        self.filtered: list[float] | None = None
 
     def evaluate(self) -> None:
         integrals = self.integrals

@@ -48,14 +48,15 @@ class PointMassCDPR(RobotComponent):
 
     def initialize(self) -> None:
         self.model = point_mass_model_of(self)
-        self.state = (self.x0, self.y0, self.vx0, self.vy0)
+        self.state: tuple[float, ...] = (self.x0, self.y0, self.vx0, self.vy0)
         structure_matrix(self.x0, self.y0, self.model.anchors_x, self.model.anchors_y)  # in the domain
 
     def evaluate(self) -> None:
         self.x, self.y, self.vx, self.vy = self.state
 
     def cables(self) -> None:
-        self.set_cable_outputs(self.cable_outputs(*self.state, self.tau, self.model))
+        x, y, vx, vy = self.state
+        self.set_cable_outputs(self.cable_outputs(x, y, vx, vy, self.tau, self.model))
 
     def step(self, t: float, h: float) -> None:
         self.state = self.finite_state(self.step_state(self.state, self.tau, h, self.model), STATE)

@@ -31,7 +31,7 @@ from cdpr.pid_tuning import pid_settings
 from cdpr.rigid_body import cable_state, force_rates, plant_step
 from cdpr.rigid_body.geometry import cable_lengths, length_jacobian
 from cdpr.rigid_body.model import pretensioned_joint_angles, rigid_body_model, rigid_derivative, rigid_tensions
-from cdpr.rigid_body.split import split_plant
+from cdpr.rigid_body.split import SplitPlant, split_plant
 from cdpr.rigid_body.statics import static_equilibrium
 from fmus.errors import ParameterError
 from fmus.rigid_body_robot import DYNAMICS, cable_count, carriage_count, declare, declare_robot, rigid_body, robot_model
@@ -113,7 +113,8 @@ class RigidBodyCDPR(RobotComponent):
 
     # -- initialization ------------------------------------------------------------------------
     def initialize(self) -> None:
-        self._detail = None                            # the cable state's detail, for the step (elastic cables)
+        # the cable state's detail, for the step (elastic cables): the kernel's array or the plain floats' Detail
+        self._detail: Any = None
         self.elastic = self.cable_model == "elastic"
         if self.passive and not self.elastic:
             raise ParameterError("cable_model = 'rigid' cannot be split from the carriages: the carriage "
@@ -129,7 +130,7 @@ class RigidBodyCDPR(RobotComponent):
             q0, tensions = self.start_equilibrium()
         zeros = [0.0] * len(self.alpha)
         if self.elastic:
-            self.plant = split_plant(self.model, zeros)
+            self.plant: SplitPlant = split_plant(self.model, zeros)
             alpha = pretensioned_joint_angles(q0, tensions, zeros, self.model)
             self.state = (*q0[:3], 0.0, 0.0, 0.0, *alpha, *zeros)
         else:

@@ -130,7 +130,7 @@ class BezierTrajectory(RobotComponent):
                                         start_time=self.start_time)
         else:
             initialize_joint_references(self)
-            self.plan = plan_point_mass_path(list(zip(self.waypoint_x[:n], self.waypoint_y[:n])), self.duration[:n - 1],
+            self.path = plan_point_mass_path(list(zip(self.waypoint_x[:n], self.waypoint_y[:n])), self.duration[:n - 1],
                                              self.model, self.T_min, self.T_max, samples=self.samples,
                                              start_time=self.start_time)
         self.active_set: tuple[int, ...] | None = None
@@ -138,7 +138,7 @@ class BezierTrajectory(RobotComponent):
     def evaluate(self) -> None:
         if not self.rigid:
             (self.x_ref, self.y_ref), (self.vx_ref, self.vy_ref), (self.ax_ref, self.ay_ref) = path_reference(
-                self.plan, self.time)
+                self.path, self.time)
             return
         pose, rates, carriages, tensions, alpha, alpha_rates = self._reference(self.plan, self.time)
         self.x_ref, self.y_ref, self.delta_ref = pose

@@ -123,7 +123,7 @@ def start_parameters(robot: RigidBodyRobot, case: Case, tension_offset: float, t
 def robot_parameters(robot: RigidBodyRobot) -> dict[str, Paired]:
     """``{"component.variable": (value, unit)}`` that set the components to ``robot`` (FMUs built for a
     robot of the same numbers of cables and carriages)."""
-    entries = {}
+    entries: dict[str, Paired] = {}
     for component, tables in (("plant", (GEOMETRY, DYNAMICS)), ("trajectory", (GEOMETRY, LIMITS)),
                               ("carriages", (CARRIAGE,) if carriage_count(robot) else ()),
                               ("controller", (GAINS, MOTOR))):
