@@ -5,7 +5,7 @@ import os
 # corrupt its heap at exit after loading pythonfmu FMUs (glibc TLS teardown): one thread.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-__all__ = ["simulate", "OrchestratorError", "SimulationError", "SSPError"]
+__all__ = ["OrchestratorError", "SSPError", "SimulationError", "simulate"]
 
 
 def __getattr__(name):

@@ -20,7 +20,8 @@ from ssp import SOURCES as SSP_SOURCES
 
 def fmu_sources(ssd_path: str | os.PathLike[str]) -> list[str]:
     """The ``source`` of every component of an SSD (``resources/<robot>_<model>.fmu``)."""
-    return [component.get("source") for component in etree.parse(str(ssd_path)).getroot().iterfind(".//ssd:Component", NS)]
+    root = etree.parse(str(ssd_path)).getroot()
+    return [component.get("source") for component in root.iterfind(".//ssd:Component", NS)]
 
 
 def shipped_robots() -> list[str]:

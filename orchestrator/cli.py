@@ -46,7 +46,8 @@ def _run_arguments(parser):
     parser.add_argument("--out", type=Path, help="results folder (default: results/<system>-<scheme>)")
     parser.add_argument("--window", action="append", default=[], metavar="START:STOP",
                         help="also give the error statistics over this time window (s)")
-    parser.add_argument("--no-plots", action="store_true", help="no PNG plots: results.csv, metrics.json and parameters.json only")
+    parser.add_argument("--no-plots", action="store_true",
+                        help="no PNG plots: results.csv, metrics.json and parameters.json only")
     parser.add_argument("--animate", action="store_true", help="also draw the run into animation.gif (real time)")
 
 
@@ -82,7 +83,8 @@ def _catalogue(args):
 def main(argv=None):
     """Parse ``argv`` and run one command; returns the exit code: 1 with one message on bad input,
     128 + the signal's number for a run stopped by SIGINT or SIGTERM (what was computed is kept)."""
-    parser = argparse.ArgumentParser(prog="cdpr-cosim", description="Build, run, validate and study FMI co-simulations of planar cable-driven parallel robots.")
+    parser = argparse.ArgumentParser(prog="cdpr-cosim", description="Build, run, validate and study FMI "
+                                     "co-simulations of planar cable-driven parallel robots.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True)
     for name, (summary, add_arguments, _) in COMMANDS.items():

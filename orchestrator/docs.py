@@ -22,7 +22,9 @@ CATALOGUE_START, CATALOGUE_END = "<!-- catalogue:start -->", "<!-- catalogue:end
 
 def _bounds(v):
     low, high = getattr(v, "min", None), getattr(v, "max", None)
-    return "" if low is None and high is None else f"[{low if low is not None else ''}, {high if high is not None else ''}]"
+    if low is None and high is None:
+        return ""
+    return f"[{low if low is not None else ''}, {high if high is not None else ''}]"
 
 
 def fmu_index_html(md: ModelDescription, equations: str, built_for: str = "") -> str:

@@ -11,6 +11,7 @@ Boolean outputs is read once by getBoolean. :class:`Exchange` carries a plan out
 preallocated ctypes arrays: the Real outputs are read straight into the row the result records.
 """
 import ctypes
+import itertools
 import operator
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -80,7 +81,7 @@ def feedthrough_levels(system: System, feedthrough: Mapping[Endpoint, list[Endpo
         if target in path:
             raise SSPError(f"{system.file}: algebraic loop {_loop(path[path.index(target):], feeds)}: each "
                            f"output depends directly on the input before it, so no input can be set first")
-        upstream = [level_of(d, path + (target,)) for d in feedthrough.get(feeds[target].start, []) if d in feeds]
+        upstream = [level_of(d, (*path, target)) for d in feedthrough.get(feeds[target].start, []) if d in feeds]
         level[target] = 1 + max(upstream, default=-1)
         return level[target]
 
@@ -159,7 +160,7 @@ def ordered_plan(system: System, outputs: Mapping[str, Outputs], feedthrough: Ma
         merged = False
         for name in recorded:
             points = sorted({k for u, k in position.items() if u.component == name})
-            for early, late in zip(points, points[1:]):
+            for early, late in itertools.pairwise(points):
                 moved = {u for u, k in position.items() if u.component == name and k == early}
                 if all(not early < needed(Endpoint(name, y)) <= late for _, y in recorded[name]
                        if moved.intersection(inputs_of(Endpoint(name, y)))):
@@ -292,7 +293,7 @@ class Exchange:
         vrs = (fmi2ValueReference * n)(*(fmu.variables[y].valueReference for y in read.outputs))
         call = (self._functions[read.component][get], (self._handles[read.component], vrs, ctypes.c_size_t(n),
                                                        _window(buffer, first, n, ctype)), fmu, get)
-        return [call] + copies
+        return [call, *copies]
 
     def _write(self, write, buffers, values):
         ctype, dtype, _, set_ = _KINDS[write.type]
@@ -312,13 +313,13 @@ class Exchange:
             array = (ctype * n)()
             view, at = np.frombuffer(array, dtype=dtype), 0
             for which, index, count in runs:
-                copies.append((operator.setitem, (view[at:at + count], Ellipsis, buffers[which][1][index:index + count]),
-                               None, None))
+                copies.append((operator.setitem,
+                               (view[at:at + count], Ellipsis, buffers[which][1][index:index + count]), None, None))
                 at += count
         vrs = (fmi2ValueReference * n)(*(fmu.variables[c.end.connector].valueReference for c in connections))
-        call = (self._functions[write.component][set_], (self._handles[write.component], vrs, ctypes.c_size_t(n), array),
-                fmu, set_)
-        return copies + [call]
+        call = (self._functions[write.component][set_],
+                (self._handles[write.component], vrs, ctypes.c_size_t(n), array), fmu, set_)
+        return [*copies, call]
 
     def exchange(self, scheme, k=0, t=0.0):
         """Carry out the plan of ``scheme``, then record the time ``t`` (s) and the outputs read in row ``k``."""

@@ -68,7 +68,7 @@ def simulate_libcosim(ssp, stop_time, record=True):
         outputs.append((index, *([(f"{name}.{v.name.decode()}", v.reference) for v in variables
                                   if v.type == kind.value]
                                  for kind in (CosimVariableType.REAL, CosimVariableType.BOOLEAN))))
-    stop_ns = int(round(stop_time * NANOSECONDS))
+    stop_ns = round(stop_time * NANOSECONDS)
     if not execution.step():      # initialization, then the first step
         raise RuntimeError(f"{ssp}: libcosim failed to initialize or take the first step: "
                            f"{get_last_error_message()}")

@@ -7,7 +7,7 @@ import os
 import shutil
 import sys
 import tempfile
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from fmpy import calloc, free, read_model_description
@@ -142,7 +142,7 @@ def remove_unpacked_fmus() -> None:
     _EXTRACTED.clear()
 
 
-@lru_cache(maxsize=None)
+@cache
 def _extraction_root():
     root = Path(tempfile.mkdtemp(prefix="cdpr-fmus-"))
     atexit.register(shutil.rmtree, root, True)

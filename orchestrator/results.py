@@ -62,7 +62,8 @@ class ResultWriter:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             for stale in ("metrics.json", "parameters.json"):
                 (self.out_dir / stale).unlink(missing_ok=True)
-            self._file = open(self.out_dir / "results.csv", "wb", buffering=0)
+            # kept open across calls (each a block of rows) and closed by close(), so no context manager
+            self._file = open(self.out_dir / "results.csv", "wb", buffering=0)  # noqa: SIM115
         _write_rows(self._file, rows, header)
         self.rows += len(rows)
 

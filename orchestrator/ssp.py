@@ -17,7 +17,7 @@ import tempfile
 import zipfile
 import zlib
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import NamedTuple
 
@@ -193,7 +193,7 @@ def _unpack_entry(archive, zf, entry, folder, budget):
     return budget
 
 
-@lru_cache(maxsize=None)
+@cache
 def _schema(name):
     return etree.XMLSchema(etree.parse(str(SCHEMA_DIR / name)))
 

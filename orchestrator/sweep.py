@@ -23,10 +23,11 @@ A sweep file (TOML) names the systems, the run settings and the swept parameters
 
 Every run gets a folder ``runs/<system>/<index>`` with ``results.csv`` and ``metrics.json``
 (:func:`orchestrator.results.write_outputs`, written by this process as each run finishes) and
-``parameters.json`` (every parameter of the run, and the sweep's ``sample`` and ``overrides``). A run whose ``metrics.json`` says ``completed`` is not run again, so an
-interrupted sweep resumes where it stopped; ``plan.json`` keeps the sweep's runs so that another
-sweep is not resumed into the same folder. At the end: ``summary.csv`` (one row per run),
-``statistics.json`` (median and 95th percentile of each error per system) and ``summary.png``.
+``parameters.json`` (every parameter of the run, and the sweep's ``sample`` and ``overrides``). A run whose
+``metrics.json`` says ``completed`` is not run again, so an interrupted sweep resumes where it stopped;
+``plan.json`` keeps the sweep's runs so that another sweep is not resumed into the same folder. At the end:
+``summary.csv`` (one row per run), ``statistics.json`` (median and 95th percentile of each error per system) and
+``summary.png``.
 
 Every bad input is refused before any run starts: the file's fields, and every swept variable
 against the FMUs of every system (:mod:`orchestrator.binding`'s checks, as for a run).
@@ -282,7 +283,8 @@ def run_sweep(sweep, out, resolve, workers=None, scheduler=None):
         plan_file.write_text(json.dumps(recorded, indent=1) + "\n")
 
     run_many([{"id": r["id"], "ssp": r["ssp"], "options": {**sweep["options"], "overrides": r["overrides"]},
-               "windows": sweep.get("windows", ()), "files": {"parameters.json": {"sample": r["sample"], "overrides": r["overrides"]}}} for r in runs],
+               "windows": sweep.get("windows", ()),
+               "files": {"parameters.json": {"sample": r["sample"], "overrides": r["overrides"]}}} for r in runs],
              out / "runs", workers, scheduler, sweep["name"], started)
     rows = [summary_row(r, json.loads((out / "runs" / r["id"] / "metrics.json").read_text())) for r in runs]
     _write_summary(out, sweep, rows)

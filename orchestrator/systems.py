@@ -19,7 +19,7 @@ from fmus.build import COMPONENTS, ROLES, split_fmu_name
 from orchestrator.errors import OrchestratorError
 from orchestrator.ssp import NS
 
-SSD, SSC, SSV, SSM, OSP = ("{%s}" % NS[k] for k in ("ssd", "ssc", "ssv", "ssm", "osp"))
+SSD, SSC, SSV, SSM, OSP = (f"{{{NS[k]}}}" for k in ("ssd", "ssc", "ssv", "ssm", "osp"))
 # what an input means, by its name before the index: the refusal says what the system lacks
 MEANING = {
     "alpha_ref": "joint references", "alpha_dot_ref": "joint references", "alpha_ddot_ref": "joint references",
@@ -161,7 +161,8 @@ def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str,
             text = str(value).lower() if kind == "Boolean" else str(value)
             etree.SubElement(etree.SubElement(parameters, f"{SSV}Parameter", name=variable), f"{SSV}{kind}", value=text)
             continue
-        entries = [(f"{variable}[{i + 1}]", v) for i, v in enumerate(value)] if isinstance(value, list) else [(variable, value)]
+        entries = ([(f"{variable}[{i + 1}]", v) for i, v in enumerate(value)] if isinstance(value, list)
+                   else [(variable, value)])
         for entry, v in entries:
             real = etree.SubElement(etree.SubElement(parameters, f"{SSV}Parameter", name=entry), f"{SSV}Real",
                                     value=repr(float(v)))

@@ -17,7 +17,8 @@ from cdpr.robot import load_robot
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--omega-c", type=float, required=True, metavar="RAD_S", help="gain crossover frequency (rad/s)")
+    parser.add_argument("--omega-c", type=float, required=True, metavar="RAD_S",
+                        help="gain crossover frequency (rad/s)")
     parser.add_argument("--phase-margin", type=float, required=True, metavar="DEG", help="phase margin (degrees)")
     parser.add_argument("--ki", type=float, required=True, help="integral gain K_i (N m/(rad s))")
     parser.add_argument("--robot", default="paperB", help="bundled robot name or TOML file (default: paperB)")

@@ -5,5 +5,5 @@ from orchestrator.testing.assertions import assert_no_saturation, assert_settles
 from orchestrator.testing.golden import GoldenWarning
 from orchestrator.testing.runs import Run
 
-__all__ = ["Run", "assert_tracks", "assert_no_saturation", "assert_tensions_within", "assert_settles",
-           "GoldenWarning"]
+__all__ = ["GoldenWarning", "Run", "assert_no_saturation", "assert_settles", "assert_tensions_within",
+           "assert_tracks"]

@@ -61,8 +61,8 @@ def assert_tracks(run: Run, within: float | Mapping[str, float], window: tuple[f
                 f"{measured} does not track {reference} within {bound:g} {unit} over {start:g}-{stop:g} s: at "
                 f"t = {run.time[k]:.6g} s the error {reference} - {measured} = {_shown(error[k], bound)} {unit} "
                 f"({measured} = {run[measured][k]:.10g}, {reference} = {run[reference][k]:.10g}), beyond the bound "
-                f"{bound:g} {unit}; the largest |error| is {abs(error[worst]):.4g} {unit} at t = {run.time[worst]:.6g} s. "
-                f"Plot: {plot}")
+                f"{bound:g} {unit}; the largest |error| is {abs(error[worst]):.4g} {unit} at "
+                f"t = {run.time[worst]:.6g} s. Plot: {plot}")
 
 
 def assert_no_saturation(run: Run, before: float | None = None, bounds: tuple[float, float] | None = None) -> None:
@@ -188,7 +188,8 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
                      else f"it is still outside at the end, t = {run.time[-1]:.6g} s")
             name = goal if isinstance(goal, str) else f"{float(goal):g}"
             plot = failure_plot(run, f"settles-{measured}", [
-                {"title": f"{measured} and its target", "lines": [measured] + ([goal] if isinstance(goal, str) else [])},
+                {"title": f"{measured} and its target",
+                 "lines": [measured, *([goal] if isinstance(goal, str) else [])]},
                 {"title": f"{measured} - {name} ({unit})", "values": {"deviation": error}, "band": (-within, within),
                  "span": (by, run.time[-1]), "mark": (run.time[k], error[k])}])
             raise AssertionError(
@@ -249,7 +250,8 @@ def failure_plot(run: Run, name: str, panels: Sequence[Mapping]) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    folder = Path(run.output_dir) if run.output_dir is not None else Path(tempfile.mkdtemp(prefix="cdpr-cosim-failure-"))
+    folder = (Path(run.output_dir) if run.output_dir is not None
+              else Path(tempfile.mkdtemp(prefix="cdpr-cosim-failure-")))
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{re.sub(r'[^A-Za-z0-9_.-]+', '_', name)}.png"
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.8 * len(panels)), sharex=True, squeeze=False)

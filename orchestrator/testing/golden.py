@@ -174,6 +174,8 @@ def _evidence(run, expected_file, data, chosen, recorded):
                          f"{int(differs.sum())} of {len(values)} rows differ")
     if offending:
         panels = [{"title": f"{name}: obtained and golden (between its rows)", "lines": [name],
-                   "values": {"golden": np.interp(run.time, data["time"], expected)}} for name, expected in offending[:6]]
-        lines.append(f"Plot: {failure_plot(run, 'golden-' + re.sub(r'[^A-Za-z0-9]+', '_', expected_file.stem), panels)}")
+                   "values": {"golden": np.interp(run.time, data["time"], expected)}}
+                  for name, expected in offending[:6]]
+        plot_name = "golden-" + re.sub(r"[^A-Za-z0-9]+", "_", expected_file.stem)
+        lines.append(f"Plot: {failure_plot(run, plot_name, panels)}")
     return "\n".join(lines)

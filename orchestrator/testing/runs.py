@@ -371,5 +371,6 @@ def build_robot_files(robots: Sequence[str | os.PathLike[str]], cache: str | os.
             built = build_robots(paths, folder)
             write_json(answer, {kind: {k: str(v) for k, v in entries.items()} for kind, entries in built.items()})
     built = json.loads(answer.read_text())
-    return {"fmus": {k: Path(v) for k, v in built["fmus"].items()}, "ssps": {k: Path(v) for k, v in built["ssps"].items()},
+    return {"fmus": {k: Path(v) for k, v in built["fmus"].items()},
+            "ssps": {k: Path(v) for k, v in built["ssps"].items()},
             "refused": built["refused"], "motionless": built["motionless"], "out": folder}

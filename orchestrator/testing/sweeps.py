@@ -73,7 +73,7 @@ def on_engine(batch: Iterable[Mapping[str, Any]], resolve: Callable[[str], Path]
             ENGINE_RUNS.append(f"{Path(batch[0]['sweep']).name}: {count} runs on dask ({where}) in "
                                f"{time.perf_counter() - started:.1f} s -> {folder}")
         described = {}       # ssp -> (identities, units), read once per system
-        for i, (c, s) in planned.items():
+        for i, (_, s) in planned.items():
             if not (folder / i / "run.json").is_file():
                 if s["ssp"] not in described:
                     described[s["ssp"]] = identities(s["ssp"]), _units(s["ssp"])
