@@ -1,17 +1,30 @@
 """Binding a system's parameter values and checking the system against its FMUs' model
 descriptions, before anything is instantiated or stepped."""
-import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+
+from fmpy.model_description import ScalarVariable
 
 from orchestrator.errors import SSPError
 from orchestrator.loading import LoadedFMU, load_fmus
-from orchestrator.ssp import FMI_TYPES, ParameterValue, System, read_ssd, read_ssv, typed_value, unpacked
+from orchestrator.ssp import (
+    FMI_TYPES,
+    Connection,
+    FMIValue,
+    ParameterValue,
+    StrPath,
+    System,
+    read_ssd,
+    read_ssv,
+    typed_value,
+    unpacked,
+)
 
-ParameterSets = Sequence[str | os.PathLike | tuple[str, str | os.PathLike]]
+ParameterSets = Sequence[StrPath | tuple[str, StrPath]]   # parameter set files, or (component, file)
+Bound = Mapping[str, Mapping[str, ParameterValue]]        # {component: {variable: value}}
 
 
-def check_ssp(ssp: str | os.PathLike) -> list[str]:
+def check_ssp(ssp: StrPath) -> list[str]:
     """Validate an SSP without stepping it: schemas, components, connections, parameter bindings.
 
     Returns the warnings (unconnected inputs); raises :class:`SSPError` on the first problem.
@@ -22,8 +35,8 @@ def check_ssp(ssp: str | os.PathLike) -> list[str]:
         return check_system(system, fmus, bound_parameters(system, fmus, folder))
 
 
-def bound_parameters(system: System, fmus: Mapping[str, LoadedFMU], folder: str | os.PathLike,
-                     extra_sets: ParameterSets = (), overrides: Mapping[str, object] | None = None
+def bound_parameters(system: System, fmus: Mapping[str, LoadedFMU], folder: StrPath,
+                     extra_sets: ParameterSets = (), overrides: Mapping[str, FMIValue] | None = None
                      ) -> dict[str, dict[str, ParameterValue]]:
     """Parameter values per component: SSD bindings, then ``extra_sets``, then ``overrides``.
 
@@ -42,7 +55,7 @@ def bound_parameters(system: System, fmus: Mapping[str, LoadedFMU], folder: str 
     """
     values = {name: dict(c.parameters) for name, c in system.components.items()}
 
-    def assign(full_name, value):
+    def assign(full_name: str, value: ParameterValue) -> None:
         if full_name in system.settings:
             for target in system.settings[full_name]:
                 assign(target, ParameterValue(value.type, value.value, value.unit, f"{value.origin} ({full_name})"))
@@ -60,8 +73,8 @@ def bound_parameters(system: System, fmus: Mapping[str, LoadedFMU], folder: str 
         component, path = entry if isinstance(entry, tuple) else (None, entry)
         for name, value in read_ssv(_find_file(path, folder)).items():
             assign(name if component is None else f"{component}.{name}", value)
-    for name, value in (overrides or {}).items():
-        assign(name, ParameterValue(None, value, None, "--set"))
+    for name, given in (overrides or {}).items():
+        assign(name, ParameterValue(None, given, None, "--set"))
     return values
 
 
@@ -87,16 +100,16 @@ def override(fmu: LoadedFMU, variable_name: str, value: ParameterValue) -> Param
 
 
 # a value as the FMU declares its type: the model description gives start values as text
-TYPED = {"Real": float, "Integer": lambda v: int(float(v)), "Enumeration": lambda v: int(float(v)),
-         "Boolean": lambda v: str(v).lower() in ("true", "1"), "String": str}
+TYPED: dict[str, Callable[[FMIValue], FMIValue]] = {
+    "Real": float, "Integer": lambda v: int(float(v)), "Enumeration": lambda v: int(float(v)),
+    "Boolean": lambda v: str(v).lower() in ("true", "1"), "String": str}
 
 
-def parameter_values(fmus: Mapping[str, LoadedFMU], parameters: Mapping[str, Mapping[str, ParameterValue]]
-                     ) -> dict[str, dict[str, float | int | bool | str | None]]:
+def parameter_values(fmus: Mapping[str, LoadedFMU], parameters: Bound) -> dict[str, dict[str, FMIValue | None]]:
     """``{component: {variable: value}}`` of every parameter of every FMU as a run sets it: the
     value bound by :func:`bound_parameters` (SSD, parameter sets, ``--set``), else the FMU's start
     value; typed as the FMU declares the variable (None where it gives no start value)."""
-    values = {}
+    values: dict[str, dict[str, FMIValue | None]] = {}
     for name, fmu in fmus.items():
         bound = parameters[name]
         values[name] = {}
@@ -107,15 +120,14 @@ def parameter_values(fmus: Mapping[str, LoadedFMU], parameters: Mapping[str, Map
     return values
 
 
-def _find_file(path, folder):
+def _find_file(path: StrPath, folder: StrPath) -> Path:
     for candidate in (Path(path), Path(folder) / path):
         if candidate.is_file():
             return candidate
     raise SSPError(f"{path}: no such parameter set on disk or inside the SSP")
 
 
-def check_system(system: System, fmus: Mapping[str, LoadedFMU],
-                 parameters: Mapping[str, Mapping[str, ParameterValue]]) -> list[str]:
+def check_system(system: System, fmus: Mapping[str, LoadedFMU], parameters: Bound) -> list[str]:
     """Check connectors, connections and parameters against the FMUs before anything is stepped.
 
     Returns the warnings (unconnected inputs, settings whose variables were given different
@@ -134,11 +146,11 @@ def check_system(system: System, fmus: Mapping[str, LoadedFMU],
     return warnings + _disagreements(system, parameters)
 
 
-def _disagreements(system, parameters):
+def _disagreements(system: System, parameters: Bound) -> list[str]:
     """A warning per setting whose variables were given different values (one of them set alone)."""
     warnings = []
     for setting, targets in system.settings.items():
-        given = {}
+        given: dict[FMIValue, list[str]] = {}
         for target in targets:
             component, _, variable = target.partition(".")
             value = parameters.get(component, {}).get(variable)
@@ -150,7 +162,7 @@ def _disagreements(system, parameters):
     return warnings
 
 
-def _check_connectors(system, fmus):
+def _check_connectors(system: System, fmus: Mapping[str, LoadedFMU]) -> None:
     path = system.file
     for name, component in system.components.items():
         variables = fmus[name].variables
@@ -170,17 +182,17 @@ def _check_connectors(system, fmus):
                                f"{spec.unit} but the FMU has it in {variable.unit}")
 
 
-def _unit(system, component, name, variable):
+def _unit(system: System, component: str, name: str, variable: ScalarVariable) -> str | None:
     """The unit of a connected variable: the FMU's, else the one its SSD connector declares (an FMU
     from a tool that writes no units, such as plain pythonfmu, takes the SSD's)."""
     connector = system.components[component].connectors.get(name)
     return variable.unit or (connector.unit if connector is not None else None)
 
 
-def _check_connections(system, fmus):
+def _check_connections(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[tuple[str, str], str]:
     """Returns ``{(component, input): "component.output"}`` of every connected input."""
     path = system.file
-    driven = {}
+    driven: dict[tuple[str, str], str] = {}
     for c in system.connections:
         (a, y), (b, u) = c.start, c.end
         source, target = _endpoint(system, fmus, a, y, c), _endpoint(system, fmus, b, u, c)
@@ -201,7 +213,8 @@ def _check_connections(system, fmus):
     return driven
 
 
-def _endpoint(system, fmus, component, connector, connection):
+def _endpoint(system: System, fmus: Mapping[str, LoadedFMU], component: str, connector: str,
+              connection: Connection) -> ScalarVariable:
     if component not in fmus:
         raise SSPError(f"{system.file}:{connection.line}: connection to unknown component "
                        f"{component!r}")
@@ -212,7 +225,7 @@ def _endpoint(system, fmus, component, connector, connection):
     return variable
 
 
-def _settable(fmu, variable_name, origin):
+def _settable(fmu: LoadedFMU, variable_name: str, origin: str) -> ScalarVariable:
     """The variable ``variable_name`` of ``fmu`` if a value can be given to it: a parameter of one of
     :data:`orchestrator.ssp.FMI_TYPES`; raises :class:`SSPError` naming ``origin`` otherwise."""
     variable = fmu.variables.get(variable_name)
@@ -227,7 +240,7 @@ def _settable(fmu, variable_name, origin):
     return variable
 
 
-def _check_parameter(fmu, variable_name, value):
+def _check_parameter(fmu: LoadedFMU, variable_name: str, value: ParameterValue) -> None:
     variable = _settable(fmu, variable_name, value.origin)
     full_name, origin = f"{fmu.name}.{variable_name}", value.origin
     if not (value.type == variable.type or (value.type == "Real" and variable.type == "Integer"

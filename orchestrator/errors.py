@@ -3,6 +3,10 @@
 Each also keeps the built-in kind it has always had (a bad SSP or sweep file is a ``ValueError``,
 a failed run a ``RuntimeError``), so that callers catching those still catch them.
 """
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:       # numpy is imported by the engine, not by this module (the pytest plugin loads it)
+    from orchestrator.results import Result
 
 
 class OrchestratorError(Exception):
@@ -16,7 +20,8 @@ class SSPError(OrchestratorError, ValueError):
 class SimulationError(OrchestratorError, RuntimeError):
     """A run that could not start or could not finish; ``result`` holds every completed step."""
 
-    def __init__(self, message, result=None, info=None):
+    def __init__(self, message: str, result: "Result | None" = None,
+                 info: dict[str, Any] | None = None) -> None:
         super().__init__(message)
         self.result = result
         self.info = info or {}

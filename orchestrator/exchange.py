@@ -10,16 +10,19 @@ each type and one write. Every output is recorded, Boolean ones included, so eac
 Boolean outputs is read once by getBoolean. :class:`Exchange` carries a plan out on
 preallocated ctypes arrays: the Real outputs are read straight into the row the result records.
 """
+import _ctypes
 import ctypes
 import itertools
 import operator
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
 from fmpy.model_description import ModelDescription, ScalarVariable
+from numpy.typing import NDArray
 
 from orchestrator.errors import SSPError
 from orchestrator.loading import LoadedFMU
@@ -37,7 +40,7 @@ class Outputs:
 def recorded_outputs(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[str, Outputs]:
     """The outputs of every FMU, in the order of the result's columns after ``time``."""
     connected = {c.start for c in system.connections}
-    outputs = {}
+    outputs: dict[str, Outputs] = {}
     for name, fmu in fmus.items():
         real = [v for v in fmu.variables.values() if v.causality == "output" and v.type == "Real"]
         first = [v for v in real if (name, v.name) in connected]
@@ -50,7 +53,7 @@ def recorded_outputs(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[str,
 def direct_feedthrough(descriptions: Mapping[str, ModelDescription]) -> dict[Endpoint, list[Endpoint]]:
     """The inputs each output depends on directly: its model description's ``dependencies``, and
     every input of its FMU where none are given."""
-    feedthrough = {}
+    feedthrough: dict[Endpoint, list[Endpoint]] = {}
     for name, description in descriptions.items():
         inputs = [v.name for v in description.modelVariables if v.causality == "input"]
         for unknown in description.outputs:
@@ -73,9 +76,9 @@ def feedthrough_levels(system: System, feedthrough: Mapping[Endpoint, list[Endpo
         The connections form an algebraic loop; the message names its inputs and outputs.
     """
     feeds = {c.end: c for c in system.connections}
-    level = {}
+    level: dict[Endpoint, int] = {}
 
-    def level_of(target, path):
+    def level_of(target: Endpoint, path: tuple[Endpoint, ...]) -> int:
         if target in level:
             return level[target]
         if target in path:
@@ -87,13 +90,13 @@ def feedthrough_levels(system: System, feedthrough: Mapping[Endpoint, list[Endpo
 
     for target in feeds:
         level_of(target, ())
-    levels = [[] for _ in range(1 + max(level.values(), default=-1))]
+    levels: list[list[Connection]] = [[] for _ in range(1 + max(level.values(), default=-1))]
     for target, k in level.items():
         levels[k].append(feeds[target])
     return levels
 
 
-def _loop(inputs, feeds):
+def _loop(inputs: Sequence[Endpoint], feeds: Mapping[Endpoint, Connection]) -> str:
     """``a.u -> a.y -> b.v -> b.z -> a.u``: the loop of ``inputs``, each of which waits for the next
     one (the output feeding it depends on that one), written in the direction the values go."""
     chain = [inputs[0]]
@@ -143,16 +146,16 @@ def ordered_plan(system: System, outputs: Mapping[str, Outputs], feedthrough: Ma
     """
     final = len(levels)
     position = {c.end: k for k, level in enumerate(levels) for c in level}
-    feeds = {}
+    feeds: dict[Endpoint, list[Endpoint]] = {}
     for c in system.connections:
         feeds.setdefault(c.start, []).append(c.end)
     recorded = {name: [(kind, v.name) for kind, variables in (("Real", o.real), ("Boolean", o.boolean))
                        for v in variables] for name, o in outputs.items()}
 
-    def inputs_of(output):               # the connected inputs it depends on
+    def inputs_of(output: Endpoint) -> list[Endpoint]:               # the connected inputs it depends on
         return [d for d in feedthrough.get(output, []) if d in position]
 
-    def needed(output):
+    def needed(output: Endpoint) -> int:
         return min([position[u] for u in feeds.get(output, [])], default=final)
 
     merged = True
@@ -167,7 +170,7 @@ def ordered_plan(system: System, outputs: Mapping[str, Outputs], feedthrough: Ma
                     position.update(dict.fromkeys(moved, late))
                     merged = True
                     break
-    plan = []
+    plan: list[Read | Write] = []
     for name, variables in recorded.items():
         for kind in ("Real", "Boolean"):
             spans = [(1 + max((position[u] for u in inputs_of(Endpoint(name, y))), default=-1),
@@ -182,9 +185,9 @@ def ordered_plan(system: System, outputs: Mapping[str, Outputs], feedthrough: Ma
     return plan + _writes(system, position, types)
 
 
-def _writes(system, position, types):
+def _writes(system: System, position: Mapping[Endpoint, int], types: Mapping[Endpoint, str]) -> list[Write]:
     """One :class:`Write` per FMU, point and type of the inputs ``position`` places there."""
-    writes = {}
+    writes: dict[tuple[int, str, str], list[Connection]] = {}
     for c in system.connections:
         writes.setdefault((position[c.end], c.end.component, types[c.end]), []).append(c)
     return [Write(point, name, kind, tuple(connections)) for (point, name, kind), connections in writes.items()]
@@ -198,7 +201,7 @@ def connector_types(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[Endpo
     SSPError
         A connection joins variables of another type: the master exchanges Real and Boolean values only.
     """
-    types = {}
+    types: dict[Endpoint, str] = {}
     for c in system.connections:
         for end in (c.start, c.end):
             types[end] = fmus[end.component].variables[end.connector].type
@@ -211,16 +214,19 @@ def connector_types(system: System, fmus: Mapping[str, LoadedFMU]) -> dict[Endpo
 # -- the exchange ---------------------------------------------------------------------------------
 _KINDS = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
           "Boolean": (fmi2Boolean, np.int32, "fmi2GetBoolean", "fmi2SetBoolean")}
+# a step of an exchange's program: (function, its arguments, the FMU called or None for a copy, FMI function name)
+Instruction = tuple[Callable[..., int | None], tuple[object, ...], LoadedFMU | None, str | None]
+Buffer = tuple["ctypes.Array[Any]", NDArray[Any]]    # a ctypes array and a numpy view of its memory
 
 
-def fmi_functions(fmu: LoadedFMU) -> dict[str, ctypes._CFuncPtr]:
+def fmi_functions(fmu: LoadedFMU) -> dict[str, _ctypes.CFuncPtr]:
     """``unit``'s FMI functions the loop calls, without declared argument types: the loop passes
     ctypes objects of the exact types (fmpy's declared types cost ~1 us more a call to convert).
 
     They keep the interpreter lock over the call: a pythonfmu FMU takes it at once, where releasing
     it first would cost two handovers of the lock per call.
     """
-    library = ctypes.PyDLL(fmu.slave.dll._name, handle=fmu.slave.dll._handle)
+    library = ctypes.PyDLL(fmu.instance.dll._name, handle=fmu.instance.dll._handle)
     return {name: library[name] for name in ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2SetBoolean",
                                              "fmi2DoStep")}
 
@@ -247,39 +253,42 @@ class Exchange:
         The FMU whose call failed, once one did.
     """
 
-    def __init__(self, fmus, outputs, plans, data):
-        self.rows, self.failed_fmu = data, None
+    def __init__(self, fmus: Mapping[str, LoadedFMU], outputs: Mapping[str, Outputs],
+                 plans: Mapping[str, Sequence[Read | Write]], data: NDArray[np.float64]) -> None:
+        self.rows = data
+        self.failed_fmu: LoadedFMU | None = None
         self.row = (fmi2Real * data.shape[1])()       # this point's time and outputs, as recorded
         self._row = np.frombuffer(self.row, dtype=np.float64)
-        self._column = {}
+        self._column: dict[Endpoint, int] = {}
         for name, o in outputs.items():
             for v in o.real + o.boolean:
                 self._column[Endpoint(name, v.name)] = 1 + len(self._column)
         self._fmus = fmus
         self._functions = {name: fmi_functions(fmu) for name, fmu in fmus.items()}
-        self._handles = {name: ctypes.c_void_p(fmu.slave.component) for name, fmu in fmus.items()}
+        self._handles = {name: ctypes.c_void_p(fmu.instance.component) for name, fmu in fmus.items()}
         self.steps = [(self._functions[name]["fmi2DoStep"], self._handles[name], fmu) for name, fmu in fmus.items()]
         self._programs = {scheme: self._program(plan) for scheme, plan in plans.items()}
 
-    def _program(self, plan):
+    def _program(self, plan: Sequence[Read | Write]) -> list[Instruction]:
         """The plan as ``(function, arguments, fmu or None, FMI function name)``: FMI calls, which
         return a status (0 when it succeeded), and copies between arrays, which return None. A copy
         is ``view[...] = view`` between views made here: ~0.1 us a step, where an index array or a
         slice made per step costs 0.3-0.6 us."""
-        program = []
-        buffers, values = [(self.row, self._row)], {}   # output -> (its buffer's index, its index there)
+        program: list[Instruction] = []
+        buffers: list[Buffer] = [(self.row, self._row)]
+        values: dict[Endpoint, tuple[int, int]] = {}   # output -> (its buffer's index, its index there)
         for point in sorted({item.point for item in plan}):
-            for item in [i for i in plan if i.point == point and isinstance(i, Read)]:
-                program += self._read(item, buffers, values)
-            for item in [i for i in plan if i.point == point and isinstance(i, Write)]:
-                program += self._write(item, buffers, values)
+            for read in [i for i in plan if i.point == point and isinstance(i, Read)]:
+                program += self._read(read, buffers, values)
+            for write in [i for i in plan if i.point == point and isinstance(i, Write)]:
+                program += self._write(write, buffers, values)
         return program
 
-    def _read(self, read, buffers, values):
+    def _read(self, read: Read, buffers: list[Buffer], values: dict[Endpoint, tuple[int, int]]) -> list[Instruction]:
         ctype, dtype, get, _ = _KINDS[read.type]
         fmu, n = self._fmus[read.component], len(read.outputs)
         columns = [self._column[Endpoint(read.component, y)] for y in read.outputs]
-        copies = []
+        copies: list[Instruction] = []
         if read.type == "Real" and columns == list(range(columns[0], columns[0] + n)):
             which, first = 0, columns[0]                              # read into the row itself
         else:
@@ -291,22 +300,24 @@ class Exchange:
         for i, y in enumerate(read.outputs):
             values[Endpoint(read.component, y)] = which, first + i
         vrs = (fmi2ValueReference * n)(*(fmu.variables[y].valueReference for y in read.outputs))
-        call = (self._functions[read.component][get], (self._handles[read.component], vrs, ctypes.c_size_t(n),
-                                                       _window(buffer, first, n, ctype)), fmu, get)
+        call: Instruction = (self._functions[read.component][get],
+                             (self._handles[read.component], vrs, ctypes.c_size_t(n), _window(buffer, first, n, ctype)),
+                             fmu, get)
         return [call, *copies]
 
-    def _write(self, write, buffers, values):
+    def _write(self, write: Write, buffers: list[Buffer], values: dict[Endpoint, tuple[int, int]]
+               ) -> list[Instruction]:
         ctype, dtype, _, set_ = _KINDS[write.type]
         fmu, n = self._fmus[write.component], len(write.connections)
         # the inputs in the order their values lie in: in one run they are set from where they were read
         connections = sorted(write.connections, key=lambda c: values[c.start])
-        runs = []                          # [buffer's index, first index, count]
+        runs: list[list[int]] = []         # [buffer's index, first index, count]
         for which, index in (values[c.start] for c in connections):
             if runs and runs[-1][0] == which and runs[-1][1] + runs[-1][2] == index:
                 runs[-1][2] += 1
             else:
                 runs.append([which, index, 1])
-        copies = []
+        copies: list[Instruction] = []
         if len(runs) == 1:
             array = _window(buffers[runs[0][0]][0], runs[0][1], n, ctype)
         else:
@@ -317,11 +328,11 @@ class Exchange:
                                (view[at:at + count], Ellipsis, buffers[which][1][index:index + count]), None, None))
                 at += count
         vrs = (fmi2ValueReference * n)(*(fmu.variables[c.end.connector].valueReference for c in connections))
-        call = (self._functions[write.component][set_],
-                (self._handles[write.component], vrs, ctypes.c_size_t(n), array), fmu, set_)
+        call: Instruction = (self._functions[write.component][set_],
+                             (self._handles[write.component], vrs, ctypes.c_size_t(n), array), fmu, set_)
         return [*copies, call]
 
-    def exchange(self, scheme, k=0, t=0.0):
+    def exchange(self, scheme: str, k: int = 0, t: float = 0.0) -> None:
         """Carry out the plan of ``scheme``, then record the time ``t`` (s) and the outputs read in row ``k``."""
         self.row[0] = t
         for function, arguments, fmu, name in self._programs[scheme]:
@@ -332,10 +343,10 @@ class Exchange:
         self.rows[k] = self._row
 
 
-def _copies(destination, source, pairs):
+def _copies(destination: NDArray[Any], source: NDArray[Any], pairs: Iterable[tuple[int, int]]) -> list[Instruction]:
     """Program items copying ``source[j]`` to ``destination[i]`` for each ``(i, j)`` of ``pairs``
     (numpy arrays), one per run of consecutive indices on both sides."""
-    runs = []                          # [first i, first j, count]
+    runs: list[list[int]] = []         # [first i, first j, count]
     for i, j in pairs:
         if runs and (runs[-1][0] + runs[-1][2], runs[-1][1] + runs[-1][2]) == (i, j):
             runs[-1][2] += 1
@@ -345,7 +356,8 @@ def _copies(destination, source, pairs):
             for i, j, count in runs]
 
 
-def _window(buffer, first, n, ctype):
+def _window(buffer: "ctypes.Array[Any]", first: int, n: int, ctype: type[ctypes.c_double | ctypes.c_int]
+            ) -> "ctypes.Array[Any]":
     """``n`` values of ``buffer`` from index ``first`` on, as a ctypes array sharing its memory."""
     if first == 0 and len(buffer) == n:
         return buffer

@@ -23,12 +23,12 @@ from fmpy.logging import addLoggerProxy
 from orchestrator.errors import SSPError
 from orchestrator.ssp import System, extract, parse_xml
 
-_MESSAGES = {}   # instance name -> the messages its FMU logged
-_WARNINGS = {}   # instance name -> the messages its FMU logged with status fmi2Warning
+_MESSAGES: dict[str, list[str]] = {}   # instance name -> the messages its FMU logged
+_WARNINGS: dict[str, list[str]] = {}   # instance name -> the messages its FMU logged with status fmi2Warning
 FMI2_WARNING = 1
 
 
-def _route_message(environment, instance, status, category, message):
+def _route_message(environment: object, instance: bytes, status: int, category: bytes, message: bytes) -> None:
     name, text = instance.decode(errors="replace"), message.decode(errors="replace")
     _MESSAGES.setdefault(name, []).append(text)
     if status == FMI2_WARNING:
@@ -47,7 +47,7 @@ addLoggerProxy(ctypes.byref(_CALLBACKS))
 class LoadedFMU:
     """One FMU of a system: its model description, fmpy slave and the messages it logged."""
 
-    def __init__(self, name, source):
+    def __init__(self, name: str, source: Path) -> None:
         self.name, self.source = name, source
         self.directory = unpacked_fmu(source)
         try:
@@ -57,11 +57,19 @@ class LoadedFMU:
         if self.description.coSimulation is None:
             raise SSPError(f"{source}: component {name!r} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.description.modelVariables}
-        self.messages, self.warnings = [], []     # what the FMU logged; those of status fmi2Warning
-        self.slave = None
+        # what the FMU logged; those of status fmi2Warning
+        self.messages: list[str] = []
+        self.warnings: list[str] = []
+        self.slave: FMU2Slave | None = None
         self.failed = False
 
-    def instantiate(self):
+    @property
+    def instance(self) -> FMU2Slave:
+        """The fmpy slave, once :meth:`instantiate` made it (the loop's FMI calls need it)."""
+        assert self.slave is not None, f"{self.name} is not instantiated"
+        return self.slave
+
+    def instantiate(self) -> None:
         self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.directory,
                                modelIdentifier=self.description.coSimulation.modelIdentifier,
                                instanceName=self.name)
@@ -72,7 +80,7 @@ class LoadedFMU:
         while sys.path.count(resources) > 1:
             sys.path.remove(resources)
 
-    def reason(self, what):
+    def reason(self, what: str) -> str:
         """Explain the failed call ``what`` by the FMU's own last message, which says what failed
         and when (cdpr-cosim FMUs start theirs with the instance name); else by any message.
 
@@ -86,7 +94,7 @@ class LoadedFMU:
         detail = self.messages[-1] if self.messages else "the FMU logged no reason"
         return f"{self.name} ({self.source.name}): {what}: {detail}"
 
-    def close(self):
+    def close(self) -> None:
         if self.slave is not None and not self.failed:
             self.slave.terminate()
             # freeInstance would also dlclose the library, which crashes pythonfmu FMUs loaded again later
@@ -100,10 +108,10 @@ def load_fmus(system: System) -> dict[str, LoadedFMU]:
     return {name: LoadedFMU(name, c.source) for name, c in system.components.items()}
 
 
-_EXTRACTED = {}   # sha256 of an FMU file -> the folder it was unpacked into, for this process
+_EXTRACTED: dict[str, str] = {}   # sha256 of an FMU file -> the folder it was unpacked into, for this process
 
 
-def unpacked_fmu(source: str | os.PathLike) -> str:
+def unpacked_fmu(source: str | os.PathLike[str]) -> str:
     """The folder of an unpacked FMU, unpacked once per process and content.
 
     Every unpacked copy of a pythonfmu binary is loaded as a library of its own, with its own
@@ -143,7 +151,7 @@ def remove_unpacked_fmus() -> None:
 
 
 @cache
-def _extraction_root():
+def _extraction_root() -> Path:
     root = Path(tempfile.mkdtemp(prefix="cdpr-fmus-"))
     atexit.register(shutil.rmtree, root, True)
     return root

@@ -11,24 +11,33 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
+from numpy.typing import NDArray
 
 AXES = {"x": "m", "y": "m", "delta": "rad"}   # the pose axes a run may track, and their units
 CSV_BLOCK_ROWS = 10_000    # rows formatted and written at a time when a whole result is written
+Result = NDArray[np.void]  # a run's rows: a structured array of float64 fields, time (s) then component.variable
 
 
-def write_csv(path: str | os.PathLike[str], result: np.ndarray) -> None:
+def column_names(result: Result) -> tuple[str, ...]:
+    """The columns of a result, ``time`` first: the fields of its structured dtype."""
+    names = result.dtype.names
+    assert names is not None, "a result is a structured array"
+    return names
+
+
+def write_csv(path: str | os.PathLike[str], result: Result) -> None:
     """Write a structured result array as CSV: header ``time,component.variable,...``, 17 digits."""
     with open(path, "wb", buffering=0) as file:
         _write_rows(file, result, header=True)
 
 
-def _write_rows(file, rows, header):
+def _write_rows(file: BinaryIO, rows: Result, header: bool) -> None:
     """Append ``rows`` (a structured array) to an unbuffered binary ``file``, each block of at most
     :data:`CSV_BLOCK_ROWS` in one write, so that a process killed at any moment leaves whole lines.
 
     The text is what ``numpy.savetxt(..., delimiter=",", fmt="%.17g")`` writes, byte for byte.
     """
-    names = rows.dtype.names
+    names = column_names(rows)
     line = ",".join(["%.17g"] * len(names)) + "\n"
     table = rows.view(np.float64).reshape(len(rows), len(names))
     if header:
@@ -55,10 +64,10 @@ class ResultWriter:
         self.rows = 0
         self._file: BinaryIO | None = None
 
-    def write(self, rows: np.ndarray) -> None:
+    def write(self, rows: Result) -> None:
         """Append ``rows`` (the next rows of the result) to ``results.csv``."""
         header = self._file is None
-        if header:
+        if self._file is None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             for stale in ("metrics.json", "parameters.json"):
                 (self.out_dir / stale).unlink(missing_ok=True)
@@ -67,7 +76,7 @@ class ResultWriter:
         _write_rows(self._file, rows, header)
         self.rows += len(rows)
 
-    def finish(self, result: np.ndarray, info: dict[str, Any], plots: bool = True) -> dict[str, Any]:
+    def finish(self, result: Result, info: dict[str, Any], plots: bool = True) -> dict[str, Any]:
         """Complete ``results.csv`` with the rows of ``result`` not yet written, close it, and write
         ``metrics.json``, ``parameters.json`` (when ``info`` has the run's ``parameters``) and (if
         ``plots``) the PNG plots. Returns the metrics dictionary."""
@@ -98,31 +107,31 @@ def write_json(path: str | os.PathLike[str], data: Any) -> None:
     os.replace(partial, path)
 
 
-def read_csv(path: str | os.PathLike[str]) -> np.ndarray:
+def read_csv(path: str | os.PathLike[str]) -> Result:
     """Read a ``results.csv`` back into a structured array (the inverse of :func:`write_csv`)."""
     # genfromtxt gives a 0-d array for a single row: a run that failed at its first step
     return np.atleast_1d(np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=np.float64))
 
 
-def column(result: np.ndarray, suffix: str, component: str | None = None) -> np.ndarray | None:
+def column(result: Result, suffix: str, component: str | None = None) -> NDArray[np.float64] | None:
     """The first column named ``component.suffix`` (or ``*.suffix``), or None."""
-    for name in result.dtype.names:
+    for name in column_names(result):
         head, _, tail = name.partition(".")
         if tail == suffix and (component is None or head == component):
             return result[name]
     return None
 
 
-def _window(values, mask):
+def _window(values: NDArray[np.float64], mask: NDArray[np.bool_]) -> dict[str, float] | None:
     chosen = values[mask]
     if chosen.size == 0:
         return None
     return {"rms": float(np.sqrt(np.mean(chosen ** 2))), "max_abs": float(np.max(np.abs(chosen)))}
 
 
-def tracking_errors(result: np.ndarray) -> dict[str, np.ndarray]:
+def tracking_errors(result: Result) -> dict[str, NDArray[np.float64]]:
     """``{axis: reference - measured}`` for every axis that has both a reference and a plant output."""
-    errors = {}
+    errors: dict[str, NDArray[np.float64]] = {}
     for axis in AXES:
         reference, measured = column(result, f"{axis}_ref"), column(result, axis, "plant")
         if reference is not None and measured is not None:
@@ -130,7 +139,7 @@ def tracking_errors(result: np.ndarray) -> dict[str, np.ndarray]:
     return errors
 
 
-def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[float, float]] = ()) -> dict[str, Any]:
+def metrics(result: Result, info: dict[str, Any], windows: Sequence[tuple[float, float]] = ()) -> dict[str, Any]:
     """Summary of a run as plain data (what ``metrics.json`` holds).
 
     Parameters
@@ -154,7 +163,7 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
     """
     time = result["time"]
     simulated = float(time[-1] - time[0]) if len(time) else 0.0
-    summary = {
+    summary: dict[str, Any] = {
         "system": info.get("system"),
         "status": info.get("status", "failed" if info.get("error") else "completed"),
         "error": info.get("error"),
@@ -171,7 +180,7 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
     }
     errors = tracking_errors(result)
     for axis, error in errors.items():
-        entry = _window(error, np.ones(len(error), bool)) or {}
+        entry: dict[str, Any] = _window(error, np.ones(len(error), bool)) or {}   # rms, max_abs and intervals
         entry["intervals"] = {f"{a:g}-{b:g}": _window(error, (time >= a - 1e-12) & (time <= b + 1e-12))
                               for a, b in windows}
         summary["tracking_error"][axis] = entry
@@ -182,7 +191,7 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
             "position_max_norm": float(np.max(np.hypot(errors["x"], errors["y"]))) if len(time) else None,
             "orientation_mean_abs": float(np.mean(np.abs(errors["delta"]))),
         }
-    slack = [n for n in result.dtype.names if n.partition(".")[2].startswith("slack[")]
+    slack = [n for n in column_names(result) if n.partition(".")[2].startswith("slack[")]
     if slack and len(time):
         flags = np.column_stack([result[n] > 0.5 for n in slack])
         hits = np.flatnonzero(flags.any(axis=1))
@@ -195,7 +204,7 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
         summary["first_saturation_time"] = float(time[hits[0]]) if hits.size else None
         summary["saturated_fraction"] = float(np.mean(saturated > 0.5)) if len(saturated) else 0.0
     for key, prefix, component in (("tension", "T[", "plant"), ("torque", "tau[", None)):
-        names = [n for n in result.dtype.names if n.partition(".")[2].startswith(prefix)
+        names = [n for n in column_names(result) if n.partition(".")[2].startswith(prefix)
                  and (component is None or n.partition(".")[0] == component)]
         if names and len(time):
             values = np.concatenate([result[n] for n in names])
@@ -203,7 +212,7 @@ def metrics(result: np.ndarray, info: dict[str, Any], windows: Sequence[tuple[fl
     return summary
 
 
-def write_outputs(out_dir: str | os.PathLike[str], result: np.ndarray, info: dict[str, Any], plots: bool = True,
+def write_outputs(out_dir: str | os.PathLike[str], result: Result, info: dict[str, Any], plots: bool = True,
                   windows: Iterable[tuple[float, float]] = ()) -> dict[str, Any]:
     """Write ``results.csv``, ``metrics.json`` (with the error statistics over ``windows``, s) and
     (if ``plots``) the PNG plots into ``out_dir``.
@@ -213,7 +222,7 @@ def write_outputs(out_dir: str | os.PathLike[str], result: np.ndarray, info: dic
     return ResultWriter(out_dir, windows).finish(result, info, plots)
 
 
-def _json_default(value):
+def _json_default(value: object) -> object:
     if isinstance(value, (np.floating, np.integer)):
         return value.item()
     if isinstance(value, Path):
@@ -221,7 +230,7 @@ def _json_default(value):
     raise TypeError(f"{value!r} is not JSON serialisable")
 
 
-def plot_run(out_dir: str | os.PathLike[str], result: np.ndarray) -> None:
+def plot_run(out_dir: str | os.PathLike[str], result: Result) -> None:
     """Path vs reference, tracking errors, torques and tensions, one PNG each."""
     import matplotlib
     matplotlib.use("Agg")
@@ -250,7 +259,7 @@ def plot_run(out_dir: str | os.PathLike[str], result: np.ndarray) -> None:
         figures.append(("errors.png", fig))
     for filename, prefix, component, label in (("torques.png", "tau[", None, "torque (N m)"),
                                                 ("tensions.png", "T[", "plant", "tension (N)")):
-        names = [n for n in result.dtype.names if n.partition(".")[2].startswith(prefix)
+        names = [n for n in column_names(result) if n.partition(".")[2].startswith(prefix)
                  and (component is None or n.partition(".")[0] == component)]
         if names:
             fig, ax = plt.subplots(figsize=(7, 3.5))

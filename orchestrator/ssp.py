@@ -16,6 +16,7 @@ import stat
 import tempfile
 import zipfile
 import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path, PurePosixPath, PureWindowsPath
@@ -43,13 +44,15 @@ TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration")
 FMI_TYPES = ("Real", "Integer", "Boolean", "String")     # the types a parameter can be given a value of
 INTEGER_RANGE = (-2**31, 2**31 - 1)                      # fmi2Integer is a 32-bit int
 BOOLEAN_TEXT = {"true": True, "1": True, "false": False, "0": False}     # as FMI and SSV write them
+FMIValue = float | int | bool | str     # a value of one of FMI_TYPES, as Python holds it
+StrPath = str | os.PathLike[str]        # a path, as text or path-like
 
 
 @dataclass(frozen=True, slots=True)
 class ParameterValue:
     """A value given to a parameter: by an SSD binding, a parameter set, ``--set`` or a sweep."""
     type: str | None                    # one of TYPES, as given (an Enumeration's value is its item name); None:
-    value: float | int | bool | str     # as the FMU declares the variable (an override, typed where it is bound)
+    value: FMIValue                     # as the FMU declares the variable (an override, typed where it is bound)
     unit: str | None
     origin: str                         # where it was given, for messages: "file:line", "--set", ...
 
@@ -101,7 +104,7 @@ class System:
 
 
 @contextlib.contextmanager
-def unpacked(path):
+def unpacked(path: StrPath) -> Iterator[Path]:
     """Yield the folder of an SSP: the folder itself, or an archive unpacked into a temporary folder.
 
     The archive is unpacked by :func:`extract`; the temporary folder is removed however the body
@@ -124,7 +127,7 @@ def unpacked(path):
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def extract(archive, folder):
+def extract(archive: StrPath, folder: StrPath) -> None:
     """Unpack the zip ``archive`` (an SSP or an FMU) into the existing, empty ``folder``.
 
     Refused with the entry's name, before anything is written: entries that would land outside
@@ -155,7 +158,7 @@ def extract(archive, folder):
         raise SSPError(f"{archive}: not a zip archive, or a damaged one ({exc})") from None
 
 
-def _check_entries(archive, entries):
+def _check_entries(archive: StrPath, entries: list[zipfile.ZipInfo]) -> None:
     if len(entries) > MAX_ENTRIES:
         raise SSPError(f"{archive}: {len(entries)} entries, more than the limit of {MAX_ENTRIES}, refused")
     declared = sum(e.file_size for e in entries)
@@ -176,7 +179,7 @@ def _check_entries(archive, entries):
                            f"only stored (0) and deflated (8) entries are read")
 
 
-def _unpack_entry(archive, zf, entry, folder, budget):
+def _unpack_entry(archive: StrPath, zf: zipfile.ZipFile, entry: zipfile.ZipInfo, folder: Path, budget: int) -> int:
     """Write one entry below ``folder``; returns the bytes left of the budget."""
     target = folder.joinpath(*PurePosixPath(entry.filename).parts)
     if entry.is_dir():
@@ -194,11 +197,11 @@ def _unpack_entry(archive, zf, entry, folder, budget):
 
 
 @cache
-def _schema(name):
+def _schema(name: str) -> etree.XMLSchema:
     return etree.XMLSchema(etree.parse(str(SCHEMA_DIR / name)))
 
 
-def parse_xml(path, schema_name=None):
+def parse_xml(path: StrPath, schema_name: str | None = None) -> etree._Element:
     """Parse ``path`` as UTF-8 without a DOCTYPE or network access; validate it against
     ``schema_name`` (an SSP 1.0 schema file) if given.
 
@@ -226,12 +229,12 @@ def parse_xml(path, schema_name=None):
     if schema_name is not None:
         schema = _schema(schema_name)
         if not schema.validate(root):
-            error = schema.error_log.last_error
+            error = schema.error_log.last_error  # type: ignore[attr-defined]  # lxml-stubs declare _ErrorLog empty
             raise SSPError(f"{path}:{error.line}: does not follow the SSP 1.0 schema: {error.message}")
     return root
 
 
-def typed_value(kind: str, value: object) -> float | int | bool | str:
+def typed_value(kind: str, value: object) -> FMIValue:
     """``value`` as a value of the FMI type ``kind`` (one of :data:`FMI_TYPES`): text as FMI and SSV
     write values (``"0.25"``, ``"2"``, ``"true"`` or ``"1"``, ``"false"`` or ``"0"``, any text for a
     String), or a Python value of that type (a number for a Real, a whole number for an Integer, a bool
@@ -260,14 +263,19 @@ def typed_value(kind: str, value: object) -> float | int | bool | str:
         raise ValueError(f"{value!r} is not a {'number' if kind == 'Real' else 'whole number'}") from None
     if kind == "Real":
         return float(number)
-    if not (isinstance(number, numbers.Integral) or float(number).is_integer()):
+    # a Real that is not an Integral is taken at its float value, the value its whole-number check reads
+    if isinstance(number, numbers.Integral):
+        whole = int(number)
+    elif float(number).is_integer():
+        whole = int(float(number))
+    else:
         raise ValueError(f"{value!r} is not a whole number")
-    if not INTEGER_RANGE[0] <= number <= INTEGER_RANGE[1]:
+    if not INTEGER_RANGE[0] <= whole <= INTEGER_RANGE[1]:
         raise ValueError(f"{value!r} is outside the 32-bit Integer range")
-    return int(number)
+    return whole
 
 
-def read_ssv(path: str | os.PathLike, prefix: str = "") -> dict[str, ParameterValue]:
+def read_ssv(path: StrPath, prefix: str = "") -> dict[str, ParameterValue]:
     """Read a parameter set (``.ssv``).
 
     Returns
@@ -298,7 +306,7 @@ def _parameter_set(element, path, prefix):
     return values
 
 
-def read_ssd(folder: str | os.PathLike, ssd_name: str = "SystemStructure.ssd") -> System:
+def read_ssd(folder: StrPath, ssd_name: str = "SystemStructure.ssd") -> System:
     """Read and validate the system structure of an unpacked SSP.
 
     Parameters
@@ -324,38 +332,53 @@ def read_ssd(folder: str | os.PathLike, ssd_name: str = "SystemStructure.ssd") -
         raise SSPError(f"{folder}: no {ssd_name} in the SSP")
     root = parse_xml(path, "SystemStructureDescription.xsd")
     system = root.find("ssd:System", NS)
-    components = {}
+    assert system is not None, "the SSD schema requires a System"
+    components: dict[str, Component] = {}
     for element in system.iterfind("ssd:Elements/*", NS):
         if etree.QName(element).localname != "Component":
             raise SSPError(f"{path}:{element.sourceline}: {etree.QName(element).localname} "
                            f"{element.get('name')!r}: only FMU components are supported as elements")
-        name = element.get("name")
+        name = _required(element, "name")
         if name in components:
             raise SSPError(f"{path}:{element.sourceline}: two components named {name!r}")
         components[name] = Component(source=_member(path, element, "source", f"component {name!r}: source"),
                                      connectors=_connectors(element), parameters=_bindings(element, path),
-                                     line=element.sourceline)
+                                     line=_line(element))
     connections = []
     for c in system.iterfind("ssd:Connections/ssd:Connection", NS):
-        if c.get("startElement") is None or c.get("endElement") is None:
+        start, end = c.get("startElement"), c.get("endElement")
+        if start is None or end is None:
             raise SSPError(f"{path}:{c.sourceline}: connections to system connectors are not supported")
         for child in c.iterchildren(etree.Element):
             if etree.QName(child).localname.endswith("Transformation"):
                 raise SSPError(f"{path}:{child.sourceline}: connection {c.get('startElement')}."
                                f"{c.get('startConnector')} -> {c.get('endElement')}.{c.get('endConnector')}: "
                                f"{etree.QName(child).localname} is not supported")
-        connections.append(Connection(start=Endpoint(c.get("startElement"), c.get("startConnector")),
-                                      end=Endpoint(c.get("endElement"), c.get("endConnector")), line=c.sourceline))
+        connections.append(Connection(start=Endpoint(start, _required(c, "startConnector")),
+                                      end=Endpoint(end, _required(c, "endConnector")), line=_line(c)))
     experiment = root.find("ssd:DefaultExperiment", NS)
     fixed = None if experiment is None else experiment.find(".//osp:FixedStepAlgorithm", NS)
     if fixed is not None and fixed.get("baseStepSize") is None:
         raise SSPError(f"{path}:{fixed.sourceline}: FixedStepAlgorithm without a baseStepSize")
-    settings = {}
+    settings: dict[str, list[str]] = {}
     system_parameters = _bindings(system, path, settings)
-    return System(name=root.get("name"), file=path, components=components,
+    return System(name=_required(root, "name"), file=path, components=components,
                   system_parameters=system_parameters, settings=settings, connections=connections,
                   start_time=_seconds(path, experiment, "startTime"), stop_time=_seconds(path, experiment, "stopTime"),
                   step_size=_seconds(path, fixed, "baseStepSize"))
+
+
+def _required(element: etree._Element, attribute: str) -> str:
+    """An attribute the schema requires, so present in a validated document."""
+    value = element.get(attribute)
+    assert value is not None, f"the SSP schema requires {attribute}"
+    return value
+
+
+def _line(element: etree._Element) -> int:
+    """The line of a parsed element (lxml-stubs leave ``sourceline`` untyped; a parsed element has one)."""
+    line: int = element.sourceline   # type: ignore[assignment]  # lxml-stubs: sourceline = ... (Optional[int])
+    return line
 
 
 def _seconds(path, element, name):

@@ -19,15 +19,16 @@ minimises: per step, one doStep per FMU and the reads and writes of the scheme's
 """
 import ctypes
 import math
-import os
 import time as clock
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
 from fmpy.fmi1 import FMICallException
+from numpy.typing import NDArray
 
-from orchestrator.binding import ParameterSets, bound_parameters, check_system, parameter_values
+from orchestrator.binding import Bound, ParameterSets, bound_parameters, check_system, parameter_values
 from orchestrator.errors import SimulationError, SSPError
 from orchestrator.exchange import (
     Exchange,
@@ -38,18 +39,21 @@ from orchestrator.exchange import (
     ordered_plan,
     recorded_outputs,
 )
-from orchestrator.loading import load_fmus
-from orchestrator.ssp import read_ssd, unpacked
+from orchestrator.loading import LoadedFMU, load_fmus
+from orchestrator.results import Result
+from orchestrator.ssp import FMIValue, ParameterValue, StrPath, System, read_ssd, unpacked
 
 SCHEMES = ("ordered", "jacobi")
 NAN_CHECK_EVERY = 100   # steps between checks of the recorded block for NaN or Inf
 MAX_RESULT_BYTES = 4 << 30   # a run whose results would take more memory is refused before it starts
-RowsCallback = Callable[[np.ndarray], str | None]   # receives rows of the result; a message returned stops the run
+# receives rows of the result (a structured array); a message returned stops the run
+RowsCallback = Callable[[Result], str | None]
 
 
-def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float | None = None, scheme: str = "ordered",
-             ssv: ParameterSets = (), overrides: Mapping[str, object] | None = None, start_time: float | None = None,
-             warn: Callable[[str], None] | None = None, on_rows: RowsCallback | None = None) -> tuple[np.ndarray, dict]:
+def simulate(ssp: StrPath, stop_time: float | None = None, step: float | None = None, scheme: str = "ordered",
+             ssv: ParameterSets = (), overrides: Mapping[str, FMIValue] | None = None, start_time: float | None = None,
+             warn: Callable[[str], None] | None = None, on_rows: RowsCallback | None = None
+             ) -> tuple[Result, dict[str, Any]]:
     """Co-simulate the system of an SSP archive or folder.
 
     Parameters
@@ -116,7 +120,8 @@ def simulate(ssp: str | os.PathLike, stop_time: float | None = None, step: float
                 fmu.close()
 
 
-def _experiment(system, start_time, stop_time, step):
+def _experiment(system: System, start_time: float | None, stop_time: float | None, step: float | None
+                ) -> tuple[float, float, float, int]:
     """The run's start and stop time and step (s), given or the SSD's, and its number of steps."""
     t0 = start_time if start_time is not None else (system.start_time or 0.0)
     t_end = stop_time if stop_time is not None else system.stop_time
@@ -131,7 +136,9 @@ def _experiment(system, start_time, stop_time, step):
     return t0, t_end, h, n_steps
 
 
-def _run(system, fmus, parameters, scheme, start_time, stop_time, step, warnings, on_rows, warn):
+def _run(system: System, fmus: Mapping[str, LoadedFMU], parameters: Bound, scheme: str, start_time: float | None,
+         stop_time: float | None, step: float | None, warnings: list[str], on_rows: RowsCallback | None,
+         warn: Callable[[str], None]) -> tuple[Result, dict[str, Any]]:
     t0, t_end, h, n_steps = _experiment(system, start_time, stop_time, step)
     outputs = recorded_outputs(system, fmus)
     units_of = {"time": "s"} | {f"{name}.{v.name}": v.unit or "" for name, o in outputs.items()
@@ -148,7 +155,7 @@ def _run(system, fmus, parameters, scheme, start_time, stop_time, step, warnings
              "jacobi": jacobi_plan(system, outputs, types)}
     for fmu in fmus.values():
         fmu.instantiate()
-    info = {"scheme": scheme, "step": h, "start_time": t0, "stop_time": t_end, "warnings": warnings,
+    info: dict[str, Any] = {"scheme": scheme, "step": h, "start_time": t0, "stop_time": t_end, "warnings": warnings,
             "units": units_of, "system": system.name, "parameters": parameter_values(fmus, parameters)}
     data = np.full((n_steps + 1, len(columns)), np.nan)
     for name, fmu in fmus.items():
@@ -198,22 +205,22 @@ def _run(system, fmus, parameters, scheme, start_time, stop_time, step, warnings
 class _Stopwatch:
     """Wall and CPU time since it was made, less the time spent ``paused()``."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.wall, self.cpu = clock.perf_counter(), clock.process_time()
 
     @contextmanager
-    def paused(self):
+    def paused(self) -> Iterator[None]:
         wall, cpu = clock.perf_counter(), clock.process_time()
         yield
         self.wall += clock.perf_counter() - wall
         self.cpu += clock.process_time() - cpu
 
-    def times(self):
+    def times(self) -> dict[str, float]:
         return {"wall_time": clock.perf_counter() - self.wall, "cpu_time": clock.process_time() - self.cpu}
 
 
-def _initialize(fmu, parameters, t0, t_end):
-    slave = fmu.slave
+def _initialize(fmu: LoadedFMU, parameters: Mapping[str, ParameterValue], t0: float, t_end: float) -> None:
+    slave = fmu.instance
     try:
         slave.setupExperiment(startTime=t0, stopTime=t_end)
         for variable_name, value in parameters.items():
@@ -227,7 +234,7 @@ def _initialize(fmu, parameters, t0, t_end):
         raise SimulationError(fmu.reason(f"initialization failed ({exc.function})")) from None
 
 
-def _check_finite(data, k, columns):
+def _check_finite(data: NDArray[np.float64], k: int, columns: Sequence[str]) -> None:
     start = k - k % NAN_CHECK_EVERY
     block = data[start:k + 1, 1:]
     bad = ~np.isfinite(block)
@@ -238,6 +245,6 @@ def _check_finite(data, k, columns):
                               f"{data[row, 0]:.6g} s", info={"rows": int(row)})
 
 
-def _records(data, columns, rows):
+def _records(data: NDArray[np.float64], columns: Sequence[str], rows: int) -> Result:
     dtype = np.dtype([(c, np.float64) for c in columns])
     return np.ascontiguousarray(data[:rows]).view(dtype).reshape(rows)
