@@ -2,7 +2,6 @@
 parameter sets it uses. Nothing is run here: the reference plots of the FMUs are the docs build's
 (:func:`orchestrator.docs.reference_plots`)."""
 import ast
-import os
 import zipfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -13,20 +12,20 @@ from lxml import etree
 from fmus.build import COMPONENTS, build_fmus, built_for, motionless_defaults, robot_names, split_fmu_name
 from orchestrator.catalogue import shipped_resources, ssp_names
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html
-from orchestrator.ssp import NS, SSPError
+from orchestrator.ssp import NS, SSPError, StrPath, required_attribute
 from orchestrator.systems import built_models, fmu_units, loops, parameter_set, rendered, start_values, system_ssd
 from ssp import SOURCES as SSP_SOURCES
 
 
-def fmu_sources(ssd_path: str | os.PathLike[str]) -> list[str]:
+def fmu_sources(ssd_path: StrPath) -> list[str]:
     """The ``source`` of every component of an SSD (``resources/<robot>_<model>.fmu``)."""
     root = etree.parse(str(ssd_path)).getroot()
-    return [component.get("source") for component in root.iterfind(".//ssd:Component", NS)]
+    return [required_attribute(component, "source") for component in root.iterfind(".//ssd:Component", NS)]
 
 
 def shipped_robots() -> list[str]:
     """The bundled robots whose FMUs the shipped systems use (their sources ``resources/<robot>_<model>.fmu``)."""
-    robots = set()
+    robots: set[str] = set()
     for name in ssp_names():
         for source in fmu_sources(SSP_SOURCES / f"{name}.ssd"):
             split = split_fmu_name(Path(source).stem)
@@ -37,7 +36,7 @@ def shipped_robots() -> list[str]:
     return sorted(robots)
 
 
-def build_fmus_of(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+def build_fmus_of(robots: Iterable[StrPath], out_dir: StrPath) -> dict[str, Path]:
     """The FMUs of every one of ``robots`` (bundled names or files) built into ``out_dir``, each with its
     ``documentation/index.html`` (equations, variable table, the robot it was built for).
 
@@ -46,11 +45,11 @@ def build_fmus_of(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pa
     dict
         ``{<robot>_<model>: path}``.
     """
-    fmus = {}
+    fmus: dict[str, Path] = {}
     for robot in robots:
         built = build_fmus(out_dir, robot)
         for stem, path in built.items():
-            source = COMPONENTS[split_fmu_name(stem)[1]].source
+            source = COMPONENTS[_model(stem)].source
             equations = ast.get_docstring(ast.parse(source.read_text())) or ""
             add_documentation(path, {"index.html": fmu_index_html(read_model_description(str(path)), equations,
                                                                   built_for(robot))})
@@ -58,7 +57,7 @@ def build_fmus_of(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pa
     return fmus
 
 
-def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, Path]]:
+def build_all(out_dir: StrPath = "build") -> dict[str, dict[str, Path]]:
     """Build all FMUs into ``out_dir/fmus`` (:func:`build_fmus_of` the robots of the shipped systems)
     and pack every shipped SSP once into ``out_dir/ssp``; write ``out_dir/catalogue.md`` for the README.
 
@@ -79,26 +78,26 @@ def build_all(out_dir: str | os.PathLike[str] = "build") -> dict[str, dict[str, 
     return {"fmus": fmus, "ssps": ssps}
 
 
-def pack_ssp(ssd_path: str | os.PathLike[str], fmus: Mapping[str, str | os.PathLike[str]], destination: Path,
+def pack_ssp(ssd_path: StrPath, fmus: Mapping[str, StrPath], destination: Path,
              parameter_sets: Iterable[Path] = ()) -> Path:
     """Zip an SSD as ``SystemStructure.ssd`` with the FMUs it references, the parameter sets its
     bindings name (``resources/<file>``, from the SSD's ``parameters/`` folder) and ``parameter_sets``
     (paths), each as ``resources/<file name>``."""
     ssd_path = Path(ssd_path)
     root = etree.parse(str(ssd_path)).getroot()
-    bound = {Path(b.get("source")).name for b in root.iterfind(".//ssd:ParameterBinding[@source]", NS)}
+    bound = {Path(required_attribute(b, "source")).name for b in root.iterfind(".//ssd:ParameterBinding[@source]", NS)}
     sets = {p.name: Path(p) for p in parameter_sets} | {n: ssd_path.parent / "parameters" / n for n in bound}
     with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.write(ssd_path, "SystemStructure.ssd")
         for component in root.iterfind(".//ssd:Component", NS):
-            model = Path(component.get("source")).stem
-            archive.write(fmus[model], component.get("source"))
+            source = required_attribute(component, "source")
+            archive.write(fmus[Path(source).stem], source)
         for name, path in sorted(sets.items()):
             archive.write(path, f"resources/{name}")
     return destination
 
 
-def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.PathLike[str]) -> dict[str, dict]:
+def build_robots(robots: Iterable[StrPath], out_dir: StrPath) -> dict[str, dict[str, Path] | dict[str, str]]:
     """``cdpr-cosim build --robot FILE ...``: each robot's FMUs and a runnable SSP per loop they make.
 
     Every robot description is checked before anything is built. Writes ``out_dir/fmus/<robot>_<model>.fmu``,
@@ -116,14 +115,17 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
     robots = list(robots)
     names = robot_names(robots)
     out_dir = Path(out_dir)
-    fmus, ssps, refused, motionless = {}, {}, {}, {}
+    fmus: dict[str, Path] = {}
+    ssps: dict[str, Path] = {}
+    refused: dict[str, str] = {}
+    motionless: dict[str, str] = {}
     for robot, robot_name in zip(robots, names):
         fmus |= build_fmus_of([robot], out_dir / "fmus")
         made, refused_here = loops(robot_name, fmus)
         refused |= refused_here
         still = motionless_defaults(robot)
-        motionless |= {system: still[split_fmu_name(components["trajectory"])[1]] for system, (components, _)
-                       in made.items() if split_fmu_name(components["trajectory"])[1] in still}
+        motionless |= {system: still[_model(components["trajectory"])] for system, (components, _)
+                       in made.items() if _model(components["trajectory"]) in still}
         for folder in (out_dir / "ssd" / "parameters", out_dir / "ssp"):
             folder.mkdir(parents=True, exist_ok=True)
         plant = fmus[next(stem for model, stem in built_models(robot_name, fmus).items()
@@ -137,12 +139,19 @@ def build_robots(robots: Iterable[str | os.PathLike[str]], out_dir: str | os.Pat
             ssd = out_dir / "ssd" / f"{system}.ssd"
             stop = _default_stop_time(paths["trajectory"])
             ssd.write_bytes(system_ssd(
-                system, f"{robot_name}: {split_fmu_name(components['controller'])[1]} on "
-                f"{split_fmu_name(components['trajectory'])[1]} (written by cdpr-cosim build, option robot)",
+                system, f"{robot_name}: {_model(components['controller'])} on "
+                f"{_model(components['trajectory'])} (written by cdpr-cosim build, option robot)",
                 {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, connections,
                 stop, bindings={"plant": f"resources/{plant_set}"}))
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
     return {"fmus": fmus, "ssps": ssps, "refused": refused, "motionless": motionless}
+
+
+def _model(stem: str) -> str:
+    """The model of an FMU stem the build made (``<robot>_<model>``)."""
+    split = split_fmu_name(stem)
+    assert split is not None, f"{stem} is a built FMU's stem"
+    return split[1]
 
 
 def _default_stop_time(trajectory):

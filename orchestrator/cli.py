@@ -3,7 +3,9 @@ and the studies; nothing imports it."""
 import argparse
 import os
 import sys
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from cdpr import __version__
 from cdpr.errors import CDPRError
@@ -26,14 +28,14 @@ from orchestrator.studies.report import COMMAND as REPRODUCE
 from orchestrator.sweep import COMMAND as SWEEP
 
 
-def _build_arguments(parser):
+def _build_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=BUILD_DIR, help="destination folder (default: build)")
     parser.add_argument("--robot", action="append", default=[], metavar="FILE",
                         help="build this robot's FMUs and a system per controller and trajectory (repeatable; "
                              "a robot file or a bundled robot name) instead of the shipped systems")
 
 
-def _run_arguments(parser):
+def _run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("ssp", help=f"an .ssp archive or folder, or a shipped system: {', '.join(ssp_names())}")
     parser.add_argument("--stop-time", type=float, help="s (default: the SSP's DefaultExperiment)")
     parser.add_argument("--step", type=float, help="communication step, s (default: the SSP's, else 0.001)")
@@ -51,18 +53,18 @@ def _run_arguments(parser):
     parser.add_argument("--animate", action="store_true", help="also draw the run into animation.gif (real time)")
 
 
-def _validate_arguments(parser):
+def _validate_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("paths", nargs="+", type=Path)
 
 
-def _catalogue_arguments(parser):
+def _catalogue_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--update", type=Path, metavar="README", help="rewrite the catalogue section of this file")
     parser.add_argument("--build", type=Path, default=BUILD_DIR, help="where to build (default: build)")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="also run the shipped systems and draw each FMU's "
                         "outputs in the first that uses it into DIR/<fmu>.png (the project's: docs/reference)")
 
 
-def _catalogue(args):
+def _catalogue(args: argparse.Namespace) -> int:
     built = build_all(args.build)
     if args.plots:
         reference_plots(built["ssps"], args.plots)
@@ -80,7 +82,7 @@ def _catalogue(args):
     return 0
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Parse ``argv`` and run one command; returns the exit code: 1 with one message on bad input,
     128 + the signal's number for a run stopped by SIGINT or SIGTERM (what was computed is kept)."""
     parser = argparse.ArgumentParser(prog="cdpr-cosim", description="Build, run, validate and study FMI "
@@ -94,10 +96,11 @@ def main(argv=None):
         return COMMANDS[args.command][2](args)
     except ERRORS as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 128 + exc.info["signal"] if "signal" in getattr(exc, "info", {}) else 1
+        info = getattr(exc, "info", {})         # a SimulationError's: the signal that stopped a run
+        return 128 + info["signal"] if "signal" in info else 1
 
 
-def _build(args):
+def _build(args: argparse.Namespace) -> int:
     built = build_robots(args.robot, args.out) if args.robot else build_all(args.out)
     for kind in ("fmus", "ssps"):
         for name, path in built[kind].items():
@@ -109,10 +112,10 @@ def _build(args):
     return 0
 
 
-def _parse_overrides(items):
+def _parse_overrides(items: Iterable[str]) -> dict[str, str]:
     """``{component.variable: text}`` of ``--set`` items, each value typed where it is bound, as its FMU
     declares the variable (:func:`orchestrator.binding.override`)."""
-    overrides = {}
+    overrides: dict[str, str] = {}
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
@@ -121,18 +124,19 @@ def _parse_overrides(items):
     return overrides
 
 
-def _parse_ssv(items):
-    parsed = []
+def _parse_ssv(items: Iterable[str]) -> list[str | tuple[str, str]]:
+    parsed: list[str | tuple[str, str]] = []
     for item in items:
         component, sep, path = item.partition("=")
         parsed.append((component, path) if sep and "/" not in component else item)
     return parsed
 
 
-def _parse_windows(items):
+def _parse_windows(items: Iterable[str]) -> list[tuple[float, float]]:
     windows = []
     for item in items:
         start, sep, stop = item.partition(":")
+        window: tuple[float, float] | None
         try:
             window = (float(start), float(stop))
         except ValueError:
@@ -143,7 +147,7 @@ def _parse_windows(items):
     return windows
 
 
-def _run(args):
+def _run(args: argparse.Namespace) -> int:
     name = Path(args.ssp).stem
     out = args.out or Path("results") / f"{name}-{args.scheme}"
     _, _, summary = run_and_write(args.ssp, out, plots=not args.no_plots, windows=_parse_windows(args.window),
@@ -169,7 +173,7 @@ def _run(args):
     return 0
 
 
-def _validate(args):
+def _validate(args: argparse.Namespace) -> int:
     from fmpy.validation import validate_fmu
 
     failures = 0
@@ -193,7 +197,8 @@ def _validate(args):
 
 # name -> (help, add_arguments(parser), run(args) -> exit code); a command in a module of its own
 # adds one line here.
-COMMANDS = {
+Command = tuple[str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
+COMMANDS: dict[str, Command] = {
     "build": ("build every FMU and SSP", _build_arguments, _build),
     "run": ("co-simulate an SSP", _run_arguments, _run),
     "validate": ("validate FMUs and SSPs (exit 0 only if all are valid)", _validate_arguments, _validate),
@@ -210,7 +215,7 @@ COMMANDS = {
 ERRORS = (OrchestratorError, CDPRError)   # the bases of the layers the CLI calls: bad input, one message, exit 1
 
 
-def console_main():
+def console_main() -> NoReturn:
     """The ``cdpr-cosim`` script: :func:`main`, then an exit that skips native library teardown.
 
     pythonfmu's binaries start a thread per loaded library; at interpreter teardown glibc was seen

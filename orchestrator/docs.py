@@ -4,23 +4,23 @@ reference plots of the FMUs' outputs (``cdpr-cosim catalogue --plots docs/refere
 shipped systems."""
 import html
 import io
-import os
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
-import numpy as np
 from fmpy import read_model_description
-from fmpy.model_description import ModelDescription
+from fmpy.model_description import ModelDescription, ScalarVariable
 from lxml import etree
 
-from orchestrator.ssp import NS
+from orchestrator.results import Result, column_names
+from orchestrator.ssp import NS, StrPath, required_attribute
 from orchestrator.stepping import simulate
 
 CATALOGUE_START, CATALOGUE_END = "<!-- catalogue:start -->", "<!-- catalogue:end -->"
 
 
-def _bounds(v):
+def _bounds(v: ScalarVariable) -> str:
     low, high = getattr(v, "min", None), getattr(v, "max", None)
     if low is None and high is None:
         return ""
@@ -64,7 +64,7 @@ Needs a host process with Python {'≥'} 3.11 (its standard library only; see th
 """
 
 
-def reference_plot_png(result: np.ndarray, units: Mapping[str, str], component: str) -> bytes:
+def reference_plot_png(result: Result, units: Mapping[str, str], component: str) -> bytes:
     """PNG bytes of one component's outputs in a run, one panel per unit.
 
     ``units`` maps each column to its unit (``info["units"]`` of :func:`orchestrator.simulate`).
@@ -74,7 +74,7 @@ def reference_plot_png(result: np.ndarray, units: Mapping[str, str], component: 
     import matplotlib.pyplot as plt
 
     panels: dict[str, list[str]] = {}
-    for n in result.dtype.names:
+    for n in column_names(result):
         if n.startswith(component + "."):
             panels.setdefault(units.get(n) or "1", []).append(n)
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 1.8 * len(panels) + 0.6), sharex=True, squeeze=False)
@@ -91,7 +91,7 @@ def reference_plot_png(result: np.ndarray, units: Mapping[str, str], component: 
     return buffer.getvalue()
 
 
-def reference_plots(ssps: Mapping[str, str | os.PathLike[str]], out: str | os.PathLike[str]) -> dict[str, Path]:
+def reference_plots(ssps: Mapping[str, StrPath], out: StrPath) -> dict[str, Path]:
     """Draw each FMU's outputs in the first of ``ssps`` (system name -> built ``.ssp``, by name) that uses
     it, over that system's default experiment (ordered scheme), into ``out/<FMU stem>.png``
     (:func:`reference_plot_png`); each system runs once.
@@ -103,13 +103,15 @@ def reference_plots(ssps: Mapping[str, str | os.PathLike[str]], out: str | os.Pa
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    reference = {}                    # FMU stem -> (system, component) of its reference run
+    reference: dict[str, tuple[str, str]] = {}   # FMU stem -> (system, component) of its reference run
     for system in sorted(ssps):
         with zipfile.ZipFile(ssps[system]) as archive:
             root = etree.fromstring(archive.read("SystemStructure.ssd"))
-        for component in root.iterfind(".//ssd:Component", NS):
-            reference.setdefault(Path(component.get("source")).stem, (system, component.get("name")))
-    runs, plots = {}, {}
+        for element in root.iterfind(".//ssd:Component", NS):
+            reference.setdefault(Path(required_attribute(element, "source")).stem,
+                                 (system, required_attribute(element, "name")))
+    runs: dict[str, tuple[Result, dict[str, Any]]] = {}
+    plots: dict[str, Path] = {}
     for stem, (system, component) in sorted(reference.items()):
         if system not in runs:
             runs[system] = simulate(ssps[system])
@@ -119,7 +121,7 @@ def reference_plots(ssps: Mapping[str, str | os.PathLike[str]], out: str | os.Pa
     return plots
 
 
-def add_documentation(fmu_path: str | os.PathLike[str], files: Mapping[str, bytes | str]) -> None:
+def add_documentation(fmu_path: StrPath, files: Mapping[str, bytes | str]) -> None:
     """Rewrite ``fmu_path`` with ``files`` (name -> bytes or str) under ``documentation/``."""
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as source:
@@ -128,11 +130,11 @@ def add_documentation(fmu_path: str | os.PathLike[str], files: Mapping[str, byte
     with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as target:
         for info, data in entries:
             target.writestr(info, data)
-        for name, data in files.items():
-            target.writestr(f"documentation/{name}", data)
+        for name, content in files.items():
+            target.writestr(f"documentation/{name}", content)
 
 
-def catalogue_markdown(fmus: Mapping[str, str | os.PathLike[str]], ssds: Mapping[str, str | os.PathLike[str]]) -> str:
+def catalogue_markdown(fmus: Mapping[str, StrPath], ssds: Mapping[str, StrPath]) -> str:
     """The README's catalogue: every FMU's ports and parameters, every system's components.
 
     Parameters
@@ -150,7 +152,7 @@ def catalogue_markdown(fmus: Mapping[str, str | os.PathLike[str]], ssds: Mapping
     lines += ["", "| system | components (FMU) | default experiment |", "|---|---|---|"]
     for name in sorted(ssds):
         root = etree.parse(str(ssds[name])).getroot()
-        parts = ", ".join(f"{c.get('name')} (`{Path(c.get('source')).stem}`)"
+        parts = ", ".join(f"{c.get('name')} (`{Path(required_attribute(c, 'source')).stem}`)"
                           for c in root.iterfind(".//ssd:Component", NS))
         experiment = root.find("ssd:DefaultExperiment", NS)
         span = f"{experiment.get('startTime')}–{experiment.get('stopTime')} s" if experiment is not None else "—"
@@ -158,9 +160,9 @@ def catalogue_markdown(fmus: Mapping[str, str | os.PathLike[str]], ssds: Mapping
     return "\n".join(lines) + "\n"
 
 
-def _variable_names(md, causality):
+def _variable_names(md: ModelDescription, causality: str) -> str:
     """The names of ``md``'s variables of one causality, an array once as ``tau[1..4]``."""
-    groups = {}
+    groups: dict[str, list[ScalarVariable]] = {}
     for v in md.modelVariables:
         if v.causality == causality:
             groups.setdefault(v.name.partition("[")[0], []).append(v)

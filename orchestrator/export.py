@@ -29,29 +29,37 @@ What the export cannot change: the container transfers its connections once more
 components leave Initialization Mode, and reads their outputs there. See the README ("Using the
 FMUs in other tools") for what that does to the first step.
 """
-import os
+import argparse
 import shutil
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Mapping
 from copy import copy
 from pathlib import Path
 
 from fmpy import read_model_description
 from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
-from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
+from fmpy.model_description import (
+    CoSimulation,
+    DefaultExperiment,
+    ModelDescription,
+    ModelVariable,
+    ScalarVariable,
+    Unknown,
+)
 
 from orchestrator.binding import TYPED, bound_parameters, check_ssp
 from orchestrator.catalogue import resolve_ssp
 from orchestrator.exchange import direct_feedthrough, feedthrough_levels
 from orchestrator.loading import load_fmus
-from orchestrator.ssp import read_ssd, unpacked
+from orchestrator.ssp import ParameterValue, StrPath, System, read_ssd, unpacked
 
 CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}   # FMI 2 name -> the container binary's name
 
 
-def export_fmu(ssp: str | os.PathLike, destination: str | os.PathLike) -> Path:
+def export_fmu(ssp: StrPath, destination: StrPath) -> Path:
     """Pack the closed loop of an SSP into one co-simulation FMU at ``destination``.
 
     Parameters
@@ -125,19 +133,19 @@ def export_fmu(ssp: str | os.PathLike, destination: str | os.PathLike) -> Path:
     return destination
 
 
-def _platforms(fmu_folder):
+def _platforms(fmu_folder: Path) -> set[str]:
     """The platforms an unpacked FMU has binaries for (``linux64``, ``win64``, ...)."""
     return {p.name for p in (fmu_folder / "binaries").iterdir() if p.is_dir() and any(p.iterdir())}
 
 
-def _zip_folder(folder, destination):
+def _zip_folder(folder: Path, destination: Path) -> None:
     """Write every file under ``folder`` into the archive ``destination``, paths relative to ``folder``."""
     with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
         for path in sorted(p for p in folder.rglob("*") if p.is_file()):
             archive.write(path, path.relative_to(folder).as_posix())
 
 
-def _outer_variable(inner, name, bound):
+def _outer_variable(inner: ScalarVariable, name: str, bound: ParameterValue | None) -> ScalarVariable:
     """The container's copy of a component variable; a parameter or input starts at ``bound``, the
     SSP's binding (a :class:`~orchestrator.ssp.ParameterValue`), else at the component's own start value."""
     outer = copy(inner)
@@ -148,7 +156,8 @@ def _outer_variable(inner, name, bound):
     return outer
 
 
-def _connections(system, descriptions, components):
+def _connections(system: System, descriptions: Mapping[str, ModelDescription], components: Mapping[str, Component]
+                 ) -> list[Connection]:
     """The container's connections, level by level along the feedthrough chains: the container
     transfers them in the order given."""
     variables = {name: {v.name: v for v in d.modelVariables} for name, d in descriptions.items()}
@@ -162,18 +171,18 @@ def _connections(system, descriptions, components):
     return connections
 
 
-def _container_typed(variable):
+def _container_typed(variable: ScalarVariable) -> ScalarVariable:
     typed = copy(variable)
     typed.type = CONTAINER_TYPES.get(variable.type, variable.type)
     return typed
 
 
-def _arguments(parser):
+def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("ssp", help="an .ssp archive or folder, or a shipped system")
     parser.add_argument("--out", type=Path, required=True, help="the .fmu to write")
 
 
-def _run(args):
+def _run(args: argparse.Namespace) -> int:
     path = export_fmu(resolve_ssp(args.ssp), args.out)
     print(f"fmu {path}")
     return 0

@@ -18,13 +18,18 @@ import json
 import os
 import sys
 import time as clock
+from collections.abc import Sequence
+from typing import NoReturn
 
 import numpy as np
+
+from orchestrator.results import Result
 
 NANOSECONDS = 10**9
 
 
-def simulate_libcosim(ssp, stop_time, record=True):
+def simulate_libcosim(ssp: str | os.PathLike[str], stop_time: float, record: bool = True
+                      ) -> tuple[Result | None, dict[str, float]]:
     """Co-simulate an SSP archive in libcosim from its start until ``stop_time``.
 
     Parameters
@@ -72,7 +77,7 @@ def simulate_libcosim(ssp, stop_time, record=True):
     if not execution.step():      # initialization, then the first step
         raise RuntimeError(f"{ssp}: libcosim failed to initialize or take the first step: "
                            f"{get_last_error_message()}")
-    rows = []
+    rows: list[list[float]] = []
     wall = clock.perf_counter()
     if record:
         while True:
@@ -100,7 +105,7 @@ def simulate_libcosim(ssp, stop_time, record=True):
     return np.ascontiguousarray(data).view([(c, np.float64) for c in columns]).reshape(len(rows)), info
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> NoReturn:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("ssp")
     parser.add_argument("--stop-time", type=float, required=True)

@@ -6,19 +6,18 @@ import signal
 import sys
 import threading
 from collections.abc import Iterable, Iterator
+from types import FrameType
 from typing import Any
-
-import numpy as np
 
 from orchestrator.catalogue import resolve_ssp
 from orchestrator.errors import SimulationError
-from orchestrator.results import ResultWriter
+from orchestrator.results import Result, ResultWriter
 from orchestrator.stepping import simulate
 
 
 def run_and_write(ssp: str | os.PathLike[str], out: str | os.PathLike[str], plots: bool = True,
                   windows: Iterable[tuple[float, float]] = (), **options: Any
-                  ) -> tuple[np.ndarray, dict[str, Any], dict[str, Any]]:
+                  ) -> tuple[Result, dict[str, Any], dict[str, Any]]:
     """Run one SSP, writing ``results.csv`` into ``out`` as it goes, then its metrics (the error
     statistics also over ``windows``, s) and plots.
 
@@ -28,7 +27,7 @@ def run_and_write(ssp: str | os.PathLike[str], out: str | os.PathLike[str], plot
     """
     writer = ResultWriter(out, windows)
     with stop_on_signals() as received, contextlib.closing(writer):
-        def on_rows(rows):
+        def on_rows(rows: Result) -> str | None:
             writer.write(rows)
             if received:
                 return f"interrupted by {signal.Signals(received[0]).name} after t = {rows['time'][-1]:.6g} s"
@@ -57,10 +56,10 @@ def stop_on_signals() -> Iterator[list[int]]:
     the handler only takes note: an exception raised there would fail an FMU, not stop the run.
     Handlers can only be set in the main thread; elsewhere (a worker) nothing changes.
     """
-    received = []
+    received: list[int] = []
     previous: dict[int, Any] = {}
 
-    def ask_to_stop(signum, frame):
+    def ask_to_stop(signum: int, frame: FrameType | None) -> None:
         received.append(signum)
         for number, handler in previous.items():
             signal.signal(number, handler)

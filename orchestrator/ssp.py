@@ -338,7 +338,7 @@ def read_ssd(folder: StrPath, ssd_name: str = "SystemStructure.ssd") -> System:
         if etree.QName(element).localname != "Component":
             raise SSPError(f"{path}:{element.sourceline}: {etree.QName(element).localname} "
                            f"{element.get('name')!r}: only FMU components are supported as elements")
-        name = _required(element, "name")
+        name = required_attribute(element, "name")
         if name in components:
             raise SSPError(f"{path}:{element.sourceline}: two components named {name!r}")
         components[name] = Component(source=_member(path, element, "source", f"component {name!r}: source"),
@@ -354,22 +354,22 @@ def read_ssd(folder: StrPath, ssd_name: str = "SystemStructure.ssd") -> System:
                 raise SSPError(f"{path}:{child.sourceline}: connection {c.get('startElement')}."
                                f"{c.get('startConnector')} -> {c.get('endElement')}.{c.get('endConnector')}: "
                                f"{etree.QName(child).localname} is not supported")
-        connections.append(Connection(start=Endpoint(start, _required(c, "startConnector")),
-                                      end=Endpoint(end, _required(c, "endConnector")), line=_line(c)))
+        connections.append(Connection(start=Endpoint(start, required_attribute(c, "startConnector")),
+                                      end=Endpoint(end, required_attribute(c, "endConnector")), line=_line(c)))
     experiment = root.find("ssd:DefaultExperiment", NS)
     fixed = None if experiment is None else experiment.find(".//osp:FixedStepAlgorithm", NS)
     if fixed is not None and fixed.get("baseStepSize") is None:
         raise SSPError(f"{path}:{fixed.sourceline}: FixedStepAlgorithm without a baseStepSize")
     settings: dict[str, list[str]] = {}
     system_parameters = _bindings(system, path, settings)
-    return System(name=_required(root, "name"), file=path, components=components,
+    return System(name=required_attribute(root, "name"), file=path, components=components,
                   system_parameters=system_parameters, settings=settings, connections=connections,
                   start_time=_seconds(path, experiment, "startTime"), stop_time=_seconds(path, experiment, "stopTime"),
                   step_size=_seconds(path, fixed, "baseStepSize"))
 
 
-def _required(element: etree._Element, attribute: str) -> str:
-    """An attribute the schema requires, so present in a validated document."""
+def required_attribute(element: etree._Element, attribute: str) -> str:
+    """An attribute the schema requires, so present in a validated document (and in the SSDs the library writes)."""
     value = element.get(attribute)
     assert value is not None, f"the SSP schema requires {attribute}"
     return value

@@ -32,32 +32,36 @@ Every run gets a folder ``runs/<system>/<index>`` with ``results.csv`` and ``met
 Every bad input is refused before any run starts: the file's fields, and every swept variable
 against the FMUs of every system (:mod:`orchestrator.binding`'s checks, as for a run).
 """
+import argparse
 import csv
 import itertools
 import json
 import math
-import os
 import tomllib
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
 from orchestrator.binding import bound_parameters, check_system, override
 from orchestrator.catalogue import resolve_ssp
 from orchestrator.errors import SSPError, SweepError
-from orchestrator.loading import load_fmus
+from orchestrator.loading import LoadedFMU, load_fmus
 from orchestrator.parallel import add_engine_arguments, finished, run_many
-from orchestrator.ssp import ParameterValue, read_ssd, unpacked
+from orchestrator.ssp import ParameterValue, StrPath, System, read_ssd, unpacked
 from orchestrator.stepping import SCHEMES
 
 ERROR_COLUMNS = ("rms", "max_abs")
 # metrics.json's pose_error keys -> their summary.csv columns
 POSE_COLUMNS = {"mean_norm": "pose_mean_norm", "position_mean_norm": "position_mean_norm",
                 "position_max_norm": "position_max_norm", "orientation_mean_abs": "orientation_mean_abs"}
+Sweep = Mapping[str, Any]   # a checked sweep file, as load_sweep returns it (plain data, as TOML holds it)
+Row = dict[str, Any]        # a row of summary.csv
 
 
 # -- the sweep file -----------------------------------------------------------------------------
-def load_sweep(path):
+def load_sweep(path: StrPath) -> dict[str, Any]:
     """Read and check a sweep file.
 
     Returns
@@ -81,7 +85,7 @@ def load_sweep(path):
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SweepError(f"{path}: not valid TOML: {exc}") from None
 
-    def fail(field, message):
+    def fail(field: str, message: str) -> NoReturn:
         raise SweepError(f"{path}: {field} {message}")
 
     head = data.get("sweep")
@@ -93,7 +97,7 @@ def load_sweep(path):
     systems = head.get("systems")
     if not isinstance(systems, list) or not systems or not all(isinstance(s, str) for s in systems):
         fail("sweep.systems", f"= {systems!r} must be a list of system names or .ssp paths")
-    options = {}
+    options: dict[str, Any] = {}
     for key in ("stop_time", "step"):
         if key in head:
             value = head[key]
@@ -125,12 +129,13 @@ def load_sweep(path):
             "parameters": parameters}
 
 
-def _is_window(window):
+def _is_window(window: object) -> bool:
     return (isinstance(window, list) and len(window) == 2
             and all(_finite(t) for t in window) and window[0] < window[1])
 
 
-def _parameter(entry, index, random, fail):
+def _parameter(entry: dict[str, Any], index: int, random: bool, fail: Callable[[str, str], NoReturn]
+               ) -> dict[str, Any]:
     where = f"parameters[{index}]"
     name = entry.get("name")
     if not isinstance(name, str) or not name:
@@ -147,7 +152,7 @@ def _parameter(entry, index, random, fail):
     if not isinstance(variables, list) or not variables or not all(isinstance(v, str) and v for v in variables):
         fail(f"{where}.{modes[0]}", f"= {variables!r} must be a list of 'component.variable' names or "
                                     f"settings of the systems")
-    parameter = {"name": name, "mode": modes[0], "variables": variables}
+    parameter: dict[str, Any] = {"name": name, "mode": modes[0], "variables": variables}
     if random:
         low_high = entry.get("range")
         if (not isinstance(low_high, list) or len(low_high) != 2 or not all(_finite(v) for v in low_high)
@@ -164,11 +169,11 @@ def _parameter(entry, index, random, fail):
     return parameter
 
 
-def _finite(value):
+def _finite(value: object) -> bool:
     return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
-def samples(sweep):
+def samples(sweep: Sweep) -> list[dict[str, float]]:
     """The swept values of every run: a list of ``{parameter name: value}``, the grid in file order
     (the last parameter varying fastest) or ``sweep["samples"]`` uniform draws from ``seed``."""
     names = [p["name"] for p in sweep["parameters"]]
@@ -179,7 +184,7 @@ def samples(sweep):
     return [dict(zip(names, map(float, row))) for row in rng.uniform(low, high, (sweep["samples"], len(names)))]
 
 
-def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
+def system_values(ssp: StrPath, sweep: Sweep) -> dict[str, float]:
     """Check ``ssp`` and every swept variable against its FMUs; returns each one's value in the system.
 
     The value is the one bound in the SSP (SSD or parameter sets), else the FMU's start value: the
@@ -201,7 +206,7 @@ def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
             check_system(system, fmus, bound)
         except SSPError as exc:
             raise SweepError(f"{sweep['file']}: sweep.systems: {exc}") from None
-        values = {}
+        values: dict[str, float] = {}
         for parameter in sweep["parameters"]:
             origin = f"{sweep['file']}: parameter {parameter['name']!r}"
             for full_name in parameter["variables"]:
@@ -214,7 +219,8 @@ def system_values(ssp: str | os.PathLike, sweep: dict) -> dict[str, float]:
     return values
 
 
-def _check_swept(system, fmus, parameter, full_name, origin):
+def _check_swept(system: System, fmus: Mapping[str, LoadedFMU], parameter: Mapping[str, Any], full_name: str,
+                 origin: str) -> None:
     component, _, variable = full_name.partition(".")
     if component not in fmus:
         raise SweepError(f"{origin}: {full_name} names no component of system {system.name!r} "
@@ -233,9 +239,10 @@ def _check_swept(system, fmus, parameter, full_name, origin):
             raise SweepError(str(exc)) from None
 
 
-def overrides(parameters, sample, nominal):
+def overrides(parameters: Sequence[Mapping[str, Any]], sample: Mapping[str, float], nominal: Mapping[str, float]
+              ) -> dict[str, float]:
     """``{component.variable: value}`` of one run: a sample of every parameter applied to its variables."""
-    values = {}
+    values: dict[str, float] = {}
     for parameter in parameters:
         value = sample[parameter["name"]]
         for variable in parameter["variables"]:
@@ -244,7 +251,7 @@ def overrides(parameters, sample, nominal):
 
 
 # -- running ------------------------------------------------------------------------------------
-def plan(sweep, resolve):
+def plan(sweep: Sweep, resolve: Callable[[str], StrPath]) -> list[dict[str, Any]]:
     """The runs of a sweep, checked: a list of ``{"id", "system", "ssp", "index", "sample",
     "overrides"}``. ``resolve`` maps a system name or path to an SSP path (the CLI builds shipped ones)."""
     draws = samples(sweep)
@@ -261,7 +268,8 @@ def plan(sweep, resolve):
     return runs
 
 
-def run_sweep(sweep, out, resolve, workers=None, scheduler=None):
+def run_sweep(sweep: Sweep, out: StrPath, resolve: Callable[[str], StrPath], workers: int | None = None,
+              scheduler: str | None = None) -> list[Row]:
     """Run every unfinished run of ``sweep`` into ``out`` (see the module docstring).
 
     Returns
@@ -278,7 +286,7 @@ def run_sweep(sweep, out, resolve, workers=None, scheduler=None):
         raise SweepError(f"{out} holds another sweep (its plan.json differs from {sweep['file']}'s runs); "
                          f"choose another --out")
 
-    def started():
+    def started() -> None:
         out.mkdir(parents=True, exist_ok=True)
         plan_file.write_text(json.dumps(recorded, indent=1) + "\n")
 
@@ -292,7 +300,7 @@ def run_sweep(sweep, out, resolve, workers=None, scheduler=None):
 
 
 # -- summary ------------------------------------------------------------------------------------
-def summary_row(run, metrics):
+def summary_row(run: Mapping[str, Any], metrics: Mapping[str, Any]) -> Row:
     """One row of ``summary.csv``: run, system, status, the swept values, errors (m) and wall time (s)."""
     row = {"run": run["id"], "system": run["system"], "status": metrics["status"], **run["sample"]}
     for axis, entry in metrics["tracking_error"].items():
@@ -305,10 +313,10 @@ def summary_row(run, metrics):
     return row
 
 
-def statistics(rows):
+def statistics(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """Per system and error column (tracking and pose errors), over completed runs: ``n``, ``median``,
     ``p95`` (95th percentile) and ``max`` (m, rad, m-rad)."""
-    stats = {}
+    stats: dict[str, dict[str, Any]] = {}
     for system in dict.fromkeys(r["system"] for r in rows):
         done = [r for r in rows if r["system"] == system and r["status"] == "completed"]
         columns = [c for c in done[0] if c.endswith(tuple(f"_{k}" for k in ERROR_COLUMNS))
@@ -321,7 +329,7 @@ def statistics(rows):
     return stats
 
 
-def _write_summary(out, sweep, rows):
+def _write_summary(out: Path, sweep: Sweep, rows: Sequence[Row]) -> None:
     columns = list(dict.fromkeys(key for row in rows for key in row))
     with open(out / "summary.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=columns)
@@ -331,7 +339,7 @@ def _write_summary(out, sweep, rows):
     _plot_summary(out / "summary.png", sweep, rows)
 
 
-def _plot_summary(path, sweep, rows):
+def _plot_summary(path: Path, sweep: Sweep, rows: Sequence[Row]) -> None:
     """One panel per error column: the errors against the parameter for a one-parameter grid, else
     their distribution per system (empirical CDF)."""
     import matplotlib
@@ -367,14 +375,14 @@ def _plot_summary(path, sweep, rows):
 
 
 # -- command line -------------------------------------------------------------------------------
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sweep", type=Path, help="sweep file (TOML), e.g. sweeps/paperA_horizons.toml")
     add_engine_arguments(parser)
     parser.add_argument("--out", type=Path, help="sweep folder (default: results/sweeps/<name>); "
                                                  "finished runs in it are not run again")
 
 
-def command(args):
+def command(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.sweep)
     out = args.out or Path("results") / "sweeps" / sweep["name"]
     try:

@@ -9,7 +9,7 @@ matrix's, paper B's, ``cdpr-cosim build --robot``'s), its parameters typed as th
 (:func:`typed`). A user's FMU that names its ports by the contract is wired the same way.
 """
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -17,7 +17,7 @@ from lxml import etree
 
 from fmus.build import COMPONENTS, ROLES, split_fmu_name
 from orchestrator.errors import OrchestratorError
-from orchestrator.ssp import NS
+from orchestrator.ssp import NS, FMIValue, StrPath
 
 SSD, SSC, SSV, SSM, OSP = (f"{{{NS[k]}}}" for k in ("ssd", "ssc", "ssv", "ssm", "osp"))
 # what an input means, by its name before the index: the refusal says what the system lacks
@@ -37,22 +37,26 @@ SHORT_NAMES = {"NCGPC": "ncgpc", "CTC": "ctc", "PIDOffset": "pid", "CircleTrajec
                "BezierTrajectory": "bezier"}
 
 Connection = tuple[str, str, str, str]      # (start component, output, end component, input)
+# (value, unit or type) of a parameter set's entry: a Real's value (a list for variable[1], ...) with its unit, or a
+# value with its FMI type ("Integer", "Boolean", "String")
+TypedValue = tuple[FMIValue | list[float], str]
+Loop = tuple[dict[str, str], list[Connection]]  # ({role: FMU stem}, connections) of a system
 
 
 class WiringError(OrchestratorError, ValueError):
     """A system's components cannot be connected by the port contract; the message says why."""
 
 
-def _families(names):
+def _families(names: Iterable[str]) -> list[str]:
     """``alpha_ref[1..4], T_ref[1..4], x_ref`` for a list of variable names."""
-    counts = {}
+    counts: dict[str, int] = {}
     for name in names:
         base, bracket, _ = name.partition("[")
         counts[base] = counts.get(base, 0) + bool(bracket)
     return [f"{base}[1..{n}]" if n else base for base, n in counts.items()]
 
 
-def wiring(fmus: Mapping[str, str | os.PathLike[str]]) -> list[Connection]:
+def wiring(fmus: Mapping[str, StrPath]) -> list[Connection]:
     """The connections of a system: each input fed by the output of the same name elsewhere.
 
     Parameters
@@ -74,12 +78,13 @@ def wiring(fmus: Mapping[str, str | os.PathLike[str]]) -> list[Connection]:
         trajectory gives none).
     """
     variables = {name: read_model_description(str(path)).modelVariables for name, path in fmus.items()}
-    sources = {}
+    sources: dict[str, list[str]] = {}
     for name, listed in variables.items():
         for v in listed:
             if v.causality == "output":
                 sources.setdefault(v.name, []).append(name)
-    connections, missing = [], {}
+    connections: list[Connection] = []
+    missing: dict[str, list[str]] = {}
     for name, listed in variables.items():
         for v in listed:
             if v.causality != "input":
@@ -100,7 +105,7 @@ def wiring(fmus: Mapping[str, str | os.PathLike[str]]) -> list[Connection]:
                           f"({', '.join(_families(inputs))}) and no component of the system gives them: {others}")
     rank = {role: k for k, role in enumerate(ROLES)}
 
-    def order(connection):
+    def order(connection: Connection) -> tuple[int, int]:
         start, _, end, _ = connection
         return (0 if "carriages" in (start, end) else 1, rank.get(start, len(ROLES)))
 
@@ -112,7 +117,7 @@ def built_models(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> dict[
     return {split[1]: stem for stem in fmus if (split := split_fmu_name(stem)) and split[0] == robot_name}
 
 
-def loops(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> tuple[dict[str, tuple], dict[str, str]]:
+def loops(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> tuple[dict[str, Loop], dict[str, str]]:
     """Every loop (controller x trajectory) the FMUs built for ``robot_name`` make, wired by the port contract.
 
     Returns
@@ -124,7 +129,8 @@ def loops(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> tuple[dict[s
     """
     built = built_models(robot_name, fmus)
     of = {role: [m for m in COMPONENTS if m in built and COMPONENTS[m].role == role] for role in ROLES}
-    made, refused = {}, {}
+    made: dict[str, Loop] = {}
+    refused: dict[str, str] = {}
     for controller in of["controller"]:
         for trajectory in of["trajectory"]:
             name = f"{robot_name}_{SHORT_NAMES[controller]}_{SHORT_NAMES[trajectory]}"
@@ -139,7 +145,7 @@ def loops(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> tuple[dict[s
     return made, refused
 
 
-def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str, tuple],
+def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str, TypedValue],
                   units: Mapping[str, Mapping[str, float]]) -> etree._Element:
     """An ``ssv:ParameterSet`` under ``parent`` (a document root when None).
 
@@ -155,7 +161,7 @@ def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str,
     element = (etree.Element(f"{SSV}ParameterSet", attributes, nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
                if parent is None else etree.SubElement(parent, f"{SSV}ParameterSet", attributes))
     parameters = etree.SubElement(element, f"{SSV}Parameters")
-    used = set()
+    used: set[str] = set()
     for variable, (value, kind) in values.items():
         if kind in ("Integer", "Boolean", "String"):
             text = str(value).lower() if kind == "Boolean" else str(value)
@@ -177,9 +183,9 @@ def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str,
     return element
 
 
-def fmu_units(path: str | os.PathLike[str]) -> dict[str, dict[str, float]]:
+def fmu_units(path: StrPath) -> dict[str, dict[str, float]]:
     """``{unit: {base unit: exponent}}`` of the unit definitions in an FMU's model description."""
-    units = {}
+    units: dict[str, dict[str, float]] = {}
     for unit in read_model_description(str(path)).unitDefinitions:
         base = unit.baseUnit
         exponents = {k: getattr(base, k) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad") if getattr(base, k)}
@@ -191,16 +197,16 @@ def fmu_units(path: str | os.PathLike[str]) -> dict[str, dict[str, float]]:
     return units
 
 
-def start_values(path: str | os.PathLike[str]) -> dict[str, tuple]:
+def start_values(path: StrPath) -> dict[str, TypedValue]:
     """``{parameter: (start value, unit or type)}`` of an FMU's parameters, for :func:`parameter_set`."""
-    values = {}
+    values: dict[str, TypedValue] = {}
     for v in read_model_description(str(path)).modelVariables:
         if v.causality == "parameter":
             values[v.name] = (float(v.start), v.unit or "1") if v.type == "Real" else (v.start, v.type)
     return values
 
 
-def typed(values: Mapping[str, object], path: str | os.PathLike[str]) -> dict[str, tuple]:
+def typed(values: Mapping[str, FMIValue | list[float] | TypedValue], path: StrPath) -> dict[str, TypedValue]:
     """``{variable: (value, unit or type)}`` for :func:`parameter_set`: each of ``values`` (``{variable:
     value}``, a list for ``variable[1]``, ...) typed as the FMU at ``path`` declares the variable; a
     ``(value, unit)`` pair is kept as given."""
@@ -218,10 +224,11 @@ def rendered(root: etree._Element, comment: str | None = None) -> bytes:
     return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Mapping[str, str | os.PathLike[str]],
+def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Mapping[str, StrPath],
                connections: Sequence[Connection], stop_time: float,
-               parameters: Mapping[str, Mapping[str, tuple]] | None = None, bindings: Mapping[str, str] | None = None,
-               step_size: float = 1e-3, settings: Mapping[str, tuple[tuple, Sequence[str]]] | None = None,
+               parameters: Mapping[str, Mapping[str, TypedValue]] | None = None,
+               bindings: Mapping[str, str] | None = None, step_size: float = 1e-3,
+               settings: Mapping[str, tuple[TypedValue, Sequence[str]]] | None = None,
                comment: str | None = None) -> bytes:
     """The SSD of a system, as the bytes of the file.
 
@@ -273,7 +280,8 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
     return rendered(root, comment)
 
 
-def _component(elements, component, source, fmu, connections, values, bound, set_name):
+def _component(elements: etree._Element, component: str, source: str, fmu: StrPath, connections: Sequence[Connection],
+               values: Mapping[str, TypedValue] | None, bound: str | None, set_name: str) -> None:
     """The element of one component: its connectors in ``connections``, typed as its FMU declares
     them (libcosim connects only declared ones), and its parameters: ``values`` inline (the set
     ``set_name``) or the parameter set ``bound``, not both (libcosim applies one binding)."""
@@ -295,11 +303,12 @@ def _component(elements, component, source, fmu, connections, values, bound, set
         binding = etree.SubElement(etree.SubElement(element, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
         if bound:
             binding.set("source", bound)
-        else:
+        elif values:
             parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), set_name, values, fmu_units(fmu))
 
 
-def _settings(system, name, settings, fmus):
+def _settings(system: etree._Element, name: str, settings: Mapping[str, tuple[TypedValue, Sequence[str]]],
+              fmus: Mapping[str, StrPath]) -> None:
     """The System's binding of ``settings`` (see :func:`system_ssd`): their values, and the mapping of
     each onto its targets; units as the first target's FMU defines them."""
     binding = etree.SubElement(etree.SubElement(system, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
