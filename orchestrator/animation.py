@@ -22,17 +22,27 @@ Nothing is known of either paper; the robot is found by its ports and parameter 
 Frame j shows the row nearest to t_0 + j S / f (speed-up S, f frames per second, real time for
 S = 1), while that is within the run.
 """
+import argparse
 import json
 import math
 import re
 import time as clock
 import warnings
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from orchestrator.errors import ResultsError
-from orchestrator.results import read_csv
+from orchestrator.results import Result, column_names, read_csv
+from orchestrator.ssp import StrPath
+
+if TYPE_CHECKING:       # matplotlib is imported when a figure is drawn
+    from matplotlib.animation import PillowWriter
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 # a GIF's frame delay is a whole number of 1/100 s, and browsers stretch delays under 2/100 s: rates
 # whose delay is exact and at least that
@@ -44,9 +54,12 @@ MARGIN = 0.06              # of the drawing's larger span, around it
 END_EFFECTOR_COLOUR = "#d62728"   # a red the tension colour map (viridis) does not contain
 TENSION_COLOURS = "viridis"
 CARRIAGE = re.compile(r"x_c\[(\d+)\]")
+# {component: {parameter: value}} of a run's parameters.json, and what scene() finds to draw: plain data
+Parameters = Mapping[str, Mapping[str, Any]]
+Scene = Mapping[str, Any]
 
 
-def load_run(folder):
+def load_run(folder: StrPath) -> tuple[Result, dict[str, dict[str, Any]]]:
     """The rows of ``folder/results.csv`` and ``{component: {parameter: value}}`` of its
     ``parameters.json``; :class:`ResultsError` naming the folder and what is missing."""
     folder = Path(folder)
@@ -68,13 +81,13 @@ def load_run(folder):
             result = read_csv(folder / "results.csv")
     except (ValueError, IndexError):
         result = None
-    if result is None or len(result) == 0 or result.dtype.names[0] != "time":
+    if result is None or len(result) == 0 or column_names(result)[0] != "time":
         raise ResultsError(f"{folder / 'results.csv'}: not a run's results (a header time,component.variable,... "
                            "and rows)")
     return result, parameters
 
 
-def scene(result, parameters):
+def scene(result: Result, parameters: Parameters) -> dict[str, Any]:
     """What is drawn of a run, found as the module's docstring says.
 
     Parameters
@@ -95,8 +108,8 @@ def scene(result, parameters):
         ``pulleys`` (n x 2 offsets from the carriage point, m), ``pulley_radius`` (m), ``reference``
         (the ``x_ref``, ``y_ref`` columns, or None).
     """
-    outputs = {}
-    for name in result.dtype.names[1:]:
+    outputs: dict[str, set[str]] = {}
+    for name in column_names(result)[1:]:
         component, _, variable = name.partition(".")
         outputs.setdefault(component, set()).add(variable)
     plant = next((c for c, names in outputs.items() if {"x", "y", "T[1]"} <= names), None)
@@ -131,7 +144,7 @@ def scene(result, parameters):
     }
 
 
-def _pairs(values, plant, names, n):
+def _pairs(values: Mapping[str, Any], plant: str, names: tuple[str, str], n: int) -> NDArray[np.float64]:
     """``[[x_1, y_1], ...]`` (n x 2) of the parameters ``names[0][i]``, ``names[1][i]``."""
     missing = [f"{name}[{i}]" for i in range(1, n + 1) for name in names if f"{name}[{i}]" not in values]
     if missing:
@@ -139,9 +152,9 @@ def _pairs(values, plant, names, n):
     return np.array([[float(values[f"{name}[{i}]"]) for name in names] for i in range(1, n + 1)])
 
 
-def _carriages(outputs, values, plant):
+def _carriages(outputs: Mapping[str, set[str]], values: Mapping[str, Any], plant: str) -> list[dict[str, Any]]:
     """The carriages, by index k: the column of their position and their guide's height."""
-    found = {}
+    found: dict[int, str] = {}
     for component, names in outputs.items():
         for name in names:
             match = CARRIAGE.fullmatch(name)
@@ -154,7 +167,7 @@ def _carriages(outputs, values, plant):
     return [{"column": found[k], "guide_y": float(values[f"guide_y[{k}]"])} for k in sorted(found)]
 
 
-def _around(points):
+def _around(points: NDArray[np.float64]) -> list[int]:
     """Indices of the distinct ``points`` in order of their angle about their centroid."""
     distinct = np.unique(np.round(points, 12), axis=0, return_index=True)[1]
     centre = points[distinct].mean(axis=0)
@@ -162,7 +175,8 @@ def _around(points):
     return [int(i) for i in distinct[np.argsort(angles)]]
 
 
-def frame_rows(time, speed_up=1.0, fps=25, stop_time=None):
+def frame_rows(time: NDArray[np.float64], speed_up: float = 1.0, fps: int = 25, stop_time: float | None = None
+               ) -> NDArray[np.intp]:
     """Indices of the rows the frames show: nearest to ``t_0 + j speed_up / fps`` (s) up to the last row
     (or ``stop_time``, s); :class:`ResultsError` on a speed-up, rate or length that cannot be drawn."""
     if not (math.isfinite(speed_up) and speed_up > 0):
@@ -186,7 +200,7 @@ def frame_rows(time, speed_up=1.0, fps=25, stop_time=None):
     return np.where(shown - time[left] < time[right] - shown, left, right)
 
 
-def geometry(drawn, rows):
+def geometry(drawn: Scene, rows: Result) -> dict[str, NDArray[np.float64]]:
     """Where everything that moves is, per row of ``rows`` (a structured array of a run's rows).
 
     Returns
@@ -217,7 +231,8 @@ def geometry(drawn, rows):
             "tensions": np.column_stack([rows[name] for name in drawn["tensions"]])}
 
 
-def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
+def figure(drawn: Scene, result: Result, rows: NDArray[np.intp], speed_up: float = 1.0, title: str = "",
+           dpi: float = DPI) -> tuple["Figure", "Axes", Callable[[int], None]]:
     """The animation's figure and ``show(j)``, which draws frame j (the row ``rows[j]``) on its canvas.
 
     What does not move is drawn once; ``show`` draws the moving artists over it (blitting), so the
@@ -231,6 +246,8 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
     from matplotlib.collections import LineCollection
     from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle, Polygon, Rectangle
 
     moving = geometry(drawn, result[rows])
@@ -245,7 +262,9 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
     # the axes take about 0.7 of the width (the colour bar the rest), labels and stamp about 0.9 in of the height
     fig = Figure(figsize=(width, min(max(0.7 * width * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 0.9, 3.0), FIGURE_SIZE[1])),
                  dpi=dpi, layout="constrained")
-    fig.get_layout_engine().set(h_pad=0.08)   # in: room above the stamp (the default clipped its top at 60 dpi)
+    layout = fig.get_layout_engine()
+    assert isinstance(layout, ConstrainedLayoutEngine)      # layout="constrained"
+    layout.set(h_pad=0.08)   # in: room above the stamp (the default clipped its top at 60 dpi)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), aspect="equal", xlabel="x (m)", ylabel="y (m)")
@@ -269,8 +288,10 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
     for patch in bodies + pulleys:
         ax.add_patch(patch)
     (target,) = ax.plot([], [], "o", mfc="none", mec="k", ms=7, zorder=4)
+    end_effector: Polygon | Line2D
     if drawn["outline"]:
-        end_effector = ax.add_patch(Polygon(moving["end_effector"][0], color=END_EFFECTOR_COLOUR, zorder=5))
+        end_effector = Polygon(moving["end_effector"][0], color=END_EFFECTOR_COLOUR, zorder=5)
+        ax.add_patch(end_effector)
     else:
         (end_effector,) = ax.plot([], [], "o", color=END_EFFECTOR_COLOUR, ms=7, zorder=5)
     time = result["time"][rows]
@@ -285,7 +306,7 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
 
-    def show(j):
+    def show(j: int) -> None:
         cables.set_segments(moving["cables"][j])
         cables.set_array(moving["tensions"][j])
         for body, point in zip(bodies, moving["carriages"][j]):
@@ -294,7 +315,7 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
             circle.center = moving["cables"][j, i, 1]
         if len(reference):
             target.set_data(*reference[rows[j], :, None])
-        if drawn["outline"]:
+        if isinstance(end_effector, Polygon):       # drawn["outline"]
             end_effector.set_xy(moving["end_effector"][j])
         else:
             end_effector.set_data(*moving["position"][j, :, None])
@@ -307,7 +328,7 @@ def figure(drawn, result, rows, speed_up=1.0, title="", dpi=DPI):
     return fig, ax, show
 
 
-def title(folder):
+def title(folder: StrPath) -> str:
     """The animation's title: the system's name in the run's ``metrics.json``, else the folder's name."""
     try:
         return json.loads((Path(folder) / "metrics.json").read_text())["system"] or Path(folder).name
@@ -315,7 +336,7 @@ def title(folder):
         return Path(folder).name
 
 
-def _writer(fps):
+def _writer(fps: int) -> "PillowWriter":
     """matplotlib's Pillow writer, taking each frame from the canvas as :func:`figure`'s ``show`` drew
     it (not redrawn by ``savefig``), kept as the palette image the GIF stores: what Pillow converts it
     to when writing, in a third of the memory of matplotlib's RGB frames."""
@@ -330,7 +351,8 @@ def _writer(fps):
     return Writer(fps=fps)
 
 
-def animate(folder, out=None, speed_up=1.0, fps=25, stop_time=None, dpi=DPI):
+def animate(folder: StrPath, out: StrPath | None = None, speed_up: float = 1.0, fps: int = 25,
+            stop_time: float | None = None, dpi: float = DPI) -> dict[str, Any]:
     """Draw the run in ``folder`` into an animated GIF.
 
     Parameters
@@ -373,17 +395,17 @@ def animate(folder, out=None, speed_up=1.0, fps=25, stop_time=None, dpi=DPI):
             "stop": float(result["time"][rows[-1]]), "wall_time": clock.perf_counter() - started}
 
 
-def _rate(speed_up):
+def _rate(speed_up: float) -> str:
     return "real time" if speed_up == 1 else f"{speed_up:g}x real time"
 
 
-def describe(done):
+def describe(done: Mapping[str, Any]) -> str:
     """One line on a written animation (:func:`animate`'s return)."""
     return (f"animation {done['path']}: {done['frames']} frames at {done['fps']} fps, t = {done['start']:g}-"
             f"{done['stop']:g} s at {_rate(done['speed_up'])}, drawn in {done['wall_time']:.1f} s")
 
 
-def _arguments(parser):
+def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("results", type=Path, metavar="RESULTS_DIR", help="a run's results folder")
     parser.add_argument("--out", type=Path, metavar="FILE.gif", help="default RESULTS_DIR/animation.gif")
     parser.add_argument("--speed-up", type=float, default=1.0, metavar="S",
@@ -392,7 +414,7 @@ def _arguments(parser):
                         help=f"frames per second, one of {', '.join(map(str, FRAME_RATES))} (default 25)")
 
 
-def _run(args):
+def _run(args: argparse.Namespace) -> int:
     print(describe(animate(args.results, args.out, args.speed_up, args.fps)))
     return 0
 

@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", default="paperB", help="bundled robot name or TOML file (default: paperB)")
 
 
-def _margins(kp, ki, kd, inertia, damping):
+def _margins(kp: float, ki: float, kd: float, inertia: float, damping: float) -> str:
     crossover, margin = open_loop_margins(kp, ki, kd, inertia, damping)
     return f"crosses at {crossover:.2f} rad/s with {math.degrees(margin):.2f} deg"
 

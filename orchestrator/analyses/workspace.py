@@ -65,11 +65,12 @@ def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None,
     chunks = [(start, ys[start:start + ROWS_PER_TASK]) for start in range(0, len(ys), ROWS_PER_TASK)]
     tasks = [(robot, xs, rows, tension_min, tension_max, math.radians(degrees), k, start)
              for k, degrees in enumerate(orientations) for start, rows in chunks]
-    grids = [[None] * len(ys) for _ in orientations]
+    blocks: dict[tuple[int, int], list[list[bool]]] = {}     # (orientation, first row) -> its rows
     with engine(workers, scheduler) as client:
         for task, feasible in as_finished(client, _rows, tasks, f"workspace {robot.name}", "block"):
             k, start = task[-2:]
-            grids[k][start:start + len(feasible)] = feasible
+            blocks[k, start] = feasible
+    grids = [[row for start, _ in chunks for row in blocks[k, start]] for k in range(len(orientations))]
     return {
         "robot": robot.name, "model": robot.model, "routing": robot.routing,
         "tension_min": tension_min, "tension_max": tension_max, "resolution": resolution,
@@ -80,7 +81,8 @@ def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None,
     }
 
 
-def _rows(robot, xs, ys, tension_min, tension_max, orientation, *_):
+def _rows(robot: Robot, xs: Sequence[float], ys: Sequence[float], tension_min: float, tension_max: float,
+          orientation: float, *_: int) -> list[list[bool]]:
     """A task: a block of grid rows (the trailing task keys only place the rows in the result)."""
     return wrench_feasible_grid(robot, xs, ys, tension_min, tension_max, orientation)
 
