@@ -14,14 +14,20 @@ pytest and the standard library, and the engine when a fixture is first used.
 import atexit
 import os
 import sys
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import pytest
 
+if TYPE_CHECKING:       # the engine is imported when a fixture is first used
+    from orchestrator.testing.runs import Run
+
 MARKER = "cosim_sweep"
+Systems = Mapping[str, str | os.PathLike[str]]      # {name: SSP path}, the cosim_systems fixture's
 
 
-def pytest_addoption(parser):
+def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("cdpr-cosim", "cdpr-cosim co-simulation tests")
     group.addoption("--cosim-workers", type=int, metavar="N", help="run the cases of sweeps (tests marked "
                     "cosim_sweep) on N local dask worker processes instead of in the test process")
@@ -31,7 +37,7 @@ def pytest_addoption(parser):
                     "are built, or found when DIR/ssp/<name>.ssp exists (default: the session's temporary folder)")
 
 
-def pytest_configure(config):
+def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", f"{MARKER}(path): one test per run of the sweep file at path (relative to the "
                             "test file's folder, else to the rootdir), its run in the cosim_sweep_run fixture")
     workers, scheduler = config.getoption("cosim_workers"), config.getoption("cosim_scheduler")
@@ -41,7 +47,7 @@ def pytest_configure(config):
         raise pytest.UsageError(f"--cosim-workers {workers}: at least 1")
 
 
-def pytest_generate_tests(metafunc):
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     marker = metafunc.definition.get_closest_marker(MARKER)
     if marker is None:
         return
@@ -57,23 +63,23 @@ def pytest_generate_tests(metafunc):
     metafunc.parametrize("cosim_sweep_case", found, ids=[case_id(c) for c in found])
 
 
-def _sweep_file(given, here, root):
+def _sweep_file(given: str, here: Path, root: Path) -> Path:
     for candidate in (Path(given), here / given, root / given):
         if candidate.is_file():
             return candidate
     raise pytest.UsageError(f"{MARKER}({given!r}): no such sweep file here ({here}) or in the rootdir ({root})")
 
 
-_EXIT_STATUS = []   # of every session this process ran, the outermost last
+_EXIT_STATUS: list[int] = []   # of every session this process ran, the outermost last
 
 
-def pytest_sessionfinish(session, exitstatus):
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int | pytest.ExitCode) -> None:
     _EXIT_STATUS.append(int(exitstatus))
     if len(_EXIT_STATUS) == 1 and "orchestrator.loading" in sys.modules:
         atexit.register(_exit_without_native_teardown)
 
 
-def _exit_without_native_teardown():
+def _exit_without_native_teardown() -> NoReturn:
     """Leave with pytest's exit status, skipping the native teardown, once FMUs ran in this process: pythonfmu's
     binaries start a thread per loaded library, and glibc was seen to abort freeing their storage at exit
     ("corrupted double-linked list", status -6) after every test had passed (as orchestrator.cli.console_main).
@@ -84,21 +90,21 @@ def _exit_without_native_teardown():
     os._exit(_EXIT_STATUS[-1])
 
 
-def pytest_terminal_summary(terminalreporter):
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
     sweeps = sys.modules.get("orchestrator.testing.sweeps")
     for line in sweeps.ENGINE_RUNS if sweeps else ():
         terminalreporter.write_line(f"cdpr-cosim: sweep {line}")
 
 
 @pytest.fixture(scope="session")
-def cosim_systems():
+def cosim_systems() -> Systems:
     """``{name: SSP path}``: systems of one's own that ``cosim(name)`` and sweep files may name. Empty; override
     it (session scope) in a conftest.py, e.g. with the systems ``cosim_build`` made."""
     return {}
 
 
 @pytest.fixture(scope="session")
-def cosim_cache(tmp_path_factory):
+def cosim_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The folder of the session's runs and builds: in the session's temporary folder, the one pytest-xdist's
     workers share when they run it."""
     base = tmp_path_factory.getbasetemp()
@@ -106,16 +112,16 @@ def cosim_cache(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def _cosim_shipped(request, cosim_cache):
+def _cosim_shipped(request: pytest.FixtureRequest, cosim_cache: Path) -> Path:
     return request.config.getoption("cosim_build") or cosim_cache / "shipped"
 
 
 @pytest.fixture(scope="session")
-def cosim_build(cosim_cache):
+def cosim_build(cosim_cache: Path) -> Callable[..., dict[str, Any]]:
     """``cosim_build(robot, ...)``: ``cdpr-cosim build --robot`` of robot files (or bundled names), once per
     session for the same files' contents. Returns ``{"fmus": {stem: path}, "ssps": {system: path}, "refused":
     {system: reason}, "motionless": {system: reason}, "out": folder}``."""
-    def build(*robots):
+    def build(*robots: str | os.PathLike[str]) -> dict[str, Any]:
         from orchestrator.testing.runs import build_robot_files
 
         return build_robot_files(robots, cosim_cache)
@@ -123,7 +129,7 @@ def cosim_build(cosim_cache):
 
 
 @pytest.fixture
-def cosim(cosim_systems, cosim_cache, _cosim_shipped, tmp_path):
+def cosim(cosim_systems: Systems, cosim_cache: Path, _cosim_shipped: Path, tmp_path: Path) -> Callable[..., "Run"]:
     """``cosim(system, stop_time=, step=, scheme=, start_time=, ssv=, set=, components=, windows=,
     allow_failure=False)``: the :class:`orchestrator.testing.Run` of a system, run once per session for the same
     system and settings.
@@ -135,8 +141,12 @@ def cosim(cosim_systems, cosim_cache, _cosim_shipped, tmp_path):
     ``{component: FMU path}`` runs one's own FMU in place of a component; ``windows`` adds metrics.json's error
     windows (s). A run that fails part-way fails the test, saying where and why, unless ``allow_failure``.
     """
-    def run_system(system, *, stop_time=None, step=None, scheme="ordered", start_time=None, ssv=(), set=None,
-                   components=None, windows=(), allow_failure=False):
+    def run_system(system: str | os.PathLike[str], *, stop_time: float | None = None, step: float | None = None,
+                   scheme: str = "ordered", start_time: float | None = None,
+                   ssv: Sequence[str | os.PathLike[str] | tuple[str, str | os.PathLike[str]]] = (),
+                   set: Mapping[str, float | bool | str] | None = None,
+                   components: Mapping[str, str | os.PathLike[str]] | None = None,
+                   windows: Iterable[tuple[float, float]] = (), allow_failure: bool = False) -> "Run":
         __tracebackhide__ = True
         from orchestrator.testing import runs
 
@@ -151,7 +161,7 @@ def cosim(cosim_systems, cosim_cache, _cosim_shipped, tmp_path):
 
 
 @pytest.fixture
-def cosim_golden(request):
+def cosim_golden(request: pytest.FixtureRequest) -> Callable[..., None]:
     """``cosim_golden(run, columns=None, tolerances=None, every=None, rows=101, basename=None)``: the run's
     columns (patterns allowed; all by default) at ``rows`` rows (or every ``every`` s) against the test's golden
     file, written on the first run and by ``--force-regen`` (pytest-regressions' ``num_regression``), with the
@@ -163,7 +173,9 @@ def cosim_golden(request):
         pytest.fail("cosim_golden needs pytest-regressions (and pandas): pip install 'cdpr-cosim[testing]'",
                     pytrace=False)
 
-    def check(run, columns=None, tolerances=None, every=None, rows=101, basename=None):
+    def check(run: "Run", columns: Sequence[str] | None = None,
+              tolerances: Mapping[str, float | Mapping[str, float]] | None = None, every: float | None = None,
+              rows: int = 101, basename: str | None = None) -> None:
         __tracebackhide__ = True
         from orchestrator.testing.golden import check as golden_check
 
@@ -172,22 +184,23 @@ def cosim_golden(request):
 
 
 @pytest.fixture
-def cosim_sweep_case():
-    """The case of a test marked ``cosim_sweep`` (parametrized by the marker)."""
+def cosim_sweep_case() -> dict[str, Any]:
+    """The case of a test marked ``cosim_sweep`` (parametrized by the marker, which gives its value)."""
     pytest.fail(f"cosim_sweep_run is the run of a test marked @pytest.mark.{MARKER}(path)", pytrace=False)
 
 
-_ENGINE_BATCHES = {}   # sweep file -> {case id: run}, the cases this process ran on dask
+_ENGINE_BATCHES: "dict[str, dict[str, Run]]" = {}   # sweep file -> {case id: run}, the cases this process ran on dask
 
 
 @pytest.fixture
-def cosim_sweep_run(request, cosim_sweep_case, cosim_systems, cosim_cache, _cosim_shipped, tmp_path):
+def cosim_sweep_run(request: pytest.FixtureRequest, cosim_sweep_case: Mapping[str, Any], cosim_systems: Systems,
+                    cosim_cache: Path, _cosim_shipped: Path, tmp_path: Path) -> "Run":
     """The :class:`orchestrator.testing.Run` of this test's case of its ``cosim_sweep`` file (``.sample`` the
     swept values): in this process, or, with ``--cosim-workers`` or ``--cosim-scheduler``, on dask with every
     other case of the same file collected in this session."""
     from orchestrator.testing import runs, sweeps
 
-    def resolve(system):
+    def resolve(system: str) -> Path:
         return runs.resolve(system, cosim_systems, _cosim_shipped)
 
     workers, scheduler = request.config.getoption("cosim_workers"), request.config.getoption("cosim_scheduler")
@@ -195,8 +208,9 @@ def cosim_sweep_run(request, cosim_sweep_case, cosim_systems, cosim_cache, _cosi
         return runs.for_test(sweeps.in_process(cosim_sweep_case, resolve, cosim_cache), tmp_path)
     sweep = cosim_sweep_case["sweep"]
     if sweep not in _ENGINE_BATCHES:
-        batch = [item.callspec.params["cosim_sweep_case"] for item in request.session.items
-                 if "cosim_sweep_case" in getattr(getattr(item, "callspec", None), "params", {})
-                 and item.callspec.params["cosim_sweep_case"]["sweep"] == sweep]
+        # the parameters of every collected test (a parametrized test's callspec holds them)
+        params = (getattr(getattr(item, "callspec", None), "params", {}) for item in request.session.items)
+        batch = [p["cosim_sweep_case"] for p in params
+                 if "cosim_sweep_case" in p and p["cosim_sweep_case"]["sweep"] == sweep]
         _ENGINE_BATCHES[sweep] = sweeps.on_engine(batch, resolve, cosim_cache, workers, scheduler)
     return runs.for_test(_ENGINE_BATCHES[sweep][sweeps.case_id(cosim_sweep_case)], tmp_path)

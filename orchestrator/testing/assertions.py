@@ -9,8 +9,10 @@ import re
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from orchestrator.results import AXES
 from orchestrator.testing.runs import Run
@@ -165,6 +167,7 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
     if by > run.time[-1]:
         raise ValueError(f"the run of {run.system} ends at t = {run.time[-1]:g} s, before by = {by:g} s")
     tracked = _tracked_axes(run)
+    signals: list[tuple[str, float | str, str]]     # (measured column, target: a number or a column, unit)
     if column is None:
         chosen = list(axes or tracked)
         if not chosen:
@@ -199,7 +202,7 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
                 f"beyond the bound {within:g} {unit}; {since}. Plot: {plot}")
 
 
-def _shown(value, bound):
+def _shown(value: float, bound: float) -> str:
     """``value`` with the fewest significant digits (6 at least) that tell it from ``bound``."""
     for digits in range(6, 18):
         if f"{value:.{digits}g}" != f"{bound:.{digits}g}":
@@ -207,9 +210,9 @@ def _shown(value, bound):
     return f"{value:.17g}"
 
 
-def _tracked_axes(run):
+def _tracked_axes(run: Run) -> dict[str, tuple[str, str]]:
     """``{axis: (reference column, measured column)}`` of the axes the run tracks."""
-    tracked = {}
+    tracked: dict[str, tuple[str, str]] = {}
     for axis in AXES:
         reference = next((c for c in run.columns if c.partition(".")[2] == f"{axis}_ref"), None)
         if reference is not None and f"plant.{axis}" in run.columns:
@@ -217,15 +220,16 @@ def _tracked_axes(run):
     return tracked
 
 
-def _between(time, start, stop):
+def _between(time: NDArray[np.float64], start: float, stop: float) -> NDArray[np.bool_]:
     return (time >= start - SLACK) & (time <= stop + SLACK)
 
 
-def _parameter_pair(run, columns, low, high):
+def _parameter_pair(run: Run, columns: Sequence[str] | None, low: str, high: str
+                    ) -> tuple[tuple[float, float], tuple[str, str]] | None:
     """``((low value, high value), (low name, high name))`` of the parameters ``low`` and ``high`` of the
     components of ``columns`` (all components when None), when they agree; None when none has both."""
     components = {c.partition(".")[0] for c in columns} if columns is not None else set(run.parameters)
-    pairs = {}
+    pairs: dict[tuple[float, float], list[str]] = {}
     for component in sorted(components):
         values = run.parameters.get(component, {})
         if values.get(low) is not None and values.get(high) is not None:
@@ -239,7 +243,7 @@ def _parameter_pair(run, columns, low, high):
     return pair, (f"{names[0]}.{low}", f"{names[0]}.{high}")
 
 
-def failure_plot(run: Run, name: str, panels: Sequence[Mapping]) -> Path:
+def failure_plot(run: Run, name: str, panels: Sequence[Mapping[str, Any]]) -> Path:
     """Save a plot of offending signals against time as ``<run.output_dir>/<name>.png`` and return its path.
 
     Each panel has a ``title``, and ``lines`` (columns of the run) and/or ``values`` (``{label: array}``), and

@@ -14,11 +14,20 @@ import warnings
 from collections.abc import Mapping, Sequence
 from fnmatch import fnmatchcase
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from orchestrator.testing.assertions import failure_plot
 from orchestrator.testing.runs import Run
+
+if TYPE_CHECKING:       # pytest-regressions is an optional dependency, imported when a golden result is checked
+    import pytest
+    from pytest_regressions.num_regression import NumericRegressionFixture
+
+Identities = Mapping[str, Mapping[str, Any]]    # {component: identity} (orchestrator.testing.runs.identities)
+Tolerances = Mapping[str, float | Mapping[str, float]]   # {column or pattern: atol or {"atol", "rtol"}}
 
 ROWS = 101                                      # rows of a golden file by default, first and last included
 DEFAULT_TOLERANCE = {"rtol": 1e-9, "atol": 1e-12}   # per column, unless given
@@ -29,7 +38,7 @@ class GoldenWarning(UserWarning):
 
 
 def decimated(run: Run, columns: Sequence[str] | None = None, every: float | None = None,
-              rows: int = ROWS) -> dict[str, np.ndarray]:
+              rows: int = ROWS) -> dict[str, NDArray[np.float64]]:
     """``{"time": ..., column: ...}`` of ``columns`` (patterns allowed, every column by default) at ``rows``
     rows spread evenly over the run, or at the row nearest each multiple of ``every`` (s) from the start."""
     names = list(run.columns) if columns is None else [c for p in columns for c in _matching(run, p)]
@@ -42,17 +51,17 @@ def decimated(run: Run, columns: Sequence[str] | None = None, every: float | Non
     return {"time": time[picked], **{name: run[name][picked] for name in dict.fromkeys(names)}}
 
 
-def _matching(run, pattern):
+def _matching(run: Run, pattern: str) -> list[str]:
     found = [pattern] if pattern in run.columns else run.matching(pattern)
     if not found:
         raise KeyError(f"{pattern!r} matches no column of the run of {run.system}")
     return found
 
 
-def tolerances(names: Sequence[str], given: Mapping[str, float | Mapping[str, float]] | None) -> dict[str, dict]:
+def tolerances(names: Sequence[str], given: Tolerances | None) -> dict[str, dict[str, float]]:
     """Per column ``{"atol": ..., "rtol": ...}``: ``given`` maps a column or a pattern to a number (an absolute
     tolerance) or to ``{"atol", "rtol"}``; the last matching entry wins; :data:`DEFAULT_TOLERANCE` otherwise."""
-    chosen = {}
+    chosen: dict[str, dict[str, float]] = {}
     for name in names:
         tolerance = dict(DEFAULT_TOLERANCE)
         for pattern, value in (given or {}).items():
@@ -63,13 +72,14 @@ def tolerances(names: Sequence[str], given: Mapping[str, float | Mapping[str, fl
     return chosen
 
 
-def component_changes(recorded: Mapping[str, Mapping], current: Mapping[str, Mapping]) -> list[str]:
+def component_changes(recorded: Identities, current: Identities) -> list[str]:
     """One line per component whose FMU is not the one that made the golden result: added, removed, or changed
     (its files differ), with GUID and version before and after and the files that differ."""
     lines = []
     for name in sorted(set(recorded) | set(current)):
         old, new = recorded.get(name), current.get(name)
         if old is None:
+            assert new is not None, "a name of one of them"
             lines.append(f"component {name} is new: {new['fmu']}, GUID {new['guid']}")
         elif new is None:
             lines.append(f"component {name} is gone: it was {old['fmu']}, GUID {old['guid']}")
@@ -82,9 +92,9 @@ def component_changes(recorded: Mapping[str, Mapping], current: Mapping[str, Map
     return lines
 
 
-def check(run: Run, num_regression, request, columns: Sequence[str] | None = None,
-          tolerances_given: Mapping | None = None, every: float | None = None, rows: int = ROWS,
-          basename: str | None = None) -> None:
+def check(run: Run, num_regression: "NumericRegressionFixture", request: "pytest.FixtureRequest",
+          columns: Sequence[str] | None = None, tolerances_given: Tolerances | None = None,
+          every: float | None = None, rows: int = ROWS, basename: str | None = None) -> None:
     """``num_regression.check`` of the run's decimated columns, with the FMUs' identities beside the file (see
     the module docstring). Raises what pytest-regressions raises (a new or regenerated file fails the test,
     naming it), with the evidence added when the numbers differ."""
@@ -117,13 +127,13 @@ def check(run: Run, num_regression, request, columns: Sequence[str] | None = Non
                                     f"{'; '.join(changes)}; --force-regen records the new components"), stacklevel=2)
 
 
-def _write_identities(path, run):
+def _write_identities(path: Path, run: Run) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"system": run.system, "settings": recorded_settings(run), "components": run.fmus},
                                indent=1, sort_keys=True) + "\n")
 
 
-def recorded_settings(run: Run) -> dict:
+def recorded_settings(run: Run) -> dict[str, Any]:
     """The settings of a run a golden file records: those that do not change when the same files are built again
     elsewhere (no paths, no digests of archives, whose FMUs carry a new GUID at every build)."""
     kept = {k: run.settings.get(k) for k in ("stop_time", "step", "scheme", "start_time", "set", "windows")}
@@ -132,7 +142,7 @@ def recorded_settings(run: Run) -> dict:
     return json.loads(json.dumps(kept))
 
 
-def setting_changes(recorded: Mapping, current: Mapping) -> list[str]:
+def setting_changes(recorded: Mapping[str, Any], current: Mapping[str, Any]) -> list[str]:
     """One line per setting that differs from the one the golden result was made with."""
     lines = []
     for name in sorted(set(recorded) | set(current)):
@@ -145,7 +155,8 @@ def setting_changes(recorded: Mapping, current: Mapping) -> list[str]:
     return lines
 
 
-def _evidence(run, expected_file, data, chosen, recorded):
+def _evidence(run: Run, expected_file: Path, data: Mapping[str, NDArray[np.float64]],
+              chosen: Mapping[str, Mapping[str, float]], recorded: Mapping[str, Any] | None) -> str:
     """The failure message's own part: changed components, then each differing column."""
     import pandas as pd
 

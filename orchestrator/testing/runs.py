@@ -15,7 +15,7 @@ import re
 import shutil
 import zipfile
 from collections import OrderedDict
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from fnmatch import fnmatchcase
 from pathlib import Path
@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 from fmpy import read_model_description
 from lxml import etree
+from numpy.typing import NDArray
 
 from orchestrator.errors import SimulationError, SSPError
-from orchestrator.results import metrics, write_json
-from orchestrator.ssp import NS, extract, read_ssd, unpacked
+from orchestrator.results import Result, column_names, metrics, write_json
+from orchestrator.ssp import NS, FMIValue, extract, read_ssd, required_attribute, unpacked
 from orchestrator.stepping import SCHEMES, simulate
 
 _MEMORY: "OrderedDict[str, Run]" = OrderedDict()   # key -> run, this process's most recently read
@@ -49,31 +50,31 @@ class Run:
     ``tmp_path`` when the run came from the ``cosim`` fixture); ``sample`` the swept values of a sweep's run.
     """
     system: str
-    data: np.ndarray = field(repr=False)
-    metrics: dict = field(repr=False)
-    parameters: dict = field(repr=False)
-    settings: dict = field(repr=False)
-    fmus: dict = field(repr=False)
-    units: dict = field(repr=False)
+    data: Result = field(repr=False)
+    metrics: dict[str, Any] = field(repr=False)
+    parameters: dict[str, dict[str, Any]] = field(repr=False)
+    settings: dict[str, Any] = field(repr=False)
+    fmus: dict[str, dict[str, Any]] = field(repr=False)
+    units: dict[str, str] = field(repr=False)
     folder: Path
     output_dir: Path | None = None
-    sample: dict | None = None
+    sample: dict[str, float] | None = None
 
-    def __getitem__(self, column: str) -> np.ndarray:
-        if column not in self.data.dtype.names:
+    def __getitem__(self, column: str) -> NDArray[np.float64]:
+        if column not in column_names(self.data):
             raise KeyError(f"{column!r} is not a column of the run of {self.system}; its columns: "
-                           f"{', '.join(self.data.dtype.names)}")
+                           f"{', '.join(column_names(self.data))}")
         return self.data[column]
 
     @property
-    def time(self) -> np.ndarray:
+    def time(self) -> NDArray[np.float64]:
         """The communication points, s."""
         return self.data["time"]
 
     @property
     def columns(self) -> tuple[str, ...]:
         """Every column but ``time``."""
-        return self.data.dtype.names[1:]
+        return column_names(self.data)[1:]
 
     def matching(self, pattern: str) -> list[str]:
         """The columns matching a shell-style pattern, e.g. ``"plant.T[[]*"`` (``[`` quoted as ``[[]``) or
@@ -143,11 +144,11 @@ def settings(ssp: str | os.PathLike[str], stop_time: float | None = None, step: 
             "components": replaced, "windows": [[float(a), float(b)] for a, b in windows]}
 
 
-def _seconds(value):
+def _seconds(value: float | None) -> float | None:
     return None if value is None else float(value)
 
 
-def _plain(value):
+def _plain(value: FMIValue | np.integer | np.floating) -> FMIValue:
     """An override as JSON keeps it, as it was given (numpy's numbers as Python's)."""
     if isinstance(value, (bool, str)):
         return value
@@ -160,7 +161,7 @@ def key(run_settings: Mapping[str, Any]) -> str:
 
 
 @contextlib.contextmanager
-def locked(path: str | os.PathLike[str]):
+def locked(path: str | os.PathLike[str]) -> Iterator[None]:
     """Hold an exclusive lock on the file ``path`` (created) for the time of the block: one process of those
     sharing a cache folder does a piece of work, the others wait and then find it done."""
     path = Path(path)
@@ -200,7 +201,7 @@ def run(run_settings: Mapping[str, Any], cache: str | os.PathLike[str], name: st
     return found
 
 
-def _simulate_into(folder, run_settings, name):
+def _simulate_into(folder: Path, run_settings: Mapping[str, Any], name: str | None) -> None:
     options = {"stop_time": run_settings["stop_time"], "step": run_settings["step"],
                "scheme": run_settings["scheme"], "start_time": run_settings["start_time"],
                "ssv": [(c, p) if c else p for c, p, _ in run_settings["ssv"]], "overrides": run_settings["set"]}
@@ -292,7 +293,7 @@ def replaced_components(ssp: str | os.PathLike[str], components: Mapping[str, st
         extract(ssp, destination)
     ssd = destination / "SystemStructure.ssd"
     tree = etree.parse(str(ssd))
-    present = {c.get("name"): c for c in tree.getroot().iterfind(".//ssd:Component", NS)}
+    present = {required_attribute(c, "name"): c for c in tree.getroot().iterfind(".//ssd:Component", NS)}
     for name, fmu in components.items():
         if name not in present:
             raise SSPError(f"components: {ssp} has no component {name!r} ({', '.join(present)})")
@@ -341,7 +342,7 @@ def shipped_system(name: str, build_dir: str | os.PathLike[str]) -> Path:
         if target.is_file():
             return target
         ssd = SOURCES / f"{name}.ssd"
-        fmus = {}
+        fmus: dict[str, Path] = {}
         for robot in sorted({split_fmu_name(Path(source).stem)[0] for source in fmu_sources(ssd)}):
             done = build_dir / "fmus" / f"{robot}.built"
             if done.is_file():

@@ -22,7 +22,7 @@ from orchestrator.sweep import load_sweep, overrides, samples, system_values
 from orchestrator.testing.runs import Run, digest, identities, locked, read_run, run, settings
 
 ENGINE_RUNS: list[str] = []     # one line per sweep run on dask in this process, for the session's summary
-_NOMINAL: dict[tuple[str, str], dict] = {}
+_NOMINAL: dict[tuple[str, str], dict[str, float]] = {}   # (sweep file, SSP digest) -> the swept variables' values
 
 
 def cases(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
@@ -72,7 +72,7 @@ def on_engine(batch: Iterable[Mapping[str, Any]], resolve: Callable[[str], Path]
             where = f"scheduler {scheduler}" if scheduler else f"{workers or os.cpu_count()} local workers"
             ENGINE_RUNS.append(f"{Path(batch[0]['sweep']).name}: {count} runs on dask ({where}) in "
                                f"{time.perf_counter() - started:.1f} s -> {folder}")
-        described = {}       # ssp -> (identities, units), read once per system
+        described: dict[str, tuple[dict[str, dict[str, Any]], dict[str, str]]] = {}   # ssp -> (identities, units)
         for i, (_, s) in planned.items():
             if not (folder / i / "run.json").is_file():
                 if s["ssp"] not in described:
@@ -83,12 +83,12 @@ def on_engine(batch: Iterable[Mapping[str, Any]], resolve: Callable[[str], Path]
     return {i: read_run(folder / i) for i in planned}
 
 
-def _options(run_settings):
+def _options(run_settings: Mapping[str, Any]) -> dict[str, Any]:
     return {"stop_time": run_settings["stop_time"], "step": run_settings["step"], "scheme": run_settings["scheme"],
             "start_time": run_settings["start_time"], "overrides": run_settings["set"]}
 
 
-def _units(ssp):
+def _units(ssp: str | os.PathLike[str]) -> dict[str, str]:
     """``{column: unit}`` of the outputs an SSP's run records, from its FMUs' model descriptions."""
     from fmpy import read_model_description
 
