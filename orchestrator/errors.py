@@ -5,7 +5,7 @@ a failed run a ``RuntimeError``), so that callers catching those still catch the
 """
 from typing import TYPE_CHECKING, Any
 
-if TYPE_CHECKING:       # numpy is imported by the engine, not by this module (the pytest plugin loads it)
+if TYPE_CHECKING:       # for the annotation only: this module is imported without numpy
     from orchestrator.results import Result
 
 
