@@ -120,10 +120,12 @@ def run_many(runs: Sequence[Mapping[str, Any]], out: StrPath, workers: int | Non
         tasks = [(*archives[str(r["ssp"])], r["options"], r["id"]) for r in pending]
         for task, (result, info) in as_finished(client, simulate_run, tasks, description):
             run = by_id[task[-1]]
-            # mypy is right: a run whose FMU fails at initialization has no rows (None), which write_outputs
-            # cannot take (TypeError); kept as it is, reported (issue 17 item 9)
-            write_outputs(out / run["id"], result, info, plots=False,  # type: ignore[arg-type]
-                          windows=run.get("windows", ()))
+            if result is None:   # refused before its first row (an FMU refused its parameters): the why is the record
+                (out / run["id"]).mkdir(parents=True, exist_ok=True)
+                write_json(out / run["id"] / "metrics.json", {"status": info["status"], "error": info["error"],
+                                                              "tracking_error": {}})
+            else:
+                write_outputs(out / run["id"], result, info, plots=False, windows=run.get("windows", ()))
             for name, data in run.get("files", {}).items():
                 path = out / run["id"] / name
                 write_json(path, {**(json.loads(path.read_text()) if path.is_file() else {}), **data})

@@ -398,6 +398,10 @@ def command(args: argparse.Namespace) -> int:
             if isinstance(values, dict):
                 print(f"  {system:28} {column:14} median {values['median']:.4g}  p95 {values['p95']:.4g}  "
                       f"max {values['max']:.4g}")
+    for row in rows:
+        if row["status"] != "completed":
+            error = json.loads((out / "runs" / row["run"] / "metrics.json").read_text()).get("error", "")
+            print(f"  {row['status']} {row['run']}: {error}")
     return 0 if completed == len(rows) else 1
 
 

@@ -40,6 +40,7 @@ Connection = tuple[str, str, str, str]      # (start component, output, end comp
 # (value, unit or type) of a parameter set's entry: a Real's value (a list for variable[1], ...) with its unit, or a
 # value with its FMI type ("Integer", "Boolean", "String")
 TypedValue = tuple[FMIValue | list[float], str]
+ParameterValue = FMIValue | list[float] | TypedValue   # what typed() takes: a bare value or one typed already
 Loop = tuple[dict[str, str], list[Connection]]  # ({role: FMU stem}, connections) of a system
 
 
@@ -206,7 +207,7 @@ def start_values(path: StrPath) -> dict[str, TypedValue]:
     return values
 
 
-def typed(values: Mapping[str, FMIValue | list[float] | TypedValue], path: StrPath) -> dict[str, TypedValue]:
+def typed(values: Mapping[str, ParameterValue], path: StrPath) -> dict[str, TypedValue]:
     """``{variable: (value, unit or type)}`` for :func:`parameter_set`: each of ``values`` (``{variable:
     value}``, a list for ``variable[1]``, ...) typed as the FMU at ``path`` declares the variable; a
     ``(value, unit)`` pair is kept as given."""

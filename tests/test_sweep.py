@@ -153,6 +153,23 @@ def test_grid_sweep_from_the_command_line(tmp_path, built):
     assert 8 < float(rows[0.02]["x_max_abs"]) / float(rows[0.005]["x_max_abs"]) < 32
 
 
+def test_a_run_its_fmu_refuses_is_recorded_with_the_reason_and_the_others_complete(tmp_path, built):
+    """A sample the plant refuses at initialization (m = -1 kg) has no rows: its metrics.json says why, the
+    summary lists it as failed, the command names it and exits 1; the other sample runs as usual."""
+    path = _sweep_file(tmp_path, built, '[[parameters]]\nname = "m"\nset = ["plant.m"]\nvalues = [0.01, -1.0]\n')
+    done = cli("sweep", path, "--workers", "1", "--out", tmp_path / "out")
+    assert done.returncode == 1, done.stderr
+    assert "trial: 1 of 2 runs completed" in done.stdout
+    refusal = "plant (paperA_PointMassCDPR.fmu): initialization refused: parameter m = -1 kg must be > 0"
+    with open(tmp_path / "out" / "summary.csv") as handle:
+        rows = {float(r["m"]): r for r in csv.DictReader(handle)}
+    assert rows[0.01]["status"] == "completed" and float(rows[0.01]["x_max_abs"]) < 1e-3
+    assert rows[-1.0]["status"] == "failed" and rows[-1.0]["x_max_abs"] == ""
+    assert f"failed {rows[-1.0]['run']}: {refusal}" in done.stdout
+    recorded = json.loads((tmp_path / "out" / "runs" / rows[-1.0]["run"] / "metrics.json").read_text())
+    assert recorded == {"status": "failed", "error": refusal, "tracking_error": {}}
+
+
 @pytest.mark.parametrize("body, message", [
     ('[[parameters]]\nname = "dm"\nrelative = ["plant.mass"]\nvalues = [0.1]\n',
      "parameter 'dm': plant.mass is not a variable of paperA_PointMassCDPR.fmu"),

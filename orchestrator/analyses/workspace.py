@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from cdpr.errors import RobotError
-from cdpr.robot import PointMassRobot, Robot, load_robot
+from cdpr.robot import AnyRobot, PointMassRobot, load_robot
 from cdpr.workspace import grid_axes, workspace_area, workspace_bounds, wrench_feasible_grid
 from orchestrator.parallel import add_engine_arguments, as_finished, engine
 
@@ -18,7 +18,7 @@ FIGURE_3_ORIENTATIONS = (0.0, 1.0, -1.0, 3.0, -3.0, 5.0, -5.0, 7.0, -7.0, 9.0, -
 ROWS_PER_TASK = 4   # grid rows per task: enough tasks to keep every worker busy to the end
 
 
-def checked_request(robot: Robot, orientations: Sequence[float] | None, tension_min: float | None,
+def checked_request(robot: AnyRobot, orientations: Sequence[float] | None, tension_min: float | None,
                     tension_max: float | None, resolution: float) -> tuple[list[float], float, float]:
     """Fill the defaults of a workspace request and refuse what cannot be computed, before any work.
 
@@ -41,7 +41,7 @@ def checked_request(robot: Robot, orientations: Sequence[float] | None, tension_
     return list(orientations), tension_min, tension_max
 
 
-def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None, tension_min: float | None = None,
+def compute_workspace(robot: AnyRobot, orientations: Sequence[float] | None = None, tension_min: float | None = None,
                       tension_max: float | None = None, resolution: float = 0.025, workers: int | None = None,
                       scheduler: str | None = None) -> dict[str, Any]:
     """The wrench-feasible workspace of ``robot`` at each orientation (deg), as plain data.
@@ -81,7 +81,7 @@ def compute_workspace(robot: Robot, orientations: Sequence[float] | None = None,
     }
 
 
-def _rows(robot: Robot, xs: Sequence[float], ys: Sequence[float], tension_min: float, tension_max: float,
+def _rows(robot: AnyRobot, xs: Sequence[float], ys: Sequence[float], tension_min: float, tension_max: float,
           orientation: float, *_: int) -> list[list[bool]]:
     """A task: a block of grid rows (the trailing task keys only place the rows in the result)."""
     return wrench_feasible_grid(robot, xs, ys, tension_min, tension_max, orientation)

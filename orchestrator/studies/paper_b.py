@@ -36,13 +36,21 @@ from cdpr.trajectory_generation.plan import plan_trajectory, reference
 from fmus.build import COMPONENTS, fmu_name, models_for
 from fmus.rigid_body_robot import CARRIAGE, DYNAMICS, GAINS, GEOMETRY, LIMITS, MOTOR, carriage_count, values
 from orchestrator.build import build_fmus_of
-from orchestrator.systems import fmu_units, parameter_set, rendered, system_ssd, typed, wiring
+from orchestrator.systems import (
+    ParameterValue,
+    TypedValue,
+    fmu_units,
+    parameter_set,
+    rendered,
+    system_ssd,
+    typed,
+    wiring,
+)
 from ssp import SOURCES
 
 Waypoint = tuple[float, float, float]   # (x m, y m, delta deg or rad)
 FilePath = str | os.PathLike[str]   # a file or folder, as open() takes it
 FmuPaths = Mapping[str, FilePath]   # <robot>_<model> or role -> .fmu path
-Paired = tuple[object, str]   # (value, unit or type), as orchestrator.systems.parameter_set takes a value
 
 
 class Case(NamedTuple):
@@ -120,10 +128,10 @@ def start_parameters(robot: RigidBodyRobot, case: Case, tension_offset: float, t
     return start
 
 
-def robot_parameters(robot: RigidBodyRobot) -> dict[str, Paired]:
+def robot_parameters(robot: RigidBodyRobot) -> dict[str, TypedValue]:
     """``{"component.variable": (value, unit)}`` that set the components to ``robot`` (FMUs built for a
     robot of the same numbers of cables and carriages)."""
-    entries: dict[str, Paired] = {}
+    entries: dict[str, TypedValue] = {}
     for component, tables in (("plant", (GEOMETRY, DYNAMICS)), ("trajectory", (GEOMETRY, LIMITS)),
                               ("carriages", (CARRIAGE,) if carriage_count(robot) else ()),
                               ("controller", (GAINS, MOTOR))):
@@ -149,7 +157,7 @@ def loop_components(robot: RigidBodyRobot, fmus: FmuPaths) -> dict[str, FilePath
     return {role: fmus[fmu_name(robot.name, model)] for role, model in models.items()}
 
 
-def _typed_names(values: Mapping[str, object], paths: FmuPaths) -> dict[str, Paired]:
+def _typed_names(values: Mapping[str, ParameterValue], paths: FmuPaths) -> dict[str, TypedValue]:
     """:func:`orchestrator.systems.typed` of ``{"component.variable" or setting: value}``, each typed by its
     component's FMU (``paths``), the setting as the plant declares it."""
     found = {}
@@ -159,7 +167,7 @@ def _typed_names(values: Mapping[str, object], paths: FmuPaths) -> dict[str, Pai
     return found
 
 
-def system(name: str, description: str, comment: str, case: Case, start: Mapping[str, float | Paired],
+def system(name: str, description: str, comment: str, case: Case, start: Mapping[str, float | TypedValue],
            robot: RigidBodyRobot, fmus: FmuPaths, tension_max: float | None = None) -> bytes:
     """The SSD of one system (the file's bytes) on the FMUs built for ``robot`` (a robot description:
     no carriages component on fixed anchors), wired by the port contract
@@ -175,7 +183,7 @@ def system(name: str, description: str, comment: str, case: Case, start: Mapping
     """
     paths = loop_components(robot, fmus)
     waypoints = radians(case)
-    parameters: dict[str, dict[str, object]] = {role: {} for role in paths}
+    parameters: dict[str, dict[str, ParameterValue]] = {role: {} for role in paths}
     parameters["trajectory"] = {"waypoint_x": [w[0] for w in waypoints], "waypoint_y": [w[1] for w in waypoints],
                                 "waypoint_delta": [w[2] for w in waypoints], "duration": list(case.durations),
                                 **({"T_max": tension_max} if tension_max else {})}
@@ -212,7 +220,7 @@ def conventional_cases() -> tuple[dict[str, dict[str, float]], dict[str, str]]:
     return runnable, infeasible
 
 
-def _parameter_file(name: str, values: Mapping[str, Paired], comment: str, paths: FmuPaths) -> bytes:
+def _parameter_file(name: str, values: Mapping[str, TypedValue], comment: str, paths: FmuPaths) -> bytes:
     """The bytes of an SSV of ``{"component.variable": (value, unit or type)}``, units as the FMUs define them."""
     units = {unit: base for path in paths.values() for unit, base in fmu_units(path).items()}
     return rendered(parameter_set(None, name, values, units), f"{comment} ({WRITER})")

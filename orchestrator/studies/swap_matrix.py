@@ -35,7 +35,7 @@ from fmus.build import COMPONENTS, fmu_name, models_for
 from orchestrator.build import build_fmus_of, shipped_robots
 from orchestrator.results import read_csv, tracking_errors
 from orchestrator.studies.paper_b import CASES, FilePath, FmuPaths, paper_b_robot, radians, start_parameters
-from orchestrator.systems import SHORT_NAMES, WiringError, system_ssd, typed, wiring
+from orchestrator.systems import SHORT_NAMES, ParameterValue, WiringError, system_ssd, typed, wiring
 from ssp import SOURCES
 
 SCENARIOS = {"paperA": ("circle",), "paperB": ("case1", "case2", "case3"),
@@ -46,7 +46,7 @@ PUBLISHED = {("paperA", "ncgpc", "circle"): "paperA_ncgpc_circle", ("paperA", "c
              ("paperB_conventional", "pid", "case2"): "paperB_conventional_case2"}
 HORIZON_B = 0.05                                  # s, NCGPC on paper B's robots
 CTC_B = (10 / (3 * HORIZON_B ** 2), 2 * math.sqrt(10 / 3) / HORIZON_B)   # Kp 1/s2, Kd 1/s: critically damped
-GAINS: dict[str, dict[str, dict[str, object]]] = {
+GAINS: dict[str, dict[str, dict[str, ParameterValue]]] = {
     "paperA": {"pid": {"feedforward": 2}},
     "paperB": {"ncgpc": {"horizon": HORIZON_B}, "ctc": {"Kp": [CTC_B[0]] * 3, "Kd": [CTC_B[1]] * 3},
                "pid": {"feedforward": 2}},
@@ -68,7 +68,7 @@ def cells() -> list[Cell]:
     return [(r, c, s) for r, scenarios in SCENARIOS.items() for c in CONTROLLERS for s in scenarios]
 
 
-def _bezier(robot: str, case: str, controller: str) -> tuple[dict[str, dict[str, object]], float]:
+def _bezier(robot: str, case: str, controller: str) -> tuple[dict[str, dict[str, ParameterValue]], float]:
     """``{component: {variable: value}}`` of a paper B case on ``robot``: waypoints, the plant and
     carriages at rest in the first waypoint's statics. T_o* is the robot's (:func:`cdpr.pid_tuning.pid_settings`:
     the paper's 50 N); where its statics do not hold the case, NCGPC and CTC (which read no static tensions)
@@ -85,7 +85,7 @@ def _bezier(robot: str, case: str, controller: str) -> tuple[dict[str, dict[str,
     else:
         raise WaypointError(f"{robot} {case}: {reason}")
     waypoints = radians(CASES[case])
-    values: dict[str, dict[str, object]] = {
+    values: dict[str, dict[str, ParameterValue]] = {
         "trajectory": {"waypoint_count": len(waypoints), "waypoint_x": [w[0] for w in waypoints],
                        "waypoint_y": [w[1] for w in waypoints], "waypoint_delta": [w[2] for w in waypoints],
                        "duration": list(CASES[case].durations), "T_offset": offset},
@@ -127,7 +127,7 @@ def sources(fmus: FmuPaths) -> tuple[dict[str, bytes], dict[str, str]]:
         models = cell_models(robot, controller, scenario)
         paths = {role: fmus[fmu_name(robot, model)] for role, model in models.items()}
         gains = GAINS["paperA" if robot == "paperA" else "paperB"].get(controller, {})
-        values: dict[str, dict[str, object]]
+        values: dict[str, dict[str, ParameterValue]]
         try:
             connections = wiring(paths)
             if scenario == "circle":

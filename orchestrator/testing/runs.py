@@ -343,7 +343,7 @@ def shipped_system(name: str, build_dir: str | os.PathLike[str]) -> Path:
             return target
         ssd = SOURCES / f"{name}.ssd"
         fmus: dict[str, Path] = {}
-        for robot in sorted({split_fmu_name(Path(source).stem)[0] for source in fmu_sources(ssd)}):
+        for robot in sorted({parts[0] for source in fmu_sources(ssd) if (parts := split_fmu_name(Path(source).stem))}):
             done = build_dir / "fmus" / f"{robot}.built"
             if done.is_file():
                 fmus |= {p.stem: p for p in (build_dir / "fmus").glob(f"{robot}_*.fmu")}
