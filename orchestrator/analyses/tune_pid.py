@@ -17,13 +17,14 @@ from cdpr.robot import load_robot
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--omega-c", type=float, required=True, metavar="RAD_S", help="gain crossover frequency (rad/s)")
+    parser.add_argument("--omega-c", type=float, required=True, metavar="RAD_S",
+                        help="gain crossover frequency (rad/s)")
     parser.add_argument("--phase-margin", type=float, required=True, metavar="DEG", help="phase margin (degrees)")
     parser.add_argument("--ki", type=float, required=True, help="integral gain K_i (N m/(rad s))")
     parser.add_argument("--robot", default="paperB", help="bundled robot name or TOML file (default: paperB)")
 
 
-def _margins(kp, ki, kd, inertia, damping):
+def _margins(kp: float, ki: float, kd: float, inertia: float, damping: float) -> str:
     crossover, margin = open_loop_margins(kp, ki, kd, inertia, damping)
     return f"crosses at {crossover:.2f} rad/s with {math.degrees(margin):.2f} deg"
 
