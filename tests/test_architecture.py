@@ -194,6 +194,37 @@ def test_every_error_of_cdpr_derives_from_cdpr_error():
     assert [cls for _, cls in errors if not (inspect.isclass(cls) and issubclass(cls, CDPRError))] == []
 
 
+MODEL_NAMES = {"point_mass", "rigid_body"}   # robot.model in a robot file: the loader reads it, nothing else
+
+
+def kind_tests(source):
+    """Line numbers where ``source`` tests a robot's kind by its name: ``x["model"]``, ``x.model`` compared,
+    or a model's name compared."""
+    lines = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant) and node.slice.value == "model":
+            lines.add(node.lineno)
+        elif isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            if any(isinstance(s, ast.Attribute) and s.attr == "model" for s in sides) or any(
+                    isinstance(s, ast.Constant) and s.value in MODEL_NAMES for s in sides):
+                lines.add(node.lineno)
+    return sorted(lines)
+
+
+def test_code_chooses_a_robots_kind_by_its_type_never_by_its_name():
+    found = {module: lines for module, path in _modules(ROOT).items() if module != "cdpr.robot"
+             for lines in [kind_tests(path.read_text(encoding="utf-8"))] if lines}
+    assert found == {}
+
+
+def test_the_kind_check_sees_what_the_tree_once_had():
+    assert kind_tests('if robot["model"] == "rigid_body":\n    pass\n') == [1]
+    assert kind_tests('ok = robot.model != "point_mass"\n') == [1]
+    assert kind_tests('ok = "rigid_body" in (kind,)\n') == [1]
+    assert kind_tests("ok = isinstance(robot, RigidBodyRobot)\n") == []
+
+
 @pytest.mark.parametrize("graph, broken", [
     # the cycle before the split: the CLI imported the sweep and the report, which imported back from it
     ({"orchestrator.cli": {"orchestrator.sweep", "orchestrator.report"},
