@@ -220,7 +220,6 @@ import json, sys
 import numpy as np
 from orchestrator import loading, simulate
 from orchestrator.stepping import SCHEMES
-from helpers.refusing_library import RefusingLibrary
 out, stop_time, runs = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3])
 for name, ssp, scheme in runs:
     np.save(f"{out}/{name}-{scheme}.npy", simulate(ssp, stop_time=stop_time, scheme=scheme)[0])
