@@ -16,44 +16,50 @@ import importlib
 import math
 import tempfile
 import zipfile
+from collections.abc import Callable, Iterable, Sequence
+from os import PathLike
 from pathlib import Path
+from typing import Any
 from xml.etree import ElementTree
 
 from fmus.build import COMPONENTS, ROBOT_FILE
 
 TYPES = ("Real", "Integer", "Boolean", "String")
 PROBE = "?"                      # a String value no component allows
+StrPath = str | PathLike[str]     # a path, as text or path-like
+Variable = dict[str, Any]         # one variable as variables_of() reads it
 
 
-def _component_class(model):
+def _component_class(model: str) -> type:
     source = COMPONENTS[model].source
     root = Path(__file__).resolve().parents[2]
     module = ".".join(source.resolve().relative_to(root).with_suffix("").parts)
     return getattr(importlib.import_module(module), model)
 
 
-def read_model_description(fmu):
+def read_model_description(fmu: StrPath) -> bytes:
     """The ``modelDescription.xml`` of an FMU file, as bytes."""
     with zipfile.ZipFile(fmu) as archive:
         return archive.read("modelDescription.xml")
 
 
-def variables_of(description):
+def variables_of(description: bytes) -> list[Variable]:
     """Every variable of a model description (bytes), in its order: dicts with ``name``, ``vr``,
     ``type``, ``causality``, ``variability``, ``unit`` (None but for a Real), ``minimum`` and
     ``maximum`` (float or None)."""
     variables = []
-    for element in ElementTree.fromstring(description).find("ModelVariables"):
+    listed = ElementTree.fromstring(description).find("ModelVariables")
+    for element in () if listed is None else listed:
         typed = next(child for child in element if child.tag in TYPES)
-        bound = {key: float(typed.get(attribute)) if typed.get(attribute) is not None else None
-                 for key, attribute in (("minimum", "min"), ("maximum", "max"))}
-        variables.append({"name": element.get("name"), "vr": int(element.get("valueReference")),
+        bound = {key: None if text is None else float(text)
+                 for key, text in (("minimum", typed.get("min")), ("maximum", typed.get("max")))}
+        variables.append({"name": element.get("name"), "vr": int(element.get("valueReference", "-1")),
                           "type": typed.tag, "causality": element.get("causality"),
                           "variability": element.get("variability"), "unit": typed.get("unit"), **bound})
     return variables
 
 
-def _refusal(component, sets):
+def _refusal(component: Any, sets: Iterable[tuple[str, int, object]]) -> str | None:
     """The message of the ``component``'s refused initialization after ``sets`` (``(setter name, vr,
     value)``), or None when it initializes."""
     for setter, vr, value in sets:
@@ -66,7 +72,8 @@ def _refusal(component, sets):
     return None
 
 
-def declared_checks(make, variables):
+def declared_checks(make: Callable[[], Any], variables: Sequence[Variable]
+                    ) -> tuple[set[str], dict[str, tuple[str, ...]]]:
     """``(strict, choices)``: the names of the Real parameters whose minimum is exclusive, and
     ``{name: allowed values}`` of the String parameters that have choices, from the refusals of
     components made by ``make()`` (a fresh one per question)."""
@@ -77,7 +84,7 @@ def declared_checks(make, variables):
         if variable["minimum"] is None:
             continue
         sets = [("set_real", variable["vr"], variable["minimum"])]
-        if variable is not sentinel:
+        if sentinel is not None and variable is not sentinel:
             sets.append(("set_real", sentinel["vr"], math.nan))
         message = _refusal(make(), sets) or ""
         if message.startswith(f"parameter {variable['name']} = ") and " must be > " in message:
@@ -91,14 +98,14 @@ def declared_checks(make, variables):
     return strict, choices
 
 
-def start_values(component, variables):
+def start_values(component: Any, variables: Iterable[Variable]) -> dict[str, object]:
     """``{name: value}`` of every variable before initialization, read through the component's getters."""
     getters = {"Real": component.get_real, "Integer": component.get_integer, "Boolean": component.get_boolean,
                "String": component.get_string}
     return {v["name"]: getters[v["type"]]([v["vr"]])[0] for v in variables}
 
 
-def declaration(model, robot_file, fmu):
+def declaration(model: str, robot_file: StrPath, fmu: StrPath) -> dict[str, Any]:
     """The declaration of ``model`` built for a robot, as the native build needs it.
 
     Parameters
@@ -122,7 +129,7 @@ def declaration(model, robot_file, fmu):
         raise ValueError(f"{fmu}: value references are not 0 to {len(variables) - 1} in order")
     with tempfile.TemporaryDirectory(prefix="cdpr-native-") as resources:
         Path(resources, ROBOT_FILE).write_bytes(Path(robot_file).read_bytes())
-        def make():
+        def make() -> Any:
             return _component_class(model)(instance_name="declaration", resources=resources)
         starts = start_values(make(), variables)
         strict, choices = declared_checks(make, variables)
