@@ -94,3 +94,23 @@ def test_libcosim_runs_the_ssp_unchanged_and_matches_jacobi_from_the_first_step(
 def test_libcosim_applies_the_parameter_bindings(runs):
     rebound, nominal = runs("rebound")[0], runs("paperA_ncgpc_circle")[0]
     assert np.abs(rebound["plant.x"] - nominal["plant.x"]).max() > 1e-4
+
+
+@pytest.mark.slow
+def test_libcosim_runs_the_native_ssps_to_the_pythonfmu_numbers(built, native_built, tmp_path):
+    """The shipped systems libcosim runs, packed with native FMUs (``build --native``): libcosim gives the
+    results it gives with the pythonfmu FMUs, bit for bit, from the same SSD."""
+    ran = 0
+    for case in shipped_systems():
+        if case.marks:
+            continue
+        system = case.values[0]
+        for form in ("pythonfmu", "native"):
+            (tmp_path / form / system).mkdir(parents=True)
+        theirs = run_libcosim(built["ssps"][system], tmp_path / "pythonfmu" / system)
+        ours = run_libcosim(native_built["native_ssps"][system], tmp_path / "native" / system)
+        assert ours.dtype.names == theirs.dtype.names and len(ours) == len(theirs), system
+        for name in theirs.dtype.names:
+            assert np.array_equal(ours[name], theirs[name]), (system, name)
+        ran += 1
+    assert ran >= 3
