@@ -12,13 +12,13 @@ from fmpy.validation import validate_fmu
 import cdpr
 from fmus.build import COMPONENTS, split_fmu_name
 from helpers.commands import cli
+from helpers.paper_fmus import paper_fmu
 from orchestrator import SSPError, docs, simulate
 from orchestrator.build import fmu_sources
 from orchestrator.catalogue import ssp_names
 from orchestrator.docs import update_catalogue
 from orchestrator.results import read_csv
 from ssp import SOURCES
-from tests.helpers.paper_fmus import paper_fmu
 
 
 def test_every_fmu_passes_fmpy_validation(built):
@@ -235,7 +235,8 @@ def test_set_a_string_is_given_as_text(built, tmp_path):
     ("controller.feedforward=2.5",
      "--set: controller.feedforward is an Integer parameter of paperB_PIDOffset.fmu; '2.5' is not a whole number"),
     ("plant.start_at_rest=maybe",
-     "--set: plant.start_at_rest is a Boolean parameter of paperB_RigidBodyCDPR.fmu; 'maybe' is not true, false, 1 or 0"),
+     "--set: plant.start_at_rest is a Boolean parameter of paperB_RigidBodyCDPR.fmu; 'maybe' is not true, false, "
+     "1 or 0"),
     ("plant.m_e=heavy", "--set: plant.m_e is a Real parameter of paperB_RigidBodyCDPR.fmu; 'heavy' is not a number"),
     ("controller.feedforward=3000000000", "--set: controller.feedforward is an Integer parameter of "
      "paperB_PIDOffset.fmu; '3000000000' is outside the 32-bit Integer range"),

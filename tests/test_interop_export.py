@@ -21,10 +21,10 @@ from helpers.interop import (
     run_fmu,
     runtime_environment,
 )
+from helpers.paper_fmus import paper_fmu
 from orchestrator import simulate
 from orchestrator.catalogue import ssp_names
 from orchestrator.export import export_fmu
-from tests.helpers.paper_fmus import paper_fmu
 
 pytestmark = pytest.mark.interop
 
@@ -57,7 +57,8 @@ def test_exported_fmu_holds_the_container_and_its_components_only(exported, buil
                 "binaries/win64/container_fmu.dll"}
     for model in ("BezierTrajectory", "PIDOffset", "RigidBodyCDPR", "CarriageDynamics"):
         with zipfile.ZipFile(built["fmus"][paper_fmu(model)]) as component:
-            expected |= {f"resources/{paper_fmu(model)}/{name}" for name in component.namelist() if not name.endswith("/")}
+            expected |= {f"resources/{paper_fmu(model)}/{name}" for name in component.namelist()
+                         if not name.endswith("/")}
     with zipfile.ZipFile(fmu) as archive:
         assert archive.testzip() is None
         assert set(archive.namelist()) == expected

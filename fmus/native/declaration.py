@@ -14,35 +14,39 @@ from the instance before initialization.
 import ast
 import importlib
 import math
+import os
 import tempfile
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 from xml.etree import ElementTree
 
 from fmus.build import COMPONENTS, ROBOT_FILE
 
 TYPES = ("Real", "Integer", "Boolean", "String")
+Variable = dict[str, Any]          # one variable of a model description, as variables_of gives it
 PROBE = "?"                      # a String value no component allows
 
 
-def _component_class(model):
+def _component_class(model: str) -> Any:
     source = COMPONENTS[model].source
     root = Path(__file__).resolve().parents[2]
     module = ".".join(source.resolve().relative_to(root).with_suffix("").parts)
     return getattr(importlib.import_module(module), model)
 
 
-def read_model_description(fmu):
+def read_model_description(fmu: str | os.PathLike[str]) -> bytes:
     """The ``modelDescription.xml`` of an FMU file, as bytes."""
     with zipfile.ZipFile(fmu) as archive:
         return archive.read("modelDescription.xml")
 
 
-def variables_of(description):
+def variables_of(description: bytes) -> list[Variable]:
     """Every variable of a model description (bytes), in its order: dicts with ``name``, ``vr``,
     ``type``, ``causality``, ``variability``, ``unit`` (None but for a Real), ``minimum`` and
     ``maximum`` (float or None)."""
-    variables = []
+    variables: list[Variable] = []
     for element in ElementTree.fromstring(description).find("ModelVariables"):
         typed = next(child for child in element if child.tag in TYPES)
         bound = {key: float(typed.get(attribute)) if typed.get(attribute) is not None else None
@@ -53,7 +57,7 @@ def variables_of(description):
     return variables
 
 
-def _refusal(component, sets):
+def _refusal(component: Any, sets: list[tuple[str, int, Any]]) -> str | None:
     """The message of the ``component``'s refused initialization after ``sets`` (``(setter name, vr,
     value)``), or None when it initializes."""
     for setter, vr, value in sets:
@@ -66,13 +70,14 @@ def _refusal(component, sets):
     return None
 
 
-def declared_checks(make, variables):
+def declared_checks(make: Callable[[], Any], variables: list[Variable]
+                    ) -> tuple[set[str], dict[str, tuple[str, ...]]]:
     """``(strict, choices)``: the names of the Real parameters whose minimum is exclusive, and
     ``{name: allowed values}`` of the String parameters that have choices, from the refusals of
     components made by ``make()`` (a fresh one per question)."""
     real = [v for v in variables if v["type"] == "Real" and v["causality"] == "parameter"]
     sentinel = real[-1] if real else None
-    strict = set()
+    strict: set[str] = set()
     for variable in real:
         if variable["minimum"] is None:
             continue
@@ -82,7 +87,7 @@ def declared_checks(make, variables):
         message = _refusal(make(), sets) or ""
         if message.startswith(f"parameter {variable['name']} = ") and " must be > " in message:
             strict.add(variable["name"])
-    choices = {}
+    choices: dict[str, tuple[str, ...]] = {}
     for variable in (v for v in variables if v["type"] == "String" and v["causality"] == "parameter"):
         message = _refusal(make(), [("set_string", variable["vr"], PROBE)]) or ""
         head = f"parameter {variable['name']} = {PROBE!r} must be one of "
@@ -91,14 +96,14 @@ def declared_checks(make, variables):
     return strict, choices
 
 
-def start_values(component, variables):
+def start_values(component: Any, variables: list[Variable]) -> dict[str, Any]:
     """``{name: value}`` of every variable before initialization, read through the component's getters."""
     getters = {"Real": component.get_real, "Integer": component.get_integer, "Boolean": component.get_boolean,
                "String": component.get_string}
     return {v["name"]: getters[v["type"]]([v["vr"]])[0] for v in variables}
 
 
-def declaration(model, robot_file, fmu):
+def declaration(model: str, robot_file: str | os.PathLike[str], fmu: str | os.PathLike[str]) -> dict[str, Any]:
     """The declaration of ``model`` built for a robot, as the native build needs it.
 
     Parameters
@@ -122,7 +127,7 @@ def declaration(model, robot_file, fmu):
         raise ValueError(f"{fmu}: value references are not 0 to {len(variables) - 1} in order")
     with tempfile.TemporaryDirectory(prefix="cdpr-native-") as resources:
         Path(resources, ROBOT_FILE).write_bytes(Path(robot_file).read_bytes())
-        def make():
+        def make() -> Any:
             return _component_class(model)(instance_name="declaration", resources=resources)
         starts = start_values(make(), variables)
         strict, choices = declared_checks(make, variables)

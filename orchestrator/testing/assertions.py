@@ -9,8 +9,10 @@ import re
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from orchestrator.results import AXES
 from orchestrator.testing.runs import Run
@@ -61,8 +63,8 @@ def assert_tracks(run: Run, within: float | Mapping[str, float], window: tuple[f
                 f"{measured} does not track {reference} within {bound:g} {unit} over {start:g}-{stop:g} s: at "
                 f"t = {run.time[k]:.6g} s the error {reference} - {measured} = {_shown(error[k], bound)} {unit} "
                 f"({measured} = {run[measured][k]:.10g}, {reference} = {run[reference][k]:.10g}), beyond the bound "
-                f"{bound:g} {unit}; the largest |error| is {abs(error[worst]):.4g} {unit} at t = {run.time[worst]:.6g} s. "
-                f"Plot: {plot}")
+                f"{bound:g} {unit}; the largest |error| is {abs(error[worst]):.4g} {unit} at "
+                f"t = {run.time[worst]:.6g} s. Plot: {plot}")
 
 
 def assert_no_saturation(run: Run, before: float | None = None, bounds: tuple[float, float] | None = None) -> None:
@@ -165,6 +167,7 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
     if by > run.time[-1]:
         raise ValueError(f"the run of {run.system} ends at t = {run.time[-1]:g} s, before by = {by:g} s")
     tracked = _tracked_axes(run)
+    signals: list[tuple[str, float | str, str]]     # (measured column, target: a number or a column, unit)
     if column is None:
         chosen = list(axes or tracked)
         if not chosen:
@@ -188,7 +191,8 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
                      else f"it is still outside at the end, t = {run.time[-1]:.6g} s")
             name = goal if isinstance(goal, str) else f"{float(goal):g}"
             plot = failure_plot(run, f"settles-{measured}", [
-                {"title": f"{measured} and its target", "lines": [measured] + ([goal] if isinstance(goal, str) else [])},
+                {"title": f"{measured} and its target",
+                 "lines": [measured, *([goal] if isinstance(goal, str) else [])]},
                 {"title": f"{measured} - {name} ({unit})", "values": {"deviation": error}, "band": (-within, within),
                  "span": (by, run.time[-1]), "mark": (run.time[k], error[k])}])
             raise AssertionError(
@@ -198,7 +202,7 @@ def assert_settles(run: Run, within: float, by: float, column: str | None = None
                 f"beyond the bound {within:g} {unit}; {since}. Plot: {plot}")
 
 
-def _shown(value, bound):
+def _shown(value: float, bound: float) -> str:
     """``value`` with the fewest significant digits (6 at least) that tell it from ``bound``."""
     for digits in range(6, 18):
         if f"{value:.{digits}g}" != f"{bound:.{digits}g}":
@@ -206,9 +210,9 @@ def _shown(value, bound):
     return f"{value:.17g}"
 
 
-def _tracked_axes(run):
+def _tracked_axes(run: Run) -> dict[str, tuple[str, str]]:
     """``{axis: (reference column, measured column)}`` of the axes the run tracks."""
-    tracked = {}
+    tracked: dict[str, tuple[str, str]] = {}
     for axis in AXES:
         reference = next((c for c in run.columns if c.partition(".")[2] == f"{axis}_ref"), None)
         if reference is not None and f"plant.{axis}" in run.columns:
@@ -216,15 +220,16 @@ def _tracked_axes(run):
     return tracked
 
 
-def _between(time, start, stop):
+def _between(time: NDArray[np.float64], start: float, stop: float) -> NDArray[np.bool_]:
     return (time >= start - SLACK) & (time <= stop + SLACK)
 
 
-def _parameter_pair(run, columns, low, high):
+def _parameter_pair(run: Run, columns: Sequence[str] | None, low: str, high: str
+                    ) -> tuple[tuple[float, float], tuple[str, str]] | None:
     """``((low value, high value), (low name, high name))`` of the parameters ``low`` and ``high`` of the
     components of ``columns`` (all components when None), when they agree; None when none has both."""
     components = {c.partition(".")[0] for c in columns} if columns is not None else set(run.parameters)
-    pairs = {}
+    pairs: dict[tuple[float, float], list[str]] = {}
     for component in sorted(components):
         values = run.parameters.get(component, {})
         if values.get(low) is not None and values.get(high) is not None:
@@ -238,7 +243,7 @@ def _parameter_pair(run, columns, low, high):
     return pair, (f"{names[0]}.{low}", f"{names[0]}.{high}")
 
 
-def failure_plot(run: Run, name: str, panels: Sequence[Mapping]) -> Path:
+def failure_plot(run: Run, name: str, panels: Sequence[Mapping[str, Any]]) -> Path:
     """Save a plot of offending signals against time as ``<run.output_dir>/<name>.png`` and return its path.
 
     Each panel has a ``title``, and ``lines`` (columns of the run) and/or ``values`` (``{label: array}``), and
@@ -249,7 +254,8 @@ def failure_plot(run: Run, name: str, panels: Sequence[Mapping]) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    folder = Path(run.output_dir) if run.output_dir is not None else Path(tempfile.mkdtemp(prefix="cdpr-cosim-failure-"))
+    folder = (Path(run.output_dir) if run.output_dir is not None
+              else Path(tempfile.mkdtemp(prefix="cdpr-cosim-failure-")))
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{re.sub(r'[^A-Za-z0-9_.-]+', '_', name)}.png"
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.8 * len(panels)), sharex=True, squeeze=False)
