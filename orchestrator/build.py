@@ -92,7 +92,7 @@ def shipped_systems() -> dict[str, tuple[Path, list[Path]]]:
             for name in ssp_names()}
 
 
-def build_native(out_dir: str | os.PathLike[str], fmus: Mapping[str, Path],
+def build_native(out_dir: StrPath, fmus: Mapping[str, Path],
                  systems: Mapping[str, tuple[Path, list[Path]]]) -> dict[str, dict[str, Path]]:
     """``build --native``: the native form of every FMU of ``fmus`` whose model exists natively
     (:mod:`fmus.native`) into ``out_dir/native/fmus``, and each of ``systems`` (``{name: (SSD, parameter
@@ -183,7 +183,8 @@ def build_robots(robots: Iterable[StrPath], out_dir: StrPath, native: bool = Fal
                 {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, connections,
                 stop, bindings={"plant": f"resources/{plant_set}"}))
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
-    built = {"fmus": fmus, "ssps": ssps, "refused": refused, "motionless": motionless}
+    built: dict[str, dict[str, Path] | dict[str, str]] = {"fmus": fmus, "ssps": ssps, "refused": refused,
+                                                         "motionless": motionless}
     if native:
         built |= build_native(out_dir, fmus, {system: (out_dir / "ssd" / f"{system}.ssd", []) for system in ssps})
     return built

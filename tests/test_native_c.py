@@ -96,8 +96,8 @@ def test_the_allocation_count_sees_an_allocation(native_built, tmp_path):
     assert taken in source
     (tmp_path / "allocating.c").write_text(source)
     host = tmp_path / "allocating"
-    subprocess.run(["cc", "-std=c99", "-D_DEFAULT_SOURCE", "-O1", "-DCOUNT_ALLOCATIONS", "-I", str(HOSTS), "-o", str(host),
-                    str(tmp_path / "allocating.c"), "-ldl"], check=True)
+    subprocess.run(["cc", "-std=c99", "-D_DEFAULT_SOURCE", "-O1", "-DCOUNT_ALLOCATIONS", "-I", str(HOSTS),
+                    "-o", str(host), str(tmp_path / "allocating.c"), "-ldl"], check=True)
     fmu = native_built["native_fmus"]["paperA_PointMassCDPR"]
     done = _run(host, fmu, tmp_path / "fmu", runs=2, steps=100)
     assert done.returncode == 0 and "allocations in steps: 400\n" in done.stdout, done.stdout + done.stderr
@@ -140,7 +140,8 @@ def test_the_kernels_random_cases_under_address_and_undefined_behaviour_sanitize
     tests = Path(__file__).parent
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                            str(tests / "test_native_kernels.py"), str(tests / "test_native_carriage.py"),
-                           "-k", "random or c_twin or along or beyond or domain or refusing_a_state or joint_references",
+                           "-k", "random or c_twin or along or beyond or domain or refusing_a_state"
+                                 " or joint_references",
                            "-m", "not slow",
                            "--basetemp", str(tmp_path / "runs")],
                           capture_output=True, text=True, env=environment, cwd=tests.parent, timeout=1800)

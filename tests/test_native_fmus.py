@@ -23,7 +23,7 @@ from fmpy import read_model_description
 from test_interop_c_host import HOST_SOURCE, host_arguments, rows_of
 from test_rigid_body_robots import ROBOTS
 
-from cdpr.robot import load_robot
+from cdpr.robot import RigidBodyRobot, load_robot
 from fmus.build import build_fmus, split_fmu_name
 from fmus.native.build import MODELS, build_native_fmu
 from fmus.native.declaration import read_model_description as model_description_bytes
@@ -58,8 +58,8 @@ def _pairs(built, native_built):
 
 
 def test_every_native_model_of_every_shipped_robot_is_built(built, native_built):
-    expected = {stem for stem in built["fmus"] if load_robot(split_fmu_name(stem)[0]).model
-                in MODELS.get(split_fmu_name(stem)[1], ())}
+    expected = {stem for stem in built["fmus"] if isinstance(load_robot(split_fmu_name(stem)[0]),
+                                                             MODELS.get(split_fmu_name(stem)[1], ()))}
     assert set(native_built["native_fmus"]) == expected
     assert {split_fmu_name(stem)[1] for stem in expected} == set(MODELS)
 
@@ -94,7 +94,7 @@ def test_model_descriptions_agree_but_for_what_may_differ(built, native_built):
 
 
 def test_the_comparison_sees_a_changed_variable(built, native_built):
-    stem, python, native = _pairs(built, native_built)[0]
+    _, python, native = _pairs(built, native_built)[0]
     theirs = ElementTree.fromstring(model_description_bytes(python))
     theirs.find("ModelVariables")[0].set("causality", "input")
     assert _canonical(ElementTree.fromstring(model_description_bytes(native))) != _canonical(theirs)
@@ -212,7 +212,7 @@ def test_the_cases_reach_saturation_and_shortfall(built, native_built):
 def test_native_components_of_robots_from_files_bit_for_bit(tmp_path):
     """tests/test_rigid_body_robots.py's robots, every model they have natively: 8 rigid cables from fixed
     anchors (the least-norm statics, the rigid-cable dynamics), 6 elastic cables over 3 carriages."""
-    models = [m for m, robots in MODELS.items() if "rigid_body" in robots]
+    models = [m for m, robots in MODELS.items() if RigidBodyRobot in robots]
     for name, text in ROBOTS.items():
         robot = tmp_path / f"{name}.toml"
         robot.write_text(text)
@@ -360,7 +360,7 @@ def _refusing_parameters(fmu):
     if "waypoint_count" in names:       # a waypoint outside the workspace, a path too fast, too many waypoints
         cases += [{"waypoint_x[2]": 10.0}, {"duration[1]": 0.02}, {"waypoint_count": 9}, {"samples": 1},
                   {"waypoint_count": 3, "waypoint_y[3]": -10.0}]
-    return cases + [{bounded[-1].name: math.nan}, {}]
+    return [*cases, {bounded[-1].name: math.nan}, {}]
 
 
 @pytest.mark.slow
@@ -469,7 +469,8 @@ def test_a_c_host_with_an_empty_environment_runs_every_native_fmu(native_built, 
 
 
 # parameters for the sanitized runs beyond the defaults: the static start's ports, a saturated rigid-body law
-SANITIZED = {"paperB_RigidBodyCDPR": {"start_at_rest": True}, "paperB_conventional_RigidBodyCDPR": {"start_at_rest": True},
+SANITIZED = {"paperB_RigidBodyCDPR": {"start_at_rest": True},
+             "paperB_conventional_RigidBodyCDPR": {"start_at_rest": True},
              "paperB_NCGPC": {"T_max": 12.0}}
 
 
@@ -508,6 +509,6 @@ def test_build_native_writes_native_fmus_for_a_robot_file(triangle, tmp_path):
     assert "native fmu triangle_PointMassCDPR" in run.stdout and native.is_file()
     python = out / "fmus" / "triangle_PointMassCDPR.fmu"
     assert len([v for v in read_model_description(str(native)).modelVariables if v.name.startswith("tau[")]) == 3
-    names, theirs = drive(python, _inputs(python), {}, STEPS, name="triangle-python")
+    _, theirs = drive(python, _inputs(python), {}, STEPS, name="triangle-python")
     _, ours = drive(native, _inputs(python), {}, STEPS, name="triangle-native")
     assert np.ptp(theirs, axis=0).max() > 1e-4 and np.array_equal(ours, theirs)

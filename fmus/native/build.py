@@ -16,16 +16,16 @@ import os
 import shlex
 import subprocess
 import tempfile
-import tomllib
 import uuid
 import zipfile
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from xml.etree import ElementTree
 
 import fmpy
 
 from cdpr.native import kernel_sources
-from cdpr.robot import load_robot
+from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot, load_robot
 from fmus.build import CDPR_DIR, ROBOT_FILE
 from fmus.native.declaration import declaration, read_model_description
 from fmus.native.generate import model_description, variable_sources
@@ -34,15 +34,16 @@ C_DIR = Path(__file__).parent / "c"
 # the cdpr kernels the models call, as the kernel library compiles them: the one list of them
 KERNEL_SOURCES = tuple(CDPR_DIR / source for source in kernel_sources())
 # the models that exist natively (c/models/<model>.c), each on the robot models it exists for so far
-MODELS = {"PointMassCDPR": ("point_mass",), "CarriageDynamics": ("rigid_body",), "RigidBodyCDPR": ("rigid_body",),
-          "NCGPC": ("point_mass", "rigid_body"), "CTC": ("point_mass", "rigid_body"),
-          "PIDOffset": ("point_mass", "rigid_body"),
-          "CircleTrajectory": ("point_mass", "rigid_body"), "BezierTrajectory": ("point_mass", "rigid_body")}
+BOTH = (PointMassRobot, RigidBodyRobot)
+MODELS: dict[str, tuple[type[Robot], ...]] = {
+    "PointMassCDPR": (PointMassRobot,), "CarriageDynamics": (RigidBodyRobot,), "RigidBodyCDPR": (RigidBodyRobot,),
+    "NCGPC": BOTH, "CTC": BOTH, "PIDOffset": BOTH, "CircleTrajectory": BOTH, "BezierTrajectory": BOTH}
 # IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
 FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
          "-Werror")
 LIBRARIES = ("-lm",)
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+StrPath = str | os.PathLike[str]
 GUID_NAMESPACE = uuid.UUID("8a1b1f0e-6c2e-4f4e-9d7a-3c5b2f1e0d9c")    # of cdpr-cosim's native FMUs
 
 
@@ -50,12 +51,12 @@ class NativeBuildError(RuntimeError):
     """A native FMU could not be built: the message names the FMU and says why (the compiler's output)."""
 
 
-def fmi_headers():
+def fmi_headers() -> Path:
     """The folder of the FMI 2.0 headers (``fmi2Functions.h``), as fmpy ships them."""
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def source_tree(model):
+def source_tree(model: str) -> dict[str, Path]:
     """Every file a native ``model`` is compiled from but its generated table, by its name in the FMU's
     ``sources/``: the plumbing and its headers, the model's equations (``models/``), the ports of the
     plain-float Python the kernels do not cover (``ports/``), and the kernels with their packages' headers
@@ -68,25 +69,26 @@ def source_tree(model):
     return files
 
 
-def sources(model):
+def sources(model: str) -> tuple[Path, ...]:
     """Every C source and header a native ``model`` is compiled from, but its generated table."""
     return tuple(source_tree(model).values())
 
 
-def compilation_units(model):
+def compilation_units(model: str) -> list[str]:
     """The names in ``sources/`` a native ``model``'s binary is compiled from, its generated table last: the
     FMU's ``<SourceFiles>``."""
     return [name for name in source_tree(model) if name.endswith(".c")] + ["variables.c"]
 
 
-def stage_sources(folder, model):
+def stage_sources(folder: StrPath, model: str) -> None:
     """Copy :func:`source_tree` into ``folder`` (beside the generated table): the FMU's ``sources/``."""
     for name, path in source_tree(model).items():
         (Path(folder) / name).parent.mkdir(parents=True, exist_ok=True)
         (Path(folder) / name).write_bytes(path.read_bytes())
 
 
-def compile_binary(folder, model, target, compiler=None, flags=()):
+def compile_binary(folder: StrPath, model: str, target: StrPath, compiler: str | None = None,
+                   flags: Sequence[str] = ()) -> Path:
     """Compile the native ``model`` whose sources are in ``folder`` into the shared library ``target``: what
     any C compiler does with the FMU's ``sources/`` and the FMI headers.
 
@@ -123,23 +125,31 @@ def compile_binary(folder, model, target, compiler=None, flags=()):
     return Path(target)
 
 
-def robot_of(fmu):
+def _model_identifier(fmu: StrPath) -> str:
+    co_simulation = ElementTree.fromstring(read_model_description(fmu)).find("CoSimulation")
+    identifier = None if co_simulation is None else co_simulation.get("modelIdentifier")
+    if identifier is None:
+        raise NativeBuildError(f"{fmu}: its model description has no CoSimulation modelIdentifier")
+    return identifier
+
+
+def robot_of(fmu: StrPath) -> bytes:
     """The robot description a pythonfmu FMU of ours was built for (its ``resources/robot.toml``)."""
     with zipfile.ZipFile(fmu) as archive:
         return archive.read(f"resources/{ROBOT_FILE}")
 
 
-def _guid(parts):
+def _guid(parts: Iterable[bytes]) -> str:
     digest = hashlib.sha256()
     for part in parts:
         digest.update(hashlib.sha256(part).digest())
     return str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest()))
 
 
-def generate(fmu, folder):
+def generate(fmu: StrPath, folder: StrPath) -> tuple[str, bytes]:
     """Write the native table of the pythonfmu ``fmu`` into ``folder``; returns ``(model, model description)``."""
     folder = Path(folder)
-    model = ElementTree.fromstring(read_model_description(fmu)).find("CoSimulation").get("modelIdentifier")
+    model = _model_identifier(fmu)
     robot_file = folder / ROBOT_FILE
     robot_file.write_bytes(robot_of(fmu))
     declared = declaration(model, robot_file, fmu)
@@ -157,7 +167,8 @@ def generate(fmu, folder):
     return model, model_description(declared, guid, units)
 
 
-def build_native_fmu(fmu, destination, compiler=None, flags=()):
+def build_native_fmu(fmu: StrPath, destination: StrPath, compiler: str | None = None,
+                     flags: Sequence[str] = ()) -> Path:
     """Build the native form of the pythonfmu FMU ``fmu`` (built by :func:`fmus.build.build_fmus`).
 
     Parameters
@@ -196,18 +207,20 @@ def build_native_fmu(fmu, destination, compiler=None, flags=()):
     return destination
 
 
-def native_forms():
+def native_forms() -> str:
     """What exists natively, in one line: ``PointMassCDPR (point_mass), ...``."""
-    return ", ".join(f"{model} ({', '.join(robots)})" for model, robots in MODELS.items())
+    return ", ".join(f"{model} ({', '.join(kind.model for kind in robots)})" for model, robots in MODELS.items())
 
 
-def has_native_form(fmu):
+def has_native_form(fmu: StrPath) -> bool:
     """Whether the model of the pythonfmu ``fmu`` exists natively for the robot it was built for."""
-    model = ElementTree.fromstring(read_model_description(fmu)).find("CoSimulation").get("modelIdentifier")
-    return tomllib.loads(robot_of(fmu).decode())["robot"]["model"] in MODELS.get(model, ())
+    with tempfile.TemporaryDirectory(prefix="cdpr-native-robot-") as folder:
+        robot_file = Path(folder, ROBOT_FILE)
+        robot_file.write_bytes(robot_of(fmu))
+        return isinstance(load_robot(robot_file), MODELS.get(_model_identifier(fmu), ()))
 
 
-def build_native_fmus(fmus, out_dir):
+def build_native_fmus(fmus: Mapping[str, StrPath], out_dir: StrPath) -> dict[str, Path]:
     """The native form of every FMU of ``fmus`` (``{stem: pythonfmu FMU}``) whose model exists natively
     for its robot, as ``out_dir/<stem>.fmu``; returns ``{stem: path}``."""
     return {stem: build_native_fmu(path, Path(out_dir) / f"{stem}.fmu") for stem, path in fmus.items()

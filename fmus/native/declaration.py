@@ -47,11 +47,11 @@ def variables_of(description: bytes) -> list[Variable]:
     ``type``, ``causality``, ``variability``, ``unit`` (None but for a Real), ``minimum`` and
     ``maximum`` (float or None)."""
     variables: list[Variable] = []
-    for element in ElementTree.fromstring(description).find("ModelVariables"):
+    for element in ElementTree.fromstring(description).iterfind("ModelVariables/ScalarVariable"):
         typed = next(child for child in element if child.tag in TYPES)
-        bound = {key: float(typed.get(attribute)) if typed.get(attribute) is not None else None
+        bound = {key: None if (text := typed.get(attribute)) is None else float(text)
                  for key, attribute in (("minimum", "min"), ("maximum", "max"))}
-        variables.append({"name": element.get("name"), "vr": int(element.get("valueReference")),
+        variables.append({"name": element.get("name"), "vr": int(element.attrib["valueReference"]),
                           "type": typed.tag, "causality": element.get("causality"),
                           "variability": element.get("variability"), "unit": typed.get("unit"), **bound})
     return variables
@@ -76,14 +76,13 @@ def declared_checks(make: Callable[[], Any], variables: list[Variable]
     ``{name: allowed values}`` of the String parameters that have choices, from the refusals of
     components made by ``make()`` (a fresh one per question)."""
     real = [v for v in variables if v["type"] == "Real" and v["causality"] == "parameter"]
-    sentinel = real[-1] if real else None
     strict: set[str] = set()
     for variable in real:
         if variable["minimum"] is None:
             continue
         sets = [("set_real", variable["vr"], variable["minimum"])]
-        if variable is not sentinel:
-            sets.append(("set_real", sentinel["vr"], math.nan))
+        if variable is not real[-1]:
+            sets.append(("set_real", real[-1]["vr"], math.nan))
         message = _refusal(make(), sets) or ""
         if message.startswith(f"parameter {variable['name']} = ") and " must be > " in message:
             strict.add(variable["name"])

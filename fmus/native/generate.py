@@ -16,10 +16,12 @@ robot's build-time constants: ``POINT_MASS`` (1, or 0 for a rigid body), ``N_CAB
 """
 import json
 import math
+from collections.abc import Mapping, Sequence
+from typing import Any
 from xml.etree import ElementTree
 
 from cdpr import __version__
-from cdpr.robot import PointMassRobot
+from cdpr.robot import AnyRobot, PointMassRobot
 
 GENERATION_TOOL = f"cdpr-cosim {__version__} native (C99)"
 # what a native FMU can do: it runs without any tool, and saves its state as plain bytes
@@ -33,7 +35,7 @@ SIZES = {"Real": "sizeof(double)", "Integer": "sizeof(fmi2Integer)", "Boolean": 
 CAUSALITIES = {"parameter": "CAUSALITY_PARAMETER", "input": "CAUSALITY_INPUT", "output": "CAUSALITY_OUTPUT"}
 
 
-def model_description(declared, guid, source_files=()):
+def model_description(declared: Mapping[str, Any], guid: str, source_files: Sequence[str] = ()) -> bytes:
     """The native FMU's ``modelDescription.xml`` (bytes) from the pythonfmu FMU's, for ``guid``, with
     ``<SourceFiles>`` listing ``source_files`` (names in the FMU's ``sources/``) where given."""
     root = ElementTree.fromstring(declared["description"])
@@ -41,7 +43,8 @@ def model_description(declared, guid, source_files=()):
     root.set("guid", guid)
     root.attrib.pop("generationDateAndTime", None)
     co_simulation = root.find("CoSimulation")
-    identifier = co_simulation.get("modelIdentifier")
+    identifier = None if co_simulation is None else co_simulation.get("modelIdentifier")
+    assert co_simulation is not None and identifier is not None, "a pythonfmu co-simulation model description"
     co_simulation.attrib.clear()
     co_simulation.attrib.update(modelIdentifier=identifier, **CO_SIMULATION)
     if source_files:                                 # indented as the rest of the document
@@ -54,16 +57,16 @@ def model_description(declared, guid, source_files=()):
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
-def base_name(name):
+def base_name(name: str) -> str:
     """``A_x`` of ``A_x[2]``; the name itself for a scalar."""
     return name.partition("[")[0]
 
 
-def _index(name):
+def _index(name: str) -> int | None:
     return int(name[name.index("[") + 1:-1]) - 1 if "[" in name else None
 
 
-def _real(value):
+def _real(value: float) -> str:
     """A C expression of a double, exact: Python's repr reads back as the same double."""
     if math.isnan(value):
         return "NAN"
@@ -72,12 +75,12 @@ def _real(value):
     return repr(float(value))
 
 
-def _string(value):
+def _string(value: str) -> str:
     """A C string literal (json escapes are C's for what our values hold: ASCII, quotes, backslashes)."""
     return json.dumps(value, ensure_ascii=True)
 
 
-def robot_constants(robot):
+def robot_constants(robot: AnyRobot) -> tuple[int, int, list[int], list[str]]:
     """``(n, k, routing, carriage names)`` of a robot (:func:`cdpr.robot.load_robot`'s): the counts fixed when
     an FMU is built."""
     n = robot.cable_count
@@ -87,11 +90,11 @@ def robot_constants(robot):
     return n, len(robot.carriages), routing, [c.name for c in robot.carriages]
 
 
-def variable_sources(declared, model, robot, guid):
+def variable_sources(declared: Mapping[str, Any], model: str, robot: AnyRobot, guid: str) -> tuple[str, str]:
     """``(variables.h, variables.c)``: the C table of the declared variables of ``model`` built for
     ``robot`` (a robot description), whose FMU has ``guid``."""
     variables = declared["variables"]
-    fields = {}                          # base name -> (type, elements or None for a scalar), in declaration order
+    fields: dict[str, tuple[str, int | None]] = {}   # base name -> (type, elements or None for a scalar), in order
     for v in variables:
         base, index = base_name(v["name"]), _index(v["name"])
         kind, count = fields.get(base, (v["type"], None if index is None else 0))
@@ -107,7 +110,7 @@ def variable_sources(declared, model, robot, guid):
               f"#define N_CABLES {n}", f"#define N_CARRIAGES {k}", "",
               "extern const int ROUTING[N_CABLES];       /* each cable's carriage (0-based), -1: a fixed anchor */",
               *(["extern const char *const CARRIAGE_NAMES[N_CARRIAGES];"] if k else []), ""]
-    first = {}
+    first: dict[str, int] = {}
     for v in variables:
         first.setdefault(base_name(v["name"]), v["vr"])
     header += [f"#define VR_{base} {vr}" for base, vr in first.items()]
