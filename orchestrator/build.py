@@ -10,11 +10,14 @@ from fmpy import read_model_description
 from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus, built_for, motionless_defaults, robot_names, split_fmu_name
+from fmus.native.build import build_native_fmus
 from orchestrator.catalogue import shipped_resources, ssp_names
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html
 from orchestrator.ssp import NS, SSPError, StrPath, required_attribute
 from orchestrator.systems import built_models, fmu_units, loops, parameter_set, rendered, start_values, system_ssd
 from ssp import SOURCES as SSP_SOURCES
+
+NATIVE_DIR = "native"       # build --native: <out>/native/fmus, <out>/native/ssp
 
 
 def fmu_sources(ssd_path: StrPath) -> list[str]:
@@ -57,25 +60,58 @@ def build_fmus_of(robots: Iterable[StrPath], out_dir: StrPath) -> dict[str, Path
     return fmus
 
 
-def build_all(out_dir: StrPath = "build") -> dict[str, dict[str, Path]]:
+def build_all(out_dir: StrPath = "build", native: bool = False) -> dict[str, dict[str, Path]]:
     """Build all FMUs into ``out_dir/fmus`` (:func:`build_fmus_of` the robots of the shipped systems)
-    and pack every shipped SSP once into ``out_dir/ssp``; write ``out_dir/catalogue.md`` for the README.
+    and pack every shipped SSP once into ``out_dir/ssp``; write ``out_dir/catalogue.md`` for the README;
+    with ``native``, also :func:`build_native` into ``out_dir/native``.
 
     Returns
     -------
     dict
-        ``{"fmus": {model name: path}, "ssps": {system name: path}}``.
+        ``{"fmus": {model name: path}, "ssps": {system name: path}}``, with ``native``
+        ``"native_fmus"`` and ``"native_ssps"`` too.
     """
     out_dir = Path(out_dir)
     fmus = build_fmus_of(shipped_robots(), out_dir / "fmus")
     (out_dir / "ssp").mkdir(parents=True, exist_ok=True)
-    resources = shipped_resources()
-    ssps = {name: pack_ssp(SSP_SOURCES / f"{name}.ssd", fmus, out_dir / "ssp" / f"{name}.ssp",
-                           [SSP_SOURCES / "parameters" / f for f in resources.get(name, [])])
-            for name in ssp_names()}
+    systems = shipped_systems()
+    ssps = {name: pack_ssp(ssd, fmus, out_dir / "ssp" / f"{name}.ssp", parameter_sets)
+            for name, (ssd, parameter_sets) in systems.items()}
     (out_dir / "catalogue.md").write_text(
-        catalogue_markdown(fmus, {name: SSP_SOURCES / f"{name}.ssd" for name in ssp_names()}))
-    return {"fmus": fmus, "ssps": ssps}
+        catalogue_markdown(fmus, {name: ssd for name, (ssd, _) in systems.items()}))
+    built = {"fmus": fmus, "ssps": ssps}
+    if native:
+        built |= build_native(out_dir, fmus, systems)
+    return built
+
+
+def shipped_systems() -> dict[str, tuple[Path, list[Path]]]:
+    """``{system: (SSD, parameter sets its archive carries)}`` of the shipped systems."""
+    resources = shipped_resources()
+    return {name: (SSP_SOURCES / f"{name}.ssd", [SSP_SOURCES / "parameters" / f for f in resources.get(name, [])])
+            for name in ssp_names()}
+
+
+def build_native(out_dir: StrPath, fmus: Mapping[str, Path],
+                 systems: Mapping[str, tuple[Path, list[Path]]]) -> dict[str, dict[str, Path]]:
+    """``build --native``: the native form of every FMU of ``fmus`` whose model exists natively
+    (:mod:`fmus.native`) into ``out_dir/native/fmus``, and each of ``systems`` (``{name: (SSD, parameter
+    sets)}``) all of whose components exist natively packed with them into ``out_dir/native/ssp``
+    (the same SSD: only the FMUs in the archive change).
+
+    Returns
+    -------
+    dict
+        ``{"native_fmus": {stem: path}, "native_ssps": {system: path}}``.
+    """
+    native = Path(out_dir) / NATIVE_DIR
+    native_fmus = build_native_fmus(fmus, native / "fmus")
+    (native / "ssp").mkdir(parents=True, exist_ok=True)
+    native_ssps = {}
+    for name, (ssd, parameter_sets) in systems.items():
+        if all(Path(source).stem in native_fmus for source in fmu_sources(ssd)):
+            native_ssps[name] = pack_ssp(ssd, native_fmus, native / "ssp" / f"{name}.ssp", parameter_sets)
+    return {"native_fmus": native_fmus, "native_ssps": native_ssps}
 
 
 def pack_ssp(ssd_path: StrPath, fmus: Mapping[str, StrPath], destination: Path,
@@ -97,20 +133,23 @@ def pack_ssp(ssd_path: StrPath, fmus: Mapping[str, StrPath], destination: Path,
     return destination
 
 
-def build_robots(robots: Iterable[StrPath], out_dir: StrPath) -> dict[str, dict[str, Path] | dict[str, str]]:
+def build_robots(robots: Iterable[StrPath], out_dir: StrPath, native: bool = False
+                 ) -> dict[str, dict[str, Path] | dict[str, str]]:
     """``cdpr-cosim build --robot FILE ...``: each robot's FMUs and a runnable SSP per loop they make.
 
     Every robot description is checked before anything is built. Writes ``out_dir/fmus/<robot>_<model>.fmu``,
     ``out_dir/ssd/<system>.ssd`` with ``out_dir/ssd/parameters/<robot>_plant.ssv`` (the robot's plant
     parameters, bound on the plant: the file to edit for a variant of the robot) and
-    ``out_dir/ssp/<system>.ssp``, systems named ``<robot>_<controller>_<trajectory>``.
+    ``out_dir/ssp/<system>.ssp``, systems named ``<robot>_<controller>_<trajectory>``; with ``native``,
+    also :func:`build_native` into ``out_dir/native``.
 
     Returns
     -------
     dict
         ``{"fmus": {stem: path}, "ssps": {system: path}, "refused": {system: reason}, "motionless": {system:
         reason}}``, the last the built systems whose default run does not move the end-effector, saying why
-        and which parameters to set (:func:`fmus.build.motionless_defaults`).
+        and which parameters to set (:func:`fmus.build.motionless_defaults`); with ``native``
+        ``"native_fmus"`` and ``"native_ssps"`` too.
     """
     robots = list(robots)
     names = robot_names(robots)
@@ -144,7 +183,11 @@ def build_robots(robots: Iterable[StrPath], out_dir: StrPath) -> dict[str, dict[
                 {role: f"resources/{stem}.fmu" for role, stem in components.items()}, paths, connections,
                 stop, bindings={"plant": f"resources/{plant_set}"}))
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
-    return {"fmus": fmus, "ssps": ssps, "refused": refused, "motionless": motionless}
+    built: dict[str, dict[str, Path] | dict[str, str]] = {"fmus": fmus, "ssps": ssps, "refused": refused,
+                                                         "motionless": motionless}
+    if native:
+        built |= build_native(out_dir, fmus, {system: (out_dir / "ssd" / f"{system}.ssd", []) for system in ssps})
+    return built
 
 
 def _model(stem: str) -> str:

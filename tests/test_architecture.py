@@ -18,8 +18,9 @@ ALLOWED = {
     "cdpr": {"cdpr"},
     "fmus.plumbing": {"fmus.plumbing"},
     "fmus": {"fmus", "fmus.plumbing", "cdpr"},
-    # the packager (reads the robot it builds for): the one part of fmus/ the engine may import
-    "fmus.build": {"fmus", "cdpr"},
+    # the packagers, pythonfmu's and the native one (fmus/native reads the declaration through the first):
+    # the part of fmus/ the engine may import
+    "fmus.build": {"fmus", "fmus.build", "cdpr"},
     "ssp": set(),
     "engine": {"engine", "ssp", "fmus.build"},
     "analyses": {"analyses", "engine", "cdpr"},
@@ -32,11 +33,13 @@ LEAVES = ("cli", "testing")   # layers nothing outside them imports
 
 def layer(module):
     """The layer of a dotted module name: the engine is ``orchestrator`` less its sub-packages, and
-    ``fmus.build`` and the FMI plumbing (:data:`PLUMBING`) layers of their own, and so are the pytest plugin
-    and the package it gives tests."""
+    ``fmus.build`` with ``fmus.native`` (the packagers) and the FMI plumbing (:data:`PLUMBING`) layers of their
+    own, and so are the pytest plugin and the package it gives tests."""
     parts = module.split(".")
     if parts[0] != "orchestrator":
-        return "fmus.build" if module == "fmus.build" else "fmus.plumbing" if module in PLUMBING else parts[0]
+        if module == "fmus.build" or parts[:2] == ["fmus", "native"]:
+            return "fmus.build"
+        return "fmus.plumbing" if module in PLUMBING else parts[0]
     if len(parts) > 1 and parts[1] in ("pytest_plugin", "testing"):
         return "testing"
     if len(parts) > 1 and parts[1] in ("analyses", "studies", "cli"):

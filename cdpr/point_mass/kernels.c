@@ -1,7 +1,8 @@
 /* Kernels of the point-mass robot, for n cables: the RK4 step, and the cable tensions with the cable
  * lengths and motor encoders (cdpr/point_mass/model.py, cdpr/integrators.py), the computed-torque force
  * distributed within bounds (cdpr/point_mass/control.py, by cdpr/tension_distribution/minimum_norm.c), and
- * paper A's circle with its joint references and the tensions it needs (cdpr/point_mass/references.py).
+ * paper A's circle (cdpr/trajectory.py), a reference motion's joint references and the tensions it needs
+ * (cdpr/point_mass/references.py).
  *
  * Each line follows the plain-float code operation for operation, in its order, so that both round
  * alike: the Python code is the reference, this is its typed copy. Every array is laid out as layout.h
@@ -182,13 +183,9 @@ static int references(int n, const double *model, const double *reference, const
                                      outputs + CDPR_POINT_MASS_CIRCLE_OUTPUTS_TENSIONS(n), active_set);
 }
 
-int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
-                                      const signed char *sets, const signed char *hint, double *outputs,
-                                      signed char *active_set)
+void cdpr_point_mass_circle(double t, const double *circle, double *reference)
 {
-    const double *circle = inputs + CDPR_POINT_MASS_CIRCLE_INPUTS_CIRCLE;
-    double *reference = outputs + CDPR_POINT_MASS_CIRCLE_OUTPUTS_REFERENCE;
-    double t = inputs[CDPR_POINT_MASS_CIRCLE_INPUTS_T], radius = circle[0], acceleration = circle[1];
+    double radius = circle[0], acceleration = circle[1];
     double angle = circle[4] + 0.5 * acceleration * t * t, rate = acceleration * t;
     double s = sin(angle), c = cos(angle);
     reference[0] = circle[2] + radius * s;
@@ -197,6 +194,26 @@ int cdpr_point_mass_circle_references(int n, const double *model, const double *
     reference[3] = -radius * s * rate;
     reference[4] = radius * (c * acceleration - s * rate * rate);
     reference[5] = -radius * (s * acceleration + c * rate * rate);
+}
+
+int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
+                                      const signed char *sets, const signed char *hint, double *outputs,
+                                      signed char *active_set)
+{
+    double *reference = outputs + CDPR_POINT_MASS_CIRCLE_OUTPUTS_REFERENCE;
+    cdpr_point_mass_circle(inputs[CDPR_POINT_MASS_CIRCLE_INPUTS_T], inputs + CDPR_POINT_MASS_CIRCLE_INPUTS_CIRCLE,
+                           reference);
     return references(n, model, reference, inputs + CDPR_POINT_MASS_CIRCLE_INPUTS_LOWER,
                       inputs + CDPR_POINT_MASS_CIRCLE_INPUTS_UPPER(n), n_sets, sets, hint, outputs, active_set);
+}
+
+int cdpr_point_mass_joint_references(int n, const double *model, const double *inputs, int n_sets,
+                                     const signed char *sets, const signed char *hint, double *outputs,
+                                     signed char *active_set)
+{
+    double *reference = outputs + CDPR_POINT_MASS_CIRCLE_OUTPUTS_REFERENCE;
+    for (int i = 0; i < 6; i++)
+        reference[i] = inputs[CDPR_POINT_MASS_JOINT_INPUTS_REFERENCE + i];
+    return references(n, model, reference, inputs + CDPR_POINT_MASS_JOINT_INPUTS_LOWER,
+                      inputs + CDPR_POINT_MASS_JOINT_INPUTS_UPPER(n), n_sets, sets, hint, outputs, active_set);
 }

@@ -18,10 +18,20 @@ int cdpr_point_mass_cables(int n, const double *model, const double *inputs, dou
 int cdpr_point_mass_torques(int n, const double *model, const double *inputs, int n_sets, const signed char *sets,
                             const signed char *hint, double *outputs, signed char *active_set);
 
+/* circle_reference() of cdpr/trajectory.py: `reference` (x, y, vx, vy, ax, ay) of paper A's `circle` (CIRCLE_INPUTS'
+ * circle: R, a'', c_x, c_y, a_0) at time t. */
+void cdpr_point_mass_circle(double t, const double *circle, double *reference);
+
 /* circle_references(): `outputs` (CIRCLE_OUTPUTS) at `inputs` (CIRCLE_INPUTS); returns as
  * cdpr_point_mass_torques(). */
 int cdpr_point_mass_circle_references(int n, const double *model, const double *inputs, int n_sets,
                                       const signed char *sets, const signed char *hint, double *outputs,
                                       signed char *active_set);
+
+/* joint_references(): `outputs` (CIRCLE_OUTPUTS, the reference copied into them) at `inputs` (JOINT_INPUTS);
+ * returns as cdpr_point_mass_torques(). */
+int cdpr_point_mass_joint_references(int n, const double *model, const double *inputs, int n_sets,
+                                     const signed char *sets, const signed char *hint, double *outputs,
+                                     signed char *active_set);
 
 #endif

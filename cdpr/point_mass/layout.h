@@ -1,9 +1,9 @@
 /* Generated from layout.py beside this file by `python -m cdpr.native.layout`: edit that, not this.
  *
  * Kernels of the point-mass robot (cdpr/point_mass/kernels.c) for n cables: the RK4 step, the
- * cables' outputs, the computed-torque force distributed within bounds, paper A's circle with its joint
- * references. Every array is laid out as below; a kernel returns DOMAIN_ERROR where the plain-float code
- * raises, else what it says.
+ * cables' outputs, the computed-torque force distributed within bounds, paper A's circle, the joint
+ * references of a reference motion (the circle's or any other). Every array is laid out as below; a kernel
+ * returns DOMAIN_ERROR where the plain-float code raises, else what it says.
  */
 #ifndef CDPR_POINT_MASS_H
 #define CDPR_POINT_MASS_H
@@ -67,5 +67,11 @@
 #define CDPR_POINT_MASS_CIRCLE_OUTPUTS_ALPHA_DDOT(n) (6 + 2 * (n))
 #define CDPR_POINT_MASS_CIRCLE_OUTPUTS_TENSIONS(n) (6 + 3 * (n))
 #define CDPR_POINT_MASS_CIRCLE_OUTPUTS_SIZE(n) (6 + 4 * (n))
+
+/* joint_inputs: reference[6], lower[n], upper[n] */
+#define CDPR_POINT_MASS_JOINT_INPUTS_REFERENCE 0
+#define CDPR_POINT_MASS_JOINT_INPUTS_LOWER 6
+#define CDPR_POINT_MASS_JOINT_INPUTS_UPPER(n) (6 + (n))
+#define CDPR_POINT_MASS_JOINT_INPUTS_SIZE(n) (6 + 2 * (n))
 
 #endif

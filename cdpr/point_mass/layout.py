@@ -21,14 +21,17 @@ TORQUE_OUTPUTS = layout(("force", 2), ("tau", "n"))
 # circle_references(): the time, the circle (R, a'', c_x, c_y, a_0), the tension bounds
 CIRCLE_INPUTS = layout(("t", 1), ("circle", 5), ("lower", "n"), ("upper", "n"))
 CIRCLE_OUTPUTS = layout(("reference", 6), ("alpha", "n"), ("alpha_dot", "n"), ("alpha_ddot", "n"), ("tensions", "n"))
+# joint_references(): a reference motion (x, y, vx, vy, ax, ay), the tension bounds; its outputs are the
+# CIRCLE_OUTPUTS, the reference copied into them
+JOINT_INPUTS = layout(("reference", 6), ("lower", "n"), ("upper", "n"))
 
 HEADER = Header(
     prefix="CDPR_POINT_MASS",
     summary="""Kernels of the point-mass robot (cdpr/point_mass/kernels.c) for n cables: the RK4 step, the
-cables' outputs, the computed-torque force distributed within bounds, paper A's circle with its joint
-references. Every array is laid out as below; a kernel returns DOMAIN_ERROR where the plain-float code
-raises, else what it says.""",
+cables' outputs, the computed-torque force distributed within bounds, paper A's circle, the joint
+references of a reference motion (the circle's or any other). Every array is laid out as below; a kernel
+returns DOMAIN_ERROR where the plain-float code raises, else what it says.""",
     constants={"ON_ANCHOR": ON_ANCHOR, "DOMAIN_ERROR": DOMAIN_ERROR},
     layouts={"MODEL": MODEL, "STEP_INPUTS": STEP_INPUTS, "CABLE_INPUTS": CABLE_INPUTS,
              "CABLE_OUTPUTS": CABLE_OUTPUTS, "TORQUE_INPUTS": TORQUE_INPUTS, "TORQUE_OUTPUTS": TORQUE_OUTPUTS,
-             "CIRCLE_INPUTS": CIRCLE_INPUTS, "CIRCLE_OUTPUTS": CIRCLE_OUTPUTS})
+             "CIRCLE_INPUTS": CIRCLE_INPUTS, "CIRCLE_OUTPUTS": CIRCLE_OUTPUTS, "JOINT_INPUTS": JOINT_INPUTS})
