@@ -184,7 +184,7 @@ def build_robots(robots: Iterable[StrPath], out_dir: StrPath, native: bool = Fal
                 stop, bindings={"plant": f"resources/{plant_set}"}))
             ssps[system] = pack_ssp(ssd, fmus, out_dir / "ssp" / f"{system}.ssp")
     built: dict[str, dict[str, Path] | dict[str, str]] = {"fmus": fmus, "ssps": ssps, "refused": refused,
-                                                          "motionless": motionless}
+                                                         "motionless": motionless}
     if native:
         built |= build_native(out_dir, fmus, {system: (out_dir / "ssd" / f"{system}.ssd", []) for system in ssps})
     return built

@@ -58,8 +58,8 @@ def _pairs(built, native_built):
 
 
 def test_every_native_model_of_every_shipped_robot_is_built(built, native_built):
-    expected = {stem for stem in built["fmus"]
-                if isinstance(load_robot(split_fmu_name(stem)[0]), MODELS.get(split_fmu_name(stem)[1], ()))}
+    expected = {stem for stem in built["fmus"] if isinstance(load_robot(split_fmu_name(stem)[0]),
+                                                             MODELS.get(split_fmu_name(stem)[1], ()))}
     assert set(native_built["native_fmus"]) == expected
     assert {split_fmu_name(stem)[1] for stem in expected} == set(MODELS)
 
@@ -212,7 +212,7 @@ def test_the_cases_reach_saturation_and_shortfall(built, native_built):
 def test_native_components_of_robots_from_files_bit_for_bit(tmp_path):
     """tests/test_rigid_body_robots.py's robots, every model they have natively: 8 rigid cables from fixed
     anchors (the least-norm statics, the rigid-cable dynamics), 6 elastic cables over 3 carriages."""
-    models = [m for m, kinds in MODELS.items() if RigidBodyRobot in kinds]
+    models = [m for m, robots in MODELS.items() if RigidBodyRobot in robots]
     for name, text in ROBOTS.items():
         robot = tmp_path / f"{name}.toml"
         robot.write_text(text)
@@ -470,7 +470,8 @@ def test_a_c_host_with_an_empty_environment_runs_every_native_fmu(native_built, 
 
 # parameters for the sanitized runs beyond the defaults: the static start's ports, a saturated rigid-body law
 SANITIZED = {"paperB_RigidBodyCDPR": {"start_at_rest": True},
-             "paperB_conventional_RigidBodyCDPR": {"start_at_rest": True}, "paperB_NCGPC": {"T_max": 12.0}}
+             "paperB_conventional_RigidBodyCDPR": {"start_at_rest": True},
+             "paperB_NCGPC": {"T_max": 12.0}}
 
 
 @needs_cc

@@ -19,14 +19,13 @@ import tempfile
 import uuid
 import zipfile
 from collections.abc import Iterable, Mapping, Sequence
-from os import PathLike
 from pathlib import Path
 from xml.etree import ElementTree
 
 import fmpy
 
 from cdpr.native import kernel_sources
-from cdpr.robot import AnyRobot, PointMassRobot, RigidBodyRobot, Robot, load_robot
+from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot, load_robot
 from fmus.build import CDPR_DIR, ROBOT_FILE
 from fmus.native.declaration import declaration, read_model_description
 from fmus.native.generate import model_description, variable_sources
@@ -34,8 +33,8 @@ from fmus.native.generate import model_description, variable_sources
 C_DIR = Path(__file__).parent / "c"
 # the cdpr kernels the models call, as the kernel library compiles them: the one list of them
 KERNEL_SOURCES = tuple(CDPR_DIR / source for source in kernel_sources())
-# the models that exist natively (c/models/<model>.c), each with the kinds of robot it exists for
-BOTH: tuple[type[Robot], ...] = (PointMassRobot, RigidBodyRobot)
+# the models that exist natively (c/models/<model>.c), each on the robot models it exists for so far
+BOTH = (PointMassRobot, RigidBodyRobot)
 MODELS: dict[str, tuple[type[Robot], ...]] = {
     "PointMassCDPR": (PointMassRobot,), "CarriageDynamics": (RigidBodyRobot,), "RigidBodyCDPR": (RigidBodyRobot,),
     "NCGPC": BOTH, "CTC": BOTH, "PIDOffset": BOTH, "CircleTrajectory": BOTH, "BezierTrajectory": BOTH}
@@ -44,7 +43,7 @@ FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibili
          "-Werror")
 LIBRARIES = ("-lm",)
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-StrPath = str | PathLike[str]           # a path, as text or path-like
+StrPath = str | os.PathLike[str]
 GUID_NAMESPACE = uuid.UUID("8a1b1f0e-6c2e-4f4e-9d7a-3c5b2f1e0d9c")    # of cdpr-cosim's native FMUs
 
 
@@ -126,27 +125,18 @@ def compile_binary(folder: StrPath, model: str, target: StrPath, compiler: str |
     return Path(target)
 
 
+def _model_identifier(fmu: StrPath) -> str:
+    co_simulation = ElementTree.fromstring(read_model_description(fmu)).find("CoSimulation")
+    identifier = None if co_simulation is None else co_simulation.get("modelIdentifier")
+    if identifier is None:
+        raise NativeBuildError(f"{fmu}: its model description has no CoSimulation modelIdentifier")
+    return identifier
+
+
 def robot_of(fmu: StrPath) -> bytes:
     """The robot description a pythonfmu FMU of ours was built for (its ``resources/robot.toml``)."""
     with zipfile.ZipFile(fmu) as archive:
         return archive.read(f"resources/{ROBOT_FILE}")
-
-
-def robot_built_for(fmu: StrPath) -> AnyRobot:
-    """The robot a pythonfmu FMU of ours was built for, loaded from its ``resources/robot.toml``."""
-    with tempfile.TemporaryDirectory(prefix="cdpr-native-robot-") as folder:
-        path = Path(folder) / ROBOT_FILE
-        path.write_bytes(robot_of(fmu))
-        return load_robot(path)
-
-
-def model_identifier(description: bytes) -> str:
-    """The ``modelIdentifier`` of a co-simulation FMU's model description (bytes)."""
-    co_simulation = ElementTree.fromstring(description).find("CoSimulation")
-    identifier = None if co_simulation is None else co_simulation.get("modelIdentifier")
-    if identifier is None:
-        raise NativeBuildError("the model description has no <CoSimulation modelIdentifier=...>")
-    return identifier
 
 
 def _guid(parts: Iterable[bytes]) -> str:
@@ -159,7 +149,7 @@ def _guid(parts: Iterable[bytes]) -> str:
 def generate(fmu: StrPath, folder: StrPath) -> tuple[str, bytes]:
     """Write the native table of the pythonfmu ``fmu`` into ``folder``; returns ``(model, model description)``."""
     folder = Path(folder)
-    model = model_identifier(read_model_description(fmu))
+    model = _model_identifier(fmu)
     robot_file = folder / ROBOT_FILE
     robot_file.write_bytes(robot_of(fmu))
     declared = declaration(model, robot_file, fmu)
@@ -219,12 +209,15 @@ def build_native_fmu(fmu: StrPath, destination: StrPath, compiler: str | None = 
 
 def native_forms() -> str:
     """What exists natively, in one line: ``PointMassCDPR (point_mass), ...``."""
-    return ", ".join(f"{model} ({', '.join(kind.model for kind in kinds)})" for model, kinds in MODELS.items())
+    return ", ".join(f"{model} ({', '.join(kind.model for kind in robots)})" for model, robots in MODELS.items())
 
 
 def has_native_form(fmu: StrPath) -> bool:
     """Whether the model of the pythonfmu ``fmu`` exists natively for the robot it was built for."""
-    return isinstance(robot_built_for(fmu), MODELS.get(model_identifier(read_model_description(fmu)), ()))
+    with tempfile.TemporaryDirectory(prefix="cdpr-native-robot-") as folder:
+        robot_file = Path(folder, ROBOT_FILE)
+        robot_file.write_bytes(robot_of(fmu))
+        return isinstance(load_robot(robot_file), MODELS.get(_model_identifier(fmu), ()))
 
 
 def build_native_fmus(fmus: Mapping[str, StrPath], out_dir: StrPath) -> dict[str, Path]:

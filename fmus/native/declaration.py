@@ -14,10 +14,10 @@ from the instance before initialization.
 import ast
 import importlib
 import math
+import os
 import tempfile
 import zipfile
-from collections.abc import Callable, Iterable, Sequence
-from os import PathLike
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree
@@ -25,19 +25,18 @@ from xml.etree import ElementTree
 from fmus.build import COMPONENTS, ROBOT_FILE
 
 TYPES = ("Real", "Integer", "Boolean", "String")
+Variable = dict[str, Any]          # one variable of a model description, as variables_of gives it
 PROBE = "?"                      # a String value no component allows
-StrPath = str | PathLike[str]     # a path, as text or path-like
-Variable = dict[str, Any]         # one variable as variables_of() reads it
 
 
-def _component_class(model: str) -> type:
+def _component_class(model: str) -> Any:
     source = COMPONENTS[model].source
     root = Path(__file__).resolve().parents[2]
     module = ".".join(source.resolve().relative_to(root).with_suffix("").parts)
     return getattr(importlib.import_module(module), model)
 
 
-def read_model_description(fmu: StrPath) -> bytes:
+def read_model_description(fmu: str | os.PathLike[str]) -> bytes:
     """The ``modelDescription.xml`` of an FMU file, as bytes."""
     with zipfile.ZipFile(fmu) as archive:
         return archive.read("modelDescription.xml")
@@ -47,19 +46,18 @@ def variables_of(description: bytes) -> list[Variable]:
     """Every variable of a model description (bytes), in its order: dicts with ``name``, ``vr``,
     ``type``, ``causality``, ``variability``, ``unit`` (None but for a Real), ``minimum`` and
     ``maximum`` (float or None)."""
-    variables = []
-    listed = ElementTree.fromstring(description).find("ModelVariables")
-    for element in () if listed is None else listed:
+    variables: list[Variable] = []
+    for element in ElementTree.fromstring(description).iterfind("ModelVariables/ScalarVariable"):
         typed = next(child for child in element if child.tag in TYPES)
-        bound = {key: None if text is None else float(text)
-                 for key, text in (("minimum", typed.get("min")), ("maximum", typed.get("max")))}
-        variables.append({"name": element.get("name"), "vr": int(element.get("valueReference", "-1")),
+        bound = {key: None if (text := typed.get(attribute)) is None else float(text)
+                 for key, attribute in (("minimum", "min"), ("maximum", "max"))}
+        variables.append({"name": element.get("name"), "vr": int(element.attrib["valueReference"]),
                           "type": typed.tag, "causality": element.get("causality"),
                           "variability": element.get("variability"), "unit": typed.get("unit"), **bound})
     return variables
 
 
-def _refusal(component: Any, sets: Iterable[tuple[str, int, object]]) -> str | None:
+def _refusal(component: Any, sets: list[tuple[str, int, Any]]) -> str | None:
     """The message of the ``component``'s refused initialization after ``sets`` (``(setter name, vr,
     value)``), or None when it initializes."""
     for setter, vr, value in sets:
@@ -72,24 +70,23 @@ def _refusal(component: Any, sets: Iterable[tuple[str, int, object]]) -> str | N
     return None
 
 
-def declared_checks(make: Callable[[], Any], variables: Sequence[Variable]
+def declared_checks(make: Callable[[], Any], variables: list[Variable]
                     ) -> tuple[set[str], dict[str, tuple[str, ...]]]:
     """``(strict, choices)``: the names of the Real parameters whose minimum is exclusive, and
     ``{name: allowed values}`` of the String parameters that have choices, from the refusals of
     components made by ``make()`` (a fresh one per question)."""
     real = [v for v in variables if v["type"] == "Real" and v["causality"] == "parameter"]
-    sentinel = real[-1] if real else None
-    strict = set()
+    strict: set[str] = set()
     for variable in real:
         if variable["minimum"] is None:
             continue
         sets = [("set_real", variable["vr"], variable["minimum"])]
-        if sentinel is not None and variable is not sentinel:
-            sets.append(("set_real", sentinel["vr"], math.nan))
+        if variable is not real[-1]:
+            sets.append(("set_real", real[-1]["vr"], math.nan))
         message = _refusal(make(), sets) or ""
         if message.startswith(f"parameter {variable['name']} = ") and " must be > " in message:
             strict.add(variable["name"])
-    choices = {}
+    choices: dict[str, tuple[str, ...]] = {}
     for variable in (v for v in variables if v["type"] == "String" and v["causality"] == "parameter"):
         message = _refusal(make(), [("set_string", variable["vr"], PROBE)]) or ""
         head = f"parameter {variable['name']} = {PROBE!r} must be one of "
@@ -98,14 +95,14 @@ def declared_checks(make: Callable[[], Any], variables: Sequence[Variable]
     return strict, choices
 
 
-def start_values(component: Any, variables: Iterable[Variable]) -> dict[str, object]:
+def start_values(component: Any, variables: list[Variable]) -> dict[str, Any]:
     """``{name: value}`` of every variable before initialization, read through the component's getters."""
     getters = {"Real": component.get_real, "Integer": component.get_integer, "Boolean": component.get_boolean,
                "String": component.get_string}
     return {v["name"]: getters[v["type"]]([v["vr"]])[0] for v in variables}
 
 
-def declaration(model: str, robot_file: StrPath, fmu: StrPath) -> dict[str, Any]:
+def declaration(model: str, robot_file: str | os.PathLike[str], fmu: str | os.PathLike[str]) -> dict[str, Any]:
     """The declaration of ``model`` built for a robot, as the native build needs it.
 
     Parameters

@@ -21,7 +21,7 @@ from typing import Any
 from xml.etree import ElementTree
 
 from cdpr import __version__
-from cdpr.robot import PointMassRobot, RigidBodyRobot, Robot
+from cdpr.robot import AnyRobot, PointMassRobot
 
 GENERATION_TOOL = f"cdpr-cosim {__version__} native (C99)"
 # what a native FMU can do: it runs without any tool, and saves its state as plain bytes
@@ -43,8 +43,8 @@ def model_description(declared: Mapping[str, Any], guid: str, source_files: Sequ
     root.set("guid", guid)
     root.attrib.pop("generationDateAndTime", None)
     co_simulation = root.find("CoSimulation")
-    assert co_simulation is not None, "the declaration read a co-simulation FMU's description"
-    identifier = co_simulation.get("modelIdentifier", "")
+    identifier = None if co_simulation is None else co_simulation.get("modelIdentifier")
+    assert co_simulation is not None and identifier is not None, "a pythonfmu co-simulation model description"
     co_simulation.attrib.clear()
     co_simulation.attrib.update(modelIdentifier=identifier, **CO_SIMULATION)
     if source_files:                                 # indented as the rest of the document
@@ -80,22 +80,21 @@ def _string(value: str) -> str:
     return json.dumps(value, ensure_ascii=True)
 
 
-def robot_constants(robot: Robot) -> tuple[int, int, list[int], list[str]]:
+def robot_constants(robot: AnyRobot) -> tuple[int, int, list[int], list[str]]:
     """``(n, k, routing, carriage names)`` of a robot (:func:`cdpr.robot.load_robot`'s): the counts fixed when
     an FMU is built."""
     n = robot.cable_count
-    if not isinstance(robot, RigidBodyRobot):
+    if isinstance(robot, PointMassRobot):
         return n, 0, [-1] * n, []
     routing = list(robot.cables.carriage) if robot.carriages else [-1] * n
     return n, len(robot.carriages), routing, [c.name for c in robot.carriages]
 
 
-def variable_sources(declared: Mapping[str, Any], model: str, robot: Robot, guid: str) -> tuple[str, str]:
+def variable_sources(declared: Mapping[str, Any], model: str, robot: AnyRobot, guid: str) -> tuple[str, str]:
     """``(variables.h, variables.c)``: the C table of the declared variables of ``model`` built for
     ``robot`` (a robot description), whose FMU has ``guid``."""
     variables = declared["variables"]
-    # base name -> (type, elements or None for a scalar), in declaration order
-    fields: dict[str, tuple[str, int | None]] = {}
+    fields: dict[str, tuple[str, int | None]] = {}   # base name -> (type, elements or None for a scalar), in order
     for v in variables:
         base, index = base_name(v["name"]), _index(v["name"])
         kind, count = fields.get(base, (v["type"], None if index is None else 0))
