@@ -10,7 +10,7 @@ from fmpy import read_model_description
 from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus, built_for, motionless_defaults, robot_names, split_fmu_name
-from fmus.native.build import build_native_fmus
+from fmus.native.build import build_native_fmus, has_native_form
 from orchestrator.catalogue import shipped_resources, ssp_names
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html
 from orchestrator.ssp import NS, SSPError, StrPath, required_attribute
@@ -78,7 +78,8 @@ def build_all(out_dir: StrPath = "build", native: bool = False) -> dict[str, dic
     ssps = {name: pack_ssp(ssd, fmus, out_dir / "ssp" / f"{name}.ssp", parameter_sets)
             for name, (ssd, parameter_sets) in systems.items()}
     (out_dir / "catalogue.md").write_text(
-        catalogue_markdown(fmus, {name: ssd for name, (ssd, _) in systems.items()}))
+        catalogue_markdown(fmus, {name: ssd for name, (ssd, _) in systems.items()},
+                           {stem for stem, path in fmus.items() if has_native_form(path)}))
     built = {"fmus": fmus, "ssps": ssps}
     if native:
         built |= build_native(out_dir, fmus, systems)

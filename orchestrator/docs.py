@@ -5,7 +5,7 @@ shipped systems."""
 import html
 import io
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -134,8 +134,10 @@ def add_documentation(fmu_path: StrPath, files: Mapping[str, bytes | str]) -> No
             target.writestr(f"documentation/{name}", content)
 
 
-def catalogue_markdown(fmus: Mapping[str, StrPath], ssds: Mapping[str, StrPath]) -> str:
-    """The README's catalogue: every FMU's ports and parameters, every system's components.
+def catalogue_markdown(fmus: Mapping[str, StrPath], ssds: Mapping[str, StrPath],
+                       native: Collection[str] = ()) -> str:
+    """The README's catalogue: every FMU's ports and parameters, every system's components, and which
+    of them ``build --native`` also gives in C.
 
     Parameters
     ----------
@@ -143,20 +145,24 @@ def catalogue_markdown(fmus: Mapping[str, StrPath], ssds: Mapping[str, StrPath])
         Model name -> built ``.fmu`` path.
     ssds : dict
         System name -> ``.ssd`` source path.
+    native : collection of str
+        The model names of ``fmus`` that have a native form; a system has one when all its FMUs do.
     """
-    lines = ["| FMU | description | inputs | outputs | parameters |", "|---|---|---|---|---|"]
+    forms = {True: "pythonfmu, native", False: "pythonfmu"}
+    lines = ["| FMU | description | inputs | outputs | parameters | forms |", "|---|---|---|---|---|---|"]
     for name in sorted(fmus):
         md = read_model_description(str(fmus[name]))
         inputs, outputs, parameters = (_variable_names(md, c) for c in ("input", "output", "parameter"))
-        lines.append(f"| `{name}` | {md.description} | {inputs} | {outputs} | {parameters} |")
-    lines += ["", "| system | components (FMU) | default experiment |", "|---|---|---|"]
+        lines.append(f"| `{name}` | {md.description} | {inputs} | {outputs} | {parameters} | {forms[name in native]} |")
+    lines += ["", "| system | components (FMU) | default experiment | forms |", "|---|---|---|---|"]
     for name in sorted(ssds):
         root = etree.parse(str(ssds[name])).getroot()
-        parts = ", ".join(f"{c.get('name')} (`{Path(required_attribute(c, 'source')).stem}`)"
-                          for c in root.iterfind(".//ssd:Component", NS))
+        sources = {c.get("name"): Path(required_attribute(c, "source")).stem
+                   for c in root.iterfind(".//ssd:Component", NS)}
+        parts = ", ".join(f"{component} (`{source}`)" for component, source in sources.items())
         experiment = root.find("ssd:DefaultExperiment", NS)
         span = f"{experiment.get('startTime')}–{experiment.get('stopTime')} s" if experiment is not None else "—"
-        lines.append(f"| `{name}` | {parts} | {span} |")
+        lines.append(f"| `{name}` | {parts} | {span} | {forms[all(s in native for s in sources.values())]} |")
     return "\n".join(lines) + "\n"
 
 

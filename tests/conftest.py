@@ -1,8 +1,11 @@
+import fcntl
 import importlib
+import json
 import os
 import shutil
 import sys
 import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -18,10 +21,26 @@ from orchestrator.build import build_all
 from orchestrator.results import metrics
 
 
+def once_per_run(tmp_path_factory, name, make):
+    """``make(folder)``, a ``{kind: {name: path}}`` build, made once per test run: under pytest-xdist the
+    first worker to ask makes it (with all cores: the builds compile in parallel) while the others wait for
+    it, then every worker takes its paths."""
+    if "PYTEST_XDIST_WORKER" not in os.environ:
+        return make(tmp_path_factory.mktemp(name))
+    root = tmp_path_factory.getbasetemp().parent
+    record = root / f"{name}.json"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not record.exists():
+            made = make(root / name)
+            record.write_text(json.dumps({kind: {k: str(v) for k, v in paths.items()} for kind, paths in made.items()}))
+    return {kind: {k: Path(v) for k, v in paths.items()} for kind, paths in json.loads(record.read_text()).items()}
+
+
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
-    """Every FMU and SSP, built once per test session as a user's ``cdpr-cosim build`` would."""
-    return build_all(tmp_path_factory.mktemp("build"))
+    """Every FMU and SSP, built once per test run as a user's ``cdpr-cosim build`` would."""
+    return once_per_run(tmp_path_factory, "build", build_all)
 
 
 @pytest.fixture(scope="session")
@@ -136,4 +155,5 @@ def pytest_unconfigure(config):
 def native_built(built, tmp_path_factory):
     """``build --native`` of the shipped build: ``{"native_fmus": {stem: path}, "native_ssps": {system: path}}``."""
     from orchestrator.build import build_native, shipped_systems
-    return build_native(tmp_path_factory.mktemp("native-build"), built["fmus"], shipped_systems())
+    return once_per_run(tmp_path_factory, "native-build",
+                        lambda folder: build_native(folder, built["fmus"], shipped_systems()))

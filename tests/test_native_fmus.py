@@ -230,6 +230,27 @@ def test_native_systems_are_the_shipped_systems_whose_components_all_exist_nativ
     assert set(native_built["native_ssps"]) == expected == set(shipped_systems())      # every one, now
 
 
+def _forms(catalogue):
+    """``{FMU or system: its forms}`` of a catalogue's rows."""
+    rows = [[cell.strip(" `") for cell in line.strip("|").split("|")] for line in catalogue.splitlines()
+            if line.startswith("| `")]
+    return {row[0]: row[-1] for row in rows}
+
+
+def test_the_catalogue_names_the_native_form_of_exactly_what_build_native_makes(built, native_built):
+    from orchestrator.build import shipped_systems
+    from orchestrator.docs import catalogue_markdown
+    forms = _forms((built["fmus"]["paperA_NCGPC"].parent.parent / "catalogue.md").read_text())
+    assert forms == dict.fromkeys([*native_built["native_fmus"], *native_built["native_ssps"]], "pythonfmu, native")
+    # without a native PIDOffset for paper B, it and the systems that use it are pythonfmu only
+    ssds = {name: ssd for name, (ssd, _) in shipped_systems().items()}
+    forms = _forms(catalogue_markdown(built["fmus"], ssds, set(native_built["native_fmus"]) - {"paperB_PIDOffset"}))
+    pythonfmu_only = {name for name, form in forms.items() if form == "pythonfmu"}
+    assert pythonfmu_only == {"paperB_PIDOffset"} | {name for name in ssds if "paperB_PIDOffset.fmu" in
+                                                     Path(ssds[name]).read_text()}
+    assert "paperB_case1" in pythonfmu_only and "paperA_pid_circle" not in pythonfmu_only
+
+
 def _same_results(python_ssp, native_ssp, scheme):
     """Run a system packed both ways; assert every column of the results is bit-identical, or that both
     stop at the same step of the same component, every step before bit-identical, and say why alike: the

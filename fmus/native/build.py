@@ -19,6 +19,7 @@ import tempfile
 import uuid
 import zipfile
 from collections.abc import Iterable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -222,6 +223,8 @@ def has_native_form(fmu: StrPath) -> bool:
 
 def build_native_fmus(fmus: Mapping[str, StrPath], out_dir: StrPath) -> dict[str, Path]:
     """The native form of every FMU of ``fmus`` (``{stem: pythonfmu FMU}``) whose model exists natively
-    for its robot, as ``out_dir/<stem>.fmu``; returns ``{stem: path}``."""
-    return {stem: build_native_fmu(path, Path(out_dir) / f"{stem}.fmu") for stem, path in fmus.items()
-            if has_native_form(path)}
+    for its robot, as ``out_dir/<stem>.fmu``, one compiler per core at a time; returns ``{stem: path}``."""
+    native = [stem for stem, path in fmus.items() if has_native_form(path)]
+    with ThreadPoolExecutor(os.cpu_count()) as pool:
+        built = pool.map(lambda stem: build_native_fmu(fmus[stem], Path(out_dir) / f"{stem}.fmu"), native)
+        return dict(zip(native, built))
