@@ -11,13 +11,11 @@ from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus, built_for, motionless_defaults, robot_names, split_fmu_name
 from fmus.native.build import build_native_fmus
-from orchestrator.catalogue import shipped_resources, ssp_names
+from orchestrator.catalogue import NATIVE_DIR, shipped_resources, ssp_names
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html
 from orchestrator.ssp import NS, SSPError, StrPath, required_attribute
 from orchestrator.systems import built_models, fmu_units, loops, parameter_set, rendered, start_values, system_ssd
 from ssp import SOURCES as SSP_SOURCES
-
-NATIVE_DIR = "native"       # build --native: <out>/native/fmus, <out>/native/ssp
 
 
 def fmu_sources(ssd_path: StrPath) -> list[str]:

@@ -180,10 +180,13 @@ def _container_typed(variable: ScalarVariable) -> ScalarVariable:
 def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("ssp", help="an .ssp archive or folder, or a shipped system")
     parser.add_argument("--out", type=Path, required=True, help="the .fmu to write")
+    parser.add_argument("--native", action="store_true",
+                        help="a shipped system's native form (its native FMUs, built by build --native if need be): "
+                             "a container that runs in any FMI host, no Python needed")
 
 
 def _run(args: argparse.Namespace) -> int:
-    path = export_fmu(resolve_ssp(args.ssp), args.out)
+    path = export_fmu(resolve_ssp(args.ssp, args.native), args.out)
     print(f"fmu {path}")
     return 0
 

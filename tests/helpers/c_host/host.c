@@ -1,13 +1,14 @@
 /* A minimal FMI 2.0 co-simulation host in C: what a non-Python tool does with one of our FMUs.
  *
- *   host [--libpython PATH] [--cycles N] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE ...] -- VR ...
+ *   host [--libpython PATH] [--cycles N] [--quiet] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE ...] -- VR ...
  *
  * FMU_DIR is the unpacked FMU. With --libpython the Python runtime is loaded first with
  * RTLD_GLOBAL: pythonfmu's binary is not linked against libpython and takes its Py* symbols from
  * the global namespace, so without it dlopen fails on the first undefined Py* symbol.
  * VR=VALUE pairs are start values (parameters, and inputs then held), set before
  * fmi2SetupExperiment, Real ones but for VALUE true or false (or True, False: a Boolean); the VRs after "--" name the
- * Real outputs to print.
+ * Real outputs to print. --quiet instantiates with loggingOn false (fmpy's container FMU logs every FMI call
+ * it makes to its components otherwise).
  * Each of the N cycles (default 1) is the whole life cycle: dlopen the binary, fmi2Instantiate,
  * set up, initialize, STEPS steps of fmi2DoStep, fmi2Terminate, fmi2FreeInstance, dlclose. A cycle
  * prints "cycle,time,out1,out2,..." at every communication point (%.17g), and after its dlclose
@@ -18,6 +19,7 @@
 
 typedef struct {
     const char *dir, *model, *guid;
+    int logging;
     long steps;
     double h;
     const fmi2ValueReference *set_vr, *get_vr, *flag_vr;
@@ -38,7 +40,7 @@ static int cycle(const Run *run, int k)
     if (!library)
         return 1;
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = f.instantiate("host", 1 /* fmi2CoSimulation */, run->guid, resources, &callbacks, 0, 1);
+    fmi2Component c = f.instantiate("host", 1 /* fmi2CoSimulation */, run->guid, resources, &callbacks, 0, run->logging);
     if (!c) {
         fprintf(stderr, "fmi2Instantiate failed\n");
         return 1;
@@ -78,7 +80,7 @@ static int cycle(const Run *run, int k)
 
 int main(int argc, char **argv)
 {
-    int a = 1, cycles = 1;
+    int a = 1, cycles = 1, logging = 1;
     if (a + 1 < argc && strcmp(argv[a], "--libpython") == 0) {
         if (!dlopen(argv[a + 1], RTLD_NOW | RTLD_GLOBAL)) {
             fprintf(stderr, "cannot load the Python runtime: %s\n", dlerror());
@@ -90,12 +92,16 @@ int main(int argc, char **argv)
         cycles = atoi(argv[a + 1]);
         a += 2;
     }
+    if (a < argc && strcmp(argv[a], "--quiet") == 0) {
+        logging = 0;
+        a++;
+    }
     if (argc - a < 5 || cycles < 1) {
-        fprintf(stderr, "usage: host [--libpython PATH] [--cycles N] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP "
+        fprintf(stderr, "usage: host [--libpython PATH] [--cycles N] [--quiet] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP "
                         "[VR=VALUE ...] -- VR ...\n");
         return 1;
     }
-    Run run = {argv[a], argv[a + 1], argv[a + 2], atol(argv[a + 3]), atof(argv[a + 4]), NULL, NULL, NULL, NULL, NULL,
+    Run run = {argv[a], argv[a + 1], argv[a + 2], logging, atol(argv[a + 3]), atof(argv[a + 4]), NULL, NULL, NULL, NULL, NULL,
                0, 0, 0};
     a += 5;
 
