@@ -22,11 +22,14 @@ from fmpy import read_model_description
 from test_native_fmus import _held, _host, _host_run
 
 from cdpr.native import compile_library
-from fmus.native.build import build_native_fmu, fmi_headers
+from fmus.native.build import fmi_headers
 
 HOSTS = Path(__file__).parent / "helpers" / "c_host"
 LIFECYCLES = HOSTS / "lifecycles.c"
 SANITIZERS = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all")
+LEAK_CHECKED = ("env", "-i", "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1",
+                "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+RUNS, WARM_UP = 1000, 100    # issue 18: 1000 sequential runs in one process, each growing it by under 1 kB
 # the C runtime's own objects in any shared library (crtstuff.c), not the FMU's
 RUNTIME_OBJECTS = {"completed.0", "__dso_handle", "__TMC_END__"}
 
@@ -47,14 +50,15 @@ def _lifecycles(tmp_path, flags=()):
     return binary
 
 
-def _run(host, fmu, folder, runs, steps, environment=("env", "-i")):
-    """``lifecycles`` on ``fmu`` with its inputs held (tests/test_native_fmus.py's), every Real output read."""
+def _run(host, fmu, folder, runs, steps, environment=("env", "-i"), warm_up=0):
+    """``lifecycles`` on ``fmu`` with its inputs held (tests/test_native_fmus.py's), every Real output read:
+    ``warm_up`` runs, then ``runs``."""
     description = read_model_description(str(fmu))
     variables = {v.name: v for v in description.modelVariables}
     outputs = [str(v.valueReference) for v in variables.values() if v.causality == "output" and v.type == "Real"]
     inputs = [f"{variables[name].valueReference}~{value!r}" for name, value in _held(fmu).items()]
     directory, _ = _unpacked(fmu, folder)
-    return subprocess.run([*environment, str(host), "--runs", str(runs), str(directory),
+    return subprocess.run([*environment, str(host), "--runs", str(runs), "--warm-up", str(warm_up), str(directory),
                            description.coSimulation.modelIdentifier, description.guid, str(steps), "0.001",
                            *inputs, "--", *outputs], capture_output=True, text=True, timeout=600)
 
@@ -106,22 +110,38 @@ def test_the_allocation_count_sees_an_allocation(native_built, tmp_path):
 @needs_cc
 @pytest.mark.interop
 @pytest.mark.slow
-def test_a_thousand_life_cycles_keep_no_memory(built, native_built, tmp_path):
-    """1000 sequential instances of every native FMU in one process: the process grows by under 1 kB a run
-    from the 100th run on, and the same under LeakSanitizer (200 runs) leaves nothing allocated."""
+def test_a_thousand_life_cycles_keep_no_memory(native_built, tmp_path):
+    """1000 sequential runs of every native FMU in one process, after 100 to warm up (the C runtime's and
+    the loader's one-off allocations): the process grows by under 1 kB a run; 200 runs in a host built with
+    LeakSanitizer, whose allocator serves the FMU's calls too (instrumented or not), leave nothing allocated.
+    The FMUs built with the sanitizers are tests/test_native_fmus.py's."""
     for folder in ("plain", "sanitized"):
         (tmp_path / folder).mkdir()
     plain, sanitized = _lifecycles(tmp_path / "plain"), _lifecycles(tmp_path / "sanitized", SANITIZERS)
-    environment = ("env", "-i", "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1",
-                   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
     for stem, fmu in sorted(native_built["native_fmus"].items()):
-        done = _run(plain, fmu, tmp_path / "plain" / stem, runs=1000, steps=20)
+        done = _run(plain, fmu, tmp_path / stem, runs=RUNS, steps=10, warm_up=WARM_UP)
         assert done.returncode == 0, (stem, done.stderr)
         resident = _resident(done)
-        assert resident[1000] - resident[100] < 900 * 1024, (stem, resident)
-        leaky = build_native_fmu(built["fmus"][stem], tmp_path / "sanitized" / f"{stem}.fmu", flags=SANITIZERS)
-        done = _run(sanitized, leaky, tmp_path / "sanitized" / stem, runs=200, steps=20, environment=environment)
+        assert set(resident) == {WARM_UP, WARM_UP + RUNS}, done.stdout
+        assert (resident[WARM_UP + RUNS] - resident[WARM_UP]) / RUNS < 1024, (stem, resident)
+        done = _run(sanitized, fmu, tmp_path / stem, runs=200, steps=10, environment=LEAK_CHECKED)
         assert done.returncode == 0 and "Sanitizer" not in done.stderr, (stem, done.stderr[-3000:])
+
+
+@needs_cc
+@pytest.mark.interop
+def test_the_leak_check_sees_an_instance_not_freed(native_built, tmp_path):
+    """The host built with LeakSanitizer reports what a shipped (uninstrumented) FMU allocated and nobody
+    freed: here every instance, left by a host that never calls fmi2FreeInstance."""
+    source = LIFECYCLES.read_text().replace("f.free_instance(c);", "(void)f.free_instance;")
+    assert "(void)f.free_instance;" in source
+    (tmp_path / "leaking.c").write_text(source)
+    host = tmp_path / "leaking"
+    subprocess.run(["cc", "-std=c99", "-D_DEFAULT_SOURCE", "-O1", *SANITIZERS, "-I", str(HOSTS), "-o", str(host),
+                    str(tmp_path / "leaking.c"), "-ldl"], check=True)
+    done = _run(host, native_built["native_fmus"]["paperA_NCGPC"], tmp_path / "fmu", runs=3, steps=10,
+                environment=LEAK_CHECKED)
+    assert done.returncode != 0 and "ERROR: LeakSanitizer: detected memory leaks" in done.stderr, done.stderr
 
 
 @needs_cc

@@ -1,16 +1,16 @@
 /* Many whole life cycles of one FMU in one process, counting what it allocates in its steps and how the
  * process grows: the memory checks of the native FMUs (tests/test_native_c.py).
  *
- *   lifecycles --runs N FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE | VR~VALUE ...] -- VR ...
+ *   lifecycles --runs N [--warm-up W] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE | VR~VALUE ...] -- VR ...
  *
- * The binary is loaded once. Each of the N runs instantiates, sets the start values (VR=VALUE: a Real set
+ * The binary is loaded once. Each of the W + N runs (W: default 0) instantiates, sets the start values (VR=VALUE: a Real set
  * before fmi2SetupExperiment; VR~VALUE: an input, set so and again before every step), initializes, takes
  * STEPS steps of fmi2DoStep reading the Real outputs named after "--" at every communication point,
  * terminates and frees the instance. Built with -DCOUNT_ALLOCATIONS the host defines malloc, calloc,
  * realloc and free itself (the FMU's calls reach them: the executable comes first in the symbol lookup)
  * and counts the calls made from the first set of a step's inputs to the last read of the last step.
  * Prints on stdout "allocations in steps: K" (with COUNT_ALLOCATIONS), "resident after run R: B bytes"
- * after the first tenth of the runs and after the last, and the outputs of the last run's last point as
+ * after the W warm-up runs and after the last, and the outputs of the last run's last point as
  * "outputs: v1,v2,..." (%.17g). Exit code 0 on success, 1 with a message on failure.
  */
 #include <string.h>
@@ -70,19 +70,22 @@ static long resident(void)
 
 int main(int argc, char **argv)
 {
-    if (argc < 8 || strcmp(argv[1], "--runs") != 0) {
-        fprintf(stderr, "usage: lifecycles --runs N FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE | VR~VALUE ...] "
-                        "-- VR ...\n");
+    int a = 3;
+    long warm_up = 0;
+    if (argc > 4 && strcmp(argv[3], "--warm-up") == 0)
+        warm_up = atol(argv[4]), a = 5;
+    if (argc < a + 5 || strcmp(argv[1], "--runs") != 0 || warm_up < 0) {
+        fprintf(stderr, "usage: lifecycles --runs N [--warm-up W] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP "
+                        "[VR=VALUE | VR~VALUE ...] -- VR ...\n");
         return 1;
     }
-    long runs = atol(argv[2]), steps = atol(argv[6]);
-    const char *dir = argv[3], *model = argv[4], *guid = argv[5];
-    double h = atof(argv[7]);
+    long runs = warm_up + atol(argv[2]), steps = atol(argv[a + 3]);
+    const char *dir = argv[a], *model = argv[a + 1], *guid = argv[a + 2];
+    double h = atof(argv[a + 4]);
     fmi2ValueReference set_vr[MAX_VALUES], input_vr[MAX_VALUES], get_vr[MAX_VALUES];
     fmi2Real set_value[MAX_VALUES], input_value[MAX_VALUES], value[MAX_VALUES];
     size_t n_set = 0, n_inputs = 0, n_get = 0;
-    int a = 8;
-    for (; a < argc && strcmp(argv[a], "--") != 0; a++) {
+    for (a += 5; a < argc && strcmp(argv[a], "--") != 0; a++) {
         char *mark = strpbrk(argv[a], "=~");
         if (!mark || n_set == MAX_VALUES || n_inputs == MAX_VALUES) {
             fprintf(stderr, "expected VR=VALUE or VR~VALUE, got %s\n", argv[a]);
@@ -133,7 +136,7 @@ int main(int argc, char **argv)
 #endif
         check(f.terminate(c), "fmi2Terminate");
         f.free_instance(c);
-        if (run == (runs + 9) / 10 || run == runs)
+        if (run == warm_up || run == runs)
             printf("resident after run %ld: %ld bytes\n", run, resident());
     }
 #ifdef COUNT_ALLOCATIONS
