@@ -13,7 +13,7 @@ from zipfile import ZipFile
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from test_interop_c_host import host_arguments, rows_of
+from test_interop_c_host import HOST_SOURCE, host_arguments, rows_of
 from test_native_fmus import SANITIZED, _host, _host_run
 
 from helpers.commands import cli
@@ -62,6 +62,23 @@ def test_every_native_fmu_runs_clean_under_valgrind(native_built, tmp_path):
         assert np.array_equal(rows, plain_rows), stem
 
 
+@needs_cc
+@needs_valgrind
+@pytest.mark.interop
+@pytest.mark.slow
+def test_valgrinds_verdict_sees_an_instance_not_freed(native_built, tmp_path):
+    """The same options fail a run whose host never calls fmi2FreeInstance: what the FMU allocated is lost."""
+    source = HOST_SOURCE.read_text().replace("f.free_instance(c);", "(void)f.free_instance;")
+    assert "(void)f.free_instance;" in source
+    (tmp_path / "leaking.c").write_text(source)
+    host = tmp_path / "leaking"
+    subprocess.run(["cc", "-O1", "-I", str(HOST_SOURCE.parent), "-o", str(host), str(tmp_path / "leaking.c"),
+                    "-ldl"], check=True)
+    done, _, _ = _host_run(host, native_built["native_fmus"]["paperA_NCGPC"], tmp_path / "fmu", _under_valgrind(),
+                           steps=10)
+    assert done.returncode == 99 and "definitely lost: 0 bytes" not in done.stderr, done.stderr[-3000:]
+
+
 @pytest.fixture(scope="module")
 def native_loops(native_built, tmp_path_factory):
     """``cdpr-cosim export SYSTEM --native --out FILE`` of each of :data:`LOOPS`, by name, in a folder whose
@@ -89,14 +106,18 @@ def _loop_run(host, fmu, folder, steps, environment=("env", "-i")):
 
 
 def test_export_picks_a_shipped_systems_native_form_by_name(native_built, native_loops, tmp_path):
-    """The container holds the native FMUs of the system's native SSP and a container binary for linux64
-    only (no win64: the native FMUs have only linux64 binaries); ``--native`` with a file is refused."""
+    """The container holds the native FMUs of the system's native SSP, and its own binary for exactly the
+    platforms they all have binaries for; ``--native`` with a file is refused."""
     fmu = native_loops["paperA_ncgpc_circle"]
     with ZipFile(fmu) as archive:
-        binaries = sorted(n for n in archive.namelist() if n.endswith((".so", ".dll", ".dylib")))
-    assert binaries == ["binaries/linux64/container_fmu.so",
-                        *(f"resources/paperA_{model}/binaries/linux64/{model}.so"
-                          for model in ("CircleTrajectory", "NCGPC", "PointMassCDPR"))]
+        binaries = {n for n in archive.namelist() if n.endswith((".so", ".dll", ".dylib"))}
+    models = ("CircleTrajectory", "NCGPC", "PointMassCDPR")
+    assert {n for n in binaries if "/linux64/" in n} == {"binaries/linux64/container_fmu.so",
+                                                          *(f"resources/paperA_{model}/binaries/linux64/{model}.so"
+                                                            for model in models)}
+    platforms = {n.split("/")[1] for n in binaries if n.startswith("binaries/")}
+    for model in models:
+        assert {n.split("/")[3] for n in binaries if n.startswith(f"resources/paperA_{model}/")} >= platforms
     refused = cli("export", native_built["native_ssps"]["paperA_ncgpc_circle"], "--native", "--out",
                   tmp_path / "loop.fmu")
     assert refused.returncode == 1 and "a native form is chosen by a shipped system's name" in refused.stderr
