@@ -24,6 +24,8 @@ steps them at a fixed step and moves values along its connections). What the exp
   export zips the folder itself. And it adds its binary for every platform it has one for: the
   export keeps those on which every component has a binary too (no ``darwin64``: pythonfmu has
   none).
+- **The native form by name.** ``cdpr-cosim export SYSTEM --native`` packs a shipped system's native SSP
+  (:func:`orchestrator.catalogue.resolve_ssp`): a container that needs no Python in the host.
 
 What the export cannot change: the container transfers its connections once more just before its
 components leave Initialization Mode, and reads their outputs there. See the README ("Using the
