@@ -24,6 +24,8 @@ steps them at a fixed step and moves values along its connections). What the exp
   export zips the folder itself. And it adds its binary for every platform it has one for: the
   export keeps those on which every component has a binary too (no ``darwin64``: pythonfmu has
   none).
+- **The native form by name.** ``cdpr-cosim export SYSTEM --native`` packs a shipped system's native SSP
+  (:func:`orchestrator.catalogue.resolve_ssp`): a container that needs no Python in the host.
 
 What the export cannot change: the container transfers its connections once more just before its
 components leave Initialization Mode, and reads their outputs there. See the README ("Using the
@@ -180,10 +182,13 @@ def _container_typed(variable: ScalarVariable) -> ScalarVariable:
 def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("ssp", help="an .ssp archive or folder, or a shipped system")
     parser.add_argument("--out", type=Path, required=True, help="the .fmu to write")
+    parser.add_argument("--native", action="store_true",
+                        help="a shipped system's native form (its native FMUs, built by build --native if need be): "
+                             "a container that runs in any FMI host, no Python needed")
 
 
 def _run(args: argparse.Namespace) -> int:
-    path = export_fmu(resolve_ssp(args.ssp), args.out)
+    path = export_fmu(resolve_ssp(args.ssp, args.native), args.out)
     print(f"fmu {path}")
     return 0
 
