@@ -171,7 +171,7 @@ def build_robots(robots: Iterable[StrPath], out_dir: StrPath, native: bool = Fal
                           if COMPONENTS[model].role == "plant")]
         plant_set = f"{robot_name}_plant.ssv"
         (out_dir / "ssd" / "parameters" / plant_set).write_bytes(rendered(parameter_set(
-            None, f"{robot_name}_plant", start_values(plant), fmu_units(plant)),
+            None, start_values(plant), fmu_units(plant)),
             f"The plant of {robot_name}: its parameters as built (written by cdpr-cosim build, option robot)"))
         for system, (components, connections) in made.items():
             paths = {role: fmus[stem] for role, stem in components.items()}

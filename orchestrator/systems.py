@@ -42,6 +42,11 @@ Connection = tuple[str, str, str, str]      # (start component, output, end comp
 TypedValue = tuple[FMIValue | list[float], str]
 ParameterValue = FMIValue | list[float] | TypedValue   # what typed() takes: a bare value or one typed already
 Loop = tuple[dict[str, str], list[Connection]]  # ({role: FMU stem}, connections) of a system
+# The name of every parameter set the library writes, inline in an SSD or as an .ssv. Ecos files each
+# component's binding under its set's name and applies one name, when asked (``ecos simulate --parameterSet
+# parameters``): one name for all makes that one option apply every binding, an .ssv shared by several
+# systems or swapped in for another included. Our master and libcosim read no set's name.
+PARAMETER_SET = "parameters"
 
 
 class WiringError(OrchestratorError, ValueError):
@@ -146,9 +151,9 @@ def loops(robot_name: str, fmus: Mapping[str, os.PathLike[str]]) -> tuple[dict[s
     return made, refused
 
 
-def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str, TypedValue],
+def parameter_set(parent: etree._Element | None, values: Mapping[str, TypedValue],
                   units: Mapping[str, Mapping[str, float]]) -> etree._Element:
-    """An ``ssv:ParameterSet`` under ``parent`` (a document root when None).
+    """An ``ssv:ParameterSet`` named :data:`PARAMETER_SET` under ``parent`` (a document root when None).
 
     Parameters
     ----------
@@ -158,7 +163,7 @@ def parameter_set(parent: etree._Element | None, name: str, values: Mapping[str,
     units : dict
         ``{unit: {base unit: exponent, ...}}`` for every unit used.
     """
-    attributes = {"version": "1.0", "name": name}
+    attributes = {"version": "1.0", "name": PARAMETER_SET}
     element = (etree.Element(f"{SSV}ParameterSet", attributes, nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
                if parent is None else etree.SubElement(parent, f"{SSV}ParameterSet", attributes))
     parameters = etree.SubElement(element, f"{SSV}Parameters")
@@ -254,7 +259,7 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
         The fixed communication step (s), as the OSP annotation.
     settings : dict, optional
         Setting name -> ``((value, unit), ["component.variable", ...])``: one parameter of the System
-        (the set ``<name>_settings``) mapped onto those variables, so that one value sets them all.
+        (a parameter set of the System) mapped onto those variables, so that one value sets them all.
         libcosim applies no System binding: give each target its value in ``parameters`` too.
     comment : str, optional
         Put before the document (which program wrote the file).
@@ -264,11 +269,11 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
                          name=name)
     system = etree.SubElement(root, f"{SSD}System", name=name, description=description)
     if settings:
-        _settings(system, name, settings, fmus)
+        _settings(system, settings, fmus)
     elements = etree.SubElement(system, f"{SSD}Elements")
     for component, source in sources.items():
         _component(elements, component, source, fmus[component], connections,
-                   (parameters or {}).get(component), (bindings or {}).get(component), f"{name}_{component}")
+                   (parameters or {}).get(component), (bindings or {}).get(component))
     listed = etree.SubElement(system, f"{SSD}Connections")
     for start, output, end, input_ in connections:
         etree.SubElement(listed, f"{SSD}Connection", startElement=start, startConnector=output, endElement=end,
@@ -282,10 +287,10 @@ def system_ssd(name: str, description: str, sources: Mapping[str, str], fmus: Ma
 
 
 def _component(elements: etree._Element, component: str, source: str, fmu: StrPath, connections: Sequence[Connection],
-               values: Mapping[str, TypedValue] | None, bound: str | None, set_name: str) -> None:
+               values: Mapping[str, TypedValue] | None, bound: str | None) -> None:
     """The element of one component: its connectors in ``connections``, typed as its FMU declares
-    them (libcosim connects only declared ones), and its parameters: ``values`` inline (the set
-    ``set_name``) or the parameter set ``bound``, not both (libcosim applies one binding)."""
+    them (libcosim connects only declared ones), and its parameters: ``values`` inline or the parameter
+    set ``bound``, not both (libcosim applies one binding)."""
     variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
     element = etree.SubElement(elements, f"{SSD}Component", name=component, type="application/x-fmu-sharedlibrary",
                                source=source)
@@ -305,16 +310,16 @@ def _component(elements: etree._Element, component: str, source: str, fmu: StrPa
         if bound:
             binding.set("source", bound)
         elif values:
-            parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), set_name, values, fmu_units(fmu))
+            parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), values, fmu_units(fmu))
 
 
-def _settings(system: etree._Element, name: str, settings: Mapping[str, tuple[TypedValue, Sequence[str]]],
+def _settings(system: etree._Element, settings: Mapping[str, tuple[TypedValue, Sequence[str]]],
               fmus: Mapping[str, StrPath]) -> None:
     """The System's binding of ``settings`` (see :func:`system_ssd`): their values, and the mapping of
     each onto its targets; units as the first target's FMU defines them."""
     binding = etree.SubElement(etree.SubElement(system, f"{SSD}ParameterBindings"), f"{SSD}ParameterBinding")
     first = next(iter(settings.values()))[1][0].partition(".")[0]
-    parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"), f"{name}_settings",
+    parameter_set(etree.SubElement(binding, f"{SSD}ParameterValues"),
                   {setting: value for setting, (value, _) in settings.items()}, fmu_units(fmus[first]))
     mapping = etree.SubElement(etree.SubElement(binding, f"{SSD}ParameterMapping"), f"{SSM}ParameterMapping",
                                version="1.0")

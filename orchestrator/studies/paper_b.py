@@ -220,10 +220,10 @@ def conventional_cases() -> tuple[dict[str, dict[str, float]], dict[str, str]]:
     return runnable, infeasible
 
 
-def _parameter_file(name: str, values: Mapping[str, TypedValue], comment: str, paths: FmuPaths) -> bytes:
+def _parameter_file(values: Mapping[str, TypedValue], comment: str, paths: FmuPaths) -> bytes:
     """The bytes of an SSV of ``{"component.variable": (value, unit or type)}``, units as the FMUs define them."""
     units = {unit: base for path in paths.values() for unit, base in fmu_units(path).items()}
-    return rendered(parameter_set(None, name, values, units), f"{comment} ({WRITER})")
+    return rendered(parameter_set(None, values, units), f"{comment} ({WRITER})")
 
 
 def sources(fmus: FmuPaths) -> dict[str, bytes]:
@@ -245,15 +245,15 @@ def sources(fmus: FmuPaths) -> dict[str, bytes]:
     paths = loop_components(table1, fmus)          # the prototype's values are for the FMUs built for paperB
     whole_robot = robot_parameters(prototype)
     files["parameters/paperB_robot_prototype.ssv"] = _parameter_file(
-        "paperB_robot_prototype", whole_robot,
+        whole_robot,
         "Paper B prototype, Table 2 and Section 6.1, for the four components built for paperB", paths)
     for t in PROTOTYPE_OFFSETS:
         files[f"parameters/paperB_prototype_T{t:g}.ssv"] = _parameter_file(
-            f"paperB_prototype_T{t:g}", _typed_names(start_parameters(prototype, PROTOTYPE_MOVE, t), paths),
+            _typed_names(start_parameters(prototype, PROTOTYPE_MOVE, t), paths),
             f"Paper B prototype move with T* = {t:g} N: the setting T_offset, and the start at rest it implies", paths)
     for reading, (what, _) in FEEDFORWARD.items():
         files[f"parameters/paperB_feedforward{reading}.ssv"] = _parameter_file(
-            f"paperB_feedforward{reading}", _typed_names({"controller.feedforward": reading}, paths),
+            _typed_names({"controller.feedforward": reading}, paths),
             f"Paper B offset, reading {reading}: {what}", paths)
     files["paperB_prototype_horizontal.ssd"] = system(
         "paperB_prototype_horizontal", "Paper B prototype (Table 2): 0.5 m horizontal move, "
@@ -272,7 +272,7 @@ def write_parameter_set(path: FilePath, values: Mapping[str, float | bool | int 
     kinds = {bool: "Boolean", str: "String", int: "Integer"}
     reals = {k: (v, "1") for k, v in values.items() if isinstance(v, float)}
     others = {k: (v, kinds[type(v)]) for k, v in values.items() if not isinstance(v, float)}
-    Path(path).write_bytes(rendered(parameter_set(None, Path(path).stem, {**reals, **others}, {}), "a parameter set"))
+    Path(path).write_bytes(rendered(parameter_set(None, {**reals, **others}, {}), "a parameter set"))
     return path
 
 
