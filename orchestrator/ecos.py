@@ -113,7 +113,7 @@ def input_free_outputs(ssp: str | os.PathLike[str]) -> list[str]:
                 root = etree.fromstring(fmu.read("modelDescription.xml"))
             variables = root.findall("ModelVariables/ScalarVariable")
             for unknown in root.iterfind("ModelStructure/Outputs/Unknown"):
-                variable = variables[int(unknown.get("index")) - 1]
+                variable = variables[int(unknown.get("index", "")) - 1]     # FMI 2.0 requires the index
                 depends = unknown.get("dependencies")
                 if (variable.find("Real") is None or depends is None
                         or any(variables[int(i) - 1].get("causality") == "input" for i in depends.split())):

@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from helpers.interop import STEP, STOP_TIME
+from helpers.interop import STEP, STOP_TIME, rebind
 from orchestrator import simulate
 from orchestrator.ecos import ecos_command, ecos_environment, input_free_outputs, read_ecos_csv
 from orchestrator.export import export_fmu
@@ -92,10 +92,24 @@ def test_ecos_steps_as_our_jacobi_scheme_bit_for_bit_until_its_time_drifts(runs,
 
 
 def test_without_the_option_ecos_applies_no_binding(runs, tmp_path):
-    """Ecos's default: the FMUs' start values. Paper A's circle is bound to 8 pi rad/s2 in the SSD."""
+    """Ecos's default: the FMUs' start values. Paper A's circle is bound to 8 pi rad/s2 in the SSD; without
+    the binding the plant stays where it starts, up to 0.43 m from ours."""
     ssp, *_, ours = runs("paperA_ncgpc_circle")
     _, theirs = ecos_simulate(ssp, tmp_path, parameter_set=None)
-    assert abs(theirs["plant.x"][-1] - ours["plant.x"][-1]) > 0.1
+    assert np.hypot(theirs["plant.x"] - ours["plant.x"], theirs["plant.y"] - ours["plant.y"]).max() > 0.4
+
+
+def test_the_one_option_applies_an_ssv_swapped_in_for_another(runs, tmp_path):
+    """Paper A's plant bound to Table 4's L_b +10 % set and the horizon to 0.02 s (helpers.interop.rebind):
+    every set being named alike, ``--parameterSet parameters`` applies the swapped-in .ssv too."""
+    nominal_ssp, *_, nominal = runs("paperA_ncgpc_circle")
+    ssp = rebind(nominal_ssp, tmp_path / "rebound.ssp")
+    _, theirs = ecos_simulate(ssp, tmp_path)
+    ours = simulate(ssp, stop_time=STOP_TIME, scheme="jacobi")[0]
+    assert np.abs(ours["plant.x"] - nominal["plant.x"]).max() > 1e-4
+    for column in ("plant.x", "plant.y", "plant.L[1]", "plant.alpha[1]"):
+        assert np.abs(theirs[column] - ours[column]).max() <= CSV_ROUNDING + 1e-10 * (1 + np.abs(ours[column]).max()), \
+            column
 
 
 def test_ecos_simulate_runs_every_native_fmu(native_built, tmp_path):
