@@ -10,7 +10,7 @@ from fmpy import read_model_description
 from lxml import etree
 
 from fmus.build import COMPONENTS, build_fmus, built_for, motionless_defaults, robot_names, split_fmu_name
-from fmus.native.build import build_native_fmus
+from fmus.native.build import build_native_fmus, unavailable_platforms
 from orchestrator.catalogue import shipped_resources, ssp_names
 from orchestrator.docs import add_documentation, catalogue_markdown, fmu_index_html
 from orchestrator.ssp import NS, SSPError, StrPath, required_attribute
@@ -60,7 +60,7 @@ def build_fmus_of(robots: Iterable[StrPath], out_dir: StrPath) -> dict[str, Path
     return fmus
 
 
-def build_all(out_dir: StrPath = "build", native: bool = False) -> dict[str, dict[str, Path]]:
+def build_all(out_dir: StrPath = "build", native: bool = False) -> dict[str, dict[str, Path] | dict[str, str]]:
     """Build all FMUs into ``out_dir/fmus`` (:func:`build_fmus_of` the robots of the shipped systems)
     and pack every shipped SSP once into ``out_dir/ssp``; write ``out_dir/catalogue.md`` for the README;
     with ``native``, also :func:`build_native` into ``out_dir/native``.
@@ -69,7 +69,7 @@ def build_all(out_dir: StrPath = "build", native: bool = False) -> dict[str, dic
     -------
     dict
         ``{"fmus": {model name: path}, "ssps": {system name: path}}``, with ``native``
-        ``"native_fmus"`` and ``"native_ssps"`` too.
+        :func:`build_native`'s too.
     """
     out_dir = Path(out_dir)
     fmus = build_fmus_of(shipped_robots(), out_dir / "fmus")
@@ -79,7 +79,7 @@ def build_all(out_dir: StrPath = "build", native: bool = False) -> dict[str, dic
             for name, (ssd, parameter_sets) in systems.items()}
     (out_dir / "catalogue.md").write_text(
         catalogue_markdown(fmus, {name: ssd for name, (ssd, _) in systems.items()}))
-    built = {"fmus": fmus, "ssps": ssps}
+    built: dict[str, dict[str, Path] | dict[str, str]] = {"fmus": fmus, "ssps": ssps}
     if native:
         built |= build_native(out_dir, fmus, systems)
     return built
@@ -93,7 +93,7 @@ def shipped_systems() -> dict[str, tuple[Path, list[Path]]]:
 
 
 def build_native(out_dir: StrPath, fmus: Mapping[str, Path],
-                 systems: Mapping[str, tuple[Path, list[Path]]]) -> dict[str, dict[str, Path]]:
+                 systems: Mapping[str, tuple[Path, list[Path]]]) -> dict[str, dict[str, Path] | dict[str, str]]:
     """``build --native``: the native form of every FMU of ``fmus`` whose model exists natively
     (:mod:`fmus.native`) into ``out_dir/native/fmus``, and each of ``systems`` (``{name: (SSD, parameter
     sets)}``) all of whose components exist natively packed with them into ``out_dir/native/ssp``
@@ -102,7 +102,9 @@ def build_native(out_dir: StrPath, fmus: Mapping[str, Path],
     Returns
     -------
     dict
-        ``{"native_fmus": {stem: path}, "native_ssps": {system: path}}``.
+        ``{"native_fmus": {stem: path}, "native_ssps": {system: path}, "native_not_built": {platform: why}}``:
+        the platforms whose binaries the native FMUs do not carry, their cross compiler missing
+        (:func:`fmus.native.build.unavailable_platforms`).
     """
     native = Path(out_dir) / NATIVE_DIR
     native_fmus = build_native_fmus(fmus, native / "fmus")
@@ -111,7 +113,7 @@ def build_native(out_dir: StrPath, fmus: Mapping[str, Path],
     for name, (ssd, parameter_sets) in systems.items():
         if all(Path(source).stem in native_fmus for source in fmu_sources(ssd)):
             native_ssps[name] = pack_ssp(ssd, native_fmus, native / "ssp" / f"{name}.ssp", parameter_sets)
-    return {"native_fmus": native_fmus, "native_ssps": native_ssps}
+    return {"native_fmus": native_fmus, "native_ssps": native_ssps, "native_not_built": unavailable_platforms()}
 
 
 def pack_ssp(ssd_path: StrPath, fmus: Mapping[str, StrPath], destination: Path,

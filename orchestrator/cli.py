@@ -112,6 +112,8 @@ def _build(args: argparse.Namespace) -> int:
         print(f"refused {name}: {reason}")
     for name, reason in built.get("motionless", {}).items():
         print(f"motionless {name}: its default run does not move: {reason}")
+    for platform, reason in built.get("native_not_built", {}).items():
+        print(f"not built: the native FMUs' {platform} binaries, {reason}: they carry linux64 and sources/ only")
     return 0
 
 

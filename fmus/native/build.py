@@ -6,19 +6,23 @@ refusals), writes the native model description and the C table of the variables
 (:mod:`fmus.native.generate`), stages the FMU's ``sources/``: the FMI plumbing (``c/fmi2.c``), the
 model's equations (``c/models/<model>.c``), the ports (``c/ports/``), the cdpr kernels
 (:data:`KERNEL_SOURCES`, with their packages' headers) and the table; compiles them, as any C compiler
-given the FMI headers would, into ``binaries/linux64/<model>.so``, and packs both with the pythonfmu
-FMU's documentation. The binary needs the C library and libm only; the sources, listed in the model
-description's ``<SourceFiles>``, build it anywhere else. The build is reproducible: the GUID is a digest
-of what the FMU is made of, and the archive's entries carry a fixed date.
+given the FMI headers would, into ``binaries/linux64/<model>.so`` and, cross-compiled with mingw-w64 where
+it is installed, ``binaries/win64/<model>.dll`` (:data:`PLATFORMS`), and packs them with the pythonfmu
+FMU's documentation. The Linux binary needs the C library and libm only, the Windows one KERNEL32 and
+msvcrt; the sources, listed in the model description's ``<SourceFiles>``, build it anywhere else. The
+build is reproducible: the GUID is a digest of what the FMU is made of, the archive's entries carry a
+fixed date and the DLL no timestamp.
 """
 import hashlib
 import os
 import shlex
+import shutil
 import subprocess
 import tempfile
 import uuid
 import zipfile
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -38,10 +42,36 @@ BOTH = (PointMassRobot, RigidBodyRobot)
 MODELS: dict[str, tuple[type[Robot], ...]] = {
     "PointMassCDPR": (PointMassRobot,), "CarriageDynamics": (RigidBodyRobot,), "RigidBodyCDPR": (RigidBodyRobot,),
     "NCGPC": BOTH, "CTC": BOTH, "PIDOffset": BOTH, "CircleTrajectory": BOTH, "BezierTrajectory": BOTH}
-# IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits
-FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wextra",
-         "-Werror")
+# IEEE semantics, no fused multiply-add, as the kernels' own build (cdpr.native.FLAGS): the same bits on
+# every platform
+FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror")
 LIBRARIES = ("-lm",)
+
+
+@dataclass(frozen=True)
+class Platform:
+    """A platform a native FMU carries a binary for, ``binaries/<platform>/<model><suffix>``: compiled
+    with ``compiler`` (None: the CC environment variable, else ``cc``) given :data:`FLAGS` and ``flags``. A
+    binary not ``required`` is built only where its compiler is on PATH; ``package`` is the apt package
+    that provides the compiler."""
+    suffix: str
+    compiler: str | None
+    package: str
+    flags: tuple[str, ...]
+    required: bool
+
+
+PLATFORMS = {
+    "linux64": Platform(".so", None, "gcc", ("-fPIC", "-shared", "-fvisibility=hidden"), True),
+    # mingw-w64: libgcc linked in, so that the DLL imports Windows' own DLLs only (KERNEL32, msvcrt); mingw's
+    # C99 printf and strtod for the messages (msvcrt's know no %zu and print three-digit exponents); no
+    # timestamp in the PE header, no image base hashed from the output's path (the staging folder is a
+    # fresh temporary one), no symbol table: the build is reproducible. The exports are the FMI headers'
+    # dllexport ones: the fmi2* names, undecorated on x86-64.
+    "win64": Platform(".dll", "x86_64-w64-mingw32-gcc", "gcc-mingw-w64-x86-64",
+                      ("-shared", "-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc", "-s",
+                       "-Wl,--no-insert-timestamp,--disable-auto-image-base"), False),
+}
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 StrPath = str | os.PathLike[str]
 GUID_NAMESPACE = uuid.UUID("8a1b1f0e-6c2e-4f4e-9d7a-3c5b2f1e0d9c")    # of cdpr-cosim's native FMUs
@@ -87,10 +117,28 @@ def stage_sources(folder: StrPath, model: str) -> None:
         (Path(folder) / name).write_bytes(path.read_bytes())
 
 
-def compile_binary(folder: StrPath, model: str, target: StrPath, compiler: str | None = None,
-                   flags: Sequence[str] = ()) -> Path:
-    """Compile the native ``model`` whose sources are in ``folder`` into the shared library ``target``: what
-    any C compiler does with the FMU's ``sources/`` and the FMI headers.
+def unavailable_platforms() -> dict[str, str]:
+    """``{platform: why}`` of the :data:`PLATFORMS` not required whose compiler is not on PATH: the native
+    FMUs built here carry no binary for them (``build --native`` says so)."""
+    return {name: f"{platform.compiler} is not on PATH (apt package {platform.package})"
+            for name, platform in PLATFORMS.items()
+            if not platform.required and platform.compiler and shutil.which(platform.compiler) is None}
+
+
+def _compilation(folder: Path, model: str, target: StrPath, platform: str, compiler: str | None,
+                 flags: Sequence[str]) -> list[str]:
+    """The command that compiles the native ``model`` in ``folder`` for ``platform`` into ``target``."""
+    chosen = PLATFORMS[platform]
+    return [*shlex.split(compiler or chosen.compiler or os.environ.get("CC") or "cc"), *FLAGS, *chosen.flags,
+            *flags, "-I", str(folder), "-I", str(fmi_headers()), "-o", str(target),
+            *(str(folder / name) for name in compilation_units(model)), *LIBRARIES]
+
+
+def compile_binaries(folder: StrPath, model: str, targets: Mapping[str, StrPath], compiler: str | None = None,
+                     flags: Sequence[str] = ()) -> dict[str, Path]:
+    """Compile the native ``model`` whose sources are in ``folder`` into a shared library for each platform
+    of ``targets``, the compilers running side by side: what any C compiler does with the FMU's
+    ``sources/`` and the FMI headers.
 
     Parameters
     ----------
@@ -99,30 +147,53 @@ def compile_binary(folder: StrPath, model: str, target: StrPath, compiler: str |
         (:func:`fmus.native.generate.variable_sources`), the include path.
     model : str
         One of :data:`MODELS`.
-    target : path-like
-        The library to write.
+    targets : mapping
+        ``{platform: library to write}``, platforms of :data:`PLATFORMS`.
     compiler : str, optional
-        A C compiler taking gcc's options; default the CC environment variable, else ``cc``.
+        For the linux64 binary, a C compiler taking gcc's options; default the CC environment variable,
+        else ``cc``. Every other platform's is its :attr:`Platform.compiler`.
     flags : sequence of str
-        Added to :data:`FLAGS` (``-fsanitize=address,undefined`` for a test).
+        Added to :data:`FLAGS` for the linux64 binary (``-fsanitize=address,undefined`` for a test).
+
+    Returns
+    -------
+    dict
+        ``{platform: Path(library)}``.
 
     Raises
     ------
     NativeBuildError
-        When the compiler fails, with its output.
+        When a compiler cannot run (naming the apt package that provides it) or fails, with its output.
     """
     folder = Path(folder)
-    command = [*shlex.split(compiler or os.environ.get("CC") or "cc"), *FLAGS, *flags, "-I", str(folder),
-               "-I", str(fmi_headers()), "-o", str(target), *(str(folder / name) for name in compilation_units(model)),
-               *LIBRARIES]
-    try:
-        run = subprocess.run(command, capture_output=True, text=True)
-    except OSError as exc:
-        raise NativeBuildError(f"{model}: the C compiler {command[0]!r} could not run: {exc}") from None
-    if run.returncode != 0:
-        raise NativeBuildError(f"{model}: {shlex.join(command)} failed (exit status {run.returncode}):\n"
-                               f"{(run.stderr or run.stdout).strip()}")
-    return Path(target)
+    running = {}
+    for platform, target in targets.items():
+        linux = platform == "linux64"
+        command = _compilation(folder, model, target, platform, compiler if linux else None, flags if linux else ())
+        try:
+            running[platform] = (command, subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                                           text=True))
+        except OSError as exc:
+            for _, started in running.values():
+                started.kill()
+                started.wait()
+            raise NativeBuildError(f"{model}: the C compiler {command[0]!r} for {platform} could not run: {exc} "
+                                   f"(apt package {PLATFORMS[platform].package})") from None
+    failures = []
+    for command, started in running.values():
+        output, errors = started.communicate()
+        if started.returncode != 0:
+            failures.append(f"{model}: {shlex.join(command)} failed (exit status {started.returncode}):\n"
+                            f"{(errors or output).strip()}")
+    if failures:
+        raise NativeBuildError("\n".join(failures))
+    return {platform: Path(target) for platform, target in targets.items()}
+
+
+def compile_binary(folder: StrPath, model: str, target: StrPath, compiler: str | None = None,
+                   flags: Sequence[str] = ()) -> Path:
+    """The linux64 binary alone: :func:`compile_binaries` with ``{"linux64": target}``."""
+    return compile_binaries(folder, model, {"linux64": target}, compiler, flags)["linux64"]
 
 
 def _model_identifier(fmu: StrPath) -> str:
@@ -168,7 +239,7 @@ def generate(fmu: StrPath, folder: StrPath) -> tuple[str, bytes]:
 
 
 def build_native_fmu(fmu: StrPath, destination: StrPath, compiler: str | None = None,
-                     flags: Sequence[str] = ()) -> Path:
+                     flags: Sequence[str] = (), platforms: Iterable[str] | None = None) -> Path:
     """Build the native form of the pythonfmu FMU ``fmu`` (built by :func:`fmus.build.build_fmus`).
 
     Parameters
@@ -178,25 +249,40 @@ def build_native_fmu(fmu: StrPath, destination: StrPath, compiler: str | None = 
     destination : path-like
         The native ``.fmu`` to write (its folder is created if missing).
     compiler, flags
-        As :func:`compile_binary`.
+        As :func:`compile_binaries`: the linux64 binary's.
+    platforms : iterable of str, optional
+        The :data:`PLATFORMS` to carry a binary for; default linux64 and every other whose compiler is on
+        PATH (not the others: :func:`unavailable_platforms`).
 
     Returns
     -------
     Path
         ``destination``.
+
+    Raises
+    ------
+    NativeBuildError
+        When the model has no native form for the FMU's robot, or a binary cannot be built.
     """
     destination = Path(destination)
     destination.parent.mkdir(parents=True, exist_ok=True)
     if not has_native_form(fmu):
         raise NativeBuildError(f"{fmu}: its model has no native form yet for its robot ({native_forms()})")
+    chosen = [name for name in PLATFORMS if name not in unavailable_platforms()] if platforms is None else list(
+        platforms)
+    unknown = sorted(set(chosen) - set(PLATFORMS))
+    if unknown:
+        raise NativeBuildError(f"no platform {', '.join(unknown)}: the platforms are {', '.join(PLATFORMS)}")
     with tempfile.TemporaryDirectory(prefix="cdpr-native-build-") as staging:
         model, description = generate(fmu, staging)
         source_folder = Path(staging) / "sources"
-        binary = compile_binary(source_folder, model, Path(staging) / f"{model}.so", compiler, flags)
+        binaries = compile_binaries(source_folder, model, {
+            name: Path(staging) / f"{model}{PLATFORMS[name].suffix}" for name in chosen}, compiler, flags)
         with zipfile.ZipFile(fmu) as archive:
             documentation = [(n, archive.read(n)) for n in archive.namelist() if n.startswith("documentation/")]
         shipped = sorted(path for path in source_folder.rglob("*") if path.is_file())
-        entries = [("modelDescription.xml", description), (f"binaries/linux64/{model}.so", binary.read_bytes()),
+        entries = [("modelDescription.xml", description),
+                   *((f"binaries/{name}/{binary.name}", binary.read_bytes()) for name, binary in binaries.items()),
                    *((f"sources/{path.relative_to(source_folder).as_posix()}", path.read_bytes()) for path in shipped),
                    *documentation]
         with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -222,6 +308,8 @@ def has_native_form(fmu: StrPath) -> bool:
 
 def build_native_fmus(fmus: Mapping[str, StrPath], out_dir: StrPath) -> dict[str, Path]:
     """The native form of every FMU of ``fmus`` (``{stem: pythonfmu FMU}``) whose model exists natively
-    for its robot, as ``out_dir/<stem>.fmu``; returns ``{stem: path}``."""
-    return {stem: build_native_fmu(path, Path(out_dir) / f"{stem}.fmu") for stem, path in fmus.items()
-            if has_native_form(path)}
+    for its robot, as ``out_dir/<stem>.fmu``, each with a binary for the same platforms (every one of
+    :data:`PLATFORMS` but :func:`unavailable_platforms`, asked once); returns ``{stem: path}``."""
+    platforms = [name for name in PLATFORMS if name not in unavailable_platforms()]
+    return {stem: build_native_fmu(path, Path(out_dir) / f"{stem}.fmu", platforms=platforms)
+            for stem, path in fmus.items() if has_native_form(path)}

@@ -80,15 +80,23 @@ int model_initialize(Instance *c);            /* parameters checked: build the s
 int model_evaluate(Instance *c);              /* every output from the state, the inputs and the time */
 int model_step(Instance *c, double t, double h);
 
+/* The messages' printf is C99's (%zu, two-digit exponents); under mingw-w64 that is mingw's own, which
+ * __USE_MINGW_ANSI_STDIO selects (the win64 build defines it), not the C runtime DLL's */
+#if defined(__MINGW_PRINTF_FORMAT)
+#define NATIVE_PRINTF __MINGW_PRINTF_FORMAT
+#else
+#define NATIVE_PRINTF printf
+#endif
+
 /* for the models (fmi2.c) */
 int native_refuse(Instance *c, const char *format, ...)
 #if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
+    __attribute__((format(NATIVE_PRINTF, 2, 3)))
 #endif
     ;
 void native_log(Instance *c, fmi2Status status, const char *format, ...)
 #if defined(__GNUC__)
-    __attribute__((format(printf, 3, 4)))
+    __attribute__((format(NATIVE_PRINTF, 3, 4)))
 #endif
     ;
 int native_refresh(Instance *c);              /* evaluate the outputs if stale (model_step's inputs) */

@@ -1,10 +1,15 @@
 /* What the C hosts of the tests share (host.c, lifecycles.c): the FMI 2.0 types and functions they call,
  * declared here so that they build with a C compiler alone, a logger that prints every message on stderr,
- * and the lookup and status checks that end the host with a message. */
+ * the lookup and status checks that end the host with a message, and the loading of a binary: dlopen
+ * where there is one, LoadLibrary on Windows (host.c cross-compiled with mingw-w64, run under wine). */
 #ifndef CDPR_TEST_FMI_HOST_H
 #define CDPR_TEST_FMI_HOST_H
 
+#ifdef _WIN32
+#include <windows.h>
+#else
 #include <dlfcn.h>
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -46,9 +51,76 @@ static inline void logger(void *env, const char *instance, fmi2Status status, co
     va_end(args);
 }
 
+/* The platform's binary of an FMU (FMI 2.0: binaries/<platform>/<model><suffix>) and its loader. A library
+ * is an opaque handle; library_error() says why the last call failed. */
+#ifdef _WIN32
+#define PLATFORM "win64"
+#define BINARY_SUFFIX ".dll"
+
+static inline void *library_open(const char *path, int global)
+{
+    (void)global;   /* Windows resolves a DLL's imports by the DLL's own import table: there is no global namespace */
+    return (void *)LoadLibraryA(path);
+}
+
+static inline void *library_symbol(void *library, const char *name)
+{
+    return (void *)GetProcAddress((HMODULE)library, name);   /* as dlsym gives it: the caller casts it back */
+}
+
+static inline int library_close(void *library)
+{
+    return FreeLibrary((HMODULE)library) ? 0 : -1;
+}
+
+/* whether the binary at path is still loaded in the process (without loading it or counting a reference) */
+static inline int library_loaded(const char *path)
+{
+    return GetModuleHandleA(path) != NULL;
+}
+
+static inline const char *library_error(void)
+{
+    static char text[64];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#else
+#define PLATFORM "linux64"
+#define BINARY_SUFFIX ".so"
+
+static inline void *library_open(const char *path, int global)
+{
+    return dlopen(path, RTLD_NOW | (global ? RTLD_GLOBAL : RTLD_LOCAL));
+}
+
+static inline void *library_symbol(void *library, const char *name)
+{
+    return dlsym(library, name);
+}
+
+static inline int library_close(void *library)
+{
+    return dlclose(library);
+}
+
+static inline int library_loaded(const char *path)
+{
+    void *again = dlopen(path, RTLD_NOW | RTLD_NOLOAD);
+    if (again)
+        dlclose(again);
+    return again != NULL;
+}
+
+static inline const char *library_error(void)
+{
+    return dlerror();
+}
+#endif
+
 static inline void *symbol(void *library, const char *model, const char *name)
 {
-    void *f = dlsym(library, name);
+    void *f = library_symbol(library, name);
     if (!f) {
         fprintf(stderr, "%s: no symbol %s\n", model, name);
         exit(1);
@@ -76,12 +148,12 @@ typedef struct {
     FreeInstance free_instance;
 } Fmi2;
 
-/* dlopen the binary at `path` (RTLD_LOCAL) and look up its functions into `f`; NULL after a message */
+/* load the binary at `path` (dlopen: RTLD_LOCAL) and look up its functions into `f`; NULL after a message */
 static inline void *load_fmi2(const char *path, const char *model, Fmi2 *f)
 {
-    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    void *library = library_open(path, 0);
     if (!library) {
-        fprintf(stderr, "cannot load the FMU: %s\n", dlerror());
+        fprintf(stderr, "cannot load the FMU: %s\n", library_error());
         return NULL;
     }
     f->instantiate = (Instantiate)symbol(library, model, "fmi2Instantiate");

@@ -2,9 +2,11 @@
  *
  *   host [--libpython PATH] [--cycles N] FMU_DIR MODEL_IDENTIFIER GUID STEPS STEP [VR=VALUE ...] -- VR ...
  *
- * FMU_DIR is the unpacked FMU. With --libpython the Python runtime is loaded first with
- * RTLD_GLOBAL: pythonfmu's binary is not linked against libpython and takes its Py* symbols from
- * the global namespace, so without it dlopen fails on the first undefined Py* symbol.
+ * FMU_DIR is the unpacked FMU; the binary run is binaries/linux64/MODEL.so, or built for Windows (mingw-w64,
+ * with -D__USE_MINGW_ANSI_STDIO=1 for C99's %.17g) binaries/win64/MODEL.dll, loaded with LoadLibrary and
+ * unloaded with FreeLibrary where the text below says dlopen and dlclose. With --libpython the Python
+ * runtime is loaded first with RTLD_GLOBAL: pythonfmu's binary is not linked against libpython and takes
+ * its Py* symbols from the global namespace, so without it dlopen fails on the first undefined Py* symbol.
  * VR=VALUE pairs are start values (parameters, and inputs then held), set before
  * fmi2SetupExperiment, Real ones but for VALUE true or false (or True, False: a Boolean); the VRs after "--" name the
  * Real outputs to print.
@@ -30,7 +32,7 @@ typedef struct {
 static int cycle(const Run *run, int k)
 {
     char path[4096], resources[4096];
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", run->dir, run->model);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" BINARY_SUFFIX, run->dir, run->model);
     snprintf(resources, sizeof resources, "file://%s/resources", run->dir);
     const char *model = run->model;
     Fmi2 f;
@@ -65,14 +67,11 @@ static int cycle(const Run *run, int k)
     check(f.terminate(c), "fmi2Terminate");
     f.free_instance(c);
     fflush(stdout);
-    if (dlclose(library) != 0) {
-        fprintf(stderr, "dlclose failed: %s\n", dlerror());
+    if (library_close(library) != 0) {
+        fprintf(stderr, "unloading failed: %s\n", library_error());
         return 1;
     }
-    void *again = dlopen(path, RTLD_NOW | RTLD_NOLOAD);
-    fprintf(stderr, "cycle %d: %s\n", k, again ? "still loaded" : "unloaded");
-    if (again)
-        dlclose(again);
+    fprintf(stderr, "cycle %d: %s\n", k, library_loaded(path) ? "still loaded" : "unloaded");
     return 0;
 }
 
@@ -80,8 +79,8 @@ int main(int argc, char **argv)
 {
     int a = 1, cycles = 1;
     if (a + 1 < argc && strcmp(argv[a], "--libpython") == 0) {
-        if (!dlopen(argv[a + 1], RTLD_NOW | RTLD_GLOBAL)) {
-            fprintf(stderr, "cannot load the Python runtime: %s\n", dlerror());
+        if (!library_open(argv[a + 1], 1)) {
+            fprintf(stderr, "cannot load the Python runtime: %s\n", library_error());
             return 1;
         }
         a += 2;
