@@ -1,11 +1,10 @@
 import fcntl
 import importlib
-import json
 import os
+import pickle
 import shutil
 import sys
 import tempfile
-from pathlib import Path
 
 import pytest
 
@@ -22,19 +21,18 @@ from orchestrator.results import metrics
 
 
 def once_per_run(tmp_path_factory, name, make):
-    """``make(folder)``, a ``{kind: {name: path}}`` build, made once per test run: under pytest-xdist the
+    """``make(folder)``, a build, made once per test run: under pytest-xdist the
     first worker to ask makes it (with all cores: the builds compile in parallel) while the others wait for
     it, then every worker takes its paths."""
     if "PYTEST_XDIST_WORKER" not in os.environ:
         return make(tmp_path_factory.mktemp(name))
     root = tmp_path_factory.getbasetemp().parent
-    record = root / f"{name}.json"
+    record = root / f"{name}.pickle"
     with open(root / f"{name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not record.exists():
-            made = make(root / name)
-            record.write_text(json.dumps({kind: {k: str(v) for k, v in paths.items()} for kind, paths in made.items()}))
-    return {kind: {k: Path(v) for k, v in paths.items()} for kind, paths in json.loads(record.read_text()).items()}
+            record.write_bytes(pickle.dumps(make(root / name)))
+    return pickle.loads(record.read_bytes())
 
 
 @pytest.fixture(scope="session")
