@@ -218,7 +218,8 @@ def test_native_components_of_robots_from_files_bit_for_bit(tmp_path):
         robot.write_text(text)
         for stem, python in build_fmus(tmp_path / "fmus", robot, [m for m in models if m != "CarriageDynamics"
                                                                   or name == "six"]).items():
-            _same_steps(python, build_native_fmu(python, tmp_path / "native" / f"{stem}.fmu"), stem)
+            native = build_native_fmu(python, tmp_path / "native" / f"{stem}.fmu", platforms=["linux64"])
+            _same_steps(python, native, stem)
 
 
 # -- whole systems -----------------------------------------------------------------------------------------
@@ -507,7 +508,8 @@ def test_native_fmus_under_address_and_undefined_behaviour_sanitizers(built, nat
                    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
     for stem, plain in sorted(native_built["native_fmus"].items()):
         parameters = SANITIZED.get(stem, {})
-        sanitized = build_native_fmu(built["fmus"][stem], tmp_path / "sanitized" / f"{stem}.fmu", flags=flags)
+        sanitized = build_native_fmu(built["fmus"][stem], tmp_path / "sanitized" / f"{stem}.fmu", flags=flags,
+                                     platforms=["linux64"])
         done, rows, _ = _host_run(host, sanitized, tmp_path / "run-sanitized" / stem, environment,
                                   parameters=parameters)
         assert done.returncode == 0, (stem, done.stderr)
