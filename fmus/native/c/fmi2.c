@@ -32,11 +32,11 @@ static void vlog(Instance *c, fmi2Status status, const char *format, va_list arg
     char text[REASON_CAPACITY + 256];
     if (status == fmi2OK && !c->logging)
         return;
-    int used = snprintf(text, sizeof text, "%s: ", c->name);
-    vsnprintf(text + used, sizeof text - (size_t)used, format, args);
-    /* the text goes in as an argument, never as the format: a '%' in a name or value stays itself */
+    vsnprintf(text, sizeof text, format, args);
+    /* the name and the text go in as arguments, never as the format: a '%' in a name or value stays itself;
+     * the name is not copied into the text, so that no length of it crowds out the reason */
     c->callbacks.logger(c->callbacks.componentEnvironment, c->name, status, CATEGORIES[status <= fmi2Fatal ? status : 0],
-                        "%s", text);
+                        "%s: %s", c->name, text);
 }
 
 void native_log(Instance *c, fmi2Status status, const char *format, ...)
