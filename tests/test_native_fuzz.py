@@ -8,8 +8,8 @@ valid life cycle that does not end fmi2OK (or whose FMU state, restored, steps t
 with the sanitizers, on any report of theirs (LeakSanitizer's included). A failure names the case and the
 command that runs it alone (docs/native.md, "The fuzz").
 """
-import math
 import os
+import re
 import shutil
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
@@ -93,24 +93,23 @@ def _fuzz(driver, arguments, first, count, environment=None, timeout=600):
                           env=None if environment is None else {"PATH": os.environ.get("PATH", "")} | environment)
 
 
-def _summaries(done):
-    """``(accepted, hostile, statuses)`` of a driver's run summary line."""
-    line = done.stdout.strip().splitlines()[-1]
-    numbers = [int(word) for word in line.replace(",", " ").replace("(", " ").split() if word.isdigit()]
-    return numbers[1], numbers[2], numbers[4:9]
+SUMMARY = re.compile(r"(\d+) cases: (\d+) accepted, (\d+) hostile, (\d+) calls \(statuses: (\d+) ok, (\d+) warning, "
+                     r"(\d+) discard, (\d+) error, (\d+) fatal\); hostile cases initialized (\d+) times and took "
+                     r"(\d+) steps")
 
 
 def _check(runs):
-    """Every run passed; the cases were accepted and hostile, and the hostile ones drew every refusal."""
-    totals = [0] * 5
+    """Every run passed, with accepted and hostile cases; returns the totals of the runs' summaries:
+    ``[cases, accepted, hostile, calls, ok, warning, discard, error, fatal, initialized, steps]``."""
+    totals = [0] * 11
     for stem, done in runs.items():
         assert done.returncode == 0, f"{stem}:\n{done.stderr[-20000:]}"
         assert "runtime error" not in done.stderr and "Sanitizer" not in done.stderr, (stem, done.stderr[-5000:])
-        accepted, hostile, statuses = _summaries(done)
-        assert accepted and hostile, (stem, done.stdout)
-        totals = [a + b for a, b in zip(totals, statuses)]
-    ok, _, discard, error, _ = totals
-    assert ok and discard and error, totals
+        summary = [int(x) for x in SUMMARY.search(done.stdout).groups()]
+        assert summary[1] and summary[2], (stem, done.stdout)
+        totals = [a + b for a, b in zip(totals, summary)]
+    ok, discard, error = totals[4], totals[6], totals[7]
+    assert ok and discard and error, totals               # the draws reach refusals of both kinds
     return totals
 
 
@@ -129,7 +128,8 @@ def test_the_fuzz_of_random_call_sequences_passes_on_every_native_fmu(native_bui
 @pytest.mark.interop
 def test_ten_thousand_fuzz_cases_under_address_and_undefined_behaviour_sanitizers(native_built, tmp_path):
     """:data:`CASES` cases over every native FMU, the FMUs and the driver built with ASan and UBSan: no
-    crash, no report of theirs, no leak; two FMUs at a time (the two cores)."""
+    crash, no report of theirs, no leak; two FMUs at a time (the two cores). The FMUs are compiled at -O0:
+    half the time of -O1, which is most of this test's (the cases take seconds)."""
     driver = _driver(tmp_path / "driver", SANITIZERS)
     fmus = native_built["native_fmus"]
     shares = _shares(sorted(fmus), CASES)
@@ -138,10 +138,10 @@ def test_ten_thousand_fuzz_cases_under_address_and_undefined_behaviour_sanitizer
         folder = tmp_path / stem
         arguments = fuzz_arguments(fmus[stem], folder)
         model = read_model_description(str(fmus[stem])).coSimulation.modelIdentifier
-        sanitized = compile_binary(folder / "sources", model, tmp_path / f"{stem}.so", flags=(*SANITIZERS, "-O1"))
+        sanitized = compile_binary(folder / "sources", model, tmp_path / f"{stem}.so", flags=(*SANITIZERS, "-O0"))
         return stem, _fuzz(driver, [str(sanitized), *arguments[1:]], *shares[stem], SANITIZER_ENVIRONMENT)
 
     with ThreadPoolExecutor(2) as pool:
         runs = dict(pool.map(one, sorted(fmus)))
     totals = _check(runs)
-    assert sum(totals) > 50 * CASES and math.isclose(sum(s[1] for s in shares.values()), CASES)
+    assert totals[0] == CASES and totals[9] > CASES and totals[10] > CASES, totals   # deep enough: steps taken

@@ -8,15 +8,15 @@
  * of samples, drawn at most BUDGET), bp bo (Boolean parameter, output), sp (String parameter). The START of
  * an input is a value the component runs on; a parameter's is its start value.
  *
- * A case is one of two kinds. An accepted case is a valid life cycle (the start values set, inputs held,
- * steps, FMU states saved, serialized, restored and stepped again to the same bits, Reset and again): every
- * call must return fmi2OK. A hostile case draws calls at random, out of order too, with wrong value
- * references, wrong counts (within the arrays, which are allocated to their count so that AddressSanitizer
- * sees a read or write beyond them), NaN, infinities, huge, negative and zero values, wrong steps and
- * times, garbage and truncated FMU states, bad GUIDs and resource URIs, NULL where FMI allows it. Until a
- * call returns fmi2Error any call may follow; after fmi2Error only what FMI 2.0 allows then (fmi2Reset,
- * fmi2FreeInstance, fmi2SetFMUstate of a state saved before, the getters, the FMU state functions,
- * fmi2SetDebugLogging), and after fmi2Fatal only fmi2FreeInstance.
+ * A case is one of two kinds. An accepted case (every sixth: K % 6 == 0) is a valid life cycle (the start
+ * values set, inputs held, steps, FMU states saved, serialized, restored and stepped again to the same bits,
+ * Reset and again): every call must return fmi2OK. A hostile case draws calls at random, out of order too,
+ * with wrong value references, wrong counts (within the arrays, which are allocated to their count so that
+ * AddressSanitizer sees a read or write beyond them), NaN, infinities, huge, negative and zero values, wrong
+ * steps and times, garbage and truncated FMU states, bad GUIDs and resource URIs, NULL where FMI allows it.
+ * Until a call returns fmi2Error any call may follow; after fmi2Error only what FMI 2.0 allows then
+ * (fmi2Reset, fmi2FreeInstance, fmi2SetFMUstate of a state saved before, the getters, the FMU state
+ * functions, fmi2SetDebugLogging), and after fmi2Fatal only fmi2FreeInstance.
  *
  * Checked on every call: the status is an fmi2Status (fmi2OK .. fmi2Fatal); a status other than fmi2OK (and
  * fmi2Instantiate's NULL) comes with a message through the logger that names its reason, under the
@@ -194,7 +194,8 @@ static void logger(fmi2ComponentEnvironment environment, fmi2String instance, fm
     if (environment != logged.environment)
         fail("the logger was called with another componentEnvironment than the host gave");
     if (logged.name && strcmp(instance, logged.name) != 0)
-        fail("the logger was called with instance name '%.100s' (%zu bytes), not '%.100s' (%zu bytes)", instance, strlen(instance), logged.name, strlen(logged.name));
+        fail("the logger was called with instance name '%.100s' (%zu bytes), not '%.100s' (%zu bytes)", instance,
+             strlen(instance), logged.name, strlen(logged.name));
     logged.count++;
     logged.problems += status != fmi2OK;
     logged.reasoned += status != fmi2OK && names_reason(text);
@@ -466,7 +467,8 @@ static void setup_experiment(Session *s, int valid)
     fmi2Boolean tolerance_defined = (fmi2Boolean)below(2), stop_defined = (fmi2Boolean)below(2);
     double tolerance = valid ? 1e-6 : hostile_real(1e-6), start = valid ? 0.0 : TIMES[below(10)];
     double stop = valid ? 10.0 : chance(0.5) ? start - 1.0 : hostile_real(10.0);
-    begin("fmi2SetupExperiment(%d, %g, %g, %d, %g)\n", (int)tolerance_defined, tolerance, start, (int)stop_defined, stop);
+    begin("fmi2SetupExperiment(%d, %g, %g, %d, %g)\n", (int)tolerance_defined, tolerance, start, (int)stop_defined,
+          stop);
     if (checked(s, "fmi2SetupExperiment", f.setup(s->c, tolerance_defined, tolerance, start, stop_defined, stop))
         == fmi2OK)
         s->time = start;
@@ -764,7 +766,8 @@ static void hostile_state_call(Session *s)
         for (size_t i = 0; garbage && i < 4096; i++)
             garbage[i] = (unsigned char)next();
         begin("fmi2SerializedFMUstateSize(%s, %s)\n", state ? "a state" : "garbage", state ? "NULL" : "a size");
-        checked(s, "fmi2SerializedFMUstateSize", f.serialized_size(s->c, state ? state : garbage, state ? NULL : &size));
+        checked(s, "fmi2SerializedFMUstateSize",
+                f.serialized_size(s->c, state ? state : garbage, state ? NULL : &size));
         free(garbage);
         return;
     }
@@ -847,8 +850,10 @@ static void status_call(Session *s)
     fmi2String string = NULL;
     fmi2StatusKind kind = (fmi2StatusKind)below(4);
     switch (below(6)) {
-    case 0: begin("fmi2GetStatus(%d)\n", (int)kind); checked(s, "fmi2GetStatus", f.status(s->c, kind, &status_value)); break;
-    case 1: begin("fmi2GetRealStatus(%d)\n", (int)kind); checked(s, "fmi2GetRealStatus", f.real_status(s->c, kind, &real)); break;
+    case 0: begin("fmi2GetStatus(%d)\n", (int)kind);
+        checked(s, "fmi2GetStatus", f.status(s->c, kind, &status_value)); break;
+    case 1: begin("fmi2GetRealStatus(%d)\n", (int)kind);
+        checked(s, "fmi2GetRealStatus", f.real_status(s->c, kind, &real)); break;
     case 2: begin("fmi2GetIntegerStatus(%d)\n", (int)kind);
         checked(s, "fmi2GetIntegerStatus", f.integer_status(s->c, kind, &integer)); break;
     case 3: begin("fmi2GetBooleanStatus(%d)\n", (int)kind);
@@ -890,7 +895,8 @@ static void platform_calls(Session *s)
     const char *types = f.types_platform(), *version = f.version();
     s->calls += 2, total_calls += 2;
     if (!types || strcmp(types, "default") != 0 || !version || strcmp(version, "2.0") != 0)
-        fail("fmi2GetTypesPlatform or fmi2GetVersion: '%s', '%s'", types ? types : "(NULL)", version ? version : "(NULL)");
+        fail("fmi2GetTypesPlatform or fmi2GetVersion: '%s', '%s'", types ? types : "(NULL)",
+             version ? version : "(NULL)");
 }
 
 /* -- the cases ------------------------------------------------------------------------------------------- */
@@ -1182,7 +1188,7 @@ int main(int argc, char **argv)
         snprintf(case_line, sizeof case_line, "FUZZ DIED in case %ld (seed %llu) of %s; reproduce: add --first %ld "
                  "--cases 1 to the command\n", case_number, seed, binary, case_number);
         alarm(CASE_SECONDS);
-        if (below(6) == 0)
+        if (case_number % 6 == 0)           /* every sixth case a valid life cycle */
             accepted++, accepted_case(steps);
         else
             hostile_case(steps);
