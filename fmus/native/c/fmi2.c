@@ -14,11 +14,12 @@
 
 #include "native.h"
 
-#define MAGIC "cdpr-cosim native FMU state 1"
+#define MAGIC "cdpr-cosim native FMU state 2"
 
 typedef struct {
     char magic[sizeof MAGIC];
     char guid[sizeof MODEL_GUID];
+    unsigned long long digest;    /* serialized: of the bytes after the header (digest()); 0 in memory */
     Values values;
 } Snapshot;                   /* followed by the model's state */
 
@@ -694,6 +695,17 @@ fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *FMUstate)
     return fmi2OK;
 }
 
+/* FNV-1a over the bytes of a snapshot after its header (maybe unaligned): serialized bytes changed anywhere
+ * are refused, rather than restored into values and a model state (counts, indices) that no step expects */
+static unsigned long long digest(const void *bytes)
+{
+    const unsigned char *b = (const unsigned char *)bytes + offsetof(Snapshot, values);
+    unsigned long long hash = 0xcbf29ce484222325ULL;
+    for (size_t i = 0; i < snapshot_size() - offsetof(Snapshot, values); i++)
+        hash = (hash ^ b[i]) * 0x100000001b3ULL;
+    return hash;
+}
+
 /* whether the bytes (of a state, or serialized: maybe unaligned) begin as this model's states do */
 static int ours(const void *bytes)
 {
@@ -748,7 +760,10 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate FMUstate,
     CHECK_INSTANCE(c);
     if (!ours(FMUstate) || !serializedState || size < snapshot_size())
         return not_provided(c, "serializeFMUstate", "not an FMU state of " MODEL_IDENTIFIER ", or too small a buffer");
+    unsigned long long check;
     memcpy(serializedState, FMUstate, snapshot_size());
+    check = digest(serializedState);
+    memcpy(serializedState + offsetof(Snapshot, digest), &check, sizeof check);
     return fmi2OK;
 }
 
@@ -757,13 +772,18 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte seria
 {
     Instance *c = component;
     CHECK_INSTANCE(c);
-    if (!serializedState || !FMUstate || size != snapshot_size() || !ours(serializedState))
+    unsigned long long check = 0;
+    if (serializedState && size == snapshot_size())
+        memcpy(&check, serializedState + offsetof(Snapshot, digest), sizeof check);
+    if (!serializedState || !FMUstate || size != snapshot_size() || !ours(serializedState)
+        || check != digest(serializedState))
         return not_provided(c, "deSerializeFMUstate", "the bytes are not a serialized FMU state of " MODEL_IDENTIFIER
                                                       " (" MODEL_GUID ")");
     Snapshot *s = *FMUstate ? *FMUstate : malloc(snapshot_size());
     if (!s)
         return not_provided(c, "deSerializeFMUstate", "out of memory");
     memcpy(s, serializedState, snapshot_size());
+    s->digest = 0;
     *FMUstate = s;
     return fmi2OK;
 }

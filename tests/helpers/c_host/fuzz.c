@@ -791,7 +791,7 @@ static void hostile_state_call(Session *s)
                 bytes[i] = (fmi2Byte)next();
         }
         const char *how = "as serialized";
-        switch (below(6)) {
+        switch (below(7)) {
         case 0: n = below((unsigned)n + 1), how = "truncated"; break;
         case 1:                                      /* a byte of the header flipped */
             if (n)
@@ -801,6 +801,13 @@ static void hostile_state_call(Session *s)
             for (int k = 0, near = chance(0.5); k < 8 && n; k++)
                 bytes[below(near && n > 1024 ? 1024 : (unsigned)n)] ^= (fmi2Byte)(1 << below(8));
             how = "flipped";
+            break;
+        case 4:                                      /* words past the header overwritten by hostile doubles */
+            for (int k = 0; k < 4 && n >= 136; k++) {
+                double word = hostile_real(1.0);
+                memcpy(bytes + 128 + 8 * below((unsigned)(n - 128) / 8), &word, sizeof word);
+            }
+            how = "overwritten";
             break;
         case 3: how = "with a size one more"; n += 1; {
                 fmi2Byte *longer = array(n, 1);
