@@ -8,7 +8,9 @@ feedthrough chains allow, and sets each FMU's inputs in as few writes as its out
 Jacobi plan (:func:`jacobi_plan`) reads every output, then sets every input: per FMU one read of
 each type and one write. Every output is recorded, Boolean ones included, so each FMU with
 Boolean outputs is read once by getBoolean. :class:`Exchange` carries a plan out on
-preallocated ctypes arrays: the Real outputs are read straight into the row the result records.
+preallocated ctypes arrays: the Real outputs are read straight into the row the result records. It
+steps blocks of communication points in C (:mod:`orchestrator.master`), or in Python where that
+cannot be compiled: the same calls in the same order.
 """
 import _ctypes
 import ctypes
@@ -19,11 +21,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
 from fmpy.model_description import ModelDescription, ScalarVariable
 from numpy.typing import NDArray
 
+from orchestrator import master
 from orchestrator.errors import SSPError
 from orchestrator.loading import LoadedFMU
 from orchestrator.ssp import Connection, Endpoint, System
@@ -217,6 +219,18 @@ _KINDS = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
 # a step of an exchange's program: (function, its arguments, the FMU called or None for a copy, FMI function name)
 Instruction = tuple[Callable[..., int | None], tuple[object, ...], LoadedFMU | None, str | None]
 Buffer = tuple["ctypes.Array[Any]", NDArray[Any]]    # a ctypes array and a numpy view of its memory
+_COPIES = {(np.dtype(np.float64), np.dtype(np.float64)): master.COPY_REAL,     # (destination, source) dtypes
+           (np.dtype(np.int32), np.dtype(np.int32)): master.COPY_BOOLEAN,
+           (np.dtype(np.float64), np.dtype(np.int32)): master.BOOLEAN_TO_REAL}
+
+
+class CallFailed(Exception):
+    """An FMI call of the loop did not return fmi2OK: ``fmu``'s ``function`` (``fmi2GetReal``, ...,
+    ``doStep``) at communication point ``k`` (of the exchange, or the one the step went from)."""
+
+    def __init__(self, fmu: LoadedFMU, function: str, k: int) -> None:
+        super().__init__(f"{fmu.name}: {function} at communication point {k} failed")
+        self.fmu, self.function, self.k = fmu, function, k
 
 
 def fmi_functions(fmu: LoadedFMU) -> dict[str, _ctypes.CFuncPtr]:
@@ -249,14 +263,16 @@ class Exchange:
     ----------
     steps : list
         ``(fmi2DoStep, component handle, fmu)`` per FMU, for the loop's doStep calls.
-    failed_fmu : LoadedFMU or None
-        The FMU whose call failed, once one did.
+    compiled : bool
+        Whether :meth:`run` steps in C (:mod:`orchestrator.master`): its library compiled, and every
+        function the loop calls a C function (ctypes'; not a Python wrapper of one).
     """
 
     def __init__(self, fmus: Mapping[str, LoadedFMU], outputs: Mapping[str, Outputs],
                  plans: Mapping[str, Sequence[Read | Write]], data: NDArray[np.float64]) -> None:
+        if not data.flags.c_contiguous:
+            raise ValueError("the result's array must be C-contiguous: the compiled loop writes its rows")
         self.rows = data
-        self.failed_fmu: LoadedFMU | None = None
         self.row = (fmi2Real * data.shape[1])()       # this point's time and outputs, as recorded
         self._row = np.frombuffer(self.row, dtype=np.float64)
         self._column: dict[Endpoint, int] = {}
@@ -268,6 +284,14 @@ class Exchange:
         self._handles = {name: ctypes.c_void_p(fmu.instance.component) for name, fmu in fmus.items()}
         self.steps = [(self._functions[name]["fmi2DoStep"], self._handles[name], fmu) for name, fmu in fmus.items()]
         self._programs = {scheme: self._program(plan) for scheme, plan in plans.items()}
+        self._library = master.library()
+        compiled = {scheme: _compiled(program) for scheme, program in self._programs.items()}
+        self._steppers = (master.Stepper * len(self.steps))(
+            *(master.Stepper(_address(do_step), handle.value) for do_step, handle, _ in self.steps))
+        self.compiled = self._library is not None and all(isinstance(f, _ctypes.CFuncPtr) for f, _, _ in self.steps) \
+            and all(program is not None for program in compiled.values())
+        self._compiled = {scheme: program for scheme, program in compiled.items() if program is not None}
+        self._at = ctypes.c_long(0)
 
     def _program(self, plan: Sequence[Read | Write]) -> list[Instruction]:
         """The plan as ``(function, arguments, fmu or None, FMI function name)``: FMI calls, which
@@ -333,14 +357,79 @@ class Exchange:
         return [*copies, call]
 
     def exchange(self, scheme: str, k: int = 0, t: float = 0.0) -> None:
-        """Carry out the plan of ``scheme``, then record the time ``t`` (s) and the outputs read in row ``k``."""
+        """Carry out the plan of ``scheme``, then record the time ``t`` (s) and the outputs read in
+        row ``k``. Raises :class:`CallFailed` (at ``k``)."""
         self.row[0] = t
         for function, arguments, fmu, name in self._programs[scheme]:
-            status = function(*arguments)
-            if status:
-                self.failed_fmu = fmu
-                raise FMICallException(name, status)
+            if function(*arguments):
+                assert fmu is not None and name is not None      # a copy returns None
+                raise CallFailed(fmu, name, k)
         self.rows[k] = self._row
+
+    def run(self, scheme: str, first: int, last: int, t0: float, h: float) -> None:
+        """Communication points ``first`` to ``last`` of a run from ``t0`` by steps of ``h`` (s): at each
+        point ``k > 0`` every FMU steps from ``t0 + (k - 1) h`` by ``h``, then at each ``k`` the exchange of
+        ``scheme`` at ``t0 + k h`` records row ``k``. In C where :attr:`compiled`, else in Python.
+
+        Raises
+        ------
+        CallFailed
+            A call did not return fmi2OK; the rows before its point are recorded.
+        """
+        if not self.compiled:
+            self._run_in_python(scheme, first, last, t0, h)
+            return
+        program = self._compiled[scheme]
+        assert self._library is not None
+        failed = self._library.cdpr_master_run(program, len(program), self._steppers, len(self._steppers),
+                                               self.row, self.rows.ctypes.data, self.rows.shape[1], t0, h, first,
+                                               last, ctypes.byref(self._at))
+        if failed > 0:
+            _, _, fmu, name = self._programs[scheme][failed - 1]
+            assert fmu is not None and name is not None
+            raise CallFailed(fmu, name, self._at.value)
+        if failed < 0:
+            raise CallFailed(self.steps[-failed - 1][2], "doStep", self._at.value)
+
+    def _run_in_python(self, scheme: str, first: int, last: int, t0: float, h: float) -> None:
+        step_size = ctypes.c_double(h)
+        for k in range(first, last + 1):
+            if k:
+                time = ctypes.c_double(t0 + (k - 1) * h)
+                for do_step, component, fmu in self.steps:
+                    if do_step(component, time, step_size, 1) != 0:
+                        raise CallFailed(fmu, "doStep", k - 1)
+            self.exchange(scheme, k, t0 + k * h)
+
+
+def _address(function: Any) -> int | None:
+    """The address of a ctypes C function, else None (a Python callable, which C cannot call)."""
+    return ctypes.cast(function, ctypes.c_void_p).value if isinstance(function, _ctypes.CFuncPtr) else None
+
+
+def _compiled(program: Sequence[Instruction]) -> "ctypes.Array[master.Instruction] | None":
+    """A program as the compiled loop takes it, pointing into the same arrays; None if a call is
+    not to a C function or a copy is not one the loop makes."""
+    items = []
+    for function, arguments, fmu, _ in program:
+        if fmu is None:                              # a copy: (destination view, Ellipsis, source view)
+            destination, _, source = arguments
+            assert isinstance(destination, np.ndarray) and isinstance(source, np.ndarray)
+            kind = _COPIES.get((destination.dtype, source.dtype))
+            if kind is None or not (destination.flags.c_contiguous and source.flags.c_contiguous):
+                return None
+            items.append(master.Instruction(kind, None, None, None, len(destination), destination.ctypes.data,
+                                            source.ctypes.data))
+        else:
+            handle, vrs, n, values = arguments
+            address = _address(function)
+            if address is None:
+                return None
+            assert isinstance(handle, ctypes.c_void_p) and isinstance(n, ctypes.c_size_t)
+            assert isinstance(vrs, ctypes.Array) and isinstance(values, ctypes.Array)
+            items.append(master.Instruction(master.CALL, address, handle.value, ctypes.addressof(vrs), n.value,
+                                            ctypes.addressof(values), None))
+    return (master.Instruction * len(items))(*items)
 
 
 def _copies(destination: NDArray[Any], source: NDArray[Any], pairs: Iterable[tuple[int, int]]) -> list[Instruction]:

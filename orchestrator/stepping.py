@@ -13,11 +13,12 @@ Two schemes (recorded with every result):
 In both, initial outputs are propagated to the connected inputs (ordered) before the first step,
 and the row recorded at ``t_k`` holds the outputs exchanged at ``t_k``.
 
-The loop calls the FMI functions with preallocated ctypes arrays (:mod:`orchestrator.exchange`):
-each call crosses into Python inside the FMU, so the number of calls per step is what the loop
-minimises: per step, one doStep per FMU and the reads and writes of the scheme's plan.
+The loop calls the FMI functions with preallocated ctypes arrays (:mod:`orchestrator.exchange`),
+from C for a block of :data:`NAN_CHECK_EVERY` points at a time (:mod:`orchestrator.master`; in Python
+where it cannot be compiled): each call into a pythonfmu FMU crosses into Python, so the number of
+calls per step is what the loop minimises: per step, one doStep per FMU and the reads and writes of
+the scheme's plan. Between blocks the rows are checked finite and handed on.
 """
-import ctypes
 import math
 import time as clock
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -31,6 +32,7 @@ from numpy.typing import NDArray
 from orchestrator.binding import Bound, ParameterSets, bound_parameters, check_system, parameter_values
 from orchestrator.errors import SimulationError, SSPError
 from orchestrator.exchange import (
+    CallFailed,
     Exchange,
     connector_types,
     direct_feedthrough,
@@ -93,7 +95,8 @@ def simulate(ssp: StrPath, stop_time: float | None = None, step: float | None = 
         ``scheme``, ``step``, ``wall_time`` and ``cpu_time`` (s, stepping only: the process's CPU
         time, which other load on the machine does not inflate), ``start_time``, ``stop_time``,
         ``warnings``, ``units`` (per column), ``system`` (its name), ``parameters`` (every
-        parameter's value as the run set it, :func:`orchestrator.binding.parameter_values`).
+        parameter's value as the run set it, :func:`orchestrator.binding.parameter_values`),
+        ``master`` (``"compiled"`` or ``"python"``: which loop stepped, :mod:`orchestrator.master`).
 
     Raises
     ------
@@ -164,40 +167,36 @@ def _run(system: System, fmus: Mapping[str, LoadedFMU], parameters: Bound, schem
             warnings.append(message)
             warn(message)
     exchange = Exchange(fmus, outputs, plans, data)
-    step_size = ctypes.c_double(h)
+    info["master"] = "compiled" if exchange.compiled else "python"
 
     k = 0
     stepping = _Stopwatch()
     try:
         exchange.exchange("ordered")        # propagate initial outputs to connected inputs
-        for k in range(n_steps + 1):
-            t = t0 + k * h
-            exchange.exchange(scheme, k, t)
-            if k % NAN_CHECK_EVERY == NAN_CHECK_EVERY - 1 or k == n_steps:
-                _check_finite(data, k, columns)
-                if on_rows is not None:
-                    with stepping.paused():                     # writing results is not stepping
-                        stop = on_rows(_records(data, columns, k + 1)[k - k % NAN_CHECK_EVERY:])
-                    if stop and k < n_steps:
-                        info["status"] = "interrupted"
-                        raise SimulationError(stop, info={"rows": k + 1})
+        first = 0
+        while True:                         # blocks of points, each checked and handed on at its end
+            k = min(first - first % NAN_CHECK_EVERY + NAN_CHECK_EVERY - 1, n_steps)
+            exchange.run(scheme, first, k, t0, h)
+            _check_finite(data, k, columns)
+            if on_rows is not None:
+                with stepping.paused():                         # writing results is not stepping
+                    stop = on_rows(_records(data, columns, k + 1)[k - k % NAN_CHECK_EVERY:])
+                if stop and k < n_steps:
+                    info["status"] = "interrupted"
+                    raise SimulationError(stop, info={"rows": k + 1})
             if k == n_steps:
                 break
-            time = ctypes.c_double(t)
-            for do_step, component, fmu in exchange.steps:
-                if do_step(component, time, step_size, 1) != 0:
-                    raise SimulationError(fmu.reason(f"doStep at t = {t:.6g} s failed"))
+            first = k + 1
     except SimulationError as exc:
         exc.result, exc.info = _records(data, columns, exc.info.get("rows", k)), info
         info.update(stepping.times())
         info["error"] = str(exc)
         raise
-    except FMICallException as exc:
+    except CallFailed as exc:
         info.update(stepping.times())
-        message = exchange.failed_fmu.reason(f"{exc.function} at t = {t0 + k * h:.6g} s failed") \
-            if exchange.failed_fmu else str(exc)
+        message = exc.fmu.reason(f"{exc.function} at t = {t0 + exc.k * h:.6g} s failed")
         info["error"] = message
-        raise SimulationError(message, _records(data, columns, k), info) from None
+        raise SimulationError(message, _records(data, columns, exc.k), info) from None
     info.update(stepping.times())
     return _records(data, columns, n_steps + 1), info
 

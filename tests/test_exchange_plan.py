@@ -1,5 +1,6 @@
 """The exchange plan: the feedthrough levels the ordered scheme and the export share, the reads
 and writes of each scheme, and the FMI calls per step the master makes on the shipped systems."""
+import ctypes
 from collections import Counter
 from pathlib import Path
 from types import SimpleNamespace
@@ -147,25 +148,37 @@ def test_a_connection_of_integers_is_refused_naming_it(ssp_folder):
         connector_types(system, fmus)
 
 
+# the FMI functions' C types: the counters below are C functions, which the compiled loop calls as it calls an FMU's
+ACCESS = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+DO_STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+
+
 def _fmi_calls_per_step(ssp, scheme, monkeypatch):
     """``{"component.fmi2Function": calls per step}`` the master makes: the calls of a 20-step run
-    less those of a 10-step one (initialization and the first exchange cancel out), over 10."""
+    less those of a 10-step one (initialization and the first exchange cancel out), over 10. Each
+    FMI function is wrapped in a counting C callback, so the compiled loop still steps."""
     counts = Counter()
     functions = exchange.fmi_functions
+    callbacks = []                      # kept alive while the FMUs are called through them
 
     def counted(fmu):
         def counting(name, function):
-            def call(*arguments):
+            def call(component, *arguments):
                 counts[f"{fmu.name}.{name}"] += 1
-                return function(*arguments)
-            return call
+                if name == "fmi2DoStep":
+                    return function(ctypes.c_void_p(component), *map(ctypes.c_double, arguments[:2]), arguments[2])
+                vrs, n, values = arguments
+                return function(ctypes.c_void_p(component), ctypes.c_void_p(vrs), ctypes.c_size_t(n),
+                                ctypes.c_void_p(values))
+            callbacks.append((DO_STEP if name == "fmi2DoStep" else ACCESS)(call))
+            return callbacks[-1]
         return {name: counting(name, function) for name, function in functions(fmu).items()}
 
     monkeypatch.setattr(exchange, "fmi_functions", counted)
     runs = []
     for stop_time in (0.01, 0.02):
         counts.clear()
-        simulate(ssp, stop_time=stop_time, scheme=scheme)
+        assert simulate(ssp, stop_time=stop_time, scheme=scheme)[1]["master"] == "compiled"
         runs.append(Counter(counts))
     return {name: calls / 10 for name, calls in (runs[1] - runs[0]).items()}
 

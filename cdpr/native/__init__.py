@@ -86,17 +86,37 @@ compile_library.failure = None  # type: ignore[attr-defined]
 def _compile(destination: Path, compiler: str | None) -> tuple[Path | None, str | None]:
     """:func:`compile_library`: the library, or None and why not."""
     files = kernel_sources()
-    name = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
-    command = shlex.split(name, posix=os.name != "nt") if name else None   # CC="ccache gcc"
     if not files:
         return None, f"no kernel sources in {ROOT}"
+    return compile_shared(files, ROOT, destination.resolve() / library_name(), compiler)
+
+
+def compile_shared(files: list[str], folder: Path, target: Path, compiler: str | None = None
+                   ) -> tuple[Path | None, str | None]:
+    """Compile C sources into the shared library ``target`` with :data:`FLAGS` and :data:`LIBRARIES`.
+
+    Parameters
+    ----------
+    files : list of str
+        The sources, relative to ``folder``, where they are compiled: the library's bytes then do
+        not depend on where the folder lies.
+    folder, target : Path
+        Where the sources lie; the library to write (its folder is created if missing).
+    compiler : str, optional
+        As :func:`compile_library` takes it.
+
+    Returns
+    -------
+    (Path, None) or (None, str)
+        The library, or None and why not (no compiler, or what it said).
+    """
+    name = compiler or os.environ.get("CC") or next(filter(shutil.which, COMPILERS), None)
+    command = shlex.split(name, posix=os.name != "nt") if name else None   # CC="ccache gcc"
     if command is None:
         return None, f"no C compiler found (CC is not set, none of {', '.join(COMPILERS)} on the PATH)"
-    destination.mkdir(parents=True, exist_ok=True)
-    target = destination.resolve() / library_name()
-    # relative source names, compiled where they lie: the library's bytes do not depend on the folder
+    target.parent.mkdir(parents=True, exist_ok=True)
     try:
-        run = subprocess.run([*command, *FLAGS, "-o", str(target), *files, *LIBRARIES], cwd=ROOT,
+        run = subprocess.run([*command, *FLAGS, "-o", str(target), *files, *LIBRARIES], cwd=folder,
                              capture_output=True, text=True)
     except OSError as exc:
         return None, f"C compiler {shlex.join(command)!r} could not run: {exc}"
