@@ -55,12 +55,17 @@ def test_a_failing_exchange_call_is_reported_alike_with_the_rows_before_it(ncgpc
     assert len(compiled[1]) >= 1 and compiled[1].tobytes() == python[1].tobytes()
 
 
-def test_without_a_compiler_or_when_asked_the_master_steps_in_python(monkeypatch):
+def test_the_loop_is_compiled_once_into_the_cache_or_else_steps_in_python(monkeypatch, tmp_path):
     load = master._load.__wrapped__              # uncached: the process's library stays as it is
-    assert load()[1].startswith("compiled master cdpr_master-")
-    monkeypatch.setenv("CC", "/bin/false")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert load()[1].startswith(f"compiled master {tmp_path / 'cdpr-cosim' / 'cdpr_master-'}")
+    [library] = (tmp_path / "cdpr-cosim").iterdir()
+    compiled_at = library.stat().st_mtime_ns
+    assert load()[1] == f"compiled master {library}" and library.stat().st_mtime_ns == compiled_at
+    monkeypatch.setenv("CC", "/bin/false")      # another compiler: compiled anew, and that fails
     assert load() == (None, "Python master: /bin/false -O2 -fPIC -shared -std=c99 -ffp-contract=off failed (exit "
                             "status 1): no output")
+    assert list((tmp_path / "cdpr-cosim").iterdir()) == [library]
     monkeypatch.setenv("CDPR_COMPILED_MASTER", "0")
     assert load() == (None, "Python master: CDPR_COMPILED_MASTER=0")
 
