@@ -26,7 +26,7 @@ from bench import benchmark_arguments  # benchmarks/ is on the path when run as 
 from bench_budget import stub_library, stubbed
 from bench_libcosim import libcosim_wall
 
-from orchestrator import simulate
+from orchestrator import SimulationError, simulate
 from orchestrator.build import build_robots
 
 SYSTEMS = ["paperA_ncgpc_circle", "paperB_case1", "paperB_ncgpc_case1"]
@@ -78,6 +78,11 @@ def main(argv=None):
         stub = stub_library(folder)
         for system, (python, native) in systems.items():
             for scheme in ("ordered", "jacobi"):
+                try:
+                    _times(native, args.stop_time, scheme)
+                except SimulationError as exc:        # a loop that does not hold this long in this scheme
+                    print(f"{system:32} {scheme:8} fails: {exc}")
+                    continue
                 rounds = [(_times(python, args.stop_time, scheme), _times(native, args.stop_time, scheme))
                           for _ in range(args.runs)]
                 (wall_py, cpu_py), (wall_na, cpu_na) = (
