@@ -18,6 +18,7 @@ import argparse
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -53,6 +54,11 @@ def _libcosim(systems, stop_time, runs, steps):
     print(f"libcosim: {stop_time:g} s at 1 ms, median of {runs} alternating rounds, wall; {machine()}")
     print(f"{'system':32} {'pythonfmu us':>12} {'native us':>10} {'ratio':>7} {'RTF py':>7} {'RTF nat':>8}")
     for system, (python, native) in systems.items():
+        try:
+            libcosim_wall(native, stop_time)
+        except subprocess.CalledProcessError as exc:      # as in our Jacobi scheme, a loop that does not hold
+            print(f"{system:32} fails: {exc.stderr.strip().splitlines()[-1] if exc.stderr.strip() else exc}")
+            continue
         rounds = [(libcosim_wall(python, stop_time), libcosim_wall(native, stop_time)) for _ in range(runs)]
         py, na = (statistics.median(r[form] for r in rounds) for form in (0, 1))
         print(f"{system:32} {py / steps * 1e6:12.1f} {na / steps * 1e6:10.2f} {py / na:6.1f}x "
