@@ -15,28 +15,32 @@ PLUMBING = {"fmus.base", "fmus.declarations", "fmus.accessors", "fmus.fmu_state"
 
 # layer -> the layers it may import (itself included where its modules import each other)
 ALLOWED = {
-    "cdpr": {"cdpr"},
+    "cdpr.native": {"cdpr.native"},   # the C compiler driver and the kernels' loader, below every package
+    "cdpr": {"cdpr", "cdpr.native"},
     "fmus.plumbing": {"fmus.plumbing"},
-    "fmus": {"fmus", "fmus.plumbing", "cdpr"},
+    "fmus": {"fmus", "fmus.plumbing", "cdpr", "cdpr.native"},
     # the packagers, pythonfmu's and the native one (fmus/native reads the declaration through the first):
     # the part of fmus/ the engine may import
-    "fmus.build": {"fmus", "fmus.build", "cdpr"},
+    "fmus.build": {"fmus", "fmus.build", "cdpr", "cdpr.native"},
     "ssp": set(),
-    "engine": {"engine", "ssp", "fmus.build"},
-    "analyses": {"analyses", "engine", "cdpr"},
-    "studies": {"studies", "analyses", "engine", "cdpr", "fmus", "fmus.plumbing", "fmus.build", "ssp"},
-    "cli": {"engine", "analyses", "studies", "cdpr"},
-    "testing": {"testing", "engine", "ssp", "fmus.build", "cdpr"},   # the pytest plugin and what it gives tests
+    # the engine's compiled stepping loop (orchestrator/master.py) is compiled by cdpr.native's driver
+    "engine": {"engine", "ssp", "fmus.build", "cdpr.native"},
+    "analyses": {"analyses", "engine", "cdpr", "cdpr.native"},
+    "studies": {"studies", "analyses", "engine", "cdpr", "cdpr.native", "fmus", "fmus.plumbing", "fmus.build", "ssp"},
+    "cli": {"engine", "analyses", "studies", "cdpr", "cdpr.native"},
+    "testing": {"testing", "engine", "ssp", "fmus.build", "cdpr", "cdpr.native"},   # the pytest plugin and its package
 }
 LEAVES = ("cli", "testing")   # layers nothing outside them imports
 
 
 def layer(module):
     """The layer of a dotted module name: the engine is ``orchestrator`` less its sub-packages, and
-    ``fmus.build`` with ``fmus.native`` (the packagers) and the FMI plumbing (:data:`PLUMBING`) layers of their
-    own, and so are the pytest plugin and the package it gives tests."""
+    ``cdpr.native``, ``fmus.build`` with ``fmus.native`` (the packagers) and the FMI plumbing (:data:`PLUMBING`)
+    layers of their own, and so are the pytest plugin and the package it gives tests."""
     parts = module.split(".")
     if parts[0] != "orchestrator":
+        if parts[:2] == ["cdpr", "native"]:
+            return "cdpr.native"
         if module == "fmus.build" or parts[:2] == ["fmus", "native"]:
             return "fmus.build"
         return "fmus.plumbing" if module in PLUMBING else parts[0]
