@@ -104,11 +104,12 @@ def cosim_systems() -> Systems:
 
 
 @pytest.fixture(scope="session")
-def cosim_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def cosim_cache(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The folder of the session's runs and builds: in the session's temporary folder, the one pytest-xdist's
-    workers share when they run it."""
+    workers share when they run it (a worker's config has ``workerinput``; its environment variables are
+    inherited by any pytest it starts, which is no worker)."""
     base = tmp_path_factory.getbasetemp()
-    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "cdpr-cosim"
+    return (base.parent if hasattr(request.config, "workerinput") else base) / "cdpr-cosim"
 
 
 @pytest.fixture(scope="session")

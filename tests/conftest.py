@@ -20,11 +20,11 @@ from orchestrator.build import build_all
 from orchestrator.results import metrics
 
 
-def once_per_run(tmp_path_factory, name, make):
+def once_per_run(request, tmp_path_factory, name, make):
     """``make(folder)``, a build, made once per test run: under pytest-xdist the
     first worker to ask makes it (with all cores: the builds compile in parallel) while the others wait for
     it, then every worker takes its paths."""
-    if "PYTEST_XDIST_WORKER" not in os.environ:
+    if not hasattr(request.config, "workerinput"):                  # not a pytest-xdist worker
         return make(tmp_path_factory.mktemp(name))
     root = tmp_path_factory.getbasetemp().parent
     record = root / f"{name}.pickle"
@@ -36,9 +36,9 @@ def once_per_run(tmp_path_factory, name, make):
 
 
 @pytest.fixture(scope="session")
-def built(tmp_path_factory):
+def built(request, tmp_path_factory):
     """Every FMU and SSP, built once per test run as a user's ``cdpr-cosim build`` would."""
-    return once_per_run(tmp_path_factory, "build", build_all)
+    return once_per_run(request, tmp_path_factory, "build", build_all)
 
 
 @pytest.fixture(scope="session")
@@ -150,8 +150,8 @@ def pytest_unconfigure(config):
 
 
 @pytest.fixture(scope="session")
-def native_built(built, tmp_path_factory):
+def native_built(request, built, tmp_path_factory):
     """``build --native`` of the shipped build: ``{"native_fmus": {stem: path}, "native_ssps": {system: path}}``."""
     from orchestrator.build import build_native, shipped_systems
-    return once_per_run(tmp_path_factory, "native-build",
+    return once_per_run(request, tmp_path_factory, "native-build",
                         lambda folder: build_native(folder, built["fmus"], shipped_systems()))
