@@ -64,7 +64,8 @@ def simulate_libcosim(ssp: str | os.PathLike[str], stop_time: float, record: boo
     except AssertionError:        # libcosimpy's only word; libcosim's reason is kept aside
         raise RuntimeError(f"{ssp}: libcosim refused it: {get_last_error_message()}") from None
     observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
+    if record:                    # an observer reads every variable of every slave at every step
+        execution.add_observer(observer)
     outputs = []                  # (slave index, reals [(name, vr)], booleans [(name, vr)])
     for slave in execution.slave_infos():
         name, index = slave.name.decode(), slave.index
