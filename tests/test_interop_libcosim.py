@@ -6,18 +6,26 @@ when its execution is destroyed, which breaks pythonfmu FMUs loaded later in the
 import json
 import subprocess
 import sys
+from pathlib import Path
+from zipfile import ZipFile
 
 import numpy as np
 import pytest
+import test_native_hosts
 from lxml import etree
 
-from helpers.interop import STOP_TIME, assert_agree, per_system
+from helpers.interop import STEP, STOP_TIME, assert_agree, per_system
+from helpers.native_drive import drive
 from orchestrator import simulate
+from orchestrator.build import pack_ssp
 from orchestrator.catalogue import ssp_names
+from orchestrator.libcosim import NANOSECONDS
 from orchestrator.ssp import NS
+from orchestrator.systems import system_ssd
 from ssp import SOURCES as SSP_SOURCES
 
 pytestmark = pytest.mark.interop
+native_loops = test_native_hosts.native_loops     # the exported native loops' fixture, found by its name here
 
 pytest.importorskip("libcosimpy", reason="libcosimpy is in the test extra: pip install -e '.[test]'")
 
@@ -81,6 +89,11 @@ def shipped_systems():
         yield pytest.param(system, marks=[pytest.mark.xfail(strict=True, reason=reason)] if reason else [])
 
 
+def runnable_systems():
+    """The shipped systems libcosim runs: those :func:`shipped_systems` does not mark."""
+    return [case.values[0] for case in shipped_systems() if not case.marks]
+
+
 @pytest.mark.parametrize("system", [*shipped_systems(), "rebound"])
 def test_libcosim_runs_the_ssp_unchanged_and_matches_jacobi_from_the_first_step(runs, system):
     """libcosim reads the outputs in Initialization Mode, after setting the parameters: the FMUs give it
@@ -101,10 +114,7 @@ def test_libcosim_runs_the_native_ssps_to_the_pythonfmu_numbers(built, native_bu
     """The shipped systems libcosim runs, packed with native FMUs (``build --native``): libcosim gives the
     results it gives with the pythonfmu FMUs, bit for bit, from the same SSD."""
     ran = 0
-    for case in shipped_systems():
-        if case.marks:
-            continue
-        system = case.values[0]
+    for system in runnable_systems():
         for form in ("pythonfmu", "native"):
             (tmp_path / form / system).mkdir(parents=True)
         theirs = run_libcosim(built["ssps"][system], tmp_path / "pythonfmu" / system)
@@ -114,3 +124,60 @@ def test_libcosim_runs_the_native_ssps_to_the_pythonfmu_numbers(built, native_bu
             assert np.array_equal(ours[name], theirs[name]), (system, name)
         ran += 1
     assert ran >= 3
+
+
+def libcosim_step(k):
+    """libcosim's ``k``-th step of :data:`STEP`: (communication point, step size) (s), from integer ns."""
+    start, end = (round(i * STEP * NANOSECONDS) / NANOSECONDS for i in (k, k + 1))
+    return start, end - start
+
+
+def one_component_ssp(fmu, destination):
+    """An SSP of ``fmu`` alone as the component ``unit``, written by our SSD writer: no connection, so
+    every input keeps its start value, no binding, so every parameter too; 1 ms steps."""
+    stem = Path(fmu).stem
+    ssd = destination.with_suffix(".ssd")
+    ssd.write_bytes(system_ssd(stem, f"{stem} alone", {"unit": f"resources/{stem}.fmu"}, {"unit": fmu}, [],
+                               STOP_TIME, step_size=STEP))
+    return pack_ssp(ssd, {stem: fmu}, destination)
+
+
+@pytest.mark.slow
+def test_libcosim_runs_every_other_native_fmu_alone_to_fmpys_numbers(native_built, tmp_path):
+    """Each native FMU no runnable shipped SSP holds, alone in a one-component SSP, 1 s in libcosim: to exit
+    0 and fmpy's numbers for the same FMU at its start values, bit for bit when fmpy steps as libcosim does:
+    libcosim counts time in integer nanoseconds and passes the FMU ``t_k = k 10^6 / 10^9`` s and the step
+    ``t_(k+1) - t_k``, which differ from our ``k 10^-3`` and ``10^-3`` s by an ulp at some points, and the
+    trajectories read the time. Together with the shipped SSPs that is every native FMU."""
+    shipped = set()
+    for system in runnable_systems():
+        with ZipFile(native_built["native_ssps"][system]) as archive:
+            shipped |= {Path(n).stem for n in archive.namelist() if n.endswith(".fmu")}
+    alone = sorted(set(native_built["native_fmus"]) - shipped)
+    for stem in alone:
+        fmu = native_built["native_fmus"][stem]
+        theirs = run_libcosim(one_component_ssp(fmu, tmp_path / f"{stem}.ssp"), tmp_path)
+        names, rows = drive(fmu, lambda k, outputs: {}, steps=round(STOP_TIME / STEP), name=stem,
+                            step=libcosim_step)
+        assert sorted(theirs.dtype.names) == sorted(["time", *(f"unit.{n}" for n in names)]), stem
+        assert len(theirs) == len(rows) - 1, stem           # libcosim records from after the first step
+        for i, name in enumerate(names):
+            assert np.array_equal(theirs[f"unit.{name}"], rows[1:, i]), (stem, name)
+    assert alone and shipped | set(alone) == set(native_built["native_fmus"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("system", test_native_hosts.LOOPS)
+def test_libcosim_runs_the_exported_native_loop_to_the_ordered_numbers(native_built, native_loops, system,
+                                                                         tmp_path):
+    """The container of native FMUs (``export SYSTEM --native``) alone in a one-component SSP, 1 s in
+    libcosim: every output of our ordered run of the native SSP, bit for bit (the container steps its
+    components in order, as tests/test_native_hosts.py shows in the C host)."""
+    theirs = run_libcosim(one_component_ssp(native_loops[system], tmp_path / f"{system}-loop.ssp"), tmp_path)
+    ours, _ = simulate(native_built["native_ssps"][system], stop_time=STOP_TIME, scheme="ordered")
+    assert np.array_equal(theirs["time"], ours["time"][1:])
+    columns = [c.removeprefix("unit.") for c in theirs.dtype.names[1:]]
+    assert len(columns) >= 49 and "plant.x" in columns
+    for column in columns:
+        assert np.array_equal(theirs[f"unit.{column}"], ours[column][1:]), column
+    assert np.ptp(ours["plant.x"]) > 1e-3

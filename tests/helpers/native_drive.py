@@ -6,7 +6,7 @@ from orchestrator.loading import LoadedFMU
 H = 1e-3
 
 
-def drive(fmu, inputs, parameters=None, steps=200, name="driven"):
+def drive(fmu, inputs, parameters=None, steps=200, name="driven", step=lambda k: (k * H, H)):
     """Every Real and Boolean output of ``fmu`` after initialization and after each of ``steps`` steps of
     ``H`` (s), the inputs set to ``inputs(k, outputs)`` (``{name: value}`` from the step index and the
     outputs read before it) before each step.
@@ -20,6 +20,8 @@ def drive(fmu, inputs, parameters=None, steps=200, name="driven"):
     parameters : dict, optional
         ``{name: value}`` set in Initialization Mode (Real, Integer, Boolean or String by the variable's type).
     steps : int
+    step : callable, optional
+        ``step(k) -> (communication point, step size)`` (s) of the ``k``-th step: ``(k H, H)`` as our master's.
 
     Returns
     -------
@@ -48,14 +50,12 @@ def drive(fmu, inputs, parameters=None, steps=200, name="driven"):
     set_values(parameters or {})
     slave.exitInitializationMode()
     rows = []
-    t = 0.0
     for k in range(steps + 1):
         row = read()
         rows.append(row)
         if k == steps:
             break
         set_values(inputs(k, dict(zip(names, row))))
-        slave.doStep(t, H)
-        t = (k + 1) * H
+        slave.doStep(*step(k))
     unit.close()
     return names, np.array(rows)
