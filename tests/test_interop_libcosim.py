@@ -172,10 +172,12 @@ def test_libcosim_runs_the_exported_native_loop_to_the_ordered_numbers(native_bu
                                                                          tmp_path):
     """The container of native FMUs (``export SYSTEM --native``) alone in a one-component SSP, 1 s in
     libcosim: every output of our ordered run of the native SSP, bit for bit (the container steps its
-    components in order, as tests/test_native_hosts.py shows in the C host)."""
+    components in order, as tests/test_native_hosts.py shows in the C host). Only the time column is
+    libcosim's own, its nanoseconds in seconds (:func:`libcosim_step`), an ulp off ``k h`` at some points."""
     theirs = run_libcosim(one_component_ssp(native_loops[system], tmp_path / f"{system}-loop.ssp"), tmp_path)
     ours, _ = simulate(native_built["native_ssps"][system], stop_time=STOP_TIME, scheme="ordered")
-    assert np.array_equal(theirs["time"], ours["time"][1:])
+    assert np.array_equal(theirs["time"], [libcosim_step(k)[0] for k in range(1, len(ours))])
+    assert np.allclose(theirs["time"], ours["time"][1:], rtol=0, atol=1e-15)
     columns = [c.removeprefix("unit.") for c in theirs.dtype.names[1:]]
     assert len(columns) >= 49 and "plant.x" in columns
     for column in columns:
